@@ -1,0 +1,89 @@
+cmake_minimum_required(VERSION 3.22)
+project(hqp VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+option(HQP_BUILD_TESTS "Build the tests" ON)
+option(HQP_BUILD_APPS "Build the hqp command-line tool" ON)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(proxsuite REQUIRED)
+find_package(eiquadprog REQUIRED)
+include(cmake/qpOASES.cmake)
+find_package(pinocchio REQUIRED)
+find_package(example-robot-data REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
+
+# ---------------------------------------------------------------- core (Eigen only)
+add_library(hqp_core
+  src/problem/hierarchy.cpp
+  src/solvers/cascade-solver.cpp
+  src/solvers/orthogonal-basis.cpp
+  src/solvers/status.cpp)
+target_include_directories(hqp_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(hqp_core PUBLIC Eigen3::Eigen)
+set_target_properties(hqp_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hqp_core)
+add_library(hqp::core ALIAS hqp_core)
+
+# ---------------------------------------------------------------- QP backends
+add_library(hqp_backends
+  src/solvers/backends.cpp
+  src/solvers/proxqp-backend.cpp
+  src/solvers/eiquadprog-backend.cpp
+  src/solvers/qpoases-backend.cpp)
+target_link_libraries(hqp_backends PUBLIC hqp_core
+  PRIVATE proxsuite::proxsuite eiquadprog::eiquadprog hqp_qpoases)
+set_target_properties(hqp_backends PROPERTIES EXPORT_NAME backends OUTPUT_NAME hqp_backends)
+add_library(hqp::backends ALIAS hqp_backends)
+
+# ---------------------------------------------------------------- problem files (JSON)
+add_library(hqp_io src/io/problem-file.cpp)
+target_link_libraries(hqp_io PUBLIC hqp_core PRIVATE nlohmann_json::nlohmann_json)
+set_target_properties(hqp_io PROPERTIES EXPORT_NAME io OUTPUT_NAME hqp_io)
+add_library(hqp::io ALIAS hqp_io)
+
+# ---------------------------------------------------------------- command-line tool
+if(HQP_BUILD_APPS)
+  find_package(CLI11 REQUIRED)
+  add_executable(hqp apps/hqp.cpp)
+  target_link_libraries(hqp PRIVATE hqp_io hqp_backends CLI11::CLI11 nlohmann_json::nlohmann_json)
+endif()
+
+# ---------------------------------------------------------------- install / export
+set(HQP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/hqp)
+install(TARGETS hqp_core hqp_backends hqp_io EXPORT hqpTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(HQP_BUILD_APPS)
+  install(TARGETS hqp RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+install(DIRECTORY include/hqp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT hqpTargets NAMESPACE hqp:: DESTINATION ${HQP_CMAKE_DIR})
+configure_package_config_file(cmake/hqpConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/hqpConfig.cmake INSTALL_DESTINATION ${HQP_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/hqpConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/hqpConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/hqpConfigVersion.cmake cmake/qpOASES.cmake
+  DESTINATION ${HQP_CMAKE_DIR})
+
+if(HQP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,53 @@
+# hqp — top-level driver. `make demo` and `make test` install what is missing,
+# configure, build (incrementally) and run.
+SHELL      := /bin/bash
+JOBS       ?= 2
+BUILD_TYPE ?= Release
+BUILD_DIR  ?= build
+VENV       := .venv
+PYTHON     := $(VENV)/bin/python
+PIP_STAMP  := $(VENV)/.requirements-installed
+APT_PKGS   := libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev \
+              nlohmann-json3-dev libcli11-dev ccache cmake ninja-build
+CMAKE      := cmake
+
+.PHONY: all deps apt-deps configure build test demo install-check clean
+
+all: build
+
+# Debian packages: ask dpkg first, install only what is missing.
+apt-deps:
+	@missing=$$(for p in $(APT_PKGS); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "[hqp] installing Debian packages:" $$missing; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
+	fi
+
+# The Python environment: rebuilt only when requirements.txt changes.
+$(PIP_STAMP): requirements.txt
+	@test -x $(PYTHON) || python3 -m venv $(VENV)
+	$(PYTHON) -m pip install -q --upgrade pip
+	$(PYTHON) -m pip install -q -r requirements.txt
+	@touch $@
+
+deps: apt-deps $(PIP_STAMP)
+
+$(BUILD_DIR)/build.ninja: | deps
+	$(CMAKE) -S . -B $(BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) \
+	  -DCMAKE_PREFIX_PATH="$$($(PYTHON) -m cmeel cmake)" \
+	  -DPython_EXECUTABLE=$(abspath $(PYTHON)) \
+	  -DCMAKE_CXX_COMPILER_LAUNCHER=ccache
+
+configure: deps $(BUILD_DIR)/build.ninja
+
+build: configure
+	$(CMAKE) --build $(BUILD_DIR) -j$(JOBS)
+
+test: build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j$(JOBS)
+
+demo: build
+	$(BUILD_DIR)/bin/hqp demo --out out/demo
+
+clean:
+	rm -rf $(BUILD_DIR)

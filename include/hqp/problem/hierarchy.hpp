@@ -1,0 +1,59 @@
+#pragma once
+// The hierarchical problem of DESIGN.md §1: an optional hard level 0, then
+// soft levels 1..p, each a block of rows  lower <= A x <= upper  (entries may
+// be +-infinity; lower == upper is an equality row).
+
+#include <Eigen/Core>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace hqp {
+
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// One priority level: rows A (m x n) with bounds lower, upper (m).
+struct Level {
+  std::string name;
+  Eigen::MatrixXd A;      ///< (m x n)
+  Eigen::VectorXd lower;  ///< (m), -inf where unbounded below
+  Eigen::VectorXd upper;  ///< (m), +inf where unbounded above
+  bool hard = false;      ///< only the first level may be hard
+
+  Level() = default;
+  Level(std::string name_, int rows, int n, bool hard_ = false);
+
+  int rows() const { return static_cast<int>(A.rows()); }
+};
+
+/// How a row's bounds are to be read.
+enum class RowKind { Equality, Inequality, Free };
+RowKind rowKind(double lower, double upper);
+
+/// An ordered list of levels over n variables. Level 0 may be hard.
+struct Hierarchy {
+  int n = 0;
+  std::vector<Level> levels;
+
+  Hierarchy() = default;
+  explicit Hierarchy(int n_) : n(n_) {}
+
+  bool hasHardLevel() const { return !levels.empty() && levels.front().hard; }
+  int totalRows() const;
+
+  /// Appends a level of `rows` rows (A zero, bounds free) and returns it.
+  Level& addLevel(std::string name, int rows, bool hard = false);
+
+  /// Throws std::invalid_argument naming the level and the field when sizes
+  /// disagree, an entry is NaN (or A/bounds infinite where not allowed),
+  /// lower > upper, or a level other than the first is hard.
+  void validate() const;
+};
+
+/// Componentwise violation v = max(0, lower - A x, A x - upper) of one level.
+void violation(const Level& level, const Eigen::Ref<const Eigen::VectorXd>& x,
+               Eigen::Ref<Eigen::VectorXd> v);
+/// r = ||v(x)||_2 of one level. Allocation-free.
+double residual(const Level& level, const Eigen::Ref<const Eigen::VectorXd>& x);
+
+}  // namespace hqp

@@ -1,0 +1,85 @@
+#pragma once
+// The reference hierarchical solver: a cascade of QPs, one per level, as in
+// the paper (eq. 5/8). Level k solves
+//
+//   min ||w||^2 + eps ||x||^2   s.t.  l_k <= A_k x + w <= u_k,  rows of levels < k fixed,
+//
+// over (x, w). A higher level's row is then fixed: an equality row, or an
+// inequality row violated at the optimum, to A_i x = A_i x_k (the violation
+// of every optimal point is the same); a satisfied inequality row keeps its
+// bounds (widened to contain A_i x_k, by at most the solver tolerance); a
+// fixed equality implied by those fixed before it is dropped. A
+// final QP returns the least-norm point of S_p. The hard level is imposed as
+// constraints; if they cannot hold, it is first solved in slack form and the
+// status is HardInfeasible.
+//
+// Tolerance: residuals agree with the exact definition to ~1e-7 (relative to
+// the data's scale) for well-conditioned problems; the eps regularisation
+// (default 1e-10) perturbs intermediate levels by O(eps). Checked in
+// tests/test-cascade.cpp against closed-form and brute-force references.
+
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "hqp/solvers/hierarchical-solver.hpp"
+#include "hqp/solvers/orthogonal-basis.hpp"
+#include "hqp/solvers/qp-backend.hpp"
+
+namespace hqp {
+
+struct CascadeSettings {
+  QpSettings qp;                     ///< passed to every backend instance
+  double regularization = 1e-9;     ///< eps on ||x||^2 in the level QPs
+  double fixTolerance = 1e-6;        ///< a row violated by more than this (x (1 + |bound|)) is fixed as equality
+  double hardTolerance = 1e-7;       ///< hard level counts as feasible if its residual is below this (x scale)
+  double rankTolerance = 1e-8;       ///< relative tolerance of the rank count
+  double activeTolerance = 1e-7;     ///< a row within this of a bound counts as active for the rank
+};
+
+using BackendFactory = std::function<std::unique_ptr<QpBackend>()>;
+
+class CascadeSolver final : public HierarchicalSolver {
+ public:
+  explicit CascadeSolver(BackendFactory factory, CascadeSettings settings = {});
+  std::string name() const override;
+  void setup(const Hierarchy& shape) override;
+  SolveStatus solve(const Hierarchy& h, HierarchySolution& out) override;
+
+  const CascadeSettings& settings() const { return settings_; }
+  /// The backend's traits (from one instance).
+  BackendTraits backendTraits() const;
+
+ private:
+  struct Stage {
+    DenseQp qp;
+    std::unique_ptr<QpBackend> backend;
+    Eigen::VectorXd z;  // solution (x; w)
+  };
+  bool shapeMatches(const Hierarchy& h) const;
+  // Solves level `k` in slack form with rows of levels in [0, k) fixed/imposed.
+  QpStatus solveLevel(const Hierarchy& h, int k, Stage& st, HierarchySolution& out);
+  QpStatus solveLeastNorm(const Hierarchy& h, int levelsFixed, HierarchySolution& out);
+  void fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x);
+  void fixEquality(const Level& lv, int i, int r, const Eigen::VectorXd& x);
+  void imposeHard(const Hierarchy& h);
+  void computeRanks(const Hierarchy& h, HierarchySolution& out);
+
+  BackendFactory factory_;
+  CascadeSettings settings_;
+  std::string backendName_;
+  // Shape.
+  int n_ = -1;
+  std::vector<int> rows_;
+  bool hard_ = false;
+  std::vector<int> offset_;  // first row of each level in the stacked rows
+  // Stacked fixed bounds of all rows (levels in order).
+  Eigen::VectorXd fixedLower_, fixedUpper_;
+  std::vector<Stage> stages_;  // one per level (slack form)
+  Stage final_;                // least-norm stage
+  Eigen::VectorXd xPrev_;
+  OrthogonalBasis basis_;    // rank count
+  OrthogonalBasis fixedEq_;  // span of the rows fixed as equalities so far
+};
+
+}  // namespace hqp

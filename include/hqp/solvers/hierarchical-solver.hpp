@@ -1,0 +1,41 @@
+#pragma once
+// The interface every hierarchical solver implements, and its result.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "hqp/problem/hierarchy.hpp"
+#include "hqp/solvers/status.hpp"
+
+namespace hqp {
+
+struct LevelResult {
+  double residual = 0.0;  ///< r_k(x) = ||v_k(x)||_2 at the returned x
+  int rank = 0;           ///< rank the level's active rows add to the levels above it
+  LevelStatus status = LevelStatus::NotSolved;
+};
+
+struct HierarchySolution {
+  SolveStatus status = SolveStatus::Optimal;
+  Eigen::VectorXd x;                ///< (n) the least-norm point of S_p (DESIGN §1)
+  std::vector<LevelResult> levels;  ///< one per level, in the hierarchy's order
+  int qpSolves = 0;                 ///< QPs solved for this call
+  int iterations = 0;               ///< backend iterations summed over those QPs
+
+  void resize(int n, int levelCount);
+};
+
+class HierarchicalSolver {
+ public:
+  virtual ~HierarchicalSolver() = default;
+  virtual std::string name() const = 0;
+  /// Allocates every workspace for hierarchies of this shape (n, the row count
+  /// of each level, which level is hard). Values are not read.
+  virtual void setup(const Hierarchy& shape) = 0;
+  /// Solves h. Allocation-free when h has the shape given to setup(); a new
+  /// shape triggers setup() first. Does not validate h (call h.validate()).
+  virtual SolveStatus solve(const Hierarchy& h, HierarchySolution& out) = 0;
+};
+
+}  // namespace hqp

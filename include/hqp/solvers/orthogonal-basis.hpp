@@ -1,0 +1,29 @@
+#pragma once
+// An orthonormal basis grown one row at a time (modified Gram-Schmidt, applied
+// twice). Used to count the rank a level adds to the levels above it, and to
+// pick a linearly independent subset of equality rows. Allocation-free after
+// setup().
+
+#include <Eigen/Core>
+
+namespace hqp {
+
+class OrthogonalBasis {
+ public:
+  void setup(int n);
+  void clear() { rank_ = 0; }
+  /// Adds `row` (size n) if it is independent of the basis: its component
+  /// orthogonal to the basis has norm > relTol * ||row|| (and ||row|| > absTol).
+  /// Returns whether it was added.
+  bool add(const Eigen::Ref<const Eigen::VectorXd, 0, Eigen::InnerStride<>>& row, double relTol = 1e-9,
+           double absTol = 1e-12);
+  int rank() const { return rank_; }
+  int dim() const { return static_cast<int>(basis_.rows()); }
+
+ private:
+  Eigen::MatrixXd basis_;  // (n x n), columns 0..rank-1 are orthonormal
+  Eigen::VectorXd work_;   // (n)
+  int rank_ = 0;
+};
+
+}  // namespace hqp

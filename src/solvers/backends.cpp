@@ -1,0 +1,58 @@
+#include "hqp/solvers/backends.hpp"
+
+#include <stdexcept>
+
+namespace hqp {
+
+std::unique_ptr<QpBackend> makeProxqpBackend();
+std::unique_ptr<QpBackend> makeEiquadprogBackend();
+std::unique_ptr<QpBackend> makeQpoasesBackend();
+
+const char* backendName(Backend b) {
+  switch (b) {
+    case Backend::Proxqp: return "proxqp";
+    case Backend::Eiquadprog: return "eiquadprog";
+    case Backend::Qpoases: return "qpoases";
+  }
+  return "unknown";
+}
+
+std::vector<Backend> allBackends() { return {Backend::Proxqp, Backend::Eiquadprog, Backend::Qpoases}; }
+
+Backend backendFromName(std::string_view name) {
+  for (Backend b : allBackends())
+    if (name == backendName(b)) return b;
+  throw std::invalid_argument("unknown QP backend '" + std::string(name) +
+                              "' (expected one of: proxqp, eiquadprog, qpoases)");
+}
+
+std::unique_ptr<QpBackend> makeBackend(Backend b) {
+  switch (b) {
+    case Backend::Proxqp: return makeProxqpBackend();
+    case Backend::Eiquadprog: return makeEiquadprogBackend();
+    case Backend::Qpoases: return makeQpoasesBackend();
+  }
+  throw std::invalid_argument("unknown QP backend");
+}
+
+std::vector<std::string> solverNames() { return {"native", "proxqp", "eiquadprog", "qpoases"}; }
+
+const char* defaultSolverName() { return "proxqp"; }
+
+std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const CascadeSettings& settings) {
+  if (name == "native")
+    throw std::invalid_argument(
+        "solver 'native' is not available in this build yet (the structure-exploiting solver "
+        "is still to come); use proxqp, eiquadprog or qpoases");
+  const Backend b = [&] {
+    try {
+      return backendFromName(name);
+    } catch (const std::invalid_argument&) {
+      throw std::invalid_argument("unknown solver '" + std::string(name) +
+                                  "' (expected one of: native, proxqp, eiquadprog, qpoases)");
+    }
+  }();
+  return std::make_unique<CascadeSolver>([b] { return makeBackend(b); }, settings);
+}
+
+}  // namespace hqp

@@ -1,0 +1,321 @@
+#include "hqp/solvers/cascade-solver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace hqp {
+
+void DenseQp::resize(int vars, int cons) {
+  H.setZero(vars, vars);
+  g.setZero(vars);
+  C.setZero(cons, vars);
+  l.setConstant(cons, -kInf);
+  u.setConstant(cons, kInf);
+}
+
+void HierarchySolution::resize(int n, int levelCount) {
+  if (x.size() != n) x.setZero(n);
+  if (static_cast<int>(levels.size()) != levelCount) levels.resize(levelCount);
+}
+
+namespace {
+LevelStatus toLevelStatus(QpStatus s) {
+  switch (s) {
+    case QpStatus::Optimal: return LevelStatus::Optimal;
+    case QpStatus::IterationLimit: return LevelStatus::IterationLimit;
+    default: return LevelStatus::NumericalFailure;
+  }
+}
+SolveStatus toSolveStatus(QpStatus s) {
+  return s == QpStatus::IterationLimit ? SolveStatus::IterationLimit : SolveStatus::NumericalFailure;
+}
+}  // namespace
+
+CascadeSolver::CascadeSolver(BackendFactory factory, CascadeSettings settings)
+    : factory_(std::move(factory)), settings_(settings) {
+  if (!factory_) throw std::invalid_argument("CascadeSolver: empty backend factory");
+  backendName_ = factory_()->name();
+}
+
+std::string CascadeSolver::name() const { return "cascade/" + backendName_; }
+
+BackendTraits CascadeSolver::backendTraits() const { return factory_()->traits(); }
+
+bool CascadeSolver::shapeMatches(const Hierarchy& h) const {
+  if (h.n != n_ || h.levels.size() != rows_.size() || h.hasHardLevel() != hard_) return false;
+  for (std::size_t k = 0; k < rows_.size(); ++k)
+    if (h.levels[k].rows() != rows_[k]) return false;
+  return true;
+}
+
+void CascadeSolver::setup(const Hierarchy& shape) {
+  n_ = shape.n;
+  hard_ = shape.hasHardLevel();
+  const int L = static_cast<int>(shape.levels.size());
+  rows_.assign(L, 0);
+  offset_.assign(L + 1, 0);
+  for (int k = 0; k < L; ++k) {
+    rows_[k] = shape.levels[k].rows();
+    offset_[k + 1] = offset_[k] + rows_[k];
+  }
+  const int M = offset_[L];
+  fixedLower_.setConstant(M, -kInf);
+  fixedUpper_.setConstant(M, kInf);
+  stages_.clear();
+  stages_.resize(L);
+  for (int k = 0; k < L; ++k) {
+    const int m = rows_[k];
+    if (m == 0 || n_ == 0) continue;
+    Stage& st = stages_[k];
+    const int vars = n_ + m, cons = offset_[k] + m;
+    st.qp.resize(vars, cons);
+    st.qp.H.diagonal().head(n_).setConstant(settings_.regularization);
+    st.qp.H.diagonal().tail(m).setOnes();
+    st.qp.C.bottomRightCorner(m, m).setIdentity();
+    st.backend = factory_();
+    st.backend->setup(vars, cons, settings_.qp);
+    st.z.setZero(vars);
+  }
+  if (n_ > 0) {
+    final_.qp.resize(n_, M);
+    final_.qp.H.setIdentity();
+    final_.backend = factory_();
+    final_.backend->setup(n_, M, settings_.qp);
+    final_.z.setZero(n_);
+  }
+  xPrev_.setZero(n_);
+  basis_.setup(n_);
+  fixedEq_.setup(n_);
+}
+
+void CascadeSolver::imposeHard(const Hierarchy& h) {
+  const Level& l0 = h.levels[0];
+  fixedLower_.head(rows_[0]) = l0.lower;
+  fixedUpper_.head(rows_[0]) = l0.upper;
+  for (int i = 0; i < rows_[0]; ++i)
+    if (l0.lower[i] == l0.upper[i]) fixedEq_.add(l0.A.row(i).transpose(), settings_.rankTolerance);
+}
+
+void CascadeSolver::fixEquality(const Level& lv, int i, int r, const Eigen::VectorXd& x) {
+  // A row in the span of the equalities already fixed is implied by them
+  // (all were fixed at values of one point): drop it, so backends never see
+  // linearly dependent equalities.
+  if (fixedEq_.add(lv.A.row(i).transpose(), settings_.rankTolerance)) {
+    fixedLower_[r] = fixedUpper_[r] = lv.A.row(i).dot(x);
+  } else {
+    fixedLower_[r] = -kInf;
+    fixedUpper_[r] = kInf;
+  }
+}
+
+void CascadeSolver::fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x) {
+  const Level& lv = h.levels[k];
+  for (int i = 0; i < rows_[k]; ++i) {
+    const double lo = lv.lower[i], up = lv.upper[i];
+    const int r = offset_[k] + i;
+    switch (rowKind(lo, up)) {
+      case RowKind::Free:
+        fixedLower_[r] = -kInf;
+        fixedUpper_[r] = kInf;
+        break;
+      case RowKind::Equality:
+        fixEquality(lv, i, r, x);
+        break;
+      case RowKind::Inequality: {
+        const double a = lv.A.row(i).dot(x);
+        const double below = lo - a, above = a - up;
+        const bool violated =
+            (below > settings_.fixTolerance * (1.0 + std::abs(lo))) ||
+            (above > settings_.fixTolerance * (1.0 + std::abs(up)));
+        if (violated) {
+          fixEquality(lv, i, r, x);
+        } else {
+          fixedLower_[r] = std::min(lo, a);
+          fixedUpper_[r] = std::max(up, a);
+        }
+        break;
+      }
+    }
+  }
+}
+
+QpStatus CascadeSolver::solveLevel(const Hierarchy& h, int k, Stage& st, HierarchySolution& out) {
+  DenseQp& qp = st.qp;
+  const int prev = offset_[k], m = rows_[k];
+  for (int j = 0; j < k; ++j)
+    if (rows_[j] > 0) qp.C.block(offset_[j], 0, rows_[j], n_) = h.levels[j].A;
+  qp.l.head(prev) = fixedLower_.head(prev);
+  qp.u.head(prev) = fixedUpper_.head(prev);
+  qp.C.block(prev, 0, m, n_) = h.levels[k].A;
+  qp.l.tail(m) = h.levels[k].lower;
+  qp.u.tail(m) = h.levels[k].upper;
+  const QpStatus s = st.backend->solve(qp, st.z);
+  ++out.qpSolves;
+  out.iterations += st.backend->iterations();
+  return s;
+}
+
+QpStatus CascadeSolver::solveLeastNorm(const Hierarchy& h, int levelsFixed, HierarchySolution& out) {
+  DenseQp& qp = final_.qp;
+  if (qp.cons() == 0) {  // nothing to honour: the least-norm point is 0
+    final_.z.setZero();
+    return QpStatus::Optimal;
+  }
+  const int L = static_cast<int>(rows_.size());
+  for (int j = 0; j < L; ++j)
+    if (rows_[j] > 0) qp.C.block(offset_[j], 0, rows_[j], n_) = h.levels[j].A;
+  const int fixedRows = offset_[levelsFixed];
+  qp.l.head(fixedRows) = fixedLower_.head(fixedRows);
+  qp.u.head(fixedRows) = fixedUpper_.head(fixedRows);
+  qp.l.tail(qp.cons() - fixedRows).setConstant(-kInf);
+  qp.u.tail(qp.cons() - fixedRows).setConstant(kInf);
+  const QpStatus s = final_.backend->solve(qp, final_.z);
+  ++out.qpSolves;
+  out.iterations += final_.backend->iterations();
+  return s;
+}
+
+SolveStatus CascadeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
+  if (!shapeMatches(h)) setup(h);
+  const int L = static_cast<int>(rows_.size());
+  out.resize(n_, L);
+  out.status = SolveStatus::Optimal;
+  out.qpSolves = 0;
+  out.iterations = 0;
+  for (auto& lr : out.levels) lr = LevelResult{};
+  fixedEq_.clear();
+
+  const double hardTol = settings_.hardTolerance;
+  auto hardResidualTooLarge = [&](const Eigen::Ref<const Eigen::VectorXd>& x) {
+    const Level& l0 = h.levels[0];
+    const double scale = 1.0 + std::max(l0.lower.cwiseAbs().unaryExpr([](double v) { return std::isinf(v) ? 0.0 : v; }).maxCoeff(),
+                                        l0.upper.cwiseAbs().unaryExpr([](double v) { return std::isinf(v) ? 0.0 : v; }).maxCoeff());
+    return residual(l0, x) > hardTol * scale;
+  };
+
+  if (n_ == 0) {
+    out.x.resize(0);
+    if (hard_ && rows_[0] > 0 && hardResidualTooLarge(out.x)) out.status = SolveStatus::HardInfeasible;
+    for (int k = 0; k < L; ++k) {
+      out.levels[k].residual = residual(h.levels[k], out.x);
+      out.levels[k].status = rows_[k] ? LevelStatus::Optimal : LevelStatus::Empty;
+    }
+    return out.status;
+  }
+
+  // Solves the hard level in slack form (when imposing its rows failed) and
+  // fixes it. Backends differ in how they report an infeasible QP (ProxQP may
+  // run to its iteration limit), so the slack solve decides: the status is
+  // HardInfeasible only if the least hard residual is above tolerance.
+  auto relaxHard = [&]() -> bool {
+    const QpStatus s = solveLevel(h, 0, stages_[0], out);
+    if (s != QpStatus::Optimal) {
+      out.levels[0].status = toLevelStatus(s);
+      out.status = toSolveStatus(s);
+      return false;
+    }
+    xPrev_ = stages_[0].z.head(n_);
+    if (hardResidualTooLarge(xPrev_)) out.status = SolveStatus::HardInfeasible;
+    fixedEq_.clear();  // held only the imposed hard rows
+    fixLevel(h, 0, xPrev_);
+    out.levels[0].status = LevelStatus::Optimal;
+    return true;
+  };
+
+  int first = 0;
+  bool hardImposed = false;   // hard rows imposed with their own bounds, not yet checked
+  bool failed = false;
+  bool determined = false;  // the fixed equalities leave no freedom
+  if (hard_) {
+    first = 1;
+    if (rows_[0] == 0) {
+      out.levels[0].status = LevelStatus::Empty;
+    } else {
+      imposeHard(h);
+      hardImposed = true;
+      out.levels[0].status = LevelStatus::Optimal;
+    }
+  }
+  int levelsFixed = first;
+  for (int k = first; k < L && !failed; ++k) {
+    if (rows_[k] == 0) {
+      out.levels[k].status = LevelStatus::Empty;
+      levelsFixed = k + 1;
+      continue;
+    }
+    Stage& st = stages_[k];
+    QpStatus s = solveLevel(h, k, st, out);
+    if (hardImposed) {
+      if (s != QpStatus::Optimal || hardResidualTooLarge(st.z.head(n_))) {
+        if (!relaxHard()) {
+          failed = true;
+          levelsFixed = 0;
+          break;
+        }
+        s = solveLevel(h, k, st, out);
+      }
+      hardImposed = false;
+    }
+    if (s != QpStatus::Optimal) {
+      out.levels[k].status = toLevelStatus(s);
+      if (out.status == SolveStatus::Optimal || out.status == SolveStatus::HardInfeasible)
+        out.status = toSolveStatus(s);
+      failed = true;
+      break;
+    }
+    xPrev_ = st.z.head(n_);
+    fixLevel(h, k, xPrev_);
+    out.levels[k].status = LevelStatus::Optimal;
+    levelsFixed = k + 1;
+    if (fixedEq_.rank() == n_) {
+      // No freedom left: x is determined, lower levels cannot change it.
+      for (int j = k + 1; j < L; ++j)
+        out.levels[j].status = rows_[j] ? LevelStatus::Optimal : LevelStatus::Empty;
+      determined = true;
+      break;
+    }
+  }
+
+  QpStatus fs = determined ? QpStatus::Optimal : solveLeastNorm(h, levelsFixed, out);
+  if (determined) final_.z = xPrev_;
+  if (hardImposed && (fs != QpStatus::Optimal || hardResidualTooLarge(final_.z))) {
+    // Only a hard level with rows: it could not hold as constraints.
+    if (relaxHard()) fs = solveLeastNorm(h, levelsFixed, out);
+    else levelsFixed = 0;
+  }
+  if (fs == QpStatus::Optimal) {
+    out.x = final_.z;
+  } else {
+    // Keep the last point that honours every level solved so far.
+    out.x = xPrev_;
+    if (out.status == SolveStatus::Optimal || out.status == SolveStatus::HardInfeasible)
+      out.status = toSolveStatus(fs);
+  }
+  for (int k = 0; k < L; ++k) out.levels[k].residual = residual(h.levels[k], out.x);
+  computeRanks(h, out);
+  return out.status;
+}
+
+void CascadeSolver::computeRanks(const Hierarchy& h, HierarchySolution& out) {
+  basis_.clear();
+  const double tol = settings_.activeTolerance;
+  for (std::size_t k = 0; k < h.levels.size(); ++k) {
+    const Level& lv = h.levels[k];
+    int added = 0;
+    if (out.levels[k].status == LevelStatus::Optimal) {
+      for (int i = 0; i < lv.rows(); ++i) {
+        const double lo = lv.lower[i], up = lv.upper[i];
+        const RowKind kind = rowKind(lo, up);
+        if (kind == RowKind::Free) continue;
+        const double a = lv.A.row(i).dot(out.x);
+        const bool active = kind == RowKind::Equality || a <= lo + tol * (1.0 + std::abs(lo)) ||
+                            a >= up - tol * (1.0 + std::abs(up));
+        if (active && basis_.add(lv.A.row(i).transpose(), settings_.rankTolerance)) ++added;
+      }
+    }
+    out.levels[k].rank = added;
+  }
+}
+
+}  // namespace hqp

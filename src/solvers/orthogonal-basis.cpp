@@ -1,0 +1,24 @@
+#include "hqp/solvers/orthogonal-basis.hpp"
+
+namespace hqp {
+
+void OrthogonalBasis::setup(int n) {
+  basis_.setZero(n, n);
+  work_.setZero(n);
+  rank_ = 0;
+}
+
+bool OrthogonalBasis::add(const Eigen::Ref<const Eigen::VectorXd, 0, Eigen::InnerStride<>>& row, double relTol,
+                          double absTol) {
+  const double norm = row.norm();
+  if (norm <= absTol || rank_ >= basis_.cols()) return false;
+  work_ = row / norm;
+  for (int pass = 0; pass < 2; ++pass)
+    for (int j = 0; j < rank_; ++j) work_ -= basis_.col(j).dot(work_) * basis_.col(j);
+  const double rest = work_.norm();
+  if (rest <= relTol) return false;
+  basis_.col(rank_++) = work_ / rest;
+  return true;
+}
+
+}  // namespace hqp

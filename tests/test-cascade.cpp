@@ -1,0 +1,258 @@
+// The reference cascade against independent references, on random problems
+// with fixed seeds, for every QP backend.
+#include <gtest/gtest.h>
+
+#include "hqp/solvers/backends.hpp"
+#include "reference.hpp"
+
+using namespace hqp;
+using hqp::test::randomMatrix;
+using hqp::test::randomVector;
+
+namespace {
+
+class CascadeTest : public ::testing::TestWithParam<Backend> {
+ protected:
+  std::unique_ptr<HierarchicalSolver> solver() { return makeSolver(backendName(GetParam())); }
+};
+
+std::string paramName(const ::testing::TestParamInfo<Backend>& info) { return backendName(info.param); }
+
+// Equality hierarchy with given row counts and ranks.
+Hierarchy equalityHierarchy(std::mt19937& rng, int n, const std::vector<int>& rows,
+                            const std::vector<int>& ranks) {
+  Hierarchy h(n);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    Level& l = h.addLevel("eq" + std::to_string(k), rows[k]);
+    l.A = randomMatrix(rng, rows[k], n, ranks[k]);
+    l.lower = randomVector(rng, rows[k]);
+    l.upper = l.lower;
+  }
+  return h;
+}
+
+}  // namespace
+
+TEST_P(CascadeTest, EqualityHierarchyMatchesNullspaceProjection) {
+  std::mt19937 rng(42);
+  struct Case { int n; std::vector<int> rows, ranks; };
+  const std::vector<Case> cases = {
+      {7, {3, 3, 7}, {3, 3, 7}},        // well-conditioned, full rank
+      {7, {6, 4}, {6, 4}},              // second level conflicts with the first
+      {7, {4, 3, 7}, {2, 2, 7}},        // rank-deficient levels
+      {12, {6, 3, 3, 3, 12}, {6, 3, 2, 3, 12}},
+      {5, {2, 2, 2}, {2, 1, 2}},
+      {3, {1, 1, 1, 1}, {1, 1, 1, 1}},  // more levels than freedom
+  };
+  auto s = solver();
+  for (int trial = 0; trial < 5; ++trial)
+    for (const auto& c : cases) {
+      Hierarchy h = equalityHierarchy(rng, c.n, c.rows, c.ranks);
+      std::vector<Eigen::MatrixXd> A;
+      std::vector<Eigen::VectorXd> b;
+      for (auto& l : h.levels) {
+        A.push_back(l.A);
+        b.push_back(l.lower);
+      }
+      const Eigen::VectorXd xref = test::nullspaceHierarchy(A, b, c.n);
+      HierarchySolution sol;
+      ASSERT_EQ(s->solve(h, sol), SolveStatus::Optimal);
+      EXPECT_LT((sol.x - xref).norm(), 1e-5 * (1 + xref.norm())) << "n=" << c.n << " trial " << trial;
+      for (std::size_t k = 0; k < h.levels.size(); ++k)
+        EXPECT_NEAR(sol.levels[k].residual, residual(h.levels[k], xref), 1e-6);
+    }
+}
+
+TEST_P(CascadeTest, EqualityRanksAreReported) {
+  std::mt19937 rng(7);
+  Hierarchy h = equalityHierarchy(rng, 7, {4, 3, 7}, {2, 3, 7});
+  HierarchySolution sol;
+  auto s = solver();
+  s->solve(h, sol);
+  EXPECT_EQ(sol.levels[0].rank, 2);
+  EXPECT_EQ(sol.levels[1].rank, 3);
+  EXPECT_EQ(sol.levels[2].rank, 2);  // what is left of 7 after 2 + 3
+}
+
+// Tiny inequality hierarchies against exhaustive enumeration.
+TEST_P(CascadeTest, InequalityHierarchyMatchesBruteForce) {
+  std::mt19937 rng(1234);
+  std::uniform_int_distribution<int> nDist(1, 3), rowsDist(1, 2), kindDist(0, 3);
+  auto s = solver();
+  int checked = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const int n = nDist(rng);
+    Hierarchy h(n);
+    const bool hard = trial % 3 == 0;
+    const int L = hard ? 3 : 2 + trial % 2;
+    for (int k = 0; k < L; ++k) {
+      const int m = rowsDist(rng);
+      Level& l = h.addLevel("l" + std::to_string(k), m, hard && k == 0);
+      l.A = randomMatrix(rng, m, n);
+      for (int i = 0; i < m; ++i) {
+        const double c = randomVector(rng, 1)[0];
+        switch (kindDist(rng)) {
+          case 0: l.lower[i] = l.upper[i] = c; break;                  // equality
+          case 1: l.lower[i] = c - 0.3; l.upper[i] = c + 0.3; break;   // box
+          case 2: l.lower[i] = c; break;                               // one-sided below
+          default: l.upper[i] = c; break;                              // one-sided above
+        }
+        if (l.hard) {  // keep the hard level feasible: an interval around a reachable value
+          l.lower[i] = std::min(l.lower[i], c - 0.5);
+          l.upper[i] = std::max(l.upper[i], c + 0.5);
+          if (!std::isfinite(l.lower[i]) && !std::isfinite(l.upper[i])) l.upper[i] = c;
+        }
+      }
+    }
+    const auto ref = test::bruteForce(h);
+    ASSERT_TRUE(ref.found);
+    HierarchySolution sol;
+    const SolveStatus st = s->solve(h, sol);
+    if (h.hasHardLevel() && ref.residuals[0] > 1e-9) continue;  // hard level infeasible: other test
+    ASSERT_EQ(st, SolveStatus::Optimal) << "trial " << trial;
+    for (int k = 0; k < L; ++k)
+      EXPECT_NEAR(sol.levels[k].residual, ref.residuals[k], 1e-5) << "trial " << trial << " level " << k;
+    EXPECT_LT((sol.x - ref.x).norm(), 1e-4 * (1 + ref.x.norm())) << "trial " << trial;
+    ++checked;
+  }
+  EXPECT_GE(checked, 30);
+}
+
+TEST_P(CascadeTest, LowerLevelsNeverChangeHigherResiduals) {
+  std::mt19937 rng(99);
+  auto s = solver();
+  for (int trial = 0; trial < 20; ++trial) {
+    const int n = 6;
+    Hierarchy h(n);
+    Level& l1 = h.addLevel("box", 4);
+    l1.A = randomMatrix(rng, 4, n);
+    l1.lower = randomVector(rng, 4).array() - 0.2;
+    l1.upper = l1.lower.array() + 0.1;
+    Level& l2 = h.addLevel("eq", 3);
+    l2.A = randomMatrix(rng, 3, n);
+    l2.lower = l2.upper = randomVector(rng, 3);
+    Level& l3 = h.addLevel("low", 4);
+    l3.A = randomMatrix(rng, 4, n);
+    l3.upper = randomVector(rng, 4);
+    HierarchySolution a, b;
+    s->solve(h, a);
+    h.levels[2].A = randomMatrix(rng, 4, n) * 10.0;
+    h.levels[2].upper = randomVector(rng, 4, 5.0);
+    s->solve(h, b);
+    EXPECT_NEAR(a.levels[0].residual, b.levels[0].residual, 1e-6);
+    EXPECT_NEAR(a.levels[1].residual, b.levels[1].residual, 1e-6);
+  }
+}
+
+TEST_P(CascadeTest, HardInfeasibleMinimisesHardResidualFirst) {
+  Hierarchy h(2);
+  Level& hard = h.addLevel("hard", 2, true);
+  hard.A << 1, 0, 1, 0;  // x0 = 1 and x0 = 3: cannot both hold
+  hard.lower << 1, 3;
+  hard.upper << 1, 3;
+  Level& task = h.addLevel("task", 2);
+  task.A.setIdentity();
+  task.lower << 0, 5;
+  task.upper << 0, 5;
+  HierarchySolution sol;
+  EXPECT_EQ(solver()->solve(h, sol), SolveStatus::HardInfeasible);
+  EXPECT_NEAR(sol.x[0], 2.0, 1e-5);  // least-squares compromise of the hard rows
+  EXPECT_NEAR(sol.x[1], 5.0, 1e-5);  // the task still acts in the remaining freedom
+  EXPECT_NEAR(sol.levels[0].residual, std::sqrt(2.0), 1e-5);
+}
+
+TEST_P(CascadeTest, HardLevelAloneAndInfiniteBounds) {
+  Hierarchy h(3);
+  Level& hard = h.addLevel("hard", 2, true);
+  hard.A << 1, 1, 0, 0, 0, 1;
+  hard.lower << 1, -kInf;
+  hard.upper << kInf, -2;
+  HierarchySolution sol;
+  EXPECT_EQ(solver()->solve(h, sol), SolveStatus::Optimal);
+  EXPECT_NEAR(sol.x[0], 0.5, 1e-6);
+  EXPECT_NEAR(sol.x[1], 0.5, 1e-6);
+  EXPECT_NEAR(sol.x[2], -2.0, 1e-6);
+}
+
+TEST_P(CascadeTest, EmptyAndFreeLevels) {
+  Hierarchy h(2);
+  h.addLevel("empty", 0);
+  h.addLevel("free", 1).A << 1, 1;  // bounds stay infinite
+  Level& t = h.addLevel("t", 1);
+  t.A << 1, -1;
+  t.lower << 2;
+  t.upper << 2;
+  HierarchySolution sol;
+  EXPECT_EQ(solver()->solve(h, sol), SolveStatus::Optimal);
+  EXPECT_EQ(sol.levels[0].status, LevelStatus::Empty);
+  EXPECT_NEAR(sol.x[0], 1.0, 1e-6);
+  EXPECT_NEAR(sol.x[1], -1.0, 1e-6);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, CascadeTest,
+                         ::testing::Values(Backend::Proxqp, Backend::Eiquadprog, Backend::Qpoases), paramName);
+
+// All backends agree on mixed random problems of robot size.
+TEST(BackendsAgree, RandomMixedHierarchies) {
+  std::mt19937 rng(2024);
+  std::vector<std::unique_ptr<HierarchicalSolver>> solvers;
+  for (Backend b : allBackends()) solvers.push_back(makeSolver(backendName(b)));
+  for (int trial = 0; trial < 30; ++trial) {
+    const int n = 7 + trial % 6;
+    Hierarchy h(n);
+    Level& box = h.addLevel("box", n, true);
+    box.A.setIdentity();
+    box.lower.setConstant(-2.0);
+    box.upper.setConstant(2.0);
+    Level& ineq = h.addLevel("ineq", 3);
+    ineq.A = randomMatrix(rng, 3, n);
+    ineq.lower = randomVector(rng, 3);
+    Level& ee = h.addLevel("ee", 6);
+    ee.A = randomMatrix(rng, 6, n, trial % 2 ? 6 : 4);
+    ee.lower = ee.upper = randomVector(rng, 6, 3.0);
+    Level& post = h.addLevel("posture", n);
+    post.A.setIdentity();
+    post.lower = post.upper = randomVector(rng, n);
+    std::vector<HierarchySolution> sols(solvers.size());
+    for (std::size_t i = 0; i < solvers.size(); ++i)
+      ASSERT_EQ(solvers[i]->solve(h, sols[i]), SolveStatus::Optimal) << solvers[i]->name() << " trial " << trial << " " << toString(sols[i].levels[1].status) << toString(sols[i].levels[2].status) << toString(sols[i].levels[3].status);
+    for (std::size_t i = 1; i < solvers.size(); ++i) {
+      EXPECT_LT((sols[i].x - sols[0].x).norm(), 1e-5 * (1 + sols[0].x.norm()))
+          << solvers[i]->name() << " vs " << solvers[0]->name() << " trial " << trial;
+      for (std::size_t k = 0; k < h.levels.size(); ++k)
+        EXPECT_NEAR(sols[i].levels[k].residual, sols[0].levels[k].residual, 1e-5);
+    }
+  }
+}
+
+TEST(Hierarchy, ValidateNamesTheProblem) {
+  Hierarchy h(2);
+  Level& l = h.addLevel("ee", 1);
+  l.A << 1, std::nan("");
+  try {
+    h.validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'ee'"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("A[0][1]"), std::string::npos);
+  }
+  l.A << 1, 0;
+  l.lower << 1;
+  l.upper << 0;
+  EXPECT_THROW(h.validate(), std::invalid_argument);
+  l.upper << 2;
+  EXPECT_NO_THROW(h.validate());
+  h.levels[0].hard = false;
+  h.addLevel("late-hard", 1, true);
+  EXPECT_THROW(h.validate(), std::invalid_argument);
+}
+
+TEST(Solvers, NamesAndNative) {
+  EXPECT_THROW(makeSolver("gurobi"), std::invalid_argument);
+  try {
+    makeSolver("native");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("not available"), std::string::npos);
+  }
+}
