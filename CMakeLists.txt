@@ -57,16 +57,34 @@ target_link_libraries(hqp_io PUBLIC hqp_core PRIVATE nlohmann_json::nlohmann_jso
 set_target_properties(hqp_io PROPERTIES EXPORT_NAME io OUTPUT_NAME hqp_io)
 add_library(hqp::io ALIAS hqp_io)
 
+# ---------------------------------------------------------------- robot, tasks, formulations
+# Only src/robot/robot-model.cpp includes Pinocchio's algorithms (slow to compile).
+get_filename_component(HQP_ERD_PREFIX "${example-robot-data_DIR}/../../.." ABSOLUTE)
+add_library(hqp_robot
+  src/robot/robot-model.cpp
+  src/tasks/task.cpp
+  src/tasks/frame-task.cpp
+  src/tasks/joint-task.cpp
+  src/tasks/joint-bounds-task.cpp
+  src/formulations/formulation.cpp
+  src/formulations/inverse-kinematics.cpp
+  src/formulations/inverse-dynamics.cpp)
+target_link_libraries(hqp_robot PUBLIC hqp_core hqp_backends PRIVATE pinocchio::pinocchio)
+target_compile_definitions(hqp_robot PRIVATE
+  HQP_EXAMPLE_ROBOT_DATA_DIR="${HQP_ERD_PREFIX}/share/example-robot-data/robots")
+set_target_properties(hqp_robot PROPERTIES EXPORT_NAME robot OUTPUT_NAME hqp_robot)
+add_library(hqp::robot ALIAS hqp_robot)
+
 # ---------------------------------------------------------------- command-line tool
 if(HQP_BUILD_APPS)
   find_package(CLI11 REQUIRED)
-  add_executable(hqp apps/hqp.cpp)
-  target_link_libraries(hqp PRIVATE hqp_io hqp_backends CLI11::CLI11 nlohmann_json::nlohmann_json)
+  add_executable(hqp apps/hqp.cpp apps/demo.cpp)
+  target_link_libraries(hqp PRIVATE hqp_io hqp_backends hqp_robot CLI11::CLI11 nlohmann_json::nlohmann_json)
 endif()
 
 # ---------------------------------------------------------------- install / export
 set(HQP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/hqp)
-install(TARGETS hqp_core hqp_backends hqp_io EXPORT hqpTargets
+install(TARGETS hqp_core hqp_backends hqp_io hqp_robot EXPORT hqpTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "demo.hpp"
 #include "hqp/io/problem-file.hpp"
 #include "hqp/solvers/backends.hpp"
 
@@ -73,6 +74,12 @@ int main(int argc, char** argv) {
   solve->add_option("--solver", solverName, "native | proxqp | eiquadprog | qpoases")->capture_default_str();
   solve->add_flag("--json", asJson, "print the result as JSON");
 
+  auto* demo = app.add_subcommand("demo", "Panda reaching with a 3-level inverse-dynamics stack");
+  hqp::apps::DemoOptions demoOpt;
+  demo->add_option("--out", demoOpt.outDir, "output directory (log.csv)")->capture_default_str();
+  demo->add_option("--ticks", demoOpt.ticks, "control ticks at 2 kHz")->capture_default_str();
+  demo->add_option("--solver", demoOpt.solver, "proxqp | eiquadprog | qpoases")->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -80,5 +87,6 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : 2;
   }
   if (*solve) return runSolve(file, solverName, asJson);
+  if (*demo) return hqp::apps::runDemo(demoOpt);
   return 2;
 }

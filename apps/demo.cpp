@@ -1,0 +1,111 @@
+#include "demo.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <vector>
+
+#include "hqp/formulations/inverse-dynamics.hpp"
+#include "hqp/solvers/backends.hpp"
+#include "hqp/tasks/frame-task.hpp"
+#include "hqp/tasks/joint-bounds-task.hpp"
+#include "hqp/tasks/joint-task.hpp"
+
+namespace hqp::apps {
+
+namespace {
+// Quintic 10s^3 - 15s^4 + 6s^5 and its first two derivatives, s in [0, 1].
+void quintic(double s, double& p, double& dp, double& ddp) {
+  s = std::clamp(s, 0.0, 1.0);
+  p = s * s * s * (10 - 15 * s + 6 * s * s);
+  dp = 30 * s * s * (1 - 2 * s + s * s);
+  ddp = 60 * s * (1 - 3 * s + 2 * s * s);
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1) + 0.5))];
+}
+}  // namespace
+
+int runDemo(const DemoOptions& opt) {
+  const double dt = 0.0005, moveTime = 2.0, dy = -0.20;
+  RobotModel robot = RobotModel::load("panda");
+  auto bounds = std::make_shared<JointBoundsTask>("joint_bounds", robot, 0.05);
+  auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp");
+  ee->setGains(400.0, 40.0);
+  auto posture = std::make_shared<JointTask>("posture", robot);
+  posture->setGains(25.0, 10.0);
+
+  Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7), a(7);
+  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
+  posture->setReference(q);
+
+  InverseDynamics id(robot, {{"joint_bounds", {bounds}}, {"ee", {ee}}, {"posture", {posture}}},
+                     makeSolver(opt.solver));
+  RobotData sim = robot.createData();
+  robot.update(sim, q, v);
+  const FrameReference start = ee->currentAsReference(robot, sim);
+
+  std::filesystem::create_directories(opt.outDir);
+  const std::string csvPath = opt.outDir + "/log.csv";
+  std::ofstream csv(csvPath);
+  csv << "time";
+  for (int j = 1; j <= 7; ++j) csv << ",q" << j;
+  for (int j = 1; j <= 7; ++j) csv << ",dq" << j;
+  for (int j = 1; j <= 7; ++j) csv << ",tau" << j;
+  csv << ",ee_err_x,ee_err_y,ee_err_z,solve_us,status\n";
+
+  std::printf("hqp demo: Panda, ID stack [torque limits (hard)] > joint_bounds > ee 6-D > posture, solver %s\n",
+              id.solver().name().c_str());
+  std::printf("%8s %12s %12s %12s %10s\n", "t [s]", "|e_ee| [mm]", "max|tau|", "solve [us]", "status");
+  std::vector<double> times;
+  times.reserve(opt.ticks);
+  int failures = 0;
+  double maxTau = 0.0, maxErrAfter = 0.0;
+  for (int k = 0; k < opt.ticks; ++k) {
+    const double t = k * dt;
+    double p, dp, ddp;
+    quintic(t / moveTime, p, dp, ddp);
+    FrameReference ref = start;
+    ref.position.y() += dy * p;
+    ref.velocity[1] = dy * dp / moveTime;
+    ref.acceleration[1] = dy * ddp / (moveTime * moveTime);
+    ee->setReference(ref);
+
+    const auto t0 = std::chrono::steady_clock::now();
+    const SolveStatus st = id.step(q, v, t);
+    const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    times.push_back(us);
+    if (st != SolveStatus::Optimal) ++failures;
+    const Eigen::VectorXd& tau = id.torque();
+    maxTau = std::max(maxTau, tau.cwiseAbs().maxCoeff());
+    const Eigen::Vector3d e = ee->error().head<3>();
+    if (t > moveTime + 0.5) maxErrAfter = std::max(maxErrAfter, e.norm());
+
+    csv << t;
+    for (int j = 0; j < 7; ++j) csv << ',' << q[j];
+    for (int j = 0; j < 7; ++j) csv << ',' << v[j];
+    for (int j = 0; j < 7; ++j) csv << ',' << tau[j];
+    csv << ',' << e.x() << ',' << e.y() << ',' << e.z() << ',' << us << ',' << toString(st) << '\n';
+    if (k % 500 == 0 || k == opt.ticks - 1)
+      std::printf("%8.3f %12.3f %12.3f %12.1f %10s\n", t, 1000 * e.norm(), tau.cwiseAbs().maxCoeff(), us,
+                  toString(st));
+
+    // Plant: ABA, semi-implicit Euler at the control rate.
+    robot.forwardDynamics(sim, q, v, tau, a);
+    v += dt * a;
+    q += dt * v;
+  }
+  std::printf("solve time: median %.1f us, p99 %.1f us, max %.1f us over %d ticks; non-optimal ticks: %d\n",
+              percentile(times, 0.5), percentile(times, 0.99), percentile(times, 1.0), opt.ticks, failures);
+  std::printf("max |tau| %.2f N m; tracking error after the move: max %.3f mm; log: %s\n", maxTau, 1000 * maxErrAfter,
+              csvPath.c_str());
+  return failures == 0 ? 0 : 1;
+}
+
+}  // namespace hqp::apps

@@ -1,0 +1,17 @@
+#pragma once
+#include <string>
+
+namespace hqp::apps {
+
+struct DemoOptions {
+  std::string outDir = "out/demo";
+  int ticks = 6000;  // 3 s at 2 kHz
+  std::string solver = "proxqp";
+};
+
+/// The Panda reaching: a 3-level inverse-dynamics stack (joint bounds ≺
+/// end-effector 6-D ≺ posture) under hard torque limits, simulated with
+/// Pinocchio's ABA at 2 kHz. Prints progress, writes DIR/log.csv.
+int runDemo(const DemoOptions& opt);
+
+}  // namespace hqp::apps

@@ -1,0 +1,30 @@
+#pragma once
+// Inverse dynamics: x = q̈, τ = M(q) q̈ + h(q, q̇). A task row reads
+// J q̈ ∈ [lower - J̇q̇, upper - J̇q̇]. The hard level holds the torque limits
+// τ_min - h <= M q̈ <= τ_max - h and, when given, joint acceleration bounds.
+
+#include "hqp/formulations/formulation.hpp"
+
+namespace hqp {
+
+struct IdSettings {
+  bool torqueLimits = true;           ///< |τ| <= the URDF effort limits
+  Eigen::VectorXd accelerationLimit;  ///< (nv) rad/s^2, |q̈| <= it; empty = none
+};
+
+class InverseDynamics final : public Formulation {
+ public:
+  InverseDynamics(RobotModel robot, std::vector<StackLevel> levels,
+                  std::unique_ptr<HierarchicalSolver> solver = nullptr, IdSettings settings = {});
+  /// Computes q̈ and τ at (q, v, t).
+  SolveStatus step(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v, double t);
+  const Eigen::VectorXd& acceleration() const { return solution_.x; }  ///< (nv) rad/s^2
+  const Eigen::VectorXd& torque() const { return tau_; }               ///< (nv) N m
+
+ private:
+  void fillHard(Level& hard) override;
+  IdSettings settings_;
+  Eigen::VectorXd tau_;
+};
+
+}  // namespace hqp

@@ -1,0 +1,115 @@
+#pragma once
+// A robot model loaded from URDF through Pinocchio, and its workspace.
+//
+// Frames and units: positions in metres, angles in radians, the world frame
+// W is the URDF root. Frame Jacobians and velocities are LOCAL_WORLD_ALIGNED:
+// taken at the frame's origin, expressed in W's axes, linear rows (0-2) first,
+// angular rows (3-5) after. The drift J̇q̇ is the classical acceleration of
+// the frame at zero joint acceleration, in the same convention.
+//
+// Pinocchio is hidden behind this header (one translation unit includes it).
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace hqp {
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+
+struct FramePose {
+  Eigen::Vector3d translation;  ///< origin in W (m)
+  Eigen::Matrix3d rotation;     ///< R_WF
+};
+
+class RobotModel;
+
+/// Mutable workspace of a RobotModel (Pinocchio data, M, h). Create with
+/// RobotModel::createData(); every call on it after that is allocation-free.
+class RobotData {
+ public:
+  RobotData(RobotData&&) noexcept;
+  RobotData& operator=(RobotData&&) noexcept;
+  ~RobotData();
+
+  Eigen::MatrixXd M;  ///< (nv x nv) joint-space inertia, both triangles filled
+  Eigen::VectorXd h;  ///< (nv) nonlinear effects: Coriolis, centrifugal, gravity (N m)
+  Eigen::VectorXd q;  ///< (nq) configuration of the last update()
+  Eigen::VectorXd v;  ///< (nv) velocity of the last update()
+
+ private:
+  friend class RobotModel;
+  struct Impl;
+  explicit RobotData(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+class RobotModel {
+ public:
+  /// A URDF file; fixed base. `lockedJoints` are removed (held at 0, or at
+  /// their lower limit when 0 is outside it). Throws std::invalid_argument
+  /// (missing file, parse failure, unknown joint to lock).
+  static RobotModel fromUrdf(const std::string& path, const std::vector<std::string>& lockedJoints = {},
+                             const std::string& name = "");
+  /// A robot by example-robot-data name ("panda": the 7-DoF arm, fingers
+  /// locked; "ur5"), or else a path to a URDF file.
+  static RobotModel load(const std::string& nameOrPath);
+  /// Names load() knows.
+  static std::vector<std::string> knownRobots();
+  /// Where example-robot-data's robots are (HQP_ROBOT_DATA_DIR overrides).
+  static std::string exampleRobotDataDir();
+
+  const std::string& name() const;
+  int nq() const;
+  int nv() const;
+  const Eigen::VectorXd& positionLower() const;  ///< (nq) rad or m
+  const Eigen::VectorXd& positionUpper() const;  ///< (nq)
+  const Eigen::VectorXd& velocityLimit() const;  ///< (nv) rad/s or m/s
+  const Eigen::VectorXd& effortLimit() const;    ///< (nv) N m or N
+  Eigen::VectorXd neutral() const;               ///< (nq)
+
+  bool hasFrame(const std::string& frame) const;
+  /// Throws std::invalid_argument naming the frame and listing some that exist.
+  int frameId(const std::string& frame) const;
+  const std::string& frameName(int id) const;
+  /// Names of the joints that move (one entry per joint with nv > 0).
+  std::vector<std::string> jointNames() const;
+  /// Index in q / v of a 1-dof joint. Throws std::invalid_argument for an
+  /// unknown joint or one with more than one degree of freedom.
+  int jointIndexQ(const std::string& joint) const;
+  int jointIndexV(const std::string& joint) const;
+
+  RobotData createData() const;
+
+  /// Kinematics, Jacobians, drift accelerations, M and h at (q, v).
+  void update(RobotData& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+              const Eigen::Ref<const Eigen::VectorXd>& v) const;
+  /// (6 x nv) LOCAL_WORLD_ALIGNED Jacobian of a frame, after update().
+  void frameJacobian(const RobotData& d, int frame, Eigen::Ref<Eigen::MatrixXd> J) const;
+  /// J̇q̇ (6), after update().
+  Vector6d frameDrift(const RobotData& d, int frame) const;
+  /// Frame velocity (6: linear, angular), LOCAL_WORLD_ALIGNED, after update().
+  Vector6d frameVelocity(const RobotData& d, int frame) const;
+  FramePose framePose(const RobotData& d, int frame) const;
+
+  /// Forward dynamics (ABA): a = M^-1 (tau - h). Allocation-free.
+  void forwardDynamics(RobotData& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                       const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& tau,
+                       Eigen::Ref<Eigen::VectorXd> a) const;
+  /// q ⊕ dq (nq), for configuration spaces that are not vector spaces.
+  void integrate(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& dq,
+                 Eigen::Ref<Eigen::VectorXd> out) const;
+  /// q1 ⊖ q0 (nv).
+  void difference(const Eigen::Ref<const Eigen::VectorXd>& q0, const Eigen::Ref<const Eigen::VectorXd>& q1,
+                  Eigen::Ref<Eigen::VectorXd> out) const;
+
+  struct Impl;
+
+ private:
+  explicit RobotModel(std::shared_ptr<const Impl> impl);
+  std::shared_ptr<const Impl> impl_;
+};
+
+}  // namespace hqp

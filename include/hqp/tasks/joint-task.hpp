@@ -1,0 +1,34 @@
+#pragma once
+// A joint-space task on selected 1-dof joints (all of them: a posture task).
+//
+//   e = q_ref - q_sel
+//   IK: S q̇ = v_ref + Kp e
+//   ID: S q̈ = a_ref + Kd (v_ref - S q̇) + Kp e
+
+#include <vector>
+
+#include "hqp/tasks/task.hpp"
+
+namespace hqp {
+
+class JointTask final : public Task {
+ public:
+  /// `joints` empty: every joint (the robot must have nq == nv). Throws
+  /// std::invalid_argument for unknown or multi-dof joints, or duplicates.
+  JointTask(std::string name, const RobotModel& robot, const std::vector<std::string>& joints = {});
+
+  void setGains(double kp, double kd);
+  /// Sizes are dim(); throws std::invalid_argument otherwise.
+  void setReference(const Eigen::VectorXd& q, const Eigen::VectorXd& v = {}, const Eigen::VectorXd& a = {});
+  const std::vector<int>& indicesQ() const { return iq_; }
+  const std::vector<int>& indicesV() const { return iv_; }
+
+  void compute(const RobotModel& robot, const RobotData& d, double t, Order order) override;
+
+ private:
+  std::vector<int> iq_, iv_;
+  Eigen::VectorXd qref_, vref_, aref_;
+  double kp_ = 100.0, kd_ = 20.0;
+};
+
+}  // namespace hqp

@@ -1,0 +1,214 @@
+// The only translation unit that includes Pinocchio's algorithms.
+#include "hqp/robot/robot-model.hpp"
+
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/model.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/multibody/data.hpp>
+#include <pinocchio/multibody/model.hpp>
+#include <pinocchio/parsers/urdf.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
+
+#ifndef HQP_EXAMPLE_ROBOT_DATA_DIR
+#define HQP_EXAMPLE_ROBOT_DATA_DIR ""
+#endif
+
+namespace hqp {
+
+namespace pin = pinocchio;
+
+struct RobotModel::Impl {
+  pin::Model model;
+  std::string name;
+};
+
+struct RobotData::Impl {
+  explicit Impl(const pin::Model& m) : data(m), zero(Eigen::VectorXd::Zero(m.nv)) {}
+  pin::Data data;
+  Eigen::VectorXd zero;
+};
+
+RobotData::RobotData(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+RobotData::RobotData(RobotData&&) noexcept = default;
+RobotData& RobotData::operator=(RobotData&&) noexcept = default;
+RobotData::~RobotData() = default;
+
+RobotModel::RobotModel(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {}
+
+std::string RobotModel::exampleRobotDataDir() {
+  if (const char* env = std::getenv("HQP_ROBOT_DATA_DIR")) return env;
+  return HQP_EXAMPLE_ROBOT_DATA_DIR;
+}
+
+RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::string>& lockedJoints,
+                                const std::string& name) {
+  if (!std::filesystem::is_regular_file(path))
+    throw std::invalid_argument("URDF file not found: '" + path + "'");
+  pin::Model full;
+  try {
+    pin::urdf::buildModel(path, full);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument("cannot parse URDF '" + path + "': " + e.what());
+  }
+  auto impl = std::make_shared<Impl>();
+  if (lockedJoints.empty()) {
+    impl->model = full;
+  } else {
+    std::vector<pin::JointIndex> ids;
+    Eigen::VectorXd qref = pin::neutral(full);
+    for (const auto& j : lockedJoints) {
+      if (!full.existJointName(j)) throw std::invalid_argument("cannot lock unknown joint '" + j + "' in '" + path + "'");
+      const auto id = full.getJointId(j);
+      ids.push_back(id);
+      const int iq = full.idx_qs[id];
+      for (int k = 0; k < full.nqs[id]; ++k)
+        qref[iq + k] = std::clamp(0.0, full.lowerPositionLimit[iq + k], full.upperPositionLimit[iq + k]);
+    }
+    impl->model = pin::buildReducedModel(full, ids, qref);
+  }
+  impl->name = name.empty() ? impl->model.name : name;
+  return RobotModel(std::move(impl));
+}
+
+std::vector<std::string> RobotModel::knownRobots() { return {"panda", "ur5"}; }
+
+RobotModel RobotModel::load(const std::string& nameOrPath) {
+  const std::string dir = exampleRobotDataDir();
+  if (nameOrPath == "panda")
+    return fromUrdf(dir + "/panda_description/urdf/panda.urdf", {"panda_finger_joint1", "panda_finger_joint2"},
+                    "panda");
+  if (nameOrPath == "ur5") return fromUrdf(dir + "/ur_description/urdf/ur5_robot.urdf", {}, "ur5");
+  if (nameOrPath.find('/') == std::string::npos && nameOrPath.find(".urdf") == std::string::npos)
+    throw std::invalid_argument("unknown robot '" + nameOrPath + "' (known: panda, ur5; or give a path to a URDF file)");
+  return fromUrdf(nameOrPath);
+}
+
+const std::string& RobotModel::name() const { return impl_->name; }
+int RobotModel::nq() const { return impl_->model.nq; }
+int RobotModel::nv() const { return impl_->model.nv; }
+const Eigen::VectorXd& RobotModel::positionLower() const { return impl_->model.lowerPositionLimit; }
+const Eigen::VectorXd& RobotModel::positionUpper() const { return impl_->model.upperPositionLimit; }
+const Eigen::VectorXd& RobotModel::velocityLimit() const { return impl_->model.velocityLimit; }
+const Eigen::VectorXd& RobotModel::effortLimit() const { return impl_->model.effortLimit; }
+Eigen::VectorXd RobotModel::neutral() const { return pin::neutral(impl_->model); }
+
+bool RobotModel::hasFrame(const std::string& frame) const { return impl_->model.existFrame(frame); }
+
+int RobotModel::frameId(const std::string& frame) const {
+  const auto& m = impl_->model;
+  if (!m.existFrame(frame)) {
+    std::string some;
+    for (std::size_t i = 0, shown = 0; i < m.frames.size() && shown < 12; ++i)
+      if (m.frames[i].type == pin::BODY || m.frames[i].type == pin::OP_FRAME) {
+        some += (shown++ ? ", " : "") + m.frames[i].name;
+      }
+    throw std::invalid_argument("unknown frame '" + frame + "' in robot '" + impl_->name + "' (frames include: " +
+                                some + ")");
+  }
+  return static_cast<int>(m.getFrameId(frame));
+}
+
+const std::string& RobotModel::frameName(int id) const { return impl_->model.frames.at(id).name; }
+
+std::vector<std::string> RobotModel::jointNames() const {
+  std::vector<std::string> names;
+  const auto& m = impl_->model;
+  for (pin::JointIndex j = 1; j < static_cast<pin::JointIndex>(m.njoints); ++j)
+    if (m.nvs[j] > 0) names.push_back(m.names[j]);
+  return names;
+}
+
+namespace {
+pin::JointIndex oneDofJoint(const pin::Model& m, const std::string& robot, const std::string& joint) {
+  if (!m.existJointName(joint)) {
+    std::string all;
+    for (pin::JointIndex j = 1; j < static_cast<pin::JointIndex>(m.njoints); ++j) all += (j > 1 ? ", " : "") + m.names[j];
+    throw std::invalid_argument("unknown joint '" + joint + "' in robot '" + robot + "' (joints: " + all + ")");
+  }
+  const auto id = m.getJointId(joint);
+  if (m.nvs[id] != 1 || m.nqs[id] != 1)
+    throw std::invalid_argument("joint '" + joint + "' has " + std::to_string(m.nvs[id]) +
+                                " degrees of freedom; only 1-dof joints can be selected");
+  return id;
+}
+}  // namespace
+
+int RobotModel::jointIndexQ(const std::string& joint) const {
+  return impl_->model.idx_qs[oneDofJoint(impl_->model, impl_->name, joint)];
+}
+int RobotModel::jointIndexV(const std::string& joint) const {
+  return impl_->model.idx_vs[oneDofJoint(impl_->model, impl_->name, joint)];
+}
+
+RobotData RobotModel::createData() const {
+  RobotData d(std::make_unique<RobotData::Impl>(impl_->model));
+  d.M.setZero(nv(), nv());
+  d.h.setZero(nv());
+  d.q = neutral();
+  d.v.setZero(nv());
+  return d;
+}
+
+void RobotModel::update(RobotData& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                        const Eigen::Ref<const Eigen::VectorXd>& v) const {
+  const auto& m = impl_->model;
+  auto& data = d.impl_->data;
+  d.q = q;
+  d.v = v;
+  pin::crba(m, data, d.q, pin::Convention::WORLD);
+  d.M = data.M;
+  d.M.triangularView<Eigen::StrictlyLower>() = d.M.transpose().triangularView<Eigen::StrictlyLower>();
+  d.h = pin::nonLinearEffects(m, data, d.q, d.v);
+  // Last, so data.v and data.a hold the velocities and the zero-acceleration drift.
+  pin::forwardKinematics(m, data, d.q, d.v, d.impl_->zero);
+  pin::computeJointJacobians(m, data);
+  pin::updateFramePlacements(m, data);
+}
+
+void RobotModel::frameJacobian(const RobotData& d, int frame, Eigen::Ref<Eigen::MatrixXd> J) const {
+  J.setZero();
+  pin::getFrameJacobian(impl_->model, d.impl_->data, static_cast<pin::FrameIndex>(frame), pin::LOCAL_WORLD_ALIGNED, J);
+}
+
+Vector6d RobotModel::frameDrift(const RobotData& d, int frame) const {
+  return pin::getFrameClassicalAcceleration(impl_->model, d.impl_->data, static_cast<pin::FrameIndex>(frame),
+                                            pin::LOCAL_WORLD_ALIGNED)
+      .toVector();
+}
+
+Vector6d RobotModel::frameVelocity(const RobotData& d, int frame) const {
+  return pin::getFrameVelocity(impl_->model, d.impl_->data, static_cast<pin::FrameIndex>(frame),
+                               pin::LOCAL_WORLD_ALIGNED)
+      .toVector();
+}
+
+FramePose RobotModel::framePose(const RobotData& d, int frame) const {
+  const auto& X = d.impl_->data.oMf[static_cast<pin::FrameIndex>(frame)];
+  return {X.translation(), X.rotation()};
+}
+
+void RobotModel::forwardDynamics(RobotData& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                                 const Eigen::Ref<const Eigen::VectorXd>& v,
+                                 const Eigen::Ref<const Eigen::VectorXd>& tau, Eigen::Ref<Eigen::VectorXd> a) const {
+  a = pin::aba(impl_->model, d.impl_->data, q, v, tau, pin::Convention::LOCAL);
+}
+
+void RobotModel::integrate(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& dq,
+                           Eigen::Ref<Eigen::VectorXd> out) const {
+  pin::integrate(impl_->model, q, dq, out);
+}
+
+void RobotModel::difference(const Eigen::Ref<const Eigen::VectorXd>& q0, const Eigen::Ref<const Eigen::VectorXd>& q1,
+                            Eigen::Ref<Eigen::VectorXd> out) const {
+  pin::difference(impl_->model, q0, q1, out);
+}
+
+}  // namespace hqp

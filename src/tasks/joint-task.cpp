@@ -1,0 +1,71 @@
+#include "hqp/tasks/joint-task.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace hqp {
+
+namespace {
+std::vector<std::string> allJoints(const RobotModel& robot) {
+  if (robot.nq() != robot.nv())
+    throw std::invalid_argument("JointTask over all joints needs nq == nv; robot '" + robot.name() + "' has nq = " +
+                                std::to_string(robot.nq()) + ", nv = " + std::to_string(robot.nv()));
+  return robot.jointNames();
+}
+}  // namespace
+
+JointTask::JointTask(std::string name, const RobotModel& robot, const std::vector<std::string>& joints)
+    : Task(std::move(name), static_cast<int>(joints.empty() ? allJoints(robot).size() : joints.size()), robot.nv()) {
+  const std::vector<std::string> sel = joints.empty() ? allJoints(robot) : joints;
+  for (const auto& j : sel) {
+    const int iv = robot.jointIndexV(j);
+    if (std::find(iv_.begin(), iv_.end(), iv) != iv_.end())
+      throw std::invalid_argument("JointTask '" + this->name() + "': joint '" + j + "' selected twice");
+    iq_.push_back(robot.jointIndexQ(j));
+    iv_.push_back(iv);
+  }
+  const int m = dim();
+  for (int i = 0; i < m; ++i) rows_.J(i, iv_[i]) = 1.0;
+  qref_.setZero(m);
+  for (int i = 0; i < m; ++i) qref_[i] = robot.neutral()[iq_[i]];
+  vref_.setZero(m);
+  aref_.setZero(m);
+}
+
+void JointTask::setGains(double kp, double kd) {
+  if (!(kp >= 0 && kd >= 0) || !std::isfinite(kp) || !std::isfinite(kd))
+    throw std::invalid_argument("JointTask '" + name() + "': gains must be finite and non-negative");
+  kp_ = kp;
+  kd_ = kd;
+}
+
+void JointTask::setReference(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Eigen::VectorXd& a) {
+  auto check = [&](const Eigen::VectorXd& x, const char* what, bool optional) {
+    if (optional && x.size() == 0) return;
+    if (x.size() != dim())
+      throw std::invalid_argument("JointTask '" + name() + "': reference " + what + " has size " +
+                                  std::to_string(x.size()) + ", expected " + std::to_string(dim()));
+    if (!x.allFinite()) throw std::invalid_argument("JointTask '" + name() + "': reference " + what + " is not finite");
+  };
+  check(q, "position", false);
+  check(v, "velocity", true);
+  check(a, "acceleration", true);
+  qref_ = q;
+  if (v.size()) vref_ = v; else vref_.setZero();
+  if (a.size()) aref_ = a; else aref_.setZero();
+}
+
+void JointTask::compute(const RobotModel&, const RobotData& d, double, Order order) {
+  const int m = dim();
+  for (int i = 0; i < m; ++i) {
+    const double e = qref_[i] - d.q[iq_[i]];
+    error_[i] = e;
+    rows_.lower[i] = order == Order::Velocity ? vref_[i] + kp_ * e
+                                              : aref_[i] + kd_ * (vref_[i] - d.v[iv_[i]]) + kp_ * e;
+  }
+  rows_.upper = rows_.lower;
+  rows_.drift.setZero();
+}
+
+}  // namespace hqp
