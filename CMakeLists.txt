@@ -26,6 +26,8 @@ find_package(example-robot-data REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
+# Real-time: no OpenMP threads inside Eigen products (Pinocchio's target enables OpenMP).
+add_compile_definitions(EIGEN_DONT_PARALLELIZE)
 
 # ---------------------------------------------------------------- core (Eigen only)
 add_library(hqp_core

@@ -6,7 +6,7 @@ namespace hqp::apps {
 struct DemoOptions {
   std::string outDir = "out/demo";
   int ticks = 6000;  // 3 s at 2 kHz
-  std::string solver = "proxqp";
+  std::string solver = "eiquadprog";
 };
 
 /// The Panda reaching: a 3-level inverse-dynamics stack (joint bounds ≺

@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
   hqp::apps::DemoOptions demoOpt;
   demo->add_option("--out", demoOpt.outDir, "output directory (log.csv)")->capture_default_str();
   demo->add_option("--ticks", demoOpt.ticks, "control ticks at 2 kHz")->capture_default_str();
-  demo->add_option("--solver", demoOpt.solver, "proxqp | eiquadprog | qpoases")->capture_default_str();
+  demo->add_option("--solver", demoOpt.solver, "eiquadprog | proxqp | qpoases")->capture_default_str();
 
   try {
     app.parse(argc, argv);

@@ -9,3 +9,9 @@ endfunction()
 
 hqp_test(test-cascade test-cascade.cpp)
 target_link_libraries(test-cascade PRIVATE hqp_backends)
+
+hqp_test(test-robot test-robot.cpp)
+target_link_libraries(test-robot PRIVATE hqp_robot)
+
+hqp_test(test-no-alloc test-no-alloc.cpp alloc-counter.cpp)
+target_link_libraries(test-no-alloc PRIVATE hqp_robot)

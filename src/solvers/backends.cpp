@@ -37,7 +37,7 @@ std::unique_ptr<QpBackend> makeBackend(Backend b) {
 
 std::vector<std::string> solverNames() { return {"native", "proxqp", "eiquadprog", "qpoases"}; }
 
-const char* defaultSolverName() { return "proxqp"; }
+const char* defaultSolverName() { return "eiquadprog"; }
 
 std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const CascadeSettings& settings) {
   if (name == "native")

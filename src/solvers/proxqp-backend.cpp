@@ -27,19 +27,33 @@ class ProxqpBackend final : public QpBackend {
     st.compute_timings = false;
     st.initial_guess = s.warmStart ? proxsuite::proxqp::InitialGuessStatus::WARM_START_WITH_PREVIOUS_RESULT
                                    : proxsuite::proxqp::InitialGuessStatus::NO_INITIAL_GUESS;
+    H_.setZero(vars, vars);
+    C_.setZero(cons, vars);
     l_.setZero(cons);
     u_.setZero(cons);
     initialised_ = false;
   }
 
   QpStatus solve(const DenseQp& qp, Eigen::VectorXd& x) override {
+    // ProxQP's dense matrices are row-major: a column-major argument would be
+    // copied into a temporary on every call.
+    H_ = qp.H;
+    C_ = qp.C;
     l_ = qp.l.cwiseMax(-kBig);
     u_ = qp.u.cwiseMin(kBig);
     if (!initialised_) {
-      qp_->init(qp.H, qp.g, proxsuite::nullopt, proxsuite::nullopt, qp.C, l_, u_);
+      qp_->init(H_, qp.g, proxsuite::nullopt, proxsuite::nullopt, C_, l_, u_);
       initialised_ = true;
     } else {
-      qp_->update(qp.H, qp.g, proxsuite::nullopt, proxsuite::nullopt, qp.C, l_, u_);
+      // QP::update() copies vector arguments through a temporary (.eval()),
+      // which allocates; the model's vectors are public and sized already,
+      // so write them in place and pass only the matrices (setup() re-reads
+      // the whole model for scaling).
+      qp_->model.g = qp.g;
+      qp_->model.l = l_;
+      qp_->model.u = u_;
+      qp_->update(H_, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt, C_, proxsuite::nullopt,
+                  proxsuite::nullopt);
     }
     qp_->solve();
     using proxsuite::proxqp::QPSolverOutput;
@@ -59,6 +73,7 @@ class ProxqpBackend final : public QpBackend {
 
  private:
   std::unique_ptr<proxsuite::proxqp::dense::QP<double>> qp_;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> H_, C_;
   Eigen::VectorXd l_, u_;
   bool initialised_ = false;
 };

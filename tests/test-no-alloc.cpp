@@ -1,0 +1,95 @@
+// The control step (tasks + formulation + solve) allocates no heap memory
+// after setup: every allocation of the process is counted over 1000 ticks
+// of the Panda inverse-dynamics stack, simulated by ABA.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "alloc-counter.hpp"
+#include "hqp/formulations/inverse-dynamics.hpp"
+#include "hqp/formulations/inverse-kinematics.hpp"
+#include "hqp/solvers/backends.hpp"
+#include "hqp/tasks/frame-task.hpp"
+#include "hqp/tasks/joint-bounds-task.hpp"
+#include "hqp/tasks/joint-task.hpp"
+
+using namespace hqp;
+
+namespace {
+
+struct Counts {
+  std::size_t firstTick, laterTicks;
+};
+
+Counts countIdTicks(Backend backend, int ticks) {
+  const RobotModel robot = RobotModel::load("panda");
+  auto bounds = std::make_shared<JointBoundsTask>("bounds", robot, 0.05);
+  auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp");
+  auto posture = std::make_shared<JointTask>("posture", robot);
+  InverseDynamics id(robot, {{"bounds", {bounds}}, {"ee", {ee}}, {"posture", {posture}}},
+                     makeSolver(backendName(backend)));
+  RobotData sim = robot.createData();
+  Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7), a(7);
+  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
+  posture->setReference(q);
+  robot.update(sim, q, v);
+  FrameReference ref = ee->currentAsReference(robot, sim);
+  const double y0 = ref.position.y(), dt = 5e-4;
+  auto tick = [&](int k) {
+    ref.position.y() = y0 - 0.1 * std::sin(k * dt);
+    ee->setReference(ref);
+    id.step(q, v, k * dt);
+    robot.forwardDynamics(sim, q, v, id.torque(), a);
+    v += dt * a;
+    q += dt * v;
+  };
+  test::startCountingAllocations();
+  tick(0);
+  const std::size_t first = test::stopCountingAllocations();
+  test::startCountingAllocations();
+  for (int k = 1; k <= ticks; ++k) tick(k);
+  return {first, test::stopCountingAllocations()};
+}
+
+}  // namespace
+
+TEST(NoAlloc, CounterSeesEigenAndNew) {
+  test::startCountingAllocations();
+  Eigen::VectorXd v(100);
+  auto p = std::make_unique<int>(3);
+  const std::size_t n = test::stopCountingAllocations();
+  EXPECT_GE(n, 2u);
+}
+
+TEST(NoAlloc, InverseDynamicsStepPerBackend) {
+  for (Backend b : allBackends()) {
+    const Counts c = countIdTicks(b, 1000);
+    const bool promised = makeBackend(b)->traits().allocationFreeSolve;
+    std::printf("[ alloc ] %-10s first tick: %zu allocations, ticks 2..1001: %zu (promised allocation-free: %s)\n",
+                backendName(b), c.firstTick, c.laterTicks, promised ? "yes" : "no");
+    if (promised) {
+      EXPECT_EQ(c.laterTicks, 0u) << backendName(b);
+      EXPECT_EQ(c.firstTick, 0u) << backendName(b);
+    }
+  }
+}
+
+TEST(NoAlloc, InverseKinematicsStep) {
+  const RobotModel robot = RobotModel::load("panda");
+  auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp", FrameTaskMode::Position);
+  auto posture = std::make_shared<JointTask>("posture", robot);
+  InverseKinematics ik(robot, {{"ee", {ee}}, {"posture", {posture}}});
+  Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7);
+  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
+  RobotData d = robot.createData();
+  robot.update(d, q, v);
+  FrameReference ref = ee->currentAsReference(robot, d);
+  ref.position.z() -= 0.1;
+  ee->setReference(ref);
+  test::startCountingAllocations();
+  for (int k = 0; k < 1000; ++k) {
+    ik.step(q, v, 0.0);
+    q += 1e-3 * ik.velocity();
+  }
+  EXPECT_EQ(test::stopCountingAllocations(), 0u);
+}
