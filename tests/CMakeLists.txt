@@ -15,3 +15,33 @@ target_link_libraries(test-robot PRIVATE hqp_robot)
 
 hqp_test(test-no-alloc test-no-alloc.cpp alloc-counter.cpp)
 target_link_libraries(test-no-alloc PRIVATE hqp_robot)
+
+hqp_test(test-problem-file test-problem-file.cpp)
+target_link_libraries(test-problem-file PRIVATE hqp_io)
+
+# ---------------------------------------------------------------- the hqp tool
+set(HQP_BIN $<TARGET_FILE:hqp>)
+set(PROBLEM ${PROJECT_SOURCE_DIR}/examples/problems/panda-like-7dof.json)
+foreach(solver eiquadprog proxqp qpoases)
+  add_test(NAME cli.solve.${solver} COMMAND ${HQP_BIN} solve ${PROBLEM} --solver ${solver} --json)
+  set_tests_properties(cli.solve.${solver} PROPERTIES
+    PASS_REGULAR_EXPRESSION "\"status\": \"optimal\".*\"solve_time_us\"")
+endforeach()
+add_test(NAME cli.solve.default COMMAND ${HQP_BIN} solve ${PROBLEM})
+set_tests_properties(cli.solve.default PROPERTIES PASS_REGULAR_EXPRESSION "status: optimal.*ee_position")
+# Broken inputs: a clear message and a non-zero exit (a crash would fail the regex or the exit check).
+set(BAD ${CMAKE_CURRENT_SOURCE_DIR}/data)
+foreach(case truncated:malformed wrong-size:expected.7.numbers lower-above-upper:lower.0.*upper
+             late-hard:only.the.first.level nan:malformed)
+  string(REPLACE ":" ";" parts ${case})
+  list(GET parts 0 file)
+  list(GET parts 1 regex)
+  add_test(NAME cli.reject.${file} COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} -DARGS=solve\;${BAD}/${file}.json
+           -DEXPECT=${regex} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+endforeach()
+add_test(NAME cli.reject.missing-file COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} -DARGS=solve\;/no/such.json
+         -DEXPECT=cannot.open -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+add_test(NAME cli.reject.unknown-solver COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} -DARGS=solve\;${PROBLEM}\;--solver\;gurobi
+         -DEXPECT=unknown.solver -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+add_test(NAME cli.demo.short COMMAND ${HQP_BIN} demo --ticks 400 --out ${CMAKE_CURRENT_BINARY_DIR}/demo-out)
+set_tests_properties(cli.demo.short PROPERTIES PASS_REGULAR_EXPRESSION "non-optimal ticks: 0")

@@ -44,7 +44,7 @@ Hierarchy parseProblem(std::string_view text) {
   json doc;
   try {
     doc = json::parse(text.begin(), text.end());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // syntax errors, number overflow
     throw ProblemFileError(std::string("malformed JSON: ") + e.what());
   }
   if (!doc.is_object()) fail("(top level)", "expected an object, got " + typeName(doc));
