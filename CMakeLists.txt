@@ -107,3 +107,7 @@ if(HQP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# ---------------------------------------------------------------- examples
+add_executable(example-id-controller examples/cpp/id-controller.cpp)
+target_link_libraries(example-id-controller PRIVATE hqp_robot)

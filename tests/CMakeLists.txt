@@ -43,5 +43,14 @@ add_test(NAME cli.reject.missing-file COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} 
          -DEXPECT=cannot.open -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
 add_test(NAME cli.reject.unknown-solver COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} -DARGS=solve\;${PROBLEM}\;--solver\;gurobi
          -DEXPECT=unknown.solver -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+add_test(NAME example.id-controller COMMAND $<TARGET_FILE:example-id-controller>)
+set_tests_properties(example.id-controller PROPERTIES PASS_REGULAR_EXPRESSION "position error after 1 s: 0\\.[0-9]+ mm")
 add_test(NAME cli.demo.short COMMAND ${HQP_BIN} demo --ticks 400 --out ${CMAKE_CURRENT_BINARY_DIR}/demo-out)
 set_tests_properties(cli.demo.short PROPERTIES PASS_REGULAR_EXPRESSION "non-optimal ticks: 0")
+
+# ---------------------------------------------------------------- find_package(hqp) on the installed tree
+add_test(NAME package.find_package COMMAND ${CMAKE_COMMAND}
+  -DBUILD=${PROJECT_BINARY_DIR} -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/install-tree
+  -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/package -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package-build
+  "-DDEPS=${CMAKE_PREFIX_PATH}" -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run.cmake)
+set_tests_properties(package.find_package PROPERTIES PASS_REGULAR_EXPRESSION "consumer ok" TIMEOUT 600)

@@ -1,0 +1,42 @@
+// A 3-level inverse-dynamics controller on the Panda (the README's example):
+// torque limits (hard) ≺ joint bounds ≺ end-effector 6-D ≺ posture,
+// simulated for one second at 2 kHz.
+#include <hqp/formulations/inverse-dynamics.hpp>
+#include <hqp/solvers/backends.hpp>
+#include <hqp/tasks/frame-task.hpp>
+#include <hqp/tasks/joint-bounds-task.hpp>
+#include <hqp/tasks/joint-task.hpp>
+#include <cstdio>
+#include <iostream>
+
+int main() {
+  using namespace hqp;
+  const RobotModel robot = RobotModel::load("panda");  // or RobotModel::fromUrdf("my.urdf")
+
+  auto bounds = std::make_shared<JointBoundsTask>("bounds", robot, /*horizon s*/ 0.05);
+  auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp");
+  ee->setGains(/*kp*/ 400.0, /*kd*/ 40.0);
+  auto posture = std::make_shared<JointTask>("posture", robot);
+
+  InverseDynamics controller(robot, {{"bounds", {bounds}}, {"ee", {ee}}, {"posture", {posture}}},
+                             makeSolver("eiquadprog"));
+
+  Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7), a(7);
+  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
+  posture->setReference(q);
+  RobotData plant = robot.createData();
+  robot.update(plant, q, v);
+  FrameReference target = ee->currentAsReference(robot, plant);
+  target.position.z() -= 0.05;  // 5 cm down
+  ee->setReference(target);
+
+  const double dt = 0.0005;
+  for (int k = 0; k < 2000; ++k) {
+    if (controller.step(q, v, k * dt) != SolveStatus::Optimal) std::cerr << "tick " << k << ": not optimal\n";
+    robot.forwardDynamics(plant, q, v, controller.torque(), a);  // the plant: ABA
+    v += dt * a;
+    q += dt * v;
+  }
+  std::printf("position error after 1 s: %.4f mm\n", ee->error().head<3>().norm() * 1000);
+  return 0;
+}
