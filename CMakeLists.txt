@@ -42,6 +42,14 @@ target_link_libraries(hqp_core PUBLIC Eigen3::Eigen)
 set_target_properties(hqp_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hqp_core)
 add_library(hqp::core ALIAS hqp_core)
 
+# ---------------------------------------------------------------- transitions (Eigen only)
+add_library(hqp_transitions
+  src/transitions/activation.cpp
+  src/transitions/transition-stack.cpp)
+target_link_libraries(hqp_transitions PUBLIC hqp_core)
+set_target_properties(hqp_transitions PROPERTIES EXPORT_NAME transitions OUTPUT_NAME hqp_transitions)
+add_library(hqp::transitions ALIAS hqp_transitions)
+
 # ---------------------------------------------------------------- QP backends
 add_library(hqp_backends
   src/solvers/backends.cpp
@@ -86,7 +94,7 @@ endif()
 
 # ---------------------------------------------------------------- install / export
 set(HQP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/hqp)
-install(TARGETS hqp_core hqp_backends hqp_io hqp_robot EXPORT hqpTargets
+install(TARGETS hqp_core hqp_transitions hqp_backends hqp_io hqp_robot EXPORT hqpTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -14,7 +14,7 @@ hqp_test(test-robot test-robot.cpp)
 target_link_libraries(test-robot PRIVATE hqp_robot)
 
 hqp_test(test-no-alloc test-no-alloc.cpp alloc-counter.cpp)
-target_link_libraries(test-no-alloc PRIVATE hqp_robot)
+target_link_libraries(test-no-alloc PRIVATE hqp_robot hqp_transitions)
 
 hqp_test(test-problem-file test-problem-file.cpp)
 target_link_libraries(test-problem-file PRIVATE hqp_io)
@@ -54,3 +54,6 @@ add_test(NAME package.find_package COMMAND ${CMAKE_COMMAND}
   -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/package -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package-build
   "-DDEPS=${CMAKE_PREFIX_PATH}" -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run.cmake)
 set_tests_properties(package.find_package PROPERTIES PASS_REGULAR_EXPRESSION "consumer ok" TIMEOUT 600)
+
+hqp_test(test-transitions test-transitions.cpp)
+target_link_libraries(test-transitions PRIVATE hqp_transitions hqp_backends hqp_io)

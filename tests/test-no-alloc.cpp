@@ -12,6 +12,9 @@
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-bounds-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
+#include "hqp/transitions/transition-stack.hpp"
+
+#include <random>
 
 using namespace hqp;
 
@@ -92,4 +95,53 @@ TEST(NoAlloc, InverseKinematicsStep) {
     q += 1e-3 * ik.velocity();
   }
   EXPECT_EQ(test::stopCountingAllocations(), 0u);
+}
+
+// Ticks of a transition stack with transitions running (insert, remove,
+// replace, reorder, state-driven) allocate nothing; the requests themselves
+// (which rebuild problem shapes) are outside the counted ticks.
+TEST(NoAlloc, TransitionStackTicks) {
+  const int n = 7;
+  TransitionStack s(n, [] { return makeSolver("eiquadprog"); });
+  std::mt19937 rng(5);
+  std::normal_distribution<double> N;
+  auto task = [&](const std::string& name, int m) {
+    const int id = s.addTask(name, m);
+    Level& L = s.taskRows(id);
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j < n; ++j) L.A(i, j) = N(rng);
+    for (int i = 0; i < m; ++i) L.lower[i] = L.upper[i] = N(rng);
+    return id;
+  };
+  const int a = task("a", 3), b = task("b", 2), c = task("c", n), d = task("d", 2), lim = s.addTask("limit", 1);
+  s.taskRows(lim).A(0, 0) = 1.0;
+  s.taskRows(lim).lower << -0.05;
+  s.taskRows(lim).upper << 0.05;
+  s.setHardRows(n);
+  s.hardRows().A.setIdentity();
+  s.hardRows().lower.setConstant(-10);
+  s.hardRows().upper.setConstant(10);
+  s.setOrder({{a}, {b}, {c}});
+  s.insertStateDriven(lim, 0, true);
+  const double dt = 1e-3;
+  std::size_t counted = 0;
+  int ticks = 0;
+  auto run = [&](double from, double to) {
+    for (double t = from; t < to; t += dt) {
+      test::startCountingAllocations();
+      s.setBeta(lim, 0.5 + 0.5 * std::sin(3.0 * t));
+      s.taskRows(a).lower[0] = s.taskRows(a).upper[0] = std::cos(t);
+      s.solve(t);
+      counted += test::stopCountingAllocations();
+      ++ticks;
+    }
+  };
+  s.insert(d, 1, true, 0.0, 0.3);
+  run(0.0, 0.4);
+  s.reorder({{lim}, {b}, {d}, {a}, {c}}, 0.4, 0.3);
+  run(0.4, 0.8);
+  s.remove(c, 0.8, 0.3);
+  run(0.8, 1.2);
+  EXPECT_GT(ticks, 700);
+  EXPECT_EQ(counted, 0u) << "allocations over " << ticks << " ticks";
 }

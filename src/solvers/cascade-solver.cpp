@@ -20,6 +20,12 @@ void HierarchySolution::resize(int n, int levelCount) {
 }
 
 namespace {
+bool allFree(const Level& l) {
+  for (int i = 0; i < l.rows(); ++i)
+    if (rowKind(l.lower[i], l.upper[i]) != RowKind::Free) return false;
+  return true;
+}
+
 LevelStatus toLevelStatus(QpStatus s) {
   switch (s) {
     case QpStatus::Optimal: return LevelStatus::Optimal;
@@ -241,6 +247,12 @@ SolveStatus CascadeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
   for (int k = first; k < L && !failed; ++k) {
     if (rows_[k] == 0) {
       out.levels[k].status = LevelStatus::Empty;
+      levelsFixed = k + 1;
+      continue;
+    }
+    if (allFree(h.levels[k])) {  // no bound to meet: nothing to solve
+      fixLevel(h, k, xPrev_);
+      out.levels[k].status = LevelStatus::Optimal;
       levelsFixed = k + 1;
       continue;
     }

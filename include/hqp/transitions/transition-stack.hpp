@@ -1,0 +1,143 @@
+#pragma once
+// A stack of tasks whose structure changes while it runs, continuously
+// (DESIGN.md §3, paper Sec. III). Eigen only: a task here is a block of rows
+// (A, lower, upper) over x that the caller rewrites every tick; the robot
+// formulations feed it their tasks' rows.
+//
+// Blended bounds: a task T in transition, with activation β and reference
+// point x_ref, uses  [l̃, ũ] = β [l, u] + (1 − β) A x_ref.
+//
+// Which x_ref each task blends toward (computed in the same tick):
+//   insert / remove T       : the stack without T
+//   replace T_k by T'       : T_k toward the stack with T' in T_k's place,
+//                             T' toward the stack with T_k (T' just below T_k)
+//   reorder                 : a task that loses priority to any other falls
+//                             (β 1 → 0) toward the new order; one that only
+//                             gains rises (β 0 → 1) toward the old order
+//
+// Concurrency: running transitions form a chain in the order they started.
+// The auxiliary problems of a transition see the transitions before it as
+// the main problem does (blended, with this tick's references) and those
+// after it as they were before they started; so each start is exact and no
+// reference feeds back into an earlier one (no iteration, no drift). A
+// transition at its end leaves the chain where that changes nothing: from
+// the front when it ends at β = 1; from the back when it ends as the
+// earlier ones already see it (an insertion that ends at 0 again, a removal
+// that ends at 1 again); at any place once it is alone. A reorder or a
+// replacement leaves only alone. Until then it holds its end state, which
+// may cost its auxiliary solve but moves nothing. If every transition in
+// the chain holds its end and none may leave, the last one leaves anyway:
+// the one inexact case (counted by inexactExits()); it arises when a
+// state-driven task that started before a reorder is back at 0 when the
+// reorder ends.
+// State-driven tasks (setBeta) join the chain when β leaves 0 or 1.
+//
+// Endpoints: a transition running alone starts at the old stack's solution
+// and ends at the new stack's (to solver tolerance), so the switch of
+// structure at the end is invisible.
+//
+// Requests on a task already in transition: insert() of a task being
+// removed, or remove() of a task being inserted (or state-driven), reverses
+// it from its current β; any other request on a transitioning task throws
+// std::logic_error. Structural requests (insert, replace, a new
+// state-driven task) wait for a running reorder to end. A removed task
+// stays in the problems as free rows ("dormant") until the next structural
+// request, so ending a transition allocates nothing.
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hqp/problem/hierarchy.hpp"
+#include "hqp/solvers/hierarchical-solver.hpp"
+#include "hqp/transitions/activation.hpp"
+
+namespace hqp {
+
+struct TransitionSettings {
+  /// Replace only: scale the other task's bounds by its β inside the
+  /// auxiliary problems (the paper's eq. 14-15). Default off: plain bounds;
+  /// both keep the endpoints exact.
+  bool paperScaledAuxiliary = false;
+};
+
+enum class TaskPhase { Absent, Settled, Inserting, Removing, ReplacedOut, ReplacedIn, Falling, Rising, StateDriven };
+const char* toString(TaskPhase p);
+
+struct TaskProgress {
+  std::string name;
+  int level = -1;        ///< index in order(), -1 when absent
+  double beta = 0.0;     ///< 0 .. 1
+  TaskPhase phase = TaskPhase::Absent;
+  double remaining = 0;  ///< s left in its transition, 0 if none
+};
+
+class TransitionStack {
+ public:
+  using SolverFactory = std::function<std::unique_ptr<HierarchicalSolver>()>;
+
+  TransitionStack(int n, SolverFactory factory, TransitionSettings settings = {});
+  ~TransitionStack();
+
+  // ---- setup (allocates) ---------------------------------------------------
+  /// Registers a task of `rows` rows (not in the stack yet). Returns its id.
+  int addTask(const std::string& name, int rows);
+  int taskCount() const;
+  int findTask(const std::string& name) const;  ///< -1 if unknown
+  const std::string& taskName(int id) const;
+  /// The task's rows, rewritten by the caller before every solve().
+  Level& taskRows(int id);
+  /// Rows of the hard level shared by every problem (0 rows: none).
+  void setHardRows(int rows, const std::string& name = "hard");
+  Level& hardRows();
+  /// The structure, at once: levels of task ids, highest priority first.
+  void setOrder(const std::vector<std::vector<int>>& levels);
+  /// The structure the main problem uses (dormant tasks left out).
+  std::vector<std::vector<int>> order() const;
+
+  // ---- requests (allocate: the problems' shapes are rebuilt) ----------------
+  /// Inserts `id` at level `level` of order(): as a new level there
+  /// (newLevel) or joining that level. β: 0 → 1 over [t, t + duration].
+  void insert(int id, int level, bool newLevel, double t, double duration, Profile p = Profile::Cubic);
+  void remove(int id, double t, double duration, Profile p = Profile::Cubic);
+  /// Replaces `oldId` by `newId` (placed just below it, then in its place).
+  void replace(int oldId, int newId, double t, double duration, Profile p = Profile::Cubic);
+  /// Moves to `newOrder`: the same tasks as order(), any permutation.
+  void reorder(const std::vector<std::vector<int>>& newOrder, double t, double duration,
+               Profile p = Profile::Cubic);
+  /// Puts `id` in the stack at `level` with β set by the caller through
+  /// setBeta() every tick (e.g. a BufferActivation of the state).
+  void insertStateDriven(int id, int level, bool newLevel, double initialBeta = 0.0);
+  void setBeta(int id, double beta);
+
+  // ---- the tick (allocation-free) -------------------------------------------
+  /// Updates every β at time t, solves the auxiliary problems, then the main.
+  SolveStatus solve(double t);
+  const Eigen::VectorXd& x() const;
+  const HierarchySolution& solution() const;
+  /// Hierarchies (main + auxiliary) and QPs solved by the last solve().
+  int hqpSolves() const { return hqpSolves_; }
+  int qpSolves() const { return qpSolves_; }
+  /// Transitions that had to leave the chain inexactly so far (see above).
+  int inexactExits() const { return inexactExits_; }
+  /// Some timed transition is running.
+  bool busy() const;
+  double beta(int id) const;
+  TaskPhase phase(int id) const;
+  std::vector<TaskProgress> progress(double t) const;
+
+  /// The problems of the last solve(): "main" first, then the auxiliary ones.
+  struct Problem {
+    std::string name;
+    const Hierarchy* hierarchy;
+  };
+  std::vector<Problem> problems() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  int hqpSolves_ = 0, qpSolves_ = 0, inexactExits_ = 0;
+};
+
+}  // namespace hqp

@@ -1,0 +1,717 @@
+#include "hqp/transitions/transition-stack.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <stdexcept>
+
+namespace hqp {
+
+const char* toString(TaskPhase p) {
+  switch (p) {
+    case TaskPhase::Absent: return "absent";
+    case TaskPhase::Settled: return "settled";
+    case TaskPhase::Inserting: return "inserting";
+    case TaskPhase::Removing: return "removing";
+    case TaskPhase::ReplacedOut: return "replaced_out";
+    case TaskPhase::ReplacedIn: return "replaced_in";
+    case TaskPhase::Falling: return "falling";
+    case TaskPhase::Rising: return "rising";
+    case TaskPhase::StateDriven: return "state_driven";
+  }
+  return "unknown";
+}
+
+namespace {
+
+using Structure = std::vector<std::vector<int>>;
+
+enum class Mode { Plain, Free, Blend, Scaled };
+
+struct TaskState {
+  std::string name;
+  Level rows;
+  TaskPhase phase = TaskPhase::Absent;
+  double beta = 0.0;
+  bool inStructure = false;
+  bool dormant = false;  // in the structure as free rows (removed)
+  bool timed = false;
+  bool stateDriven = false;
+  TimedActivation act;
+  Eigen::VectorXd ref;
+  int member = -1;   // pool index of the transition that drives it (-1: none)
+  Mode before = Mode::Plain;  // how it looked before its transition started
+};
+
+struct Slot {
+  std::string name;
+  Structure structure;
+  Hierarchy h;
+  std::vector<int> levelOf, offsetOf;  // per task id, -1 if not in this problem
+  std::unique_ptr<HierarchicalSolver> solver;
+  HierarchySolution sol;
+  int member = -1;               // pool index of its transition; -1 for main
+  int excluded = -1;             // left free
+  std::vector<int> forcedPlain;  // treated as plain (or scaled by scaledBy's β)
+  int scaledBy = -1;
+  std::vector<int> writes;  // tasks whose reference this problem gives
+};
+
+struct Member {
+  enum Kind { Insert, Remove, Replace, Reorder, State } kind = Insert;
+  std::vector<int> tasks;
+  Structure after;         // reorder: the structure at its end
+  std::vector<int> slots;  // indices into aux
+  bool inChain = false;
+  bool retired = false;
+  int pos = -1;  // position in the chain this tick
+};
+
+}  // namespace
+
+struct TransitionStack::Impl {
+  int n;
+  SolverFactory factory;
+  TransitionSettings settings;
+  std::vector<TaskState> tasks;
+  Level hard;
+  Structure structure;  // of the main problem, dormant tasks included
+  Slot main;
+  std::vector<std::unique_ptr<Slot>> aux;
+  std::vector<Member> pool;
+  std::vector<int> chain;  // pool indices in the order they started
+
+  Impl(int n_, SolverFactory f, TransitionSettings s)
+      : n(n_), factory(std::move(f)), settings(s), hard("hard", 0, n_, true) {
+    main.name = "main";
+  }
+
+  TaskState& task(int id) {
+    if (id < 0 || id >= static_cast<int>(tasks.size()))
+      throw std::invalid_argument("unknown task id " + std::to_string(id));
+    return tasks[id];
+  }
+
+  // ---------------------------------------------------------------- shapes (allocate)
+  void build(Slot& s, const Structure& st) {
+    s.structure = st;
+    s.h = Hierarchy(n);
+    if (hard.rows() > 0) s.h.levels.push_back(hard);
+    s.levelOf.assign(tasks.size(), -1);
+    s.offsetOf.assign(tasks.size(), -1);
+    for (const auto& lv : st) {
+      int rows = 0;
+      std::string name;
+      for (int id : lv) {
+        s.levelOf[id] = static_cast<int>(s.h.levels.size());
+        s.offsetOf[id] = rows;
+        rows += tasks[id].rows.rows();
+        name += (name.empty() ? "" : "+") + tasks[id].name;
+      }
+      s.h.addLevel(name, rows);
+    }
+    s.solver = factory();
+    s.solver->setup(s.h);
+    s.sol.resize(n, static_cast<int>(s.h.levels.size()));
+  }
+
+  int newMember(Member::Kind kind, std::vector<int> ids) {
+    Member m;
+    m.kind = kind;
+    m.tasks = std::move(ids);
+    pool.push_back(std::move(m));
+    const int mi = static_cast<int>(pool.size()) - 1;
+    for (int id : pool[mi].tasks) tasks[id].member = mi;
+    return mi;
+  }
+
+  void joinChain(int mi) {
+    pool[mi].inChain = true;
+    chain.push_back(mi);  // capacity reserved in rebuildAll(): no allocation in a tick
+  }
+
+  Slot& addAux(const std::string& name, const Structure& st, int member, int excluded, std::vector<int> forcedPlain,
+               std::vector<int> writes) {
+    auto s = std::make_unique<Slot>();
+    s->name = name;
+    s->member = member;
+    s->excluded = excluded;
+    s->forcedPlain = std::move(forcedPlain);
+    s->writes = std::move(writes);
+    build(*s, st);
+    aux.push_back(std::move(s));
+    pool[member].slots.push_back(static_cast<int>(aux.size()) - 1);
+    return *aux.back();
+  }
+
+  void rebuildAll() {
+    build(main, structure);
+    for (auto& m : pool) {
+      if (m.retired) continue;
+      for (int si : m.slots) build(*aux[si], m.kind == Member::Reorder && aux[si]->name == "reorder:new" ? m.after : structure);
+    }
+    chain.reserve(pool.size() + tasks.size());
+  }
+
+  // Drops dormant tasks, empty levels and retired transitions (at a request).
+  void purge() {
+    Structure st;
+    for (auto& lv : structure) {
+      std::vector<int> keep;
+      for (int id : lv) {
+        if (tasks[id].dormant) {
+          tasks[id].dormant = false;
+          tasks[id].inStructure = false;
+        } else {
+          keep.push_back(id);
+        }
+      }
+      if (!keep.empty()) st.push_back(keep);
+    }
+    structure = st;
+    for (auto& m : pool)
+      for (auto& lv : m.after)
+        lv.erase(std::remove_if(lv.begin(), lv.end(), [&](int id) { return !tasks[id].inStructure; }), lv.end());
+    // Compact the pool and the slots.
+    std::vector<Member> keptPool;
+    std::vector<std::unique_ptr<Slot>> keptAux;
+    std::vector<int> remap(pool.size(), -1);
+    for (std::size_t i = 0; i < pool.size(); ++i) {
+      if (pool[i].retired) continue;
+      remap[i] = static_cast<int>(keptPool.size());
+      Member m = std::move(pool[i]);
+      std::vector<int> slots;
+      for (int si : m.slots) {
+        aux[si]->member = remap[i];
+        keptAux.push_back(std::move(aux[si]));
+        slots.push_back(static_cast<int>(keptAux.size()) - 1);
+      }
+      m.slots = slots;
+      keptPool.push_back(std::move(m));
+    }
+    pool = std::move(keptPool);
+    aux = std::move(keptAux);
+    for (int& c : chain) c = remap[c];
+    for (auto& T : tasks) T.member = T.member >= 0 ? remap[T.member] : -1;
+  }
+
+  Structure visibleOrder() const {
+    Structure st;
+    for (const auto& lv : structure) {
+      std::vector<int> keep;
+      for (int id : lv)
+        if (!tasks[id].dormant) keep.push_back(id);
+      if (!keep.empty()) st.push_back(keep);
+    }
+    return st;
+  }
+
+  static int levelIndex(const Structure& st, int id) {
+    for (std::size_t k = 0; k < st.size(); ++k)
+      if (std::find(st[k].begin(), st[k].end(), id) != st[k].end()) return static_cast<int>(k);
+    return -1;
+  }
+
+  // Puts a task into the structure at `level` of order() (a request: allocates).
+  void place(int id, int level, bool newLevel, const char* what) {
+    noReorderRunning(what);
+    purge();
+    const int L = static_cast<int>(structure.size());
+    if (level < 0 || level > (newLevel ? L : L - 1))
+      throw std::invalid_argument(std::string(what) + " '" + tasks[id].name + "': level " + std::to_string(level) +
+                                  " out of range [0, " + std::to_string(newLevel ? L : L - 1) + "]");
+    if (newLevel) structure.insert(structure.begin() + level, std::vector<int>{id});
+    else structure[level].push_back(id);
+    tasks[id].inStructure = true;
+    tasks[id].dormant = false;
+  }
+
+  void noReorderRunning(const char* what) const {
+    for (const auto& m : pool)
+      if (!m.retired && m.kind == Member::Reorder)
+        throw std::logic_error(std::string(what) + ": a reorder is running; structural requests wait for its end");
+  }
+
+  // ---------------------------------------------------------------- rows (allocation-free)
+  Mode modeOf(const Slot& s, int id) const {
+    const TaskState& T = tasks[id];
+    if (T.dormant) return Mode::Free;
+    const int mi = T.member;
+    if (mi < 0 || !pool[mi].inChain) {  // not in transition
+      if (T.phase == TaskPhase::Settled) return Mode::Plain;
+      if (T.stateDriven) return T.beta >= 1.0 ? Mode::Plain : Mode::Free;
+      return Mode::Free;
+    }
+    if (s.member < 0) return Mode::Blend;  // main
+    const int pi = pool[mi].pos, pj = pool[s.member].pos;
+    if (pi < pj) return Mode::Blend;
+    if (pi > pj) return T.before;
+    if (id == s.excluded) return Mode::Free;
+    if (std::find(s.forcedPlain.begin(), s.forcedPlain.end(), id) != s.forcedPlain.end())
+      return s.scaledBy >= 0 ? Mode::Scaled : Mode::Plain;
+    return Mode::Blend;
+  }
+
+  void fill(Slot& s) {
+    if (hard.rows() > 0) {
+      Level& h0 = s.h.levels[0];
+      h0.A = hard.A;
+      h0.lower = hard.lower;
+      h0.upper = hard.upper;
+    }
+    for (const auto& lv : s.structure)
+      for (int id : lv) {
+        const TaskState& T = tasks[id];
+        Level& L = s.h.levels[s.levelOf[id]];
+        const int r = s.offsetOf[id], m = T.rows.rows();
+        L.A.middleRows(r, m) = T.rows.A;
+        auto lo = L.lower.segment(r, m);
+        auto up = L.upper.segment(r, m);
+        switch (modeOf(s, id)) {
+          case Mode::Plain:
+            lo = T.rows.lower;
+            up = T.rows.upper;
+            break;
+          case Mode::Free:
+            lo.setConstant(-kInf);
+            up.setConstant(kInf);
+            break;
+          case Mode::Scaled: {
+            const double b = tasks[s.scaledBy].beta;
+            for (int i = 0; i < m; ++i) {
+              lo[i] = std::isinf(T.rows.lower[i]) ? T.rows.lower[i] : b * T.rows.lower[i];
+              up[i] = std::isinf(T.rows.upper[i]) ? T.rows.upper[i] : b * T.rows.upper[i];
+            }
+            break;
+          }
+          case Mode::Blend: {
+            const double b = T.beta;
+            for (int i = 0; i < m; ++i) {
+              const double a = b < 1.0 ? T.rows.A.row(i).dot(T.ref) : 0.0;
+              lo[i] = std::isinf(T.rows.lower[i]) ? T.rows.lower[i] : b * T.rows.lower[i] + (1.0 - b) * a;
+              up[i] = std::isinf(T.rows.upper[i]) ? T.rows.upper[i] : b * T.rows.upper[i] + (1.0 - b) * a;
+            }
+            break;
+          }
+        }
+      }
+  }
+
+  bool slotNeeded(const Slot& s) const {
+    if (s.member < 0 || !pool[s.member].inChain) return false;
+    for (int id : s.writes)
+      if (tasks[id].beta < 1.0) return true;
+    return false;
+  }
+
+  bool atEnd(const Member& m, double t) const {
+    for (int id : m.tasks) {
+      const TaskState& T = tasks[id];
+      if (T.timed ? !T.act.finished(t) : (T.beta > 0.0 && T.beta < 1.0)) return false;
+    }
+    return true;
+  }
+
+  // Whether a transition at its end may leave the chain exactly: from the
+  // front, if later ones see it at β = 1 (plain, as after); from the back, if
+  // earlier ones already see it as it will be after (its before-mode).
+  bool canLeave(const Member& m, bool front, bool alone) const {
+    if (alone) return true;
+    if (m.kind == Member::Reorder || m.kind == Member::Replace) return false;
+    for (int id : m.tasks) {
+      const TaskState& T = tasks[id];
+      const bool one = T.beta >= 1.0;
+      if (front ? !one : !((one && T.before == Mode::Plain) || (!one && T.before == Mode::Free))) return false;
+    }
+    return true;
+  }
+
+  // A transition leaves the chain: its tasks settle, leave or go idle.
+  void leave(int mi) {
+    Member& m = pool[mi];
+    m.inChain = false;
+    for (int id : m.tasks) {
+      TaskState& T = tasks[id];
+      T.timed = false;
+      if (T.stateDriven && m.kind == Member::State) {
+        T.phase = TaskPhase::StateDriven;  // idle at 0 or 1, its member kept for the next time
+        continue;
+      }
+      const bool out = m.kind != Member::Reorder && T.beta <= 0.0;  // fallers stay, in the new order
+      T.phase = out ? TaskPhase::Absent : TaskPhase::Settled;
+      T.beta = out ? 0.0 : 1.0;
+      T.dormant = out;
+      T.stateDriven = false;
+      T.member = -1;
+    }
+    if (m.kind == Member::Reorder) {
+      for (int si : m.slots)
+        if (aux[si]->name == "reorder:new") {  // it already has the final shape: it becomes main
+          Slot& s = *aux[si];
+          std::swap(main.structure, s.structure);
+          std::swap(main.h, s.h);
+          std::swap(main.levelOf, s.levelOf);
+          std::swap(main.offsetOf, s.offsetOf);
+          std::swap(main.solver, s.solver);
+          std::swap(main.sol, s.sol);
+        }
+      structure = main.structure;
+    }
+    if (m.kind != Member::State) m.retired = true;
+  }
+};
+
+TransitionStack::TransitionStack(int n, SolverFactory factory, TransitionSettings settings)
+    : impl_(std::make_unique<Impl>(n, std::move(factory), settings)) {
+  if (n < 0) throw std::invalid_argument("TransitionStack: n must be >= 0");
+  if (!impl_->factory) throw std::invalid_argument("TransitionStack: empty solver factory");
+  impl_->rebuildAll();
+}
+
+TransitionStack::~TransitionStack() = default;
+
+int TransitionStack::addTask(const std::string& name, int rows) {
+  if (rows < 0) throw std::invalid_argument("task '" + name + "': rows must be >= 0");
+  if (findTask(name) >= 0) throw std::invalid_argument("task '" + name + "' already exists");
+  TaskState T;
+  T.name = name;
+  T.rows = Level(name, rows, impl_->n);
+  T.ref.setZero(impl_->n);
+  impl_->tasks.push_back(std::move(T));
+  return static_cast<int>(impl_->tasks.size()) - 1;
+}
+
+int TransitionStack::taskCount() const { return static_cast<int>(impl_->tasks.size()); }
+
+int TransitionStack::findTask(const std::string& name) const {
+  for (std::size_t i = 0; i < impl_->tasks.size(); ++i)
+    if (impl_->tasks[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+const std::string& TransitionStack::taskName(int id) const { return impl_->task(id).name; }
+Level& TransitionStack::taskRows(int id) { return impl_->task(id).rows; }
+
+void TransitionStack::setHardRows(int rows, const std::string& name) {
+  impl_->hard = Level(name, rows, impl_->n, true);
+  impl_->rebuildAll();
+}
+
+Level& TransitionStack::hardRows() { return impl_->hard; }
+
+void TransitionStack::setOrder(const std::vector<std::vector<int>>& levels) {
+  Impl& I = *impl_;
+  std::set<int> seen;
+  for (const auto& lv : levels) {
+    if (lv.empty()) throw std::invalid_argument("setOrder: empty level");
+    for (int id : lv) {
+      I.task(id);
+      if (!seen.insert(id).second) throw std::invalid_argument("setOrder: task '" + taskName(id) + "' appears twice");
+    }
+  }
+  for (auto& T : I.tasks) {
+    T.inStructure = T.dormant = T.timed = T.stateDriven = false;
+    T.phase = TaskPhase::Absent;
+    T.beta = 0.0;
+    T.member = -1;
+  }
+  for (int id : seen) {
+    I.tasks[id].inStructure = true;
+    I.tasks[id].phase = TaskPhase::Settled;
+    I.tasks[id].beta = 1.0;
+  }
+  I.structure = levels;
+  I.aux.clear();
+  I.pool.clear();
+  I.chain.clear();
+  I.rebuildAll();
+}
+
+std::vector<std::vector<int>> TransitionStack::order() const { return impl_->visibleOrder(); }
+
+namespace {
+void checkDuration(const std::string& what, double d) {
+  if (!(d >= 0) || !std::isfinite(d)) throw std::invalid_argument(what + ": duration must be finite and >= 0");
+}
+}  // namespace
+
+void TransitionStack::insert(int id, int level, bool newLevel, double t, double duration, Profile p) {
+  Impl& I = *impl_;
+  TaskState& T = I.task(id);
+  checkDuration("insert '" + T.name + "'", duration);
+  if (T.phase == TaskPhase::Removing && T.member >= 0) {  // reverse from the current β
+    T.phase = TaskPhase::Inserting;
+    T.act = {t, duration, T.beta, 1.0, p};
+    I.pool[T.member].kind = Member::Insert;
+    return;
+  }
+  if (T.inStructure && !T.dormant) throw std::logic_error("insert: task '" + T.name + "' is already in the stack");
+  I.place(id, level, newLevel, "insert");
+  T.phase = TaskPhase::Inserting;
+  T.timed = true;
+  T.beta = 0.0;
+  T.act = {t, duration, 0.0, 1.0, p};
+  T.before = Mode::Free;
+  const int mi = I.newMember(Member::Insert, {id});
+  I.rebuildAll();
+  I.addAux("without:" + T.name, I.structure, mi, id, {}, {id});
+  I.joinChain(mi);
+}
+
+void TransitionStack::remove(int id, double t, double duration, Profile p) {
+  Impl& I = *impl_;
+  TaskState& T = I.task(id);
+  checkDuration("remove '" + T.name + "'", duration);
+  if (!T.inStructure || T.dormant) throw std::logic_error("remove: task '" + T.name + "' is not in the stack");
+  if (T.phase == TaskPhase::Inserting || (T.stateDriven && T.member >= 0 && I.pool[T.member].inChain)) {
+    T.phase = TaskPhase::Removing;  // reverse (or end a state-driven task) from the current β
+    T.timed = true;
+    T.stateDriven = false;
+    T.act = {t, duration, T.beta, 0.0, p};
+    I.pool[T.member].kind = Member::Remove;
+    return;
+  }
+  if (T.stateDriven && T.beta <= 0.0) {  // idle at 0: nothing to fade
+    T.stateDriven = false;
+    T.phase = TaskPhase::Absent;
+    T.dormant = true;
+    I.pool[T.member].retired = true;
+    T.member = -1;
+    return;
+  }
+  if (T.phase != TaskPhase::Settled && !T.stateDriven)
+    throw std::logic_error("remove: task '" + T.name + "' is in a transition (" + toString(T.phase) + ")");
+  I.purge();
+  if (T.stateDriven) {  // idle at 1: fade out like a settled task
+    I.pool[T.member].retired = true;
+    T.stateDriven = false;
+    I.purge();
+  }
+  T.phase = TaskPhase::Removing;
+  T.timed = true;
+  T.beta = 1.0;
+  T.act = {t, duration, 1.0, 0.0, p};
+  T.before = Mode::Plain;
+  const int mi = I.newMember(Member::Remove, {id});
+  I.rebuildAll();
+  I.addAux("without:" + T.name, I.structure, mi, id, {}, {id});
+  I.joinChain(mi);
+}
+
+void TransitionStack::replace(int oldId, int newId, double t, double duration, Profile p) {
+  Impl& I = *impl_;
+  TaskState& O = I.task(oldId);
+  TaskState& N = I.task(newId);
+  if (oldId == newId) throw std::invalid_argument("replace: a task cannot replace itself");
+  if (O.phase != TaskPhase::Settled || O.dormant)
+    throw std::logic_error("replace: task '" + O.name + "' is not settled in the stack");
+  if (N.inStructure && !N.dormant) throw std::logic_error("replace: task '" + N.name + "' is already in the stack");
+  checkDuration("replace", duration);
+  I.noReorderRunning("replace");
+  I.purge();
+  const int k = Impl::levelIndex(I.structure, oldId);
+  I.structure.insert(I.structure.begin() + k + 1, std::vector<int>{newId});
+  N.inStructure = true;
+  N.dormant = false;
+  O.phase = TaskPhase::ReplacedOut;
+  N.phase = TaskPhase::ReplacedIn;
+  O.timed = N.timed = true;
+  O.beta = 1.0;
+  N.beta = 0.0;
+  O.act = {t, duration, 1.0, 0.0, p};
+  N.act = {t, duration, 0.0, 1.0, p};
+  O.before = Mode::Plain;
+  N.before = Mode::Free;
+  const int mi = I.newMember(Member::Replace, {oldId, newId});
+  I.rebuildAll();
+  Slot& a = I.addAux("replace-ref:" + O.name, I.structure, mi, oldId, {newId}, {oldId});
+  Slot& b = I.addAux("replace-ref:" + N.name, I.structure, mi, newId, {oldId}, {newId});
+  if (I.settings.paperScaledAuxiliary) {
+    a.scaledBy = newId;
+    b.scaledBy = oldId;
+  }
+  I.joinChain(mi);
+}
+
+void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, double t, double duration, Profile p) {
+  Impl& I = *impl_;
+  I.noReorderRunning("reorder");
+  checkDuration("reorder", duration);
+  I.purge();
+  const Structure old = I.structure;
+  std::multiset<int> a, b;
+  for (const auto& lv : old) a.insert(lv.begin(), lv.end());
+  for (const auto& lv : newOrder) {
+    if (lv.empty()) throw std::invalid_argument("reorder: empty level");
+    b.insert(lv.begin(), lv.end());
+  }
+  if (a != b) throw std::invalid_argument("reorder: the new order must hold exactly the tasks of order(), once each");
+  std::vector<int> fallers, risers;
+  for (const int x : a) {
+    bool loses = false, gains = false;
+    for (const int y : a) {
+      if (x == y) continue;
+      const int ox = Impl::levelIndex(old, x), oy = Impl::levelIndex(old, y);
+      const int nx = Impl::levelIndex(newOrder, x), ny = Impl::levelIndex(newOrder, y);
+      if (ox < oy && nx >= ny) loses = true;  // was above y, no longer
+      if (ox > oy && nx <= ny) gains = true;
+      if (ox == oy && nx != ny) (nx > ny ? loses : gains) = true;
+    }
+    if (!loses && !gains) continue;
+    const TaskState& T = I.tasks[x];
+    if (T.phase != TaskPhase::Settled)
+      throw std::logic_error("reorder: task '" + T.name + "' changes rank but is in a transition (" +
+                             toString(T.phase) + ")");
+    (loses ? fallers : risers).push_back(x);
+  }
+  if (fallers.empty() && risers.empty()) {  // the same ranks: nothing moves
+    I.structure = newOrder;
+    I.rebuildAll();
+    return;
+  }
+  std::vector<int> group = fallers;
+  group.insert(group.end(), risers.begin(), risers.end());
+  for (int x : fallers) {
+    TaskState& T = I.tasks[x];
+    T.phase = TaskPhase::Falling;
+    T.beta = 1.0;
+    T.act = {t, duration, 1.0, 0.0, p};
+  }
+  for (int x : risers) {
+    TaskState& T = I.tasks[x];
+    T.phase = TaskPhase::Rising;
+    T.beta = 0.0;
+    T.act = {t, duration, 0.0, 1.0, p};
+  }
+  for (int x : group) {
+    I.tasks[x].timed = true;
+    I.tasks[x].before = Mode::Plain;  // before: the old order, plain
+  }
+  const int mi = I.newMember(Member::Reorder, group);
+  I.pool[mi].after = newOrder;
+  I.rebuildAll();
+  I.addAux("reorder:old", I.structure, mi, -1, group, risers);
+  I.addAux("reorder:new", newOrder, mi, -1, group, fallers);
+  I.joinChain(mi);
+}
+
+void TransitionStack::insertStateDriven(int id, int level, bool newLevel, double initialBeta) {
+  Impl& I = *impl_;
+  TaskState& T = I.task(id);
+  if (T.inStructure && !T.dormant)
+    throw std::logic_error("insertStateDriven: task '" + T.name + "' is already in the stack");
+  if (!std::isfinite(initialBeta)) throw std::invalid_argument("insertStateDriven: initialBeta is not finite");
+  I.place(id, level, newLevel, "insertStateDriven");
+  T.phase = TaskPhase::StateDriven;
+  T.stateDriven = true;
+  T.timed = false;
+  T.beta = 0.0;  // enters as absent; initialBeta is applied by the first tick's setBeta
+  const int mi = I.newMember(Member::State, {id});
+  I.rebuildAll();
+  I.addAux("without:" + T.name, I.structure, mi, id, {}, {id});
+  T.beta = std::clamp(initialBeta, 0.0, 1.0);
+  if (T.beta > 0.0 && T.beta < 1.0) {
+    T.before = Mode::Free;
+    I.joinChain(mi);
+  }
+}
+
+void TransitionStack::setBeta(int id, double beta) {
+  Impl& I = *impl_;
+  TaskState& T = I.task(id);
+  if (!T.stateDriven) throw std::logic_error("setBeta: task '" + T.name + "' is not state-driven");
+  if (!std::isfinite(beta)) throw std::invalid_argument("setBeta: beta is not finite");
+  const double b = std::clamp(beta, 0.0, 1.0);
+  Member& m = I.pool[T.member];
+  if (!m.inChain && b > 0.0 && b < 1.0) {  // leaves an end value: joins the chain
+    T.before = T.beta >= 1.0 ? Mode::Plain : Mode::Free;
+    I.joinChain(T.member);
+  }
+  T.beta = b;
+}
+
+SolveStatus TransitionStack::solve(double t) {
+  Impl& I = *impl_;
+  hqpSolves_ = qpSolves_ = 0;
+  for (auto& T : I.tasks)
+    if (T.timed) T.beta = T.act.at(t);
+  for (std::size_t c = 0; c < I.chain.size(); ++c) I.pool[I.chain[c]].pos = static_cast<int>(c);
+  // Auxiliary problems in chain order: each sees only references made before it.
+  for (int mi : I.chain)
+    for (int si : I.pool[mi].slots) {
+      Slot& s = *I.aux[si];
+      if (!I.slotNeeded(s)) continue;
+      I.fill(s);
+      s.solver->solve(s.h, s.sol);
+      ++hqpSolves_;
+      qpSolves_ += s.sol.qpSolves;
+      for (int id : s.writes) I.tasks[id].ref = s.sol.x;
+    }
+  I.fill(I.main);
+  const SolveStatus status = I.main.solver->solve(I.main.h, I.main.sol);
+  ++hqpSolves_;
+  qpSolves_ += I.main.sol.qpSolves;
+
+  // Transitions that have reached their end leave the chain where that is
+  // exact (see the header): from the front when they end at β = 1, from the
+  // back when their end equals how the earlier ones see them, or alone.
+  bool changed = true;
+  while (changed && !I.chain.empty()) {
+    changed = false;
+    while (!I.chain.empty() && I.atEnd(I.pool[I.chain.front()], t) &&
+           I.canLeave(I.pool[I.chain.front()], true, I.chain.size() == 1)) {
+      I.leave(I.chain.front());
+      I.chain.erase(I.chain.begin());
+      changed = true;
+    }
+    while (!I.chain.empty() && I.atEnd(I.pool[I.chain.back()], t) &&
+           I.canLeave(I.pool[I.chain.back()], false, I.chain.size() == 1)) {
+      I.leave(I.chain.back());
+      I.chain.pop_back();
+      changed = true;
+    }
+    if (!changed && !I.chain.empty()) {
+      bool allAtEnd = true;
+      for (int mi : I.chain) allAtEnd = allAtEnd && I.atEnd(I.pool[mi], t);
+      if (allAtEnd) {  // every one holds its end and none may leave exactly: the last one goes
+        I.leave(I.chain.back());
+        I.chain.pop_back();
+        ++inexactExits_;
+        changed = true;
+      }
+    }
+  }
+  return status;
+}
+
+const Eigen::VectorXd& TransitionStack::x() const { return impl_->main.sol.x; }
+const HierarchySolution& TransitionStack::solution() const { return impl_->main.sol; }
+
+bool TransitionStack::busy() const {
+  for (int mi : impl_->chain)
+    if (impl_->pool[mi].kind != Member::State) return true;
+  return false;
+}
+
+double TransitionStack::beta(int id) const { return impl_->tasks.at(id).beta; }
+TaskPhase TransitionStack::phase(int id) const { return impl_->tasks.at(id).phase; }
+
+std::vector<TaskProgress> TransitionStack::progress(double t) const {
+  std::vector<TaskProgress> out;
+  const Structure st = impl_->visibleOrder();
+  for (std::size_t i = 0; i < impl_->tasks.size(); ++i) {
+    const TaskState& T = impl_->tasks[i];
+    out.push_back({T.name, Impl::levelIndex(st, static_cast<int>(i)), T.beta, T.phase,
+                   T.timed ? T.act.remaining(t) : 0.0});
+  }
+  return out;
+}
+
+std::vector<TransitionStack::Problem> TransitionStack::problems() const {
+  std::vector<Problem> out{{"main", &impl_->main.h}};
+  for (int mi : impl_->chain)
+    for (int si : impl_->pool[mi].slots) out.push_back({impl_->aux[si]->name, &impl_->aux[si]->h});
+  return out;
+}
+
+}  // namespace hqp
