@@ -424,33 +424,85 @@ TEST(Transitions, LimitsActiveBeforeASwapReportTheInexactExit) {
               "inexact exits %d\n", coarse.worst, fine.worst, fine.inexact);
 }
 
+// The paper's cases, counted in level QPs (the paper's unit: one QP per
+// level of each hierarchy), without and with sharing of identical levels.
 TEST(Transitions, SolveCounts) {
-  std::mt19937 rng(41);
-  RandomStack r = makeStack(rng, 6, 3, false);
-  const int T1 = r.ids[0], T2 = r.ids[1], T3 = r.ids[2];
-  // Insert a task into a one-task stack: main + the stack without it.
-  r.stack->setOrder({{T1}});
-  r.stack->insert(T2, 1, true, 0.0, 1.0);
-  r.stack->solve(0.5);
-  EXPECT_EQ(r.stack->hqpSolves(), 2);
-  const int insertQps = r.stack->qpSolves();
-  // Replace: main + the two auxiliary stacks.
-  r.stack->setOrder({{T1}});
-  r.stack->replace(T1, T3, 0.0, 1.0);
-  r.stack->solve(0.5);
-  EXPECT_EQ(r.stack->hqpSolves(), 3);
-  // Swap two tasks: main + old order + new order.
-  r.stack->setOrder({{T1}, {T2}});
-  r.stack->reorder({{T2}, {T1}}, 0.0, 1.0);
-  r.stack->solve(0.5);
-  EXPECT_EQ(r.stack->hqpSolves(), 3);
-  const int swapQps = r.stack->qpSolves();
-  r.stack->solve(1.0);  // the end: the swap's last tick, then it leaves
-  // No transition: one hierarchy.
-  r.stack->solve(2.0);
-  EXPECT_EQ(r.stack->hqpSolves(), 1);
-  std::printf("[ counts ] QPs per tick: insert %d, swap %d, steady 2-task %d\n", insertQps, swapQps,
-              r.stack->qpSolves());
+  struct Count {
+    int hqp, levels;
+  };
+  auto count = [](bool share, int kind) {
+    std::mt19937 rng(41);
+    TransitionStack s(6, factory(), TransitionSettings{false, share});
+    std::vector<int> ids;
+    for (int i = 0; i < 3; ++i) {
+      ids.push_back(s.addTask("t" + std::to_string(i), 2));
+      randomTask(rng, s.taskRows(ids.back()), 0);
+    }
+    switch (kind) {
+      case 0:  // insert T2 below T1 in a one-task stack
+        s.setOrder({{ids[0]}});
+        s.insert(ids[1], 1, true, 0.0, 1.0);
+        break;
+      case 1:  // insert T2 above T1
+        s.setOrder({{ids[0]}});
+        s.insert(ids[1], 0, true, 0.0, 1.0);
+        break;
+      case 2:  // replace T1 by T3 in a one-task stack
+        s.setOrder({{ids[0]}});
+        s.replace(ids[0], ids[2], 0.0, 1.0);
+        break;
+      case 3:  // swap T1 and T2
+        s.setOrder({{ids[0]}, {ids[1]}});
+        s.reorder({{ids[1]}, {ids[0]}}, 0.0, 1.0);
+        break;
+      default:  // swap the lower two of three: the top level is shared
+        s.setOrder({{ids[0]}, {ids[1]}, {ids[2]}});
+        s.reorder({{ids[0]}, {ids[2]}, {ids[1]}}, 0.0, 1.0);
+        break;
+    }
+    s.solve(0.5);
+    return Count{s.hqpSolves(), s.levelSolves()};
+  };
+  const char* names[] = {"insert below", "insert above", "replace", "swap 2", "swap lower 2 of 3"};
+  for (int kind = 0; kind < 5; ++kind) {
+    const Count plain = count(false, kind), shared = count(true, kind);
+    std::printf("[ counts ] %-18s hierarchies %d, level QPs %d without sharing, %d with\n", names[kind], plain.hqp,
+                plain.levels, shared.levels);
+    EXPECT_LE(shared.levels, plain.levels);
+    if (kind == 0) EXPECT_LT(shared.levels, plain.levels);  // T1 solved once
+    if (kind == 4) EXPECT_LT(shared.levels, plain.levels);
+  }
+  EXPECT_EQ(count(false, 0).hqp, 2);
+  EXPECT_EQ(count(false, 2).hqp, 3);
+  EXPECT_EQ(count(false, 3).hqp, 3);
+  EXPECT_EQ(count(false, 3).levels, 6);  // the paper's six for a swap of two tasks
+}
+
+// Sharing changes the work, not the answer.
+TEST(Transitions, SharingGivesTheSameCommand) {
+  std::mt19937 rng(43);
+  for (int trial = 0; trial < 6; ++trial) {
+    std::vector<std::unique_ptr<TransitionStack>> stacks;
+    for (bool share : {false, true}) {
+      std::mt19937 r2(100 + trial);
+      auto s = std::make_unique<TransitionStack>(7, factory(), TransitionSettings{false, share});
+      for (int i = 0; i < 5; ++i) {
+        s->addTask("t" + std::to_string(i), 2 + i % 2);
+        randomTask(r2, s->taskRows(i), i + trial);
+      }
+      s->setOrder({{0}, {1}, {2}, {3}});
+      stacks.push_back(std::move(s));
+    }
+    for (auto& s : stacks) {
+      s->insert(4, 2, true, 0.0, 1.0);
+      s->reorder({{0}, {1}, {4}, {3}, {2}}, 0.0, 1.0);
+    }
+    for (double t : {0.0, 0.3, 0.7, 1.0}) {
+      stacks[0]->solve(t);
+      stacks[1]->solve(t);
+      EXPECT_LT((stacks[0]->x() - stacks[1]->x()).norm(), 1e-7 * (1 + stacks[0]->x().norm())) << "t=" << t;
+    }
+  }
 }
 
 TEST(Transitions, ReversalContinuesFromTheCurrentBeta) {

@@ -93,6 +93,11 @@ void CascadeSolver::setup(const Hierarchy& shape) {
   xPrev_.setZero(n_);
   basis_.setup(n_);
   fixedEq_.setup(n_);
+  ckX_.setZero(n_, L);
+  ckEqRank_.assign(L, 0);
+  ckStatus_.assign(L, SolveStatus::Optimal);
+  ckLevelStatus_.assign(L, LevelStatus::NotSolved);
+  ckValid_.assign(L, 0);
 }
 
 void CascadeSolver::imposeHard(const Hierarchy& h) {
@@ -158,6 +163,7 @@ QpStatus CascadeSolver::solveLevel(const Hierarchy& h, int k, Stage& st, Hierarc
   qp.u.tail(m) = h.levels[k].upper;
   const QpStatus s = st.backend->solve(qp, st.z);
   ++out.qpSolves;
+  ++out.levelSolves;
   out.iterations += st.backend->iterations();
   return s;
 }
@@ -184,13 +190,54 @@ QpStatus CascadeSolver::solveLeastNorm(const Hierarchy& h, int levelsFixed, Hier
 
 SolveStatus CascadeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
   if (!shapeMatches(h)) setup(h);
+  return run(h, out, 0);
+}
+
+SolveStatus CascadeSolver::solveReusing(const Hierarchy& h, const HierarchicalSolver& donorBase, int sharedLevels,
+                                        HierarchySolution& out) {
+  if (!shapeMatches(h)) setup(h);
+  const auto* donor = dynamic_cast<const CascadeSolver*>(&donorBase);
+  if (!donor || donor == this || sharedLevels <= 0 || donor->n_ != n_ || donor->hard_ != hard_ ||
+      sharedLevels > static_cast<int>(rows_.size()) || sharedLevels > static_cast<int>(donor->rows_.size()) ||
+      donor->backendName_ != backendName_)
+    return run(h, out, 0);
+  const int k = sharedLevels - 1;
+  if (k >= static_cast<int>(donor->ckValid_.size()) || !donor->ckValid_[k]) return run(h, out, 0);
+  for (int j = 0; j < sharedLevels; ++j)
+    if (donor->rows_[j] != rows_[j]) return run(h, out, 0);
+  // Start from the donor's state after its first `sharedLevels` levels.
   const int L = static_cast<int>(rows_.size());
   out.resize(n_, L);
-  out.status = SolveStatus::Optimal;
-  out.qpSolves = 0;
-  out.iterations = 0;
   for (auto& lr : out.levels) lr = LevelResult{};
-  fixedEq_.clear();
+  for (int j = 0; j < sharedLevels; ++j) out.levels[j].status = donor->ckLevelStatus_[j];
+  fixedEq_.copyPrefix(donor->fixedEq_, donor->ckEqRank_[k]);
+  fixedLower_.head(offset_[sharedLevels]) = donor->fixedLower_.head(offset_[sharedLevels]);
+  fixedUpper_.head(offset_[sharedLevels]) = donor->fixedUpper_.head(offset_[sharedLevels]);
+  xPrev_ = donor->ckX_.col(k);
+  out.status = donor->ckStatus_[k];
+  return run(h, out, sharedLevels);
+}
+
+void CascadeSolver::checkpoint(int k, const HierarchySolution& out) {
+  ckX_.col(k) = xPrev_;
+  ckEqRank_[k] = fixedEq_.rank();
+  ckStatus_[k] = out.status;
+  ckValid_[k] = 1;
+  for (int j = 0; j <= k; ++j) ckLevelStatus_[j] = out.levels[j].status;
+}
+
+SolveStatus CascadeSolver::run(const Hierarchy& h, HierarchySolution& out, int start) {
+  const int L = static_cast<int>(rows_.size());
+  std::fill(ckValid_.begin(), ckValid_.end(), 0);
+  out.qpSolves = 0;
+  out.levelSolves = 0;
+  out.iterations = 0;
+  if (start == 0) {
+    out.resize(n_, L);
+    out.status = SolveStatus::Optimal;
+    for (auto& lr : out.levels) lr = LevelResult{};
+    fixedEq_.clear();
+  }
 
   const double hardTol = settings_.hardTolerance;
   auto hardResidualTooLarge = [&](const Eigen::Ref<const Eigen::VectorXd>& x) {
@@ -229,11 +276,11 @@ SolveStatus CascadeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
     return true;
   };
 
-  int first = 0;
-  bool hardImposed = false;   // hard rows imposed with their own bounds, not yet checked
+  int first = start;
+  bool hardImposed = false;  // hard rows imposed with their own bounds, not yet checked
   bool failed = false;
-  bool determined = false;  // the fixed equalities leave no freedom
-  if (hard_) {
+  bool determined = start > 0 && fixedEq_.rank() == n_;  // the fixed equalities leave no freedom
+  if (hard_ && start == 0) {
     first = 1;
     if (rows_[0] == 0) {
       out.levels[0].status = LevelStatus::Empty;
@@ -244,16 +291,12 @@ SolveStatus CascadeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
     }
   }
   int levelsFixed = first;
-  for (int k = first; k < L && !failed; ++k) {
-    if (rows_[k] == 0) {
-      out.levels[k].status = LevelStatus::Empty;
+  for (int k = first; k < L && !failed && !determined; ++k) {
+    if (rows_[k] == 0 || allFree(h.levels[k])) {  // no bound to meet: nothing to solve
+      if (rows_[k] > 0) fixLevel(h, k, xPrev_);
+      out.levels[k].status = rows_[k] ? LevelStatus::Optimal : LevelStatus::Empty;
       levelsFixed = k + 1;
-      continue;
-    }
-    if (allFree(h.levels[k])) {  // no bound to meet: nothing to solve
-      fixLevel(h, k, xPrev_);
-      out.levels[k].status = LevelStatus::Optimal;
-      levelsFixed = k + 1;
+      if (!hardImposed) checkpoint(k, out);
       continue;
     }
     Stage& st = stages_[k];
@@ -280,13 +323,12 @@ SolveStatus CascadeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
     fixLevel(h, k, xPrev_);
     out.levels[k].status = LevelStatus::Optimal;
     levelsFixed = k + 1;
-    if (fixedEq_.rank() == n_) {
-      // No freedom left: x is determined, lower levels cannot change it.
-      for (int j = k + 1; j < L; ++j)
-        out.levels[j].status = rows_[j] ? LevelStatus::Optimal : LevelStatus::Empty;
-      determined = true;
-      break;
-    }
+    checkpoint(k, out);
+    if (fixedEq_.rank() == n_) determined = true;
+  }
+  if (determined) {
+    // No freedom left: x is determined, lower levels cannot change it.
+    for (int j = levelsFixed; j < L; ++j) out.levels[j].status = rows_[j] ? LevelStatus::Optimal : LevelStatus::Empty;
   }
 
   QpStatus fs = determined ? QpStatus::Optimal : solveLeastNorm(h, levelsFixed, out);

@@ -21,4 +21,9 @@ bool OrthogonalBasis::add(const Eigen::Ref<const Eigen::VectorXd, 0, Eigen::Inne
   return true;
 }
 
+void OrthogonalBasis::copyPrefix(const OrthogonalBasis& other, int rank) {
+  basis_.leftCols(rank) = other.basis_.leftCols(rank);
+  rank_ = rank;
+}
+
 }  // namespace hqp

@@ -80,6 +80,19 @@ struct TransitionStack::Impl {
   std::vector<std::unique_ptr<Slot>> aux;
   std::vector<Member> pool;
   std::vector<int> chain;  // pool indices in the order they started
+  std::vector<const Slot*> solved;  // problems solved so far in this tick
+
+  // Number of leading levels with identical rows and bounds.
+  static int sharedPrefix(const Hierarchy& a, const Hierarchy& b) {
+    const std::size_t L = std::min(a.levels.size(), b.levels.size());
+    std::size_t k = 0;
+    for (; k < L; ++k) {
+      const Level &x = a.levels[k], &y = b.levels[k];
+      if (x.rows() != y.rows() || x.hard != y.hard || !(x.A == y.A) || !(x.lower == y.lower) || !(x.upper == y.upper))
+        break;
+    }
+    return static_cast<int>(k);
+  }
 
   Impl(int n_, SolverFactory f, TransitionSettings s)
       : n(n_), factory(std::move(f)), settings(s), hard("hard", 0, n_, true) {
@@ -151,6 +164,7 @@ struct TransitionStack::Impl {
       for (int si : m.slots) build(*aux[si], m.kind == Member::Reorder && aux[si]->name == "reorder:new" ? m.after : structure);
     }
     chain.reserve(pool.size() + tasks.size());
+    solved.reserve(aux.size() + 2 * pool.size() + 2);
   }
 
   // Drops dormant tasks, empty levels and retired transitions (at a request).
@@ -636,21 +650,38 @@ SolveStatus TransitionStack::solve(double t) {
   for (auto& T : I.tasks)
     if (T.timed) T.beta = T.act.at(t);
   for (std::size_t c = 0; c < I.chain.size(); ++c) I.pool[I.chain[c]].pos = static_cast<int>(c);
-  // Auxiliary problems in chain order: each sees only references made before it.
+  // Auxiliary problems in chain order: each sees only references made before
+  // it. Levels identical to those of a problem solved earlier in the tick
+  // (the shared prefix above the first level that differs) are not solved again.
+  I.solved.clear();
+  auto solveSlot = [&](Slot& s) {
+    I.fill(s);
+    const Slot* donor = nullptr;
+    int shared = 0;
+    for (const Slot* d : I.solved) {
+      if (!I.settings.shareLevels) break;
+      const int k = Impl::sharedPrefix(d->h, s.h);
+      if (k > shared) {
+        shared = k;
+        donor = d;
+      }
+    }
+    const SolveStatus st = donor ? s.solver->solveReusing(s.h, *donor->solver, shared, s.sol) : s.solver->solve(s.h, s.sol);
+    I.solved.push_back(&s);  // capacity reserved: no allocation
+    ++hqpSolves_;
+    qpSolves_ += s.sol.qpSolves;
+    levelSolves_ += s.sol.levelSolves;
+    return st;
+  };
+  levelSolves_ = 0;
   for (int mi : I.chain)
     for (int si : I.pool[mi].slots) {
       Slot& s = *I.aux[si];
       if (!I.slotNeeded(s)) continue;
-      I.fill(s);
-      s.solver->solve(s.h, s.sol);
-      ++hqpSolves_;
-      qpSolves_ += s.sol.qpSolves;
+      solveSlot(s);
       for (int id : s.writes) I.tasks[id].ref = s.sol.x;
     }
-  I.fill(I.main);
-  const SolveStatus status = I.main.solver->solve(I.main.h, I.main.sol);
-  ++hqpSolves_;
-  qpSolves_ += I.main.sol.qpSolves;
+  const SolveStatus status = solveSlot(I.main);
 
   // Transitions that have reached their end leave the chain where that is
   // exact (see the header): from the front when they end at β = 1, from the

@@ -45,6 +45,8 @@ class CascadeSolver final : public HierarchicalSolver {
   std::string name() const override;
   void setup(const Hierarchy& shape) override;
   SolveStatus solve(const Hierarchy& h, HierarchySolution& out) override;
+  SolveStatus solveReusing(const Hierarchy& h, const HierarchicalSolver& donor, int sharedLevels,
+                           HierarchySolution& out) override;
 
   const CascadeSettings& settings() const { return settings_; }
   /// The backend's traits (from one instance).
@@ -57,6 +59,8 @@ class CascadeSolver final : public HierarchicalSolver {
     Eigen::VectorXd z;  // solution (x; w)
   };
   bool shapeMatches(const Hierarchy& h) const;
+  SolveStatus run(const Hierarchy& h, HierarchySolution& out, int start);
+  void checkpoint(int k, const HierarchySolution& out);
   // Solves level `k` in slack form with rows of levels in [0, k) fixed/imposed.
   QpStatus solveLevel(const Hierarchy& h, int k, Stage& st, HierarchySolution& out);
   QpStatus solveLeastNorm(const Hierarchy& h, int levelsFixed, HierarchySolution& out);
@@ -80,6 +84,12 @@ class CascadeSolver final : public HierarchicalSolver {
   Eigen::VectorXd xPrev_;
   OrthogonalBasis basis_;    // rank count
   OrthogonalBasis fixedEq_;  // span of the rows fixed as equalities so far
+  // State after each level of the last solve, for solveReusing().
+  Eigen::MatrixXd ckX_;
+  std::vector<int> ckEqRank_;
+  std::vector<SolveStatus> ckStatus_;
+  std::vector<LevelStatus> ckLevelStatus_;
+  std::vector<char> ckValid_;
 };
 
 }  // namespace hqp

@@ -21,6 +21,7 @@ struct HierarchySolution {
   Eigen::VectorXd x;                ///< (n) the least-norm point of S_p (DESIGN §1)
   std::vector<LevelResult> levels;  ///< one per level, in the hierarchy's order
   int qpSolves = 0;                 ///< QPs solved for this call
+  int levelSolves = 0;              ///< of which for levels (the rest: the least-norm step)
   int iterations = 0;               ///< backend iterations summed over those QPs
 
   void resize(int n, int levelCount);
@@ -36,6 +37,16 @@ class HierarchicalSolver {
   /// Solves h. Allocation-free when h has the shape given to setup(); a new
   /// shape triggers setup() first. Does not validate h (call h.validate()).
   virtual SolveStatus solve(const Hierarchy& h, HierarchySolution& out) = 0;
+  /// Solves h, whose first `sharedLevels` levels are identical (rows and
+  /// bounds) to those of the problem `donor` solved last: their work is
+  /// reused, not repeated. A solver that cannot reuse (another type, or the
+  /// donor's state does not fit) solves h in full, with the same result.
+  virtual SolveStatus solveReusing(const Hierarchy& h, const HierarchicalSolver& donor, int sharedLevels,
+                                   HierarchySolution& out) {
+    (void)donor;
+    (void)sharedLevels;
+    return solve(h, out);
+  }
 };
 
 }  // namespace hqp

@@ -18,6 +18,8 @@ class OrthogonalBasis {
   bool add(const Eigen::Ref<const Eigen::VectorXd, 0, Eigen::InnerStride<>>& row, double relTol = 1e-9,
            double absTol = 1e-12);
   int rank() const { return rank_; }
+  /// Becomes the first `rank` directions of `other` (same dimension).
+  void copyPrefix(const OrthogonalBasis& other, int rank);
   int dim() const { return static_cast<int>(basis_.rows()); }
 
  private:

@@ -60,6 +60,9 @@ struct TransitionSettings {
   /// auxiliary problems (the paper's eq. 14-15). Default off: plain bounds;
   /// both keep the endpoints exact.
   bool paperScaledAuxiliary = false;
+  /// Reuse the levels a problem shares with one solved earlier in the tick
+  /// (off: solve every problem in full, e.g. to count as the paper does).
+  bool shareLevels = true;
 };
 
 enum class TaskPhase { Absent, Settled, Inserting, Removing, ReplacedOut, ReplacedIn, Falling, Rising, StateDriven };
@@ -116,9 +119,12 @@ class TransitionStack {
   SolveStatus solve(double t);
   const Eigen::VectorXd& x() const;
   const HierarchySolution& solution() const;
-  /// Hierarchies (main + auxiliary) and QPs solved by the last solve().
+  /// Hierarchies (main + auxiliary), QPs, and QPs for levels (without the
+  /// least-norm steps) solved by the last solve(). Levels shared with a
+  /// problem solved earlier in the tick are reused, not counted.
   int hqpSolves() const { return hqpSolves_; }
   int qpSolves() const { return qpSolves_; }
+  int levelSolves() const { return levelSolves_; }
   /// Transitions that had to leave the chain inexactly so far (see above).
   int inexactExits() const { return inexactExits_; }
   /// Some timed transition is running.
@@ -137,7 +143,7 @@ class TransitionStack {
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
-  int hqpSolves_ = 0, qpSolves_ = 0, inexactExits_ = 0;
+  int hqpSolves_ = 0, qpSolves_ = 0, levelSolves_ = 0, inexactExits_ = 0;
 };
 
 }  // namespace hqp
