@@ -45,8 +45,8 @@ int runDemo(const DemoOptions& opt) {
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
   posture->setReference(q);
 
-  InverseDynamics id(robot, {{"joint_bounds", {bounds}}, {"ee", {ee}}, {"posture", {posture}}},
-                     makeSolver(opt.solver));
+  InverseDynamics id(robot, {{bounds}, {ee}, {posture}},
+                     solverFactory(opt.solver));
   RobotData sim = robot.createData();
   robot.update(sim, q, v);
   const FrameReference start = ee->currentAsReference(robot, sim);
@@ -61,7 +61,7 @@ int runDemo(const DemoOptions& opt) {
   csv << ",ee_err_x,ee_err_y,ee_err_z,solve_us,status\n";
 
   std::printf("hqp demo: Panda, ID stack [torque limits (hard)] > joint_bounds > ee 6-D > posture, solver %s\n",
-              id.solver().name().c_str());
+              opt.solver.c_str());
   std::printf("%8s %12s %12s %12s %10s\n", "t [s]", "|e_ee| [mm]", "max|tau|", "solve [us]", "status");
   std::vector<double> times;
   times.reserve(opt.ticks);

@@ -29,8 +29,8 @@ Counts countIdTicks(Backend backend, int ticks) {
   auto bounds = std::make_shared<JointBoundsTask>("bounds", robot, 0.05);
   auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp");
   auto posture = std::make_shared<JointTask>("posture", robot);
-  InverseDynamics id(robot, {{"bounds", {bounds}}, {"ee", {ee}}, {"posture", {posture}}},
-                     makeSolver(backendName(backend)));
+  InverseDynamics id(robot, {{bounds}, {ee}, {posture}},
+                     solverFactory(backendName(backend)));
   RobotData sim = robot.createData();
   Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7), a(7);
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
@@ -81,7 +81,7 @@ TEST(NoAlloc, InverseKinematicsStep) {
   const RobotModel robot = RobotModel::load("panda");
   auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp", FrameTaskMode::Position);
   auto posture = std::make_shared<JointTask>("posture", robot);
-  InverseKinematics ik(robot, {{"ee", {ee}}, {"posture", {posture}}});
+  InverseKinematics ik(robot, {{ee}, {posture}});
   Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7);
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
   RobotData d = robot.createData();

@@ -184,7 +184,7 @@ TEST(Formulations, InverseDynamicsTorqueReproducesAccelerationThroughAba) {
   for (const std::string& solver : {"proxqp", "eiquadprog", "qpoases"}) {
     auto ee = std::make_shared<FrameTask>("ee", r, "panda_hand_tcp");
     auto posture = std::make_shared<JointTask>("posture", r);
-    InverseDynamics id(r, {{"ee", {ee}}, {"posture", {posture}}}, makeSolver(solver));
+    InverseDynamics id(r, {{ee}, {posture}}, solverFactory(solver));
     RobotData sim = r.createData();
     for (int trial = 0; trial < 5; ++trial) {
       const Eigen::VectorXd q = randomConfiguration(rng, r), v = 0.3 * randomVelocity(rng, r.nv());
@@ -208,7 +208,7 @@ TEST(Formulations, InverseDynamicsRespectsTorqueLimits) {
   const RobotModel& r = panda();
   auto ee = std::make_shared<FrameTask>("ee", r, "panda_hand_tcp");
   ee->setGains(1e6, 0.0);  // an impossible demand
-  InverseDynamics id(r, {{"ee", {ee}}});
+  InverseDynamics id(r, {{ee}});
   RobotData d = r.createData();
   Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7);
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
@@ -226,7 +226,7 @@ TEST(Formulations, InverseKinematicsTracksAndHoldsVelocityLimits) {
   auto ee = std::make_shared<FrameTask>("ee", r, "panda_hand_tcp", FrameTaskMode::Position);
   ee->setGains(1.0, 0.0);
   auto posture = std::make_shared<JointTask>("posture", r);
-  InverseKinematics ik(r, {{"ee", {ee}}, {"posture", {posture}}});
+  InverseKinematics ik(r, {{ee}, {posture}});
   RobotData d = r.createData();
   Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7);
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
@@ -249,12 +249,12 @@ TEST(Formulations, InverseKinematicsTracksAndHoldsVelocityLimits) {
 
 TEST(Formulations, BadStacksAreRejected) {
   const RobotModel& r = panda();
-  EXPECT_THROW(InverseDynamics(r, {{"empty", {}}}), std::invalid_argument);
-  EXPECT_THROW(InverseDynamics(r, {{"null", {nullptr}}}), std::invalid_argument);
+  EXPECT_THROW(InverseDynamics(r, {StackLevel{}}), std::invalid_argument);
+  EXPECT_THROW(InverseDynamics(r, {{nullptr}}), std::invalid_argument);
   IdSettings s;
   s.accelerationLimit = Eigen::VectorXd::Ones(3);
-  EXPECT_THROW(InverseDynamics(r, {{"p", {std::make_shared<JointTask>("p", r)}}}, nullptr, s), std::invalid_argument);
-  InverseDynamics id(r, {{"p", {std::make_shared<JointTask>("p", r)}}});
+  EXPECT_THROW(InverseDynamics(r, {{std::make_shared<JointTask>("p", r)}}, {}, s), std::invalid_argument);
+  InverseDynamics id(r, {{std::make_shared<JointTask>("p", r)}});
   EXPECT_THROW(id.step(Eigen::VectorXd::Zero(6), Eigen::VectorXd::Zero(7), 0.0), std::invalid_argument);
   Eigen::VectorXd q = Eigen::VectorXd::Zero(7);
   q[2] = std::nan("");
@@ -271,7 +271,7 @@ TEST(Formulations, UnreachableTargetUnderVelocityLimits) {
   for (const std::string solver : {"eiquadprog", "qpoases"}) {
     auto ee = std::make_shared<FrameTask>("ee", r, "panda_hand_tcp", FrameTaskMode::Position);
     auto posture = std::make_shared<JointTask>("posture", r);
-    InverseKinematics ik(r, {{"ee", {ee}}, {"posture", {posture}}}, makeSolver(solver));
+    InverseKinematics ik(r, {{ee}, {posture}}, solverFactory(solver));
     Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7);
     q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
     FrameReference ref;

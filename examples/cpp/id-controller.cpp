@@ -18,8 +18,8 @@ int main() {
   ee->setGains(/*kp*/ 400.0, /*kd*/ 40.0);
   auto posture = std::make_shared<JointTask>("posture", robot);
 
-  InverseDynamics controller(robot, {{"bounds", {bounds}}, {"ee", {ee}}, {"posture", {posture}}},
-                             makeSolver("eiquadprog"));
+  InverseDynamics controller(robot, {{bounds}, {ee}, {posture}},
+                             solverFactory("eiquadprog"));
 
   Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7), a(7);
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;

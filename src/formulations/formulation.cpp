@@ -6,32 +6,91 @@
 
 namespace hqp {
 
-Formulation::Formulation(RobotModel robot, std::vector<StackLevel> levels, std::unique_ptr<HierarchicalSolver> solver,
-                         Order order, int hardRows, const std::string& hardName)
+Formulation::Formulation(RobotModel robot, const std::vector<StackLevel>& levels,
+                         TransitionStack::SolverFactory factory, Order order, int hardRows, const std::string& hardName)
     : robot_(std::move(robot)),
       data_(robot_.createData()),
-      levels_(std::move(levels)),
-      solver_(solver ? std::move(solver) : makeSolver(defaultSolverName())),
       order_(order),
-      problem_(robot_.nv()) {
-  problem_.addLevel(hardName, hardRows, true);
-  for (std::size_t k = 0; k < levels_.size(); ++k) {
-    const StackLevel& sl = levels_[k];
-    const std::string where = "stack level " + std::to_string(k + 1) + " ('" + sl.name + "')";
-    if (sl.tasks.empty()) throw std::invalid_argument(where + " has no task");
-    int rows = 0;
-    for (const auto& t : sl.tasks) {
-      if (!t) throw std::invalid_argument(where + " holds a null task");
-      if (t->rows().J.cols() != robot_.nv())
-        throw std::invalid_argument(where + ": task '" + t->name() + "' was made for a robot with " +
-                                    std::to_string(t->rows().J.cols()) + " dofs, this one has " +
-                                    std::to_string(robot_.nv()));
-      rows += t->dim();
+      stack_(robot_.nv(), factory ? std::move(factory) : solverFactory(defaultSolverName())) {
+  stack_.setHardRows(hardRows, hardName);
+  std::vector<std::vector<int>> ids;
+  for (std::size_t k = 0; k < levels.size(); ++k) {
+    if (levels[k].empty()) throw std::invalid_argument("stack level " + std::to_string(k + 1) + " has no task");
+    std::vector<int> lv;
+    for (const auto& t : levels[k]) {
+      if (!t) throw std::invalid_argument("stack level " + std::to_string(k + 1) + " holds a null task");
+      addTask(t);
+      lv.push_back(idOf(*t));
     }
-    problem_.addLevel(sl.name, rows);
+    ids.push_back(lv);
   }
-  solver_->setup(problem_);
-  solution_.resize(robot_.nv(), static_cast<int>(problem_.levels.size()));
+  stack_.setOrder(ids);
+}
+
+void Formulation::addTask(const std::shared_ptr<Task>& task) {
+  if (!task) throw std::invalid_argument("addTask: null task");
+  for (const auto& t : tasks_)
+    if (t == task) return;
+  if (task->rows().J.cols() != robot_.nv())
+    throw std::invalid_argument("task '" + task->name() + "' was made for a robot with " +
+                                std::to_string(task->rows().J.cols()) + " dofs, this one has " +
+                                std::to_string(robot_.nv()));
+  if (stack_.findTask(task->name()) >= 0)
+    throw std::invalid_argument("another task is already named '" + task->name() + "'");
+  stack_.addTask(task->name(), task->dim());
+  tasks_.push_back(task);
+}
+
+int Formulation::idOf(const Task& task) const {
+  for (std::size_t i = 0; i < tasks_.size(); ++i)
+    if (tasks_[i].get() == &task) return static_cast<int>(i);
+  throw std::invalid_argument("task '" + task.name() + "' is not part of this controller");
+}
+
+void Formulation::insert(const std::shared_ptr<Task>& task, int level, bool newLevel, double t, double duration,
+                         Profile p) {
+  addTask(task);
+  stack_.insert(idOf(*task), level, newLevel, t, duration, p);
+}
+
+void Formulation::remove(const Task& task, double t, double duration, Profile p) {
+  stack_.remove(idOf(task), t, duration, p);
+}
+
+void Formulation::replace(const Task& oldTask, const std::shared_ptr<Task>& newTask, double t, double duration,
+                          Profile p) {
+  addTask(newTask);
+  stack_.replace(idOf(oldTask), idOf(*newTask), t, duration, p);
+}
+
+void Formulation::reorder(const std::vector<StackLevel>& newOrder, double t, double duration, Profile p) {
+  std::vector<std::vector<int>> ids;
+  for (const auto& lv : newOrder) {
+    std::vector<int> l;
+    for (const auto& task : lv) {
+      if (!task) throw std::invalid_argument("reorder: null task");
+      l.push_back(idOf(*task));
+    }
+    ids.push_back(l);
+  }
+  stack_.reorder(ids, t, duration, p);
+}
+
+void Formulation::insertStateDriven(const std::shared_ptr<Task>& task, int level, bool newLevel) {
+  addTask(task);
+  stack_.insertStateDriven(idOf(*task), level, newLevel);
+}
+
+void Formulation::setBeta(const Task& task, double beta) { stack_.setBeta(idOf(task), beta); }
+
+std::vector<std::vector<std::string>> Formulation::order() const {
+  std::vector<std::vector<std::string>> out;
+  for (const auto& lv : stack_.order()) {
+    std::vector<std::string> names;
+    for (int id : lv) names.push_back(tasks_[id]->name());
+    out.push_back(names);
+  }
+  return out;
 }
 
 SolveStatus Formulation::assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd>& q,
@@ -42,26 +101,23 @@ SolveStatus Formulation::assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd
                                 " (expected " + std::to_string(robot_.nv()) + ")");
   if (!q.allFinite() || !v.allFinite()) throw std::invalid_argument("step: q or v is not finite");
   robot_.update(data_, q, v);
-  fillHard(problem_.levels[0]);
-  for (std::size_t k = 0; k < levels_.size(); ++k) {
-    Level& lv = problem_.levels[k + 1];
-    int r = 0;
-    for (const auto& task : levels_[k].tasks) {
-      task->compute(robot_, data_, t, order_);
-      const TaskRows& tr = task->rows();
-      const int m = task->dim();
-      lv.A.middleRows(r, m) = tr.J;
-      if (order_ == Order::Velocity) {
-        lv.lower.segment(r, m) = tr.lower;
-        lv.upper.segment(r, m) = tr.upper;
-      } else {
-        lv.lower.segment(r, m) = tr.lower - tr.drift;
-        lv.upper.segment(r, m) = tr.upper - tr.drift;
-      }
-      r += m;
+  fillHard(stack_.hardRows());
+  for (std::size_t id = 0; id < tasks_.size(); ++id) {
+    if (stack_.phase(static_cast<int>(id)) == TaskPhase::Absent) continue;
+    Task& task = *tasks_[id];
+    task.compute(robot_, data_, t, order_);
+    const TaskRows& tr = task.rows();
+    Level& rows = stack_.taskRows(static_cast<int>(id));
+    rows.A = tr.J;
+    if (order_ == Order::Velocity) {
+      rows.lower = tr.lower;
+      rows.upper = tr.upper;
+    } else {
+      rows.lower = tr.lower - tr.drift;
+      rows.upper = tr.upper - tr.drift;
     }
   }
-  return solver_->solve(problem_, solution_);
+  return stack_.solve(t);
 }
 
 }  // namespace hqp

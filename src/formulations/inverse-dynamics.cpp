@@ -13,25 +13,26 @@ int hardRowsOf(const RobotModel& robot, const IdSettings& s) {
 }
 }  // namespace
 
-InverseDynamics::InverseDynamics(RobotModel robot, std::vector<StackLevel> levels,
-                                 std::unique_ptr<HierarchicalSolver> solver, IdSettings settings)
-    : Formulation(robot, std::move(levels), std::move(solver), Order::Acceleration,
+InverseDynamics::InverseDynamics(RobotModel robot, const std::vector<StackLevel>& levels,
+                                 TransitionStack::SolverFactory solver, IdSettings settings)
+    : Formulation(robot, levels, std::move(solver), Order::Acceleration,
                   hardRowsOf(robot, settings), "torque_limits"),
       settings_(std::move(settings)),
       tau_(Eigen::VectorXd::Zero(robot_.nv())) {
   const int nv = robot_.nv();
   if (settings_.accelerationLimit.size()) {
     const int r0 = settings_.torqueLimits ? nv : 0;
-    problem_.levels[0].A.middleRows(r0, nv).setIdentity();
-    problem_.levels[0].lower.segment(r0, nv) = -settings_.accelerationLimit;
-    problem_.levels[0].upper.segment(r0, nv) = settings_.accelerationLimit;
+    Level& hard = stack_.hardRows();
+    hard.A.middleRows(r0, nv).setIdentity();
+    hard.lower.segment(r0, nv) = -settings_.accelerationLimit;
+    hard.upper.segment(r0, nv) = settings_.accelerationLimit;
   }
 }
 
 SolveStatus InverseDynamics::step(const Eigen::Ref<const Eigen::VectorXd>& q,
                                   const Eigen::Ref<const Eigen::VectorXd>& v, double t) {
   const SolveStatus s = assembleAndSolve(q, v, t);
-  tau_.noalias() = data_.M * solution_.x;
+  tau_.noalias() = data_.M * stack_.x();
   tau_ += data_.h;
   return s;
 }

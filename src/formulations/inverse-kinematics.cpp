@@ -2,12 +2,12 @@
 
 namespace hqp {
 
-InverseKinematics::InverseKinematics(RobotModel robot, std::vector<StackLevel> levels,
-                                     std::unique_ptr<HierarchicalSolver> solver, IkSettings settings)
-    : Formulation(robot, std::move(levels), std::move(solver), Order::Velocity,
+InverseKinematics::InverseKinematics(RobotModel robot, const std::vector<StackLevel>& levels,
+                                     TransitionStack::SolverFactory solver, IkSettings settings)
+    : Formulation(robot, levels, std::move(solver), Order::Velocity,
                   settings.velocityLimits ? robot.nv() : 0, "velocity_limits"),
       settings_(settings) {
-  if (settings_.velocityLimits) problem_.levels[0].A.setIdentity();
+  if (settings_.velocityLimits) stack_.hardRows().A.setIdentity();
 }
 
 SolveStatus InverseKinematics::step(const Eigen::Ref<const Eigen::VectorXd>& q,

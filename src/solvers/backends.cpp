@@ -55,4 +55,10 @@ std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const Casc
   return std::make_unique<CascadeSolver>([b] { return makeBackend(b); }, settings);
 }
 
+std::function<std::unique_ptr<HierarchicalSolver>()> solverFactory(std::string_view name,
+                                                                  const CascadeSettings& settings) {
+  makeSolver(name, settings);  // validates the name
+  return [n = std::string(name), settings] { return makeSolver(n, settings); };
+}
+
 }  // namespace hqp

@@ -717,6 +717,7 @@ SolveStatus TransitionStack::solve(double t) {
 
 const Eigen::VectorXd& TransitionStack::x() const { return impl_->main.sol.x; }
 const HierarchySolution& TransitionStack::solution() const { return impl_->main.sol; }
+const Hierarchy& TransitionStack::mainProblem() const { return impl_->main.h; }
 
 bool TransitionStack::busy() const {
   for (int mi : impl_->chain)

@@ -12,7 +12,7 @@ int main() {
   hqp::HierarchySolution sol;
   if (hqp::makeSolver("eiquadprog")->solve(h, sol) != hqp::SolveStatus::Optimal) return 1;
   const hqp::RobotModel robot = hqp::RobotModel::load("panda");
-  hqp::InverseDynamics id(robot, {{"posture", {std::make_shared<hqp::JointTask>("posture", robot)}}});
+  hqp::InverseDynamics id(robot, {{std::make_shared<hqp::JointTask>("posture", robot)}});
   if (id.step(robot.neutral(), Eigen::VectorXd::Zero(robot.nv()), 0.0) != hqp::SolveStatus::Optimal) return 2;
   std::cout << "consumer ok: x = " << sol.x.transpose() << ", tau0 = " << id.torque()[0] << "\n";
   return 0;

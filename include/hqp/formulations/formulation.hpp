@@ -1,27 +1,27 @@
 #pragma once
-// A stack of tasks at priority levels, turned into a Hierarchy each tick and
-// solved. InverseKinematics (x = q̇) and InverseDynamics (x = q̈) differ only
-// in the hard level and in how a task's rows become bounds (DESIGN.md §2).
+// Tasks at priority levels, turned into rows every tick and solved as a
+// hierarchy through a TransitionStack, so the stack can change while it runs
+// (insert, remove, replace, reorder, state-driven activations) without a
+// jump in the command. InverseKinematics (x = q̇) and InverseDynamics
+// (x = q̈) differ only in the hard level and in how a task's rows become
+// bounds (DESIGN.md §2).
 //
-// Lifecycle: construct (allocates everything: hierarchy, solver workspace,
-// robot data), then call step() every tick; step() allocates nothing.
+// Lifecycle: construct (allocates: robot data, problems, solver
+// workspaces), then step() every tick, which allocates nothing. Requests
+// (insert(), remove(), ...) rebuild problem shapes and may allocate.
 
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "hqp/problem/hierarchy.hpp"
 #include "hqp/robot/robot-model.hpp"
-#include "hqp/solvers/hierarchical-solver.hpp"
 #include "hqp/tasks/task.hpp"
+#include "hqp/transitions/transition-stack.hpp"
 
 namespace hqp {
 
 /// Tasks sharing one priority level (their rows are stacked).
-struct StackLevel {
-  std::string name;
-  std::vector<std::shared_ptr<Task>> tasks;
-};
+using StackLevel = std::vector<std::shared_ptr<Task>>;
 
 class Formulation {
  public:
@@ -31,28 +31,45 @@ class Formulation {
 
   const RobotModel& robot() const { return robot_; }
   const RobotData& data() const { return data_; }
-  /// The problem of the last step (level 0 is the hard level).
-  const Hierarchy& problem() const { return problem_; }
-  const HierarchySolution& solution() const { return solution_; }
-  const std::vector<StackLevel>& levels() const { return levels_; }
-  const HierarchicalSolver& solver() const { return *solver_; }
+  /// The main problem of the last step (level 0 is the hard level).
+  const Hierarchy& problem() const { return stack_.mainProblem(); }
+  const HierarchySolution& solution() const { return stack_.solution(); }
+  /// The transition machinery: β, phases, problems of the last step, counts.
+  const TransitionStack& transitions() const { return stack_; }
+
+  // ---- changes while running (allocate) -----------------------------------
+  /// Makes a task known without putting it in the stack (done implicitly by
+  /// the requests below). Throws for a task made for another robot or a name
+  /// already used by another task.
+  void addTask(const std::shared_ptr<Task>& task);
+  void insert(const std::shared_ptr<Task>& task, int level, bool newLevel, double t, double duration,
+              Profile p = Profile::Cubic);
+  void remove(const Task& task, double t, double duration, Profile p = Profile::Cubic);
+  void replace(const Task& oldTask, const std::shared_ptr<Task>& newTask, double t, double duration,
+               Profile p = Profile::Cubic);
+  /// The same tasks in a new order (levels of tasks, highest first).
+  void reorder(const std::vector<StackLevel>& newOrder, double t, double duration, Profile p = Profile::Cubic);
+  /// A task whose β the caller sets every tick with setBeta() (avoidance tasks).
+  void insertStateDriven(const std::shared_ptr<Task>& task, int level, bool newLevel);
+  void setBeta(const Task& task, double beta);
+  /// The current order, as task names per level.
+  std::vector<std::vector<std::string>> order() const;
 
  protected:
-  Formulation(RobotModel robot, std::vector<StackLevel> levels, std::unique_ptr<HierarchicalSolver> solver,
+  Formulation(RobotModel robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory factory,
               Order order, int hardRows, const std::string& hardName);
-  /// Updates the robot, fills every task level, solves. Allocation-free.
+  /// Updates the robot, fills every task's rows, solves. Allocation-free.
   SolveStatus assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
                                double t);
-  /// Writes the hard level's rows into problem_.levels[0] (robot data updated).
+  /// Writes the hard level's rows (robot data updated).
   virtual void fillHard(Level& hard) = 0;
+  int idOf(const Task& task) const;
 
   RobotModel robot_;
   RobotData data_;
-  std::vector<StackLevel> levels_;
-  std::unique_ptr<HierarchicalSolver> solver_;
   Order order_;
-  Hierarchy problem_;
-  HierarchySolution solution_;
+  TransitionStack stack_;
+  std::vector<std::shared_ptr<Task>> tasks_;  // by stack id
 };
 
 }  // namespace hqp

@@ -12,13 +12,13 @@ struct IkSettings {
 
 class InverseKinematics final : public Formulation {
  public:
-  /// solver null: the default solver. Throws std::invalid_argument for an
-  /// empty level or a null task.
-  InverseKinematics(RobotModel robot, std::vector<StackLevel> levels,
-                    std::unique_ptr<HierarchicalSolver> solver = nullptr, IkSettings settings = {});
+  /// solver empty: the default solver (solverFactory(defaultSolverName())).
+  /// Throws std::invalid_argument for an empty level or a null task.
+  InverseKinematics(RobotModel robot, const std::vector<StackLevel>& levels,
+                    TransitionStack::SolverFactory solver = {}, IkSettings settings = {});
   /// Computes q̇ at (q, v, t); v is the measured velocity (tasks may use it).
   SolveStatus step(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v, double t);
-  const Eigen::VectorXd& velocity() const { return solution_.x; }  ///< (nv) rad/s
+  const Eigen::VectorXd& velocity() const { return stack_.x(); }  ///< (nv) rad/s
 
  private:
   void fillHard(Level& hard) override;

@@ -1,6 +1,7 @@
 #pragma once
 // The QP backends the cascade can use, by name, and solvers by name.
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -28,5 +29,8 @@ const char* defaultSolverName();
 /// "native" is reserved for the structure-exploiting solver, not built yet:
 /// asking for it throws std::invalid_argument saying so.
 std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const CascadeSettings& settings = {});
+/// A function that makes such solvers (checked now: throws like makeSolver).
+std::function<std::unique_ptr<HierarchicalSolver>()> solverFactory(std::string_view name,
+                                                                  const CascadeSettings& settings = {});
 
 }  // namespace hqp

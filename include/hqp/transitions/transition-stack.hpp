@@ -119,6 +119,8 @@ class TransitionStack {
   SolveStatus solve(double t);
   const Eigen::VectorXd& x() const;
   const HierarchySolution& solution() const;
+  /// The main problem of the last solve().
+  const Hierarchy& mainProblem() const;
   /// Hierarchies (main + auxiliary), QPs, and QPs for levels (without the
   /// least-norm steps) solved by the last solve(). Levels shared with a
   /// problem solved earlier in the tick are reused, not counted.
