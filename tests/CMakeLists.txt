@@ -57,3 +57,6 @@ set_tests_properties(package.find_package PROPERTIES PASS_REGULAR_EXPRESSION "co
 
 hqp_test(test-transitions test-transitions.cpp)
 target_link_libraries(test-transitions PRIVATE hqp_transitions hqp_backends hqp_io)
+
+hqp_test(test-robot-transitions test-robot-transitions.cpp)
+target_link_libraries(test-robot-transitions PRIVATE hqp_robot)

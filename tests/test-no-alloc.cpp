@@ -145,3 +145,30 @@ TEST(NoAlloc, TransitionStackTicks) {
   EXPECT_GT(ticks, 700);
   EXPECT_EQ(counted, 0u) << "allocations over " << ticks << " ticks";
 }
+
+// The Panda inverse-dynamics tick with a swap and an insertion running.
+TEST(NoAlloc, InverseDynamicsTicksDuringTransitions) {
+  const RobotModel robot = RobotModel::load("panda");
+  auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp");
+  auto posture = std::make_shared<JointTask>("posture", robot);
+  auto elbow = std::make_shared<JointTask>("elbow", robot, std::vector<std::string>{"panda_joint4"});
+  InverseDynamics id(robot, {{ee}, {posture}});
+  RobotData sim = robot.createData();
+  Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7), a(7);
+  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
+  posture->setReference(q);
+  robot.update(sim, q, v);
+  ee->setReference(ee->currentAsReference(robot, sim));
+  id.insert(elbow, 0, true, 0.0, 0.4);
+  id.reorder({{elbow}, {posture}, {ee}}, 0.0, 0.5);  // elbow keeps its rank: they run together
+  const double dt = 5e-4;
+  test::startCountingAllocations();
+  for (int k = 0; k <= 1010; ++k) {  // 0.505 s: both transitions run and end
+    id.step(q, v, k * dt);
+    robot.forwardDynamics(sim, q, v, id.torque(), a);
+    v += dt * a;
+    q += dt * v;
+  }
+  EXPECT_EQ(test::stopCountingAllocations(), 0u);
+  EXPECT_FALSE(id.transitions().busy());
+}
