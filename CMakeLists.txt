@@ -79,7 +79,7 @@ add_library(hqp_robot
   src/formulations/formulation.cpp
   src/formulations/inverse-kinematics.cpp
   src/formulations/inverse-dynamics.cpp)
-target_link_libraries(hqp_robot PUBLIC hqp_core hqp_transitions hqp_backends PRIVATE pinocchio::pinocchio)
+target_link_libraries(hqp_robot PUBLIC hqp_core hqp_transitions hqp_backends PRIVATE hqp_io pinocchio::pinocchio)
 target_compile_definitions(hqp_robot PRIVATE
   HQP_EXAMPLE_ROBOT_DATA_DIR="${HQP_ERD_PREFIX}/share/example-robot-data/robots")
 set_target_properties(hqp_robot PROPERTIES EXPORT_NAME robot OUTPUT_NAME hqp_robot)

@@ -59,4 +59,4 @@ hqp_test(test-transitions test-transitions.cpp)
 target_link_libraries(test-transitions PRIVATE hqp_transitions hqp_backends hqp_io)
 
 hqp_test(test-robot-transitions test-robot-transitions.cpp)
-target_link_libraries(test-robot-transitions PRIVATE hqp_robot)
+target_link_libraries(test-robot-transitions PRIVATE hqp_robot hqp_io)

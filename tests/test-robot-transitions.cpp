@@ -5,6 +5,7 @@
 
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/formulations/inverse-kinematics.hpp"
+#include "hqp/io/problem-file.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
@@ -99,4 +100,22 @@ TEST(PandaTransitions, RequestsNameTheirTasks) {
   EXPECT_EQ(ik.order(), (std::vector<std::vector<std::string>>{{"ee"}, {"posture"}}));
   ik.step(ready(), Eigen::VectorXd::Zero(7), 1.0);
   EXPECT_EQ(ik.order(), (std::vector<std::vector<std::string>>{{"posture"}, {"ee"}}));
+}
+
+TEST(PandaTransitions, ProblemsOfATickCanBeDumpedAndReplayed) {
+  const RobotModel& r = panda();
+  auto ee = std::make_shared<FrameTask>("ee", r, "panda_hand_tcp");
+  auto posture = std::make_shared<JointTask>("posture", r);
+  auto elbow = std::make_shared<JointTask>("elbow", r, std::vector<std::string>{"panda_joint4"});
+  InverseDynamics id(r, {{ee}, {posture}});
+  id.insert(elbow, 1, true, 0.0, 1.0);
+  id.step(ready(), Eigen::VectorXd::Zero(7), 0.5);
+  const std::string dir = ::testing::TempDir() + "/hqp-dump";
+  const auto paths = id.dumpProblems(dir);
+  ASSERT_EQ(paths.size(), 2u);
+  EXPECT_EQ(paths[1], dir + "/without-elbow.json");
+  const Hierarchy main = io::readProblemFile(paths[0]);
+  HierarchySolution sol;
+  makeSolver("qpoases")->solve(main, sol);
+  EXPECT_LT((sol.x - id.acceleration()).norm(), 1e-5 * (1 + sol.x.norm()));
 }

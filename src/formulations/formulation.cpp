@@ -1,7 +1,9 @@
 #include "hqp/formulations/formulation.hpp"
 
+#include <filesystem>
 #include <stdexcept>
 
+#include "hqp/io/problem-file.hpp"
 #include "hqp/solvers/backends.hpp"
 
 namespace hqp {
@@ -91,6 +93,19 @@ std::vector<std::vector<std::string>> Formulation::order() const {
     out.push_back(names);
   }
   return out;
+}
+
+std::vector<std::string> Formulation::dumpProblems(const std::string& dir) const {
+  std::filesystem::create_directories(dir);
+  std::vector<std::string> paths;
+  for (const auto& p : stack_.problems()) {
+    std::string name = p.name;
+    for (char& c : name)
+      if (c == ':' || c == '/' || c == ' ') c = '-';
+    paths.push_back(dir + "/" + name + ".json");
+    io::writeProblemFile(*p.hierarchy, paths.back());
+  }
+  return paths;
 }
 
 SolveStatus Formulation::assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd>& q,

@@ -54,6 +54,10 @@ class Formulation {
   void setBeta(const Task& task, double beta);
   /// The current order, as task names per level.
   std::vector<std::vector<std::string>> order() const;
+  /// Writes the last step's problems as hqp-problem/1 files into `dir`
+  /// (created): main.json, then one file per auxiliary problem, named after
+  /// it (e.g. without-elbow.json), for replay with `hqp solve`. Returns the paths.
+  std::vector<std::string> dumpProblems(const std::string& dir) const;
 
  protected:
   Formulation(RobotModel robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory factory,
