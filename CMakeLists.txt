@@ -13,6 +13,7 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 option(HQP_BUILD_TESTS "Build the tests" ON)
 option(HQP_BUILD_APPS "Build the hqp command-line tool" ON)
+option(HQP_BUILD_PYTHON "Build the Python module (nanobind)" ON)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -114,6 +115,20 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/hqpConfig.cmake
 if(HQP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# ---------------------------------------------------------------- Python module
+# build/python/hqp is the package: __init__.py and the compiled _hqp module.
+# `make` points the project's .venv at it with a .pth file.
+if(HQP_BUILD_PYTHON)
+  find_package(Python 3.9 COMPONENTS Interpreter Development.Module REQUIRED)
+  execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+                  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
+  find_package(nanobind CONFIG REQUIRED)
+  nanobind_add_module(_hqp NB_STATIC python/src/hqp-module.cpp)
+  target_link_libraries(_hqp PRIVATE hqp_robot hqp_io hqp_backends hqp_transitions)
+  set_target_properties(_hqp PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/hqp)
+  configure_file(python/hqp/__init__.py ${CMAKE_BINARY_DIR}/python/hqp/__init__.py COPYONLY)
 endif()
 
 # ---------------------------------------------------------------- examples

@@ -42,9 +42,13 @@ configure: deps $(BUILD_DIR)/build.ninja
 
 build: configure
 	$(CMAKE) --build $(BUILD_DIR) -j$(JOBS)
+	@pth="$$($(PYTHON) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/hqp-build.pth"; \
+	want="$(abspath $(BUILD_DIR))/python"; \
+	[ "$$(cat $$pth 2>/dev/null)" = "$$want" ] || echo "$$want" > "$$pth"
 
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j$(JOBS)
+	$(PYTHON) -m pytest -q python/tests
 
 demo: build
 	$(BUILD_DIR)/bin/hqp demo --out out/demo

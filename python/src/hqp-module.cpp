@@ -1,0 +1,423 @@
+// The hqp Python module (nanobind). Names mirror the C++ ones one to one;
+// C++ out-parameters become return values. Objects C++ keeps (tasks in a
+// controller) are shared with Python through std::shared_ptr, so a task
+// dropped in Python stays alive while a controller holds it.
+#include <nanobind/eigen/dense.h>
+#include <nanobind/nanobind.h>
+#include <nanobind/stl/pair.h>
+#include <nanobind/stl/shared_ptr.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/unique_ptr.h>
+#include <nanobind/stl/vector.h>
+
+#include <sstream>
+
+#include "hqp/formulations/inverse-dynamics.hpp"
+#include "hqp/formulations/inverse-kinematics.hpp"
+#include "hqp/io/problem-file.hpp"
+#include "hqp/solvers/backends.hpp"
+#include "hqp/tasks/frame-task.hpp"
+#include "hqp/tasks/joint-bounds-task.hpp"
+#include "hqp/tasks/joint-task.hpp"
+#include "hqp/transitions/transition-stack.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+using namespace hqp;
+
+using Vec = Eigen::VectorXd;
+using Mat = Eigen::MatrixXd;
+
+namespace {
+
+std::string shapeOf(Eigen::Index r, Eigen::Index c = -1) {
+  std::ostringstream os;
+  os << "(" << r << (c >= 0 ? ", " + std::to_string(c) : ",") << ")";
+  return os.str();
+}
+
+void checkVec(const char* name, const Vec& v, Eigen::Index n) {
+  if (v.size() != n)
+    throw nb::value_error((std::string(name) + ": expected shape " + shapeOf(n) + ", got " + shapeOf(v.size())).c_str());
+}
+
+void checkMat(const char* name, const Mat& m, Eigen::Index r, Eigen::Index c) {
+  if (m.rows() != r || m.cols() != c)
+    throw nb::value_error((std::string(name) + ": expected shape " + shapeOf(r, c) + ", got " +
+                           shapeOf(m.rows(), m.cols()))
+                              .c_str());
+}
+
+// Level A/lower/upper setters keep the shape the level was made with.
+template <class F>
+auto levelSetter(const char* name, F get) {
+  return [name, get](Level& l, const Mat& value) {
+    Mat& target = get(l);
+    checkMat(name, value, target.rows(), target.cols());
+    target = value;
+  };
+}
+
+}  // namespace
+
+NB_MODULE(_hqp, m) {
+  m.doc() = "hqp: hierarchical quadratic programming for robot whole-body control, with continuous task transitions";
+
+  nb::exception<io::ProblemFileError>(m, "ProblemFileError", PyExc_ValueError);
+
+  // ------------------------------------------------------------ enums
+  nb::enum_<SolveStatus>(m, "SolveStatus", "Outcome of a hierarchical solve.")
+      .value("Optimal", SolveStatus::Optimal)
+      .value("HardInfeasible", SolveStatus::HardInfeasible)
+      .value("IterationLimit", SolveStatus::IterationLimit)
+      .value("NumericalFailure", SolveStatus::NumericalFailure);
+  nb::enum_<LevelStatus>(m, "LevelStatus", "Outcome for one level.")
+      .value("Optimal", LevelStatus::Optimal)
+      .value("Empty", LevelStatus::Empty)
+      .value("IterationLimit", LevelStatus::IterationLimit)
+      .value("NumericalFailure", LevelStatus::NumericalFailure)
+      .value("NotSolved", LevelStatus::NotSolved);
+  nb::enum_<Profile>(m, "Profile", "Activation profile s -> [0, 1].")
+      .value("Linear", Profile::Linear)
+      .value("Cubic", Profile::Cubic)
+      .value("Quintic", Profile::Quintic)
+      .value("Sigmoid", Profile::Sigmoid);
+  nb::enum_<TaskPhase>(m, "TaskPhase")
+      .value("Absent", TaskPhase::Absent)
+      .value("Settled", TaskPhase::Settled)
+      .value("Inserting", TaskPhase::Inserting)
+      .value("Removing", TaskPhase::Removing)
+      .value("ReplacedOut", TaskPhase::ReplacedOut)
+      .value("ReplacedIn", TaskPhase::ReplacedIn)
+      .value("Falling", TaskPhase::Falling)
+      .value("Rising", TaskPhase::Rising)
+      .value("StateDriven", TaskPhase::StateDriven);
+  nb::enum_<FrameTaskMode>(m, "FrameTaskMode")
+      .value("Full", FrameTaskMode::Full)
+      .value("Position", FrameTaskMode::Position)
+      .value("Orientation", FrameTaskMode::Orientation);
+  nb::enum_<Order>(m, "Order", "Velocity: IK (x = dq); Acceleration: ID (x = ddq).")
+      .value("Velocity", Order::Velocity)
+      .value("Acceleration", Order::Acceleration);
+  m.def("toString", [](SolveStatus s) { return std::string(toString(s)); });
+  m.def("toString", [](LevelStatus s) { return std::string(toString(s)); });
+  m.def("toString", [](TaskPhase s) { return std::string(toString(s)); });
+  m.def("toString", [](Profile s) { return std::string(toString(s)); });
+
+  // ------------------------------------------------------------ problem
+  nb::class_<Level>(m, "Level", "One priority level: lower <= A x <= upper (rows m, variables n).")
+      .def(nb::init<std::string, int, int, bool>(), "name"_a, "rows"_a, "n"_a, "hard"_a = false,
+           "A zero (rows x n), bounds free (-inf, +inf).")
+      .def_rw("name", &Level::name)
+      .def_rw("hard", &Level::hard)
+      .def("rows", &Level::rows)
+      .def_prop_rw("A", [](const Level& l) { return l.A; },
+                   levelSetter("Level.A", [](Level& l) -> Mat& { return l.A; }), "(m x n) rows")
+      .def_prop_rw(
+          "lower", [](const Level& l) { return l.lower; },
+          [](Level& l, const Vec& v) {
+            checkVec("Level.lower", v, l.A.rows());
+            l.lower = v;
+          },
+          "(m) lower bounds, -inf where unbounded")
+      .def_prop_rw(
+          "upper", [](const Level& l) { return l.upper; },
+          [](Level& l, const Vec& v) {
+            checkVec("Level.upper", v, l.A.rows());
+            l.upper = v;
+          },
+          "(m) upper bounds, +inf where unbounded");
+
+  nb::class_<Hierarchy>(m, "Hierarchy", "Ordered levels over n variables; level 0 may be hard.")
+      .def(nb::init<int>(), "n"_a)
+      .def_rw("n", &Hierarchy::n)
+      .def("levelCount", [](const Hierarchy& h) { return h.levels.size(); })
+      .def(
+          "level", [](Hierarchy& h, std::size_t k) -> Level& {
+            if (k >= h.levels.size()) throw nb::index_error(("level " + std::to_string(k) + " out of range").c_str());
+            return h.levels[k];
+          },
+          "k"_a, nb::rv_policy::reference_internal)
+      .def(
+          "addLevel",
+          [](Hierarchy& h, const std::string& name, const Mat& A, const Vec& lower, const Vec& upper, bool hard) {
+            if (A.cols() != h.n) checkMat("A", A, A.rows(), h.n);
+            checkVec("lower", lower, A.rows());
+            checkVec("upper", upper, A.rows());
+            Level& l = h.addLevel(name, static_cast<int>(A.rows()), hard);
+            l.A = A;
+            l.lower = lower;
+            l.upper = upper;
+            return &l;
+          },
+          "name"_a, "A"_a, "lower"_a, "upper"_a, "hard"_a = false, nb::rv_policy::reference_internal,
+          "Appends a level (A: m x n; lower, upper: m, use -inf/+inf for no bound).")
+      .def("validate", &Hierarchy::validate, "Raises ValueError naming the level and field that is wrong.")
+      .def("totalRows", &Hierarchy::totalRows);
+  m.def("residual", [](const Level& l, const Vec& x) {
+    checkVec("x", x, l.A.cols());
+    return residual(l, x);
+  }, "level"_a, "x"_a, "||max(0, lower - A x, A x - upper)||_2");
+
+  nb::class_<LevelResult>(m, "LevelResult")
+      .def_ro("residual", &LevelResult::residual)
+      .def_ro("rank", &LevelResult::rank)
+      .def_ro("status", &LevelResult::status);
+  nb::class_<HierarchySolution>(m, "HierarchySolution")
+      .def_ro("status", &HierarchySolution::status)
+      .def_prop_ro("x", [](const HierarchySolution& s) { return s.x; }, "(n) the least-norm solution")
+      .def_ro("levels", &HierarchySolution::levels)
+      .def_ro("qpSolves", &HierarchySolution::qpSolves)
+      .def_ro("levelSolves", &HierarchySolution::levelSolves)
+      .def_ro("iterations", &HierarchySolution::iterations);
+
+  nb::class_<HierarchicalSolver>(m, "HierarchicalSolver")
+      .def("name", &HierarchicalSolver::name)
+      .def("setup", &HierarchicalSolver::setup, "shape"_a)
+      .def(
+          "solve",
+          [](HierarchicalSolver& s, const Hierarchy& h) {
+            h.validate();
+            HierarchySolution sol;
+            s.solve(h, sol);
+            return sol;
+          },
+          "problem"_a, "Validates and solves; returns a HierarchySolution.");
+  m.def("makeSolver", [](const std::string& name) { return makeSolver(name); }, "name"_a,
+        "'eiquadprog' | 'proxqp' | 'qpoases' (the cascade on that QP backend); 'native' is not built yet.");
+  m.def("solverNames", &solverNames);
+  m.def("defaultSolverName", [] { return std::string(defaultSolverName()); });
+
+  m.def("parseProblem", [](const std::string& text) { return io::parseProblem(text); }, "text"_a);
+  m.def("readProblemFile", &io::readProblemFile, "path"_a);
+  m.def("writeProblem", &io::writeProblem, "problem"_a);
+  m.def("writeProblemFile", &io::writeProblemFile, "problem"_a, "path"_a);
+
+  // ------------------------------------------------------------ activations
+  m.def("shape", &shape, "profile"_a, "s"_a, "The profile's value at s in [0, 1].");
+  nb::class_<TimedActivation>(m, "TimedActivation", "beta from `from` to `to` over [start, start + duration] s.")
+      .def(nb::init<>())
+      .def("__init__",
+           [](TimedActivation* a, double start, double duration, double from, double to, Profile p) {
+             new (a) TimedActivation{start, duration, from, to, p};
+           },
+           "start"_a, "duration"_a, "from_"_a = 0.0, "to"_a = 1.0, "profile"_a = Profile::Cubic)
+      .def_rw("start", &TimedActivation::start)
+      .def_rw("duration", &TimedActivation::duration)
+      .def_rw("profile", &TimedActivation::profile)
+      .def("at", &TimedActivation::at, "t"_a)
+      .def("finished", &TimedActivation::finished, "t"_a)
+      .def("remaining", &TimedActivation::remaining, "t"_a);
+  nb::class_<BufferActivation>(m, "BufferActivation", "State-driven beta: 0 at `off`, 1 at `on`.")
+      .def("__init__", [](BufferActivation* a, double off, double on, Profile p) { new (a) BufferActivation{off, on, p}; },
+           "off"_a, "on"_a, "profile"_a = Profile::Cubic)
+      .def_rw("off", &BufferActivation::off)
+      .def_rw("on", &BufferActivation::on)
+      .def("at", &BufferActivation::at, "signal"_a);
+
+  // ------------------------------------------------------------ transition stack (rows only)
+  nb::class_<TaskProgress>(m, "TaskProgress")
+      .def_ro("name", &TaskProgress::name)
+      .def_ro("level", &TaskProgress::level)
+      .def_ro("beta", &TaskProgress::beta)
+      .def_ro("phase", &TaskProgress::phase)
+      .def_ro("remaining", &TaskProgress::remaining);
+  nb::class_<TransitionSettings>(m, "TransitionSettings")
+      .def(nb::init<>())
+      .def_rw("paperScaledAuxiliary", &TransitionSettings::paperScaledAuxiliary)
+      .def_rw("shareLevels", &TransitionSettings::shareLevels);
+  nb::class_<TransitionStack>(m, "TransitionStack",
+                              "Tasks as rows whose stack changes while it runs, continuously (DESIGN.md §3).")
+      .def("__init__",
+           [](TransitionStack* s, int n, const std::string& solver, const TransitionSettings& settings) {
+             new (s) TransitionStack(n, solverFactory(solver), settings);
+           },
+           "n"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = TransitionSettings{})
+      .def("addTask", &TransitionStack::addTask, "name"_a, "rows"_a)
+      .def("taskCount", &TransitionStack::taskCount)
+      .def("findTask", &TransitionStack::findTask, "name"_a)
+      .def("taskRows", &TransitionStack::taskRows, "id"_a, nb::rv_policy::reference_internal)
+      .def("setHardRows", &TransitionStack::setHardRows, "rows"_a, "name"_a = "hard")
+      .def("hardRows", &TransitionStack::hardRows, nb::rv_policy::reference_internal)
+      .def("setOrder", &TransitionStack::setOrder, "levels"_a)
+      .def("order", &TransitionStack::order)
+      .def("insert", &TransitionStack::insert, "id"_a, "level"_a, "newLevel"_a, "t"_a, "duration"_a,
+           "profile"_a = Profile::Cubic)
+      .def("remove", &TransitionStack::remove, "id"_a, "t"_a, "duration"_a, "profile"_a = Profile::Cubic)
+      .def("replace", &TransitionStack::replace, "oldId"_a, "newId"_a, "t"_a, "duration"_a,
+           "profile"_a = Profile::Cubic)
+      .def("reorder", &TransitionStack::reorder, "newOrder"_a, "t"_a, "duration"_a, "profile"_a = Profile::Cubic)
+      .def("insertStateDriven", &TransitionStack::insertStateDriven, "id"_a, "level"_a, "newLevel"_a,
+           "initialBeta"_a = 0.0)
+      .def("setBeta", &TransitionStack::setBeta, "id"_a, "beta"_a)
+      .def("solve", &TransitionStack::solve, "t"_a)
+      .def_prop_ro("x", [](const TransitionStack& s) { return Vec(s.x()); })
+      .def("solution", &TransitionStack::solution, nb::rv_policy::reference_internal)
+      .def("mainProblem", &TransitionStack::mainProblem, nb::rv_policy::reference_internal)
+      .def("hqpSolves", &TransitionStack::hqpSolves)
+      .def("qpSolves", &TransitionStack::qpSolves)
+      .def("levelSolves", &TransitionStack::levelSolves)
+      .def("inexactExits", &TransitionStack::inexactExits)
+      .def("busy", &TransitionStack::busy)
+      .def("beta", &TransitionStack::beta, "id"_a)
+      .def("phase", &TransitionStack::phase, "id"_a)
+      .def("progress", &TransitionStack::progress, "t"_a)
+      .def("problems", [](const TransitionStack& s) {
+        std::vector<std::pair<std::string, Hierarchy>> out;
+        for (const auto& p : s.problems()) out.emplace_back(p.name, *p.hierarchy);
+        return out;
+      }, "(name, Hierarchy) of the last solve: main first, then the auxiliary problems.");
+
+  // ------------------------------------------------------------ robot
+  nb::class_<RobotData>(m, "RobotData", "Workspace of a RobotModel (create with RobotModel.createData()).")
+      .def_prop_ro("M", [](const RobotData& d) { return d.M; }, "(nv x nv) joint-space inertia")
+      .def_prop_ro("h", [](const RobotData& d) { return d.h; }, "(nv) nonlinear effects, N m")
+      .def_prop_ro("q", [](const RobotData& d) { return d.q; })
+      .def_prop_ro("v", [](const RobotData& d) { return d.v; });
+  nb::class_<FramePose>(m, "FramePose")
+      .def_prop_ro("translation", [](const FramePose& p) { return Vec(p.translation); }, "(3) origin in W, m")
+      .def_prop_ro("rotation", [](const FramePose& p) { return Mat(p.rotation); }, "(3 x 3) R_WF");
+  nb::class_<RobotModel>(m, "RobotModel",
+                         "A robot from URDF through Pinocchio. Jacobians LOCAL_WORLD_ALIGNED, linear rows first.")
+      .def_static("load", &RobotModel::load, "nameOrPath"_a, "'panda', 'ur5', or a URDF path")
+      .def_static("fromUrdf", &RobotModel::fromUrdf, "path"_a, "lockedJoints"_a = std::vector<std::string>{},
+                  "name"_a = "")
+      .def_static("knownRobots", &RobotModel::knownRobots)
+      .def("name", &RobotModel::name)
+      .def_prop_ro("nq", &RobotModel::nq)
+      .def_prop_ro("nv", &RobotModel::nv)
+      .def_prop_ro("positionLower", [](const RobotModel& r) { return Vec(r.positionLower()); })
+      .def_prop_ro("positionUpper", [](const RobotModel& r) { return Vec(r.positionUpper()); })
+      .def_prop_ro("velocityLimit", [](const RobotModel& r) { return Vec(r.velocityLimit()); })
+      .def_prop_ro("effortLimit", [](const RobotModel& r) { return Vec(r.effortLimit()); })
+      .def("neutral", &RobotModel::neutral)
+      .def("hasFrame", &RobotModel::hasFrame, "frame"_a)
+      .def("frameId", &RobotModel::frameId, "frame"_a)
+      .def("jointNames", &RobotModel::jointNames)
+      .def("createData", &RobotModel::createData)
+      .def(
+          "update",
+          [](const RobotModel& r, RobotData& d, const Vec& q, const Vec& v) {
+            checkVec("q", q, r.nq());
+            checkVec("v", v, r.nv());
+            r.update(d, q, v);
+          },
+          "data"_a, "q"_a, "v"_a, "Kinematics, Jacobians, drifts, M and h at (q, v).")
+      .def(
+          "frameJacobian",
+          [](const RobotModel& r, const RobotData& d, int frame) {
+            Mat J(6, r.nv());
+            r.frameJacobian(d, frame, J);
+            return J;
+          },
+          "data"_a, "frame"_a, "(6 x nv), after update()")
+      .def("frameDrift", [](const RobotModel& r, const RobotData& d, int f) { return Vec(r.frameDrift(d, f)); },
+           "data"_a, "frame"_a, "J̇q̇ (6), after update()")
+      .def("frameVelocity", [](const RobotModel& r, const RobotData& d, int f) { return Vec(r.frameVelocity(d, f)); },
+           "data"_a, "frame"_a)
+      .def("framePose", &RobotModel::framePose, "data"_a, "frame"_a)
+      .def(
+          "forwardDynamics",
+          [](const RobotModel& r, RobotData& d, const Vec& q, const Vec& v, const Vec& tau) {
+            checkVec("q", q, r.nq());
+            checkVec("v", v, r.nv());
+            checkVec("tau", tau, r.nv());
+            Vec a(r.nv());
+            r.forwardDynamics(d, q, v, tau, a);
+            return a;
+          },
+          "data"_a, "q"_a, "v"_a, "tau"_a, "ABA: joint accelerations (nv).");
+
+  // ------------------------------------------------------------ tasks
+  nb::class_<Task>(m, "Task", "A task: Jacobian, drift and the interval of its task velocity/acceleration.")
+      .def("name", &Task::name)
+      .def("dim", &Task::dim)
+      .def_prop_ro("error", [](const Task& t) { return Vec(t.error()); }, "(dim) reference minus current")
+      .def_prop_ro("J", [](const Task& t) { return Mat(t.rows().J); })
+      .def_prop_ro("drift", [](const Task& t) { return Vec(t.rows().drift); })
+      .def_prop_ro("lower", [](const Task& t) { return Vec(t.rows().lower); })
+      .def_prop_ro("upper", [](const Task& t) { return Vec(t.rows().upper); })
+      .def("compute", &Task::compute, "robot"_a, "data"_a, "t"_a, "order"_a);
+  nb::class_<FrameReference>(m, "FrameReference")
+      .def(nb::init<>())
+      .def_prop_rw("position", [](const FrameReference& r) { return Vec(r.position); },
+                   [](FrameReference& r, const Vec& v) { checkVec("position", v, 3); r.position = v; })
+      .def_prop_rw("rotation", [](const FrameReference& r) { return Mat(r.rotation); },
+                   [](FrameReference& r, const Mat& R) { checkMat("rotation", R, 3, 3); r.rotation = R; })
+      .def_prop_rw("velocity", [](const FrameReference& r) { return Vec(r.velocity); },
+                   [](FrameReference& r, const Vec& v) { checkVec("velocity", v, 6); r.velocity = v; })
+      .def_prop_rw("acceleration", [](const FrameReference& r) { return Vec(r.acceleration); },
+                   [](FrameReference& r, const Vec& v) { checkVec("acceleration", v, 6); r.acceleration = v; });
+  nb::class_<FrameTask, Task>(m, "FrameTask", "Frame placement (6-D), position or orientation, with PD gains.")
+      .def(nb::init<std::string, const RobotModel&, const std::string&, FrameTaskMode>(), "name"_a, "robot"_a,
+           "frame"_a, "mode"_a = FrameTaskMode::Full)
+      .def("setGains", nb::overload_cast<double, double>(&FrameTask::setGains), "kp"_a, "kd"_a)
+      .def("setReference", &FrameTask::setReference, "reference"_a)
+      .def("reference", &FrameTask::reference)
+      .def("currentAsReference", &FrameTask::currentAsReference, "robot"_a, "data"_a);
+  nb::class_<JointTask, Task>(m, "JointTask", "Selected 1-dof joints (all: a posture task), PD gains.")
+      .def(nb::init<std::string, const RobotModel&, const std::vector<std::string>&>(), "name"_a, "robot"_a,
+           "joints"_a = std::vector<std::string>{})
+      .def("setGains", &JointTask::setGains, "kp"_a, "kd"_a)
+      .def("setReference", &JointTask::setReference, "q"_a, "v"_a = Vec(), "a"_a = Vec());
+  nb::class_<JointBoundsTask, Task>(m, "JointBoundsTask", "Position/velocity(/acceleration) bounds over a horizon.")
+      .def(nb::init<std::string, const RobotModel&, double, const Vec&>(), "name"_a, "robot"_a, "horizon"_a = 0.05,
+           "accelerationLimit"_a = Vec());
+
+  // ------------------------------------------------------------ formulations
+  nb::class_<IkSettings>(m, "IkSettings").def(nb::init<>()).def_rw("velocityLimits", &IkSettings::velocityLimits);
+  nb::class_<IdSettings>(m, "IdSettings")
+      .def(nb::init<>())
+      .def_rw("torqueLimits", &IdSettings::torqueLimits)
+      .def_rw("accelerationLimit", &IdSettings::accelerationLimit);
+  nb::class_<Formulation>(m, "Formulation")
+      .def("robot", &Formulation::robot, nb::rv_policy::reference_internal)
+      .def("problem", &Formulation::problem, nb::rv_policy::reference_internal)
+      .def("solution", &Formulation::solution, nb::rv_policy::reference_internal)
+      .def("transitions", &Formulation::transitions, nb::rv_policy::reference_internal)
+      .def("addTask", &Formulation::addTask, "task"_a)
+      .def("insert", &Formulation::insert, "task"_a, "level"_a, "newLevel"_a, "t"_a, "duration"_a,
+           "profile"_a = Profile::Cubic)
+      .def("remove", &Formulation::remove, "task"_a, "t"_a, "duration"_a, "profile"_a = Profile::Cubic)
+      .def("replace", &Formulation::replace, "oldTask"_a, "newTask"_a, "t"_a, "duration"_a,
+           "profile"_a = Profile::Cubic)
+      .def("reorder", &Formulation::reorder, "newOrder"_a, "t"_a, "duration"_a, "profile"_a = Profile::Cubic)
+      .def("insertStateDriven", &Formulation::insertStateDriven, "task"_a, "level"_a, "newLevel"_a)
+      .def("setBeta", &Formulation::setBeta, "task"_a, "beta"_a)
+      .def("order", &Formulation::order)
+      .def("dumpProblems", &Formulation::dumpProblems, "dir"_a);
+  nb::class_<InverseKinematics, Formulation>(m, "InverseKinematics", "x = dq; hard level: velocity limits.")
+      .def("__init__",
+           [](InverseKinematics* f, const RobotModel& robot, const std::vector<StackLevel>& levels,
+              const std::string& solver, const IkSettings& settings) {
+             new (f) InverseKinematics(robot, levels, solverFactory(solver), settings);
+           },
+           "robot"_a, "levels"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = IkSettings{})
+      .def(
+          "step",
+          [](InverseKinematics& f, const Vec& q, const Vec& v, double t) {
+            checkVec("q", q, f.robot().nq());
+            checkVec("v", v, f.robot().nv());
+            return f.step(q, v, t);
+          },
+          "q"_a, "v"_a, "t"_a)
+      .def_prop_ro("velocity", [](const InverseKinematics& f) { return Vec(f.velocity()); }, "(nv) rad/s");
+  nb::class_<InverseDynamics, Formulation>(m, "InverseDynamics",
+                                           "x = ddq, tau = M ddq + h; hard level: torque limits.")
+      .def("__init__",
+           [](InverseDynamics* f, const RobotModel& robot, const std::vector<StackLevel>& levels,
+              const std::string& solver, const IdSettings& settings) {
+             new (f) InverseDynamics(robot, levels, solverFactory(solver), settings);
+           },
+           "robot"_a, "levels"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = IdSettings{})
+      .def(
+          "step",
+          [](InverseDynamics& f, const Vec& q, const Vec& v, double t) {
+            checkVec("q", q, f.robot().nq());
+            checkVec("v", v, f.robot().nv());
+            return f.step(q, v, t);
+          },
+          "q"_a, "v"_a, "t"_a)
+      .def_prop_ro("acceleration", [](const InverseDynamics& f) { return Vec(f.acceleration()); }, "(nv) rad/s^2")
+      .def_prop_ro("torque", [](const InverseDynamics& f) { return Vec(f.torque()); }, "(nv) N m");
+}

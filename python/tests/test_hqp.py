@@ -1,0 +1,171 @@
+"""The key C++ properties checked again through the Python module."""
+import gc
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import hqp
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+
+
+def nullspace_solution(As, bs):
+    """Least-norm solution of an equality hierarchy by the recursive
+    null-space projection (paper eq. 3), written with numpy only."""
+    n = As[0].shape[1]
+    x = np.zeros(n)
+    N = np.eye(n)
+    for A, b in zip(As, bs):
+        AN = A @ N
+        x = x + N @ np.linalg.pinv(AN, rcond=1e-10) @ (b - A @ x)
+        # orthonormal basis of null(AN)
+        u, s, vt = np.linalg.svd(AN)
+        r = int((s > 1e-9 * max(1.0, s[0] if s.size else 0.0)).sum())
+        N = N @ vt[r:].T
+    return x
+
+
+@pytest.mark.parametrize("solver", ["eiquadprog", "proxqp", "qpoases"])
+def test_equality_hierarchies_match_nullspace_projection(solver):
+    rng = np.random.default_rng(7)
+    s = hqp.makeSolver(solver)
+    for trial in range(10):
+        n = 7
+        rows = [3, 2, n]
+        ranks = [3, 1 + trial % 2, n]
+        h = hqp.Hierarchy(n)
+        As, bs = [], []
+        for k, (m, r) in enumerate(zip(rows, ranks)):
+            A = rng.normal(size=(m, r)) @ rng.normal(size=(r, n))
+            b = rng.normal(size=m)
+            h.addLevel(f"l{k}", A, b, b)
+            As.append(A)
+            bs.append(b)
+        sol = s.solve(h)
+        assert sol.status == hqp.SolveStatus.Optimal
+        ref = nullspace_solution(As, bs)
+        assert np.linalg.norm(sol.x - ref) < 1e-5 * (1 + np.linalg.norm(ref))
+
+
+def plain(stack, structure, n):
+    h = hqp.Hierarchy(n)
+    for lv in structure:
+        A = np.vstack([stack.taskRows(i).A for i in lv])
+        lo = np.concatenate([stack.taskRows(i).lower for i in lv])
+        up = np.concatenate([stack.taskRows(i).upper for i in lv])
+        h.addLevel("l", A, lo, up)
+    return hqp.makeSolver("eiquadprog").solve(h).x
+
+
+def test_transition_endpoints_are_exact():
+    rng = np.random.default_rng(3)
+    n = 6
+    s = hqp.TransitionStack(n)
+    ids = []
+    for i in range(3):
+        ids.append(s.addTask(f"t{i}", 2))
+        L = s.taskRows(ids[-1])
+        L.A = rng.normal(size=(2, n))
+        c = rng.normal(size=2)
+        L.lower, L.upper = c, c
+    s.setOrder([[ids[0]], [ids[1]]])
+    s.insert(ids[2], 0, True, 0.0, 1.0, hqp.Profile.Quintic)
+    s.solve(0.0)
+    x0 = plain(s, [[ids[0]], [ids[1]]], n)
+    assert np.linalg.norm(s.x - x0) < 1e-5 * (1 + np.linalg.norm(x0))
+    s.solve(1.0)
+    x1 = plain(s, [[ids[2]], [ids[0]], [ids[1]]], n)
+    assert np.linalg.norm(s.x - x1) < 1e-5 * (1 + np.linalg.norm(x1))
+    assert s.order() == [[ids[2]], [ids[0]], [ids[1]]]
+    s.reorder([[ids[1]], [ids[0]], [ids[2]]], 1.0, 0.5)
+    phases = {p.name: p.phase for p in s.progress(1.0)}
+    assert phases["t1"] == hqp.TaskPhase.Rising and phases["t2"] == hqp.TaskPhase.Falling
+
+
+def test_inverse_dynamics_torque_reproduces_acceleration():
+    robot = hqp.RobotModel.load("panda")
+    ee = hqp.FrameTask("ee", robot, "panda_hand_tcp")
+    posture = hqp.JointTask("posture", robot)
+    posture.setReference(READY)
+    ctrl = hqp.InverseDynamics(robot, [[ee], [posture]])
+    data = robot.createData()
+    v = np.zeros(7)
+    robot.update(data, READY, v)
+    ref = ee.currentAsReference(robot, data)
+    ref.position = ref.position + np.array([0.0, 0.0, -0.02])
+    ee.setReference(ref)
+    assert ctrl.step(READY, v, 0.0) == hqp.SolveStatus.Optimal
+    a = robot.forwardDynamics(data, READY, v, ctrl.torque)
+    assert np.linalg.norm(a - ctrl.acceleration) < 1e-7 * (1 + np.linalg.norm(a))
+    assert np.all(np.abs(ctrl.torque) <= robot.effortLimit + 1e-6)
+
+
+def test_bad_input_raises_clearly():
+    robot = hqp.RobotModel.load("panda")
+    data = robot.createData()
+    with pytest.raises(ValueError, match=r"q: expected shape \(7,\), got \(6,\)"):
+        robot.update(data, np.zeros(6), np.zeros(7))
+    with pytest.raises(TypeError):
+        robot.update(data, "not an array", np.zeros(7))
+    with pytest.raises(ValueError, match="unknown frame 'gripper'"):
+        hqp.FrameTask("ee", robot, "gripper")
+    with pytest.raises(ValueError, match="unknown robot"):
+        hqp.RobotModel.load("atlas")
+    with pytest.raises(hqp.ProblemFileError, match="levels"):
+        hqp.parseProblem('{"format": "hqp-problem/1", "n": 2}')
+    h = hqp.Hierarchy(2)
+    with pytest.raises(ValueError, match="expected shape"):
+        h.addLevel("bad", np.zeros((1, 3)), np.zeros(1), np.zeros(1))
+    lv = h.addLevel("ok", np.eye(2), np.ones(2), np.zeros(2))  # lower > upper
+    with pytest.raises(ValueError, match=r"lower\[0\] = 1 > upper\[0\] = 0"):
+        h.validate()
+    with pytest.raises(ValueError, match="Level.A: expected shape"):
+        lv.A = np.zeros((3, 2))
+    with pytest.raises(ValueError, match="not available"):
+        hqp.makeSolver("native")
+
+
+def make_controller(robot):
+    # The tasks exist only inside this function: the controller must keep them alive.
+    ee = hqp.FrameTask("ee", robot, "panda_hand_tcp", hqp.FrameTaskMode.Position)
+    posture = hqp.JointTask("posture", robot)
+    return hqp.InverseKinematics(robot, [[ee], [posture]])
+
+
+def test_controller_keeps_its_tasks_alive():
+    robot = hqp.RobotModel.load("panda")
+    ctrl = make_controller(robot)
+    gc.collect()
+    for _ in range(10):
+        assert ctrl.step(READY, np.zeros(7), 0.0) == hqp.SolveStatus.Optimal
+    assert ctrl.order() == [["ee"], ["posture"]]
+    extra = hqp.JointTask("elbow", robot, ["panda_joint4"])
+    ctrl.insert(extra, 1, True, 0.0, 0.1)
+    del extra
+    gc.collect()
+    for k in range(300):
+        ctrl.step(READY, np.zeros(7), k * 1e-3)
+    assert ctrl.order() == [["ee"], ["elbow"], ["posture"]]
+
+
+def test_problem_files_round_trip(tmp_path):
+    h = hqp.readProblemFile(os.path.join(ROOT, "examples", "problems", "panda-like-7dof.json"))
+    path = str(tmp_path / "p.json")
+    hqp.writeProblemFile(h, path)
+    a = hqp.makeSolver("eiquadprog").solve(h)
+    b = hqp.makeSolver("proxqp").solve(hqp.readProblemFile(path))
+    assert np.linalg.norm(a.x - b.x) < 1e-5
+
+
+@pytest.mark.parametrize("example", ["solve_problem.py", "ik_swap.py"])
+def test_examples_run(example, tmp_path):
+    env = dict(os.environ, MPLBACKEND="Agg", HQP_EXAMPLE_OUT=str(tmp_path))
+    out = subprocess.run([sys.executable, os.path.join(ROOT, "examples", "python", example)], env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    if example == "ik_swap.py":
+        assert os.path.getsize(tmp_path / "ik_swap.png") > 10000
