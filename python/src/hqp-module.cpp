@@ -27,6 +27,8 @@ using namespace hqp;
 
 using Vec = Eigen::VectorXd;
 using Mat = Eigen::MatrixXd;
+// Read without a copy when numpy hands a contiguous float64 array.
+using VecIn = nb::DRef<const Eigen::VectorXd>;
 
 namespace {
 
@@ -36,7 +38,8 @@ std::string shapeOf(Eigen::Index r, Eigen::Index c = -1) {
   return os.str();
 }
 
-void checkVec(const char* name, const Vec& v, Eigen::Index n) {
+template <class V>
+void checkVec(const char* name, const V& v, Eigen::Index n) {
   if (v.size() != n)
     throw nb::value_error((std::string(name) + ": expected shape " + shapeOf(n) + ", got " + shapeOf(v.size())).c_str());
 }
@@ -395,13 +398,13 @@ NB_MODULE(_hqp, m) {
            "robot"_a, "levels"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = IkSettings{})
       .def(
           "step",
-          [](InverseKinematics& f, const Vec& q, const Vec& v, double t) {
+          [](InverseKinematics& f, const VecIn& q, const VecIn& v, double t) {
             checkVec("q", q, f.robot().nq());
             checkVec("v", v, f.robot().nv());
             return f.step(q, v, t);
           },
           "q"_a, "v"_a, "t"_a)
-      .def_prop_ro("velocity", [](const InverseKinematics& f) { return Vec(f.velocity()); }, "(nv) rad/s");
+      .def_prop_ro("velocity", [](const InverseKinematics& f) { return Vec(f.velocity()); }, "(nv) rad/s (a copy)");
   nb::class_<InverseDynamics, Formulation>(m, "InverseDynamics",
                                            "x = ddq, tau = M ddq + h; hard level: torque limits.")
       .def("__init__",
@@ -412,12 +415,12 @@ NB_MODULE(_hqp, m) {
            "robot"_a, "levels"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = IdSettings{})
       .def(
           "step",
-          [](InverseDynamics& f, const Vec& q, const Vec& v, double t) {
+          [](InverseDynamics& f, const VecIn& q, const VecIn& v, double t) {
             checkVec("q", q, f.robot().nq());
             checkVec("v", v, f.robot().nv());
             return f.step(q, v, t);
           },
           "q"_a, "v"_a, "t"_a)
-      .def_prop_ro("acceleration", [](const InverseDynamics& f) { return Vec(f.acceleration()); }, "(nv) rad/s^2")
-      .def_prop_ro("torque", [](const InverseDynamics& f) { return Vec(f.torque()); }, "(nv) N m");
+      .def_prop_ro("acceleration", [](const InverseDynamics& f) { return Vec(f.acceleration()); }, "(nv) rad/s^2 (a copy)")
+      .def_prop_ro("torque", [](const InverseDynamics& f) { return Vec(f.torque()); }, "(nv) N m (a copy)");
 }
