@@ -11,7 +11,7 @@ APT_PKGS   := libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev \
               nlohmann-json3-dev libcli11-dev ccache cmake ninja-build
 CMAKE      := cmake
 
-.PHONY: all deps apt-deps configure build test demo install-check clean
+.PHONY: all deps apt-deps configure build test test-sanitize demo clean
 
 all: build
 
@@ -49,6 +49,25 @@ build: configure
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j$(JOBS)
 	$(PYTHON) -m pytest -q python/tests
+
+# The C++ suite under AddressSanitizer + UndefinedBehaviorSanitizer (Debug).
+# The allocation-counting test is left out there: ASan owns malloc.
+SAN_DIR   := build-sanitize
+SAN_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+# Eigen drops its "glibc malloc is aligned" shortcut under ASan; the wheels'
+# libraries (Pinocchio) keep it, and memory crosses between them: keep one ABI.
+SAN_CXX   := $(SAN_FLAGS) -DEIGEN_MALLOC_ALREADY_ALIGNED=1
+$(SAN_DIR)/build.ninja: | deps
+	$(CMAKE) -S . -B $(SAN_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Debug \
+	  -DCMAKE_PREFIX_PATH="$$($(PYTHON) -m cmeel cmake)" \
+	  -DPython_EXECUTABLE=$(abspath $(PYTHON)) -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
+	  -DCMAKE_CXX_FLAGS="$(SAN_CXX)" -DCMAKE_EXE_LINKER_FLAGS="$(SAN_FLAGS)" \
+	  -DCMAKE_SHARED_LINKER_FLAGS="$(SAN_FLAGS)" -DHQP_BUILD_PYTHON=OFF -DHQP_ALLOCATION_TESTS=OFF
+
+test-sanitize: $(SAN_DIR)/build.ninja
+	$(CMAKE) --build $(SAN_DIR) -j$(JOBS)
+	cd $(SAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --output-on-failure -j$(JOBS) -E 'package\.'
 
 demo: build
 	$(BUILD_DIR)/bin/hqp demo --out out/demo

@@ -13,8 +13,11 @@ target_link_libraries(test-cascade PRIVATE hqp_backends)
 hqp_test(test-robot test-robot.cpp)
 target_link_libraries(test-robot PRIVATE hqp_robot)
 
-hqp_test(test-no-alloc test-no-alloc.cpp alloc-counter.cpp)
-target_link_libraries(test-no-alloc PRIVATE hqp_robot hqp_transitions)
+option(HQP_ALLOCATION_TESTS "Count heap allocations (interposes malloc: not with sanitizers)" ON)
+if(HQP_ALLOCATION_TESTS)
+  hqp_test(test-no-alloc test-no-alloc.cpp alloc-counter.cpp)
+  target_link_libraries(test-no-alloc PRIVATE hqp_robot hqp_transitions)
+endif()
 
 hqp_test(test-problem-file test-problem-file.cpp)
 target_link_libraries(test-problem-file PRIVATE hqp_io)
