@@ -77,6 +77,8 @@ add_library(hqp_robot
   src/tasks/frame-task.cpp
   src/tasks/joint-task.cpp
   src/tasks/joint-bounds-task.cpp
+  src/tasks/joint-limit-task.cpp
+  src/sim/plant.cpp
   src/formulations/formulation.cpp
   src/formulations/inverse-kinematics.cpp
   src/formulations/inverse-dynamics.cpp)

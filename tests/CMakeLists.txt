@@ -63,3 +63,6 @@ target_link_libraries(test-transitions PRIVATE hqp_transitions hqp_backends hqp_
 
 hqp_test(test-robot-transitions test-robot-transitions.cpp)
 target_link_libraries(test-robot-transitions PRIVATE hqp_robot hqp_io)
+
+hqp_test(test-avoidance test-avoidance.cpp)
+target_link_libraries(test-avoidance PRIVATE hqp_robot)

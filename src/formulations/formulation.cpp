@@ -121,6 +121,8 @@ SolveStatus Formulation::assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd
     if (stack_.phase(static_cast<int>(id)) == TaskPhase::Absent) continue;
     Task& task = *tasks_[id];
     task.compute(robot_, data_, t, order_);
+    if (task.stateDriven() && stack_.phase(static_cast<int>(id)) == TaskPhase::StateDriven)
+      stack_.setBeta(static_cast<int>(id), task.activation(robot_, data_));
     const TaskRows& tr = task.rows();
     Level& rows = stack_.taskRows(static_cast<int>(id));
     rows.A = tr.J;

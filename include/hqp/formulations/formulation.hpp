@@ -49,7 +49,9 @@ class Formulation {
                Profile p = Profile::Cubic);
   /// The same tasks in a new order (levels of tasks, highest first).
   void reorder(const std::vector<StackLevel>& newOrder, double t, double duration, Profile p = Profile::Cubic);
-  /// A task whose β the caller sets every tick with setBeta() (avoidance tasks).
+  /// A task whose β follows the state: set every tick from the task's
+  /// activation() when it is stateDriven() (avoidance tasks), else by the
+  /// caller with setBeta().
   void insertStateDriven(const std::shared_ptr<Task>& task, int level, bool newLevel);
   void setBeta(const Task& task, double beta);
   /// The current order, as task names per level.

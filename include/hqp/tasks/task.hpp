@@ -36,6 +36,15 @@ class Task {
   /// Allocation-free.
   virtual void compute(const RobotModel& robot, const RobotData& d, double t, Order order) = 0;
   const TaskRows& rows() const { return rows_; }
+  /// Whether the task's activation β follows the state (avoidance tasks);
+  /// a Formulation then sets it from activation() every tick.
+  virtual bool stateDriven() const { return false; }
+  /// β ∈ [0, 1] at the state of `d` (state-driven tasks only).
+  virtual double activation(const RobotModel& robot, const RobotData& d) const {
+    (void)robot;
+    (void)d;
+    return 1.0;
+  }
   /// Task-space error after compute() (reference minus current, dim); zero
   /// for inequality tasks inside their bounds.
   const Eigen::VectorXd& error() const { return error_; }
