@@ -2,6 +2,8 @@
 // activation, and a short version of the paper's joint-limit experiment.
 #include <gtest/gtest.h>
 
+#include "panda.hpp"
+
 #include <cmath>
 
 #include "hqp/formulations/inverse-dynamics.hpp"
@@ -12,17 +14,10 @@
 #include "hqp/tasks/joint-task.hpp"
 
 using namespace hqp;
+using hqp::test::panda;
+using hqp::test::ready;
 
 namespace {
-const RobotModel& panda() {
-  static const RobotModel robot = RobotModel::load("panda");
-  return robot;
-}
-Eigen::VectorXd ready() {
-  Eigen::VectorXd q(7);
-  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
-  return q;
-}
 constexpr double kDeg = M_PI / 180.0;
 }  // namespace
 

@@ -3,6 +3,8 @@
 // and jumps when the same change is made abruptly.
 #include <gtest/gtest.h>
 
+#include "panda.hpp"
+
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/formulations/inverse-kinematics.hpp"
 #include "hqp/io/problem-file.hpp"
@@ -11,19 +13,12 @@
 #include "hqp/tasks/joint-task.hpp"
 
 using namespace hqp;
+using hqp::test::panda;
+using hqp::test::ready;
 
 namespace {
 
-const RobotModel& panda() {
-  static const RobotModel robot = RobotModel::load("panda");
-  return robot;
-}
 
-Eigen::VectorXd ready() {
-  Eigen::VectorXd q(7);
-  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
-  return q;
-}
 
 enum class Change { Swap, Insert, Replace };
 

@@ -2,6 +2,8 @@
 // ID consistency through ABA, clear errors.
 #include <gtest/gtest.h>
 
+#include "panda.hpp"
+
 #include <Eigen/Geometry>
 #include <random>
 
@@ -13,13 +15,11 @@
 #include "hqp/tasks/joint-task.hpp"
 
 using namespace hqp;
+using hqp::test::panda;
+using hqp::test::ready;
 
 namespace {
 
-const RobotModel& panda() {
-  static const RobotModel robot = RobotModel::load("panda");
-  return robot;
-}
 
 Eigen::VectorXd randomConfiguration(std::mt19937& rng, const RobotModel& r) {
   std::uniform_real_distribution<double> U(0.1, 0.9);
