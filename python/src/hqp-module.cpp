@@ -17,7 +17,9 @@
 #include "hqp/io/problem-file.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "hqp/tasks/frame-task.hpp"
+#include "hqp/sim/plant.hpp"
 #include "hqp/tasks/joint-bounds-task.hpp"
+#include "hqp/tasks/joint-limit-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
 #include "hqp/transitions/transition-stack.hpp"
 
@@ -366,6 +368,43 @@ NB_MODULE(_hqp, m) {
   nb::class_<JointBoundsTask, Task>(m, "JointBoundsTask", "Position/velocity(/acceleration) bounds over a horizon.")
       .def(nb::init<std::string, const RobotModel&, double, const Vec&>(), "name"_a, "robot"_a, "horizon"_a = 0.05,
            "accelerationLimit"_a = Vec());
+
+  nb::class_<JointLimitSettings>(m, "JointLimitSettings", "Paper eq. 19: buffer (rad), kp, kv, profile, abrupt.")
+      .def(nb::init<>())
+      .def_rw("buffer", &JointLimitSettings::buffer)
+      .def_rw("kp", &JointLimitSettings::kp)
+      .def_rw("kv", &JointLimitSettings::kv)
+      .def_rw("profile", &JointLimitSettings::profile)
+      .def_rw("abrupt", &JointLimitSettings::abrupt);
+  nb::class_<JointLimitTask, Task>(m, "JointLimitTask",
+                                   "Joint-limit avoidance for one joint (paper eq. 19), state-driven.")
+      .def(nb::init<std::string, const RobotModel&, const std::string&, JointLimitSettings, double, double>(),
+           "name"_a, "robot"_a, "joint"_a, "settings"_a = JointLimitSettings{},
+           "lower"_a = JointLimitTask::kInfinity, "upper"_a = JointLimitTask::kInfinity,
+           "lower/upper (rad) narrow the URDF limits; infinity keeps them.")
+      .def("activation", &JointLimitTask::activation, "robot"_a, "data"_a)
+      .def("lowerLimit", &JointLimitTask::lowerLimit)
+      .def("upperLimit", &JointLimitTask::upperLimit);
+
+  // ------------------------------------------------------------ plant
+  nb::class_<PlantSettings>(m, "PlantSettings")
+      .def(nb::init<>())
+      .def_rw("dt", &PlantSettings::dt)
+      .def_rw("saturateTorque", &PlantSettings::saturateTorque)
+      .def_rw("torqueNoise", &PlantSettings::torqueNoise)
+      .def_rw("seed", &PlantSettings::seed);
+  nb::class_<Plant>(m, "Plant", "ABA forward dynamics, semi-implicit Euler at the control rate.")
+      .def(nb::init<RobotModel, const Vec&, const Vec&, PlantSettings>(), "robot"_a, "q0"_a, "v0"_a,
+           "settings"_a = PlantSettings{})
+      .def("step", [](Plant& p, const VecIn& tau) {
+        checkVec("tau", tau, p.robot().nv());
+        return p.step(tau);
+      }, "tau"_a, "Applies tau for one step; False if it or the state is not finite.")
+      .def_prop_ro("q", [](const Plant& p) { return Vec(p.q()); })
+      .def_prop_ro("v", [](const Plant& p) { return Vec(p.v()); })
+      .def_prop_ro("a", [](const Plant& p) { return Vec(p.a()); })
+      .def_prop_ro("appliedTorque", [](const Plant& p) { return Vec(p.appliedTorque()); })
+      .def("time", &Plant::time);
 
   // ------------------------------------------------------------ formulations
   nb::class_<IkSettings>(m, "IkSettings").def(nb::init<>()).def_rw("velocityLimits", &IkSettings::velocityLimits);

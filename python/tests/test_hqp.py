@@ -169,3 +169,36 @@ def test_examples_run(example, tmp_path):
     assert out.returncode == 0, out.stderr
     if example == "ik_swap.py":
         assert os.path.getsize(tmp_path / "ik_swap.png") > 10000
+
+
+def test_joint_limit_task_holds_its_limit_in_a_short_run():
+    # The C++ JointLimitExperiment, through Python: every joint has its limit
+    # task at the top (state-driven), joint 1 narrowed to [-10, 10] degrees,
+    # the EE moves -20 cm in y over 2 s.
+    robot = hqp.RobotModel.load("panda")
+    ee = hqp.FrameTask("ee", robot, "panda_hand_tcp")
+    ee.setGains(400.0, 40.0)
+    posture = hqp.JointTask("posture", robot)
+    posture.setGains(25.0, 10.0)
+    posture.setReference(READY)
+    ctrl = hqp.InverseDynamics(robot, [[ee], [posture]])
+    for j, joint in enumerate(robot.jointNames()):
+        lo, up = (np.radians(-10.0), np.radians(10.0)) if j == 0 else (np.inf, np.inf)
+        ctrl.insertStateDriven(hqp.JointLimitTask(f"limit{j + 1}", robot, joint, hqp.JointLimitSettings(), lo, up),
+                               0, j == 0)
+    plant = hqp.Plant(robot, READY, np.zeros(7))
+    data = robot.createData()
+    robot.update(data, READY, np.zeros(7))
+    start = ee.currentAsReference(robot, data)
+    p0, R0 = start.position, start.rotation
+    peak = 0.0
+    ref = hqp.FrameReference()  # a C++ object: write into it, do not alias `start`
+    ref.rotation = R0
+    for k in range(5000):
+        t = k * 5e-4
+        ref.position = p0 + np.array([0.0, -0.2 * hqp.shape(hqp.Profile.Quintic, min(1.0, t / 2.0)), 0.0])
+        ee.setReference(ref)
+        assert ctrl.step(plant.q, plant.v, t) == hqp.SolveStatus.Optimal
+        assert plant.step(ctrl.torque)
+        peak = max(peak, abs(np.degrees(plant.q[0])))
+    assert 5.0 < peak < 10.0
