@@ -181,7 +181,7 @@ TEST(Tasks, FrameTaskLawAndReference) {
 TEST(Formulations, InverseDynamicsTorqueReproducesAccelerationThroughAba) {
   const RobotModel& r = panda();
   std::mt19937 rng(11);
-  for (const std::string& solver : {"proxqp", "eiquadprog", "qpoases"}) {
+  for (const std::string solver : {"proxqp", "eiquadprog", "qpoases"}) {
     auto ee = std::make_shared<FrameTask>("ee", r, "panda_hand_tcp");
     auto posture = std::make_shared<JointTask>("posture", r);
     InverseDynamics id(r, {{ee}, {posture}}, solverFactory(solver));
