@@ -14,6 +14,7 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 option(HQP_BUILD_TESTS "Build the tests" ON)
 option(HQP_BUILD_APPS "Build the hqp command-line tool" ON)
 option(HQP_BUILD_PYTHON "Build the Python module (nanobind)" ON)
+option(HQP_ALLOCATION_TESTS "Count heap allocations (interposes malloc in tests and the tool: not with sanitizers)" ON)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -88,11 +89,27 @@ target_compile_definitions(hqp_robot PRIVATE
 set_target_properties(hqp_robot PROPERTIES EXPORT_NAME robot OUTPUT_NAME hqp_robot)
 add_library(hqp::robot ALIAS hqp_robot)
 
+# ---------------------------------------------------------------- scenarios (YAML) and the allocation counter
+find_package(yaml-cpp REQUIRED)
+add_library(hqp_scenario src/sim/scenario.cpp)
+target_link_libraries(hqp_scenario PUBLIC hqp_robot PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
+set_target_properties(hqp_scenario PROPERTIES EXPORT_NAME scenario OUTPUT_NAME hqp_scenario)
+add_library(hqp::scenario ALIAS hqp_scenario)
+# Interposes malloc for the whole process: executables that measure only.
+add_library(hqp_alloc_counter STATIC src/diagnostics/alloc-counter.cpp)
+target_include_directories(hqp_alloc_counter PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+
 # ---------------------------------------------------------------- command-line tool
 if(HQP_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   add_executable(hqp apps/hqp.cpp apps/demo.cpp)
-  target_link_libraries(hqp PRIVATE hqp_io hqp_backends hqp_robot CLI11::CLI11 nlohmann_json::nlohmann_json)
+  target_link_libraries(hqp PRIVATE hqp_io hqp_backends hqp_robot hqp_scenario CLI11::CLI11 nlohmann_json::nlohmann_json)
+  target_compile_definitions(hqp PRIVATE HQP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                                         HQP_PYTHON="${Python_EXECUTABLE}")
+  if(HQP_ALLOCATION_TESTS)
+    target_link_libraries(hqp PRIVATE hqp_alloc_counter)
+    target_compile_definitions(hqp PRIVATE HQP_COUNT_ALLOCATIONS)
+  endif()
 endif()
 
 # ---------------------------------------------------------------- install / export
@@ -130,7 +147,9 @@ if(HQP_BUILD_PYTHON)
   nanobind_add_module(_hqp NB_STATIC python/src/hqp-module.cpp)
   target_link_libraries(_hqp PRIVATE hqp_robot hqp_io hqp_backends hqp_transitions)
   set_target_properties(_hqp PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/hqp)
-  configure_file(python/hqp/__init__.py ${CMAKE_BINARY_DIR}/python/hqp/__init__.py COPYONLY)
+  foreach(py __init__.py plot.py)
+    configure_file(python/hqp/${py} ${CMAKE_BINARY_DIR}/python/hqp/${py} COPYONLY)
+  endforeach()
 endif()
 
 # ---------------------------------------------------------------- examples

@@ -69,8 +69,16 @@ test-sanitize: $(SAN_DIR)/build.ninja
 	cd $(SAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j$(JOBS) -E 'package\.'
 
+# What runs today: the reach-and-swap demo, then the paper's scenarios that
+# `hqp run` supports so far, each with and without transitions.
+DEMO_SCENARIOS := joint_limit swap
 demo: build
 	$(BUILD_DIR)/bin/hqp demo --out out/demo
+	@for s in $(DEMO_SCENARIOS); do \
+	  $(BUILD_DIR)/bin/hqp run $$s --out out/$$s --no-plots && \
+	  $(BUILD_DIR)/bin/hqp run $$s --out out/$${s}_no_transition --no-transition --no-plots && \
+	  $(PYTHON) -m hqp.plot out/$$s out/$${s}_no_transition || exit 1; \
+	done
 
 clean:
 	rm -rf $(BUILD_DIR)

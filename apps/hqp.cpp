@@ -3,12 +3,18 @@
 //   hqp demo [--out DIR] [--ticks N] [--solver NAME]
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cstdlib>
+#include <filesystem>
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "demo.hpp"
 #include "hqp/io/problem-file.hpp"
+#include "hqp/sim/scenario.hpp"
+#ifdef HQP_COUNT_ALLOCATIONS
+#include "hqp/diagnostics/alloc-counter.hpp"
+#endif
 #include "hqp/solvers/backends.hpp"
 
 namespace {
@@ -61,6 +67,52 @@ int runSolve(const std::string& file, const std::string& solverName, bool asJson
   return 0;
 }
 
+#ifdef HQP_COUNT_ALLOCATIONS
+struct CountingProbe final : hqp::AllocationProbe {
+  void start() override { hqp::diagnostics::startCountingAllocations(); }
+  std::size_t stop() override { return hqp::diagnostics::stopCountingAllocations(); }
+};
+#endif
+
+// A scenario by path, or by name from scenarios/ (here or in the source tree).
+std::string findScenario(const std::string& arg) {
+  namespace fs = std::filesystem;
+  if (fs::exists(arg)) return arg;
+  for (const std::string dir : {std::string("scenarios"), std::string(HQP_SOURCE_DIR) + "/scenarios"})
+    if (fs::exists(dir + "/" + arg + ".yaml")) return dir + "/" + arg + ".yaml";
+  return arg;  // the runner reports that it cannot open it
+}
+
+int runRun(const std::string& scenario, const std::string& out, bool noTransition, bool plots, double duration) {
+  hqp::RunOptions opt;
+  opt.outDir = out;
+  opt.duration = duration;
+  opt.noTransition = noTransition;
+#ifdef HQP_COUNT_ALLOCATIONS
+  CountingProbe probe;
+  opt.allocations = &probe;
+#endif
+  const std::string path = findScenario(scenario);
+  try {
+    std::printf("hqp run %s%s -> %s\n", path.c_str(), noTransition ? " (no transition)" : "", out.c_str());
+    const hqp::RunSummary s = hqp::runScenario(path, opt);
+    std::printf("%s: %ld ticks, max torque step %.4f N m, max |tau| %.2f N m, solve median %.1f us p99 %.1f us, "
+                "%.3f allocations per tick, %d non-optimal ticks\n",
+                s.scenario.c_str(), s.ticks, s.maxTorqueStep, s.maxAbsTorque, s.solveMedianUs, s.solveP99Us,
+                s.heapAllocationsPerTick, s.nonOptimalTicks);
+  } catch (const hqp::ScenarioError& e) {
+    std::cerr << "hqp run: " << e.what() << "\n";
+    return 2;
+  }
+  std::fflush(stdout);
+  if (plots) {  // drawn by the Python package when it is there
+    const std::string cmd = std::string("\"") + HQP_PYTHON + "\" -c 'import hqp.plot' 2>/dev/null && \"" + HQP_PYTHON +
+                            "\" -m hqp.plot \"" + out + "\"";
+    if (std::system(cmd.c_str()) != 0) std::printf("plots skipped: the hqp Python package is not importable\n");
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -80,6 +132,16 @@ int main(int argc, char** argv) {
   demo->add_option("--ticks", demoOpt.ticks, "control ticks at 2 kHz")->capture_default_str();
   demo->add_option("--solver", demoOpt.solver, "eiquadprog | proxqp | qpoases")->capture_default_str();
 
+  auto* run = app.add_subcommand("run", "Run a scenario file: log.csv, summary.json and plots in --out");
+  std::string scenario, runOut = "out/run";
+  bool noTransition = false, noPlots = false;
+  run->add_option("SCENARIO", scenario, "scenario file, or a name from scenarios/")->required();
+  run->add_option("--out", runOut, "output directory")->capture_default_str();
+  run->add_flag("--no-transition", noTransition, "the same changes, abruptly");
+  run->add_flag("--no-plots", noPlots, "skip the PNG plots");
+  double runDuration = 0.0;
+  run->add_option("--duration", runDuration, "simulate only this long (s; 0: the scenario's duration)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -88,5 +150,6 @@ int main(int argc, char** argv) {
   }
   if (*solve) return runSolve(file, solverName, asJson);
   if (*demo) return hqp::apps::runDemo(demoOpt);
+  if (*run) return runRun(scenario, runOut, noTransition, !noPlots, runDuration);
   return 2;
 }

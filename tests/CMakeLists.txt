@@ -13,10 +13,9 @@ target_link_libraries(test-cascade PRIVATE hqp_backends)
 hqp_test(test-robot test-robot.cpp)
 target_link_libraries(test-robot PRIVATE hqp_robot)
 
-option(HQP_ALLOCATION_TESTS "Count heap allocations (interposes malloc: not with sanitizers)" ON)
 if(HQP_ALLOCATION_TESTS)
-  hqp_test(test-no-alloc test-no-alloc.cpp alloc-counter.cpp)
-  target_link_libraries(test-no-alloc PRIVATE hqp_robot hqp_transitions)
+  hqp_test(test-no-alloc test-no-alloc.cpp)
+  target_link_libraries(test-no-alloc PRIVATE hqp_robot hqp_transitions hqp_alloc_counter)
 endif()
 
 hqp_test(test-problem-file test-problem-file.cpp)
@@ -66,3 +65,21 @@ target_link_libraries(test-robot-transitions PRIVATE hqp_robot hqp_io)
 
 hqp_test(test-avoidance test-avoidance.cpp)
 target_link_libraries(test-avoidance PRIVATE hqp_robot)
+
+# ---------------------------------------------------------------- scenario runs (shortened)
+foreach(sc joint_limit:2.5 swap:7)
+  string(REPLACE ":" ";" parts ${sc})
+  list(GET parts 0 name)
+  list(GET parts 1 secs)
+  set(o ${CMAKE_CURRENT_BINARY_DIR}/runs/${name})
+  add_test(NAME run.${name}.transition COMMAND ${HQP_BIN} run ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml
+           --duration ${secs} --no-plots --out ${o}/with)
+  add_test(NAME run.${name}.abrupt COMMAND ${HQP_BIN} run ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml
+           --duration ${secs} --no-plots --no-transition --out ${o}/without)
+  add_test(NAME run.${name}.compare COMMAND ${CMAKE_COMMAND} -DWITH=${o}/with -DWITHOUT=${o}/without -DRATIO=10
+           -DPY=${Python_EXECUTABLE} -P ${CMAKE_CURRENT_SOURCE_DIR}/compare-runs.cmake)
+  set_tests_properties(run.${name}.transition run.${name}.abrupt PROPERTIES FIXTURES_SETUP runs.${name})
+  set_tests_properties(run.${name}.compare PROPERTIES FIXTURES_REQUIRED runs.${name})
+endforeach()
+add_test(NAME cli.reject.bad-scenario COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} -DARGS=run\;${BAD}/bad-scenario.yaml
+         -DEXPECT=bad-scenario.yaml:[0-9]+:.*unknown.task -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)

@@ -5,7 +5,7 @@
 
 #include <cstdio>
 
-#include "alloc-counter.hpp"
+#include "hqp/diagnostics/alloc-counter.hpp"
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/formulations/inverse-kinematics.hpp"
 #include "hqp/solvers/backends.hpp"
@@ -46,21 +46,21 @@ Counts countIdTicks(Backend backend, int ticks) {
     v += dt * a;
     q += dt * v;
   };
-  test::startCountingAllocations();
+  diagnostics::startCountingAllocations();
   tick(0);
-  const std::size_t first = test::stopCountingAllocations();
-  test::startCountingAllocations();
+  const std::size_t first = diagnostics::stopCountingAllocations();
+  diagnostics::startCountingAllocations();
   for (int k = 1; k <= ticks; ++k) tick(k);
-  return {first, test::stopCountingAllocations()};
+  return {first, diagnostics::stopCountingAllocations()};
 }
 
 }  // namespace
 
 TEST(NoAlloc, CounterSeesEigenAndNew) {
-  test::startCountingAllocations();
+  diagnostics::startCountingAllocations();
   Eigen::VectorXd v(100);
   auto p = std::make_unique<int>(3);
-  const std::size_t n = test::stopCountingAllocations();
+  const std::size_t n = diagnostics::stopCountingAllocations();
   EXPECT_GE(n, 2u);
 }
 
@@ -89,12 +89,12 @@ TEST(NoAlloc, InverseKinematicsStep) {
   FrameReference ref = ee->currentAsReference(robot, d);
   ref.position.z() -= 0.1;
   ee->setReference(ref);
-  test::startCountingAllocations();
+  diagnostics::startCountingAllocations();
   for (int k = 0; k < 1000; ++k) {
     ik.step(q, v, 0.0);
     q += 1e-3 * ik.velocity();
   }
-  EXPECT_EQ(test::stopCountingAllocations(), 0u);
+  EXPECT_EQ(diagnostics::stopCountingAllocations(), 0u);
 }
 
 // Ticks of a transition stack with transitions running (insert, remove,
@@ -128,11 +128,11 @@ TEST(NoAlloc, TransitionStackTicks) {
   int ticks = 0;
   auto run = [&](double from, double to) {
     for (double t = from; t < to; t += dt) {
-      test::startCountingAllocations();
+      diagnostics::startCountingAllocations();
       s.setBeta(lim, 0.5 + 0.5 * std::sin(3.0 * t));
       s.taskRows(a).lower[0] = s.taskRows(a).upper[0] = std::cos(t);
       s.solve(t);
-      counted += test::stopCountingAllocations();
+      counted += diagnostics::stopCountingAllocations();
       ++ticks;
     }
   };
@@ -162,13 +162,13 @@ TEST(NoAlloc, InverseDynamicsTicksDuringTransitions) {
   id.insert(elbow, 0, true, 0.0, 0.4);
   id.reorder({{elbow}, {posture}, {ee}}, 0.0, 0.5);  // elbow keeps its rank: they run together
   const double dt = 5e-4;
-  test::startCountingAllocations();
+  diagnostics::startCountingAllocations();
   for (int k = 0; k <= 1010; ++k) {  // 0.505 s: both transitions run and end
     id.step(q, v, k * dt);
     robot.forwardDynamics(sim, q, v, id.torque(), a);
     v += dt * a;
     q += dt * v;
   }
-  EXPECT_EQ(test::stopCountingAllocations(), 0u);
+  EXPECT_EQ(diagnostics::stopCountingAllocations(), 0u);
   EXPECT_FALSE(id.transitions().busy());
 }

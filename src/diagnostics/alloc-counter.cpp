@@ -1,4 +1,4 @@
-#include "alloc-counter.hpp"
+#include "hqp/diagnostics/alloc-counter.hpp"
 
 #include <atomic>
 #include <cerrno>
@@ -48,7 +48,7 @@ int posix_memalign(void** p, std::size_t a, std::size_t n) {
 }
 }
 
-namespace hqp::test {
+namespace hqp::diagnostics {
 
 void startCountingAllocations() {
   allocations = 0;
@@ -60,4 +60,4 @@ std::size_t stopCountingAllocations() {
   return allocations.load();
 }
 
-}  // namespace hqp::test
+}  // namespace hqp::diagnostics

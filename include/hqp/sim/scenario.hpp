@@ -1,0 +1,52 @@
+#pragma once
+// Scenario files (YAML) and the runner behind `hqp run` (DESIGN.md §5-6):
+// a robot, a stack of tasks with gains and trajectories, joint-limit
+// avoidance tasks, timed stack changes, a rate and a duration; simulated by
+// the Plant, logged to DIR/log.csv and summarised in DIR/summary.json.
+// The format is documented in the README ("Scenario files").
+
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+
+namespace hqp {
+
+/// A scenario file that cannot be used; what() names the line and field.
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Counts heap allocations around each control step (the hqp tool passes
+/// one backed by hqp::alloc_counter); without one the summary says null.
+struct AllocationProbe {
+  virtual ~AllocationProbe() = default;
+  virtual void start() = 0;
+  virtual std::size_t stop() = 0;
+};
+
+struct RunOptions {
+  std::string outDir = "out/run";
+  /// The same changes, abruptly: timed requests with duration 0, avoidance
+  /// tasks switched on at their buffer's edge.
+  bool noTransition = false;
+  bool progress = true;  ///< a line on stdout every simulated second
+  double duration = 0.0;  ///< > 0: simulate only this long (s), e.g. short test runs
+  AllocationProbe* allocations = nullptr;
+};
+
+struct RunSummary {
+  std::string scenario;
+  long ticks = 0;
+  double maxTorqueStep = 0.0;
+  double maxAbsTorque = 0.0;
+  double solveMedianUs = 0.0, solveP99Us = 0.0, solveMaxUs = 0.0;
+  double heapAllocationsPerTick = 0.0;
+  int nonOptimalTicks = 0;
+};
+
+/// Loads, runs and writes log.csv and summary.json into options.outDir.
+/// Throws ScenarioError for a bad file (line and field named).
+RunSummary runScenario(const std::string& path, const RunOptions& options);
+
+}  // namespace hqp
