@@ -77,7 +77,7 @@ foreach(sc joint_limit:2.5 swap:7)
   add_test(NAME run.${name}.abrupt COMMAND ${HQP_BIN} run ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml
            --duration ${secs} --no-plots --no-transition --out ${o}/without)
   add_test(NAME run.${name}.compare COMMAND ${CMAKE_COMMAND} -DWITH=${o}/with -DWITHOUT=${o}/without -DRATIO=10
-           -DPY=${Python_EXECUTABLE} -P ${CMAKE_CURRENT_SOURCE_DIR}/compare-runs.cmake)
+           -DCOUNTED=${HQP_ALLOCATION_TESTS} -DPY=${Python_EXECUTABLE} -P ${CMAKE_CURRENT_SOURCE_DIR}/compare-runs.cmake)
   set_tests_properties(run.${name}.transition run.${name}.abrupt PROPERTIES FIXTURES_SETUP runs.${name})
   set_tests_properties(run.${name}.compare PROPERTIES FIXTURES_REQUIRED runs.${name})
 endforeach()

@@ -1,6 +1,6 @@
 # Passes when WITH/summary.json has max_torque_step at least RATIO times
-# smaller than WITHOUT/summary.json, and WITH has zero allocations per tick
-# and no non-optimal tick.
+# smaller than WITHOUT/summary.json, and WITH has no non-optimal tick and,
+# when COUNTED, zero allocations per tick.
 file(READ ${WITH}/summary.json a)
 file(READ ${WITHOUT}/summary.json b)
 string(JSON sa GET "${a}" max_torque_step)
@@ -8,7 +8,8 @@ string(JSON sb GET "${b}" max_torque_step)
 string(JSON alloc GET "${a}" heap_allocations_per_tick)
 string(JSON bad GET "${a}" non_optimal_ticks)
 math(EXPR dummy "0")
-if(NOT alloc EQUAL 0)
+# Counted only where the tool links the allocation counter (not under sanitizers).
+if(COUNTED AND NOT alloc EQUAL 0)
   message(FATAL_ERROR "heap_allocations_per_tick = ${alloc}")
 endif()
 if(NOT bad EQUAL 0)
