@@ -79,6 +79,7 @@ add_library(hqp_robot
   src/tasks/joint-task.cpp
   src/tasks/joint-bounds-task.cpp
   src/tasks/joint-limit-task.cpp
+  src/tasks/singularity-split.cpp
   src/sim/plant.cpp
   src/formulations/formulation.cpp
   src/formulations/inverse-kinematics.cpp

@@ -11,6 +11,7 @@
 #include "hqp/solvers/backends.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-limit-task.hpp"
+#include "hqp/tasks/joint-bounds-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
 
 using namespace hqp;
@@ -141,4 +142,67 @@ TEST(JointLimitExperiment, ShortRunHoldsTheLimitContinuously) {
   EXPECT_GT(smooth.peakQ1, 5.0);  // the EE motion does drive joint 1 into its buffer
   EXPECT_LT(10.0 * smooth.maxTorqueStep, abrupt.maxTorqueStep);
   EXPECT_LE(smooth.maxAbsTorque, 87.0 + 1e-6);
+}
+
+// ------------------------------------------------------------ singularity split
+#include "hqp/tasks/singularity-split.hpp"
+
+TEST(SingularitySplit, PartsRebuildTheTaskAndTheBasisIsContinuous) {
+  const RobotModel& r = panda();
+  auto ee = std::make_shared<FrameTask>("ee", r, "panda_hand_tcp");  // 6-D: singular with the elbow stretched
+  auto split = std::make_shared<SingularitySplit>(ee);
+  SingularityPartTask ns("ee_ns", r, split, false), sg("ee_s", r, split, true);
+  EXPECT_EQ(ns.dim(), 5);
+  EXPECT_EQ(sg.dim(), 1);
+  RobotData d = r.createData();
+  Eigen::VectorXd q = ready(), v = Eigen::VectorXd::Zero(7);
+  Eigen::MatrixXd prevU;
+  double worstBasisStep = 0.0;
+  bool near = false;
+  for (int k = 0; k <= 400; ++k) {  // sweep joint 4 towards the stretched (singular) arm
+    q[3] = -2.356 + k * (2.356 - 0.07) / 400.0;
+    q[1] = -0.785 + k * 0.785 / 400.0;
+    r.update(d, q, v);
+    ns.compute(r, d, 0.0, Order::Acceleration);
+    sg.compute(r, d, 0.0, Order::Acceleration);
+    Eigen::MatrixXd J(6, 7);
+    J << ns.rows().J, sg.rows().J;
+    EXPECT_LT((split->basis() * J - ee->rows().J).norm(), 1e-10);
+    Eigen::VectorXd b(6);
+    b << ns.rows().lower, sg.rows().lower;
+    EXPECT_LT((split->basis() * b - ee->rows().lower).norm(), 1e-10);
+    // While the singular part is (partly) off, the basis moves continuously.
+    if (prevU.size() && near) worstBasisStep = std::max(worstBasisStep, (Eigen::MatrixXd(split->basis()) - prevU).norm());
+    near = sg.activation(r, d) < 1.0;
+    prevU = split->basis();
+  }
+  EXPECT_LT(worstBasisStep, 0.1);            // no sign flip or reordering
+  EXPECT_LT(split->manipulability(), 0.005);  // the sweep ends near the singularity
+  EXPECT_LT(sg.activation(r, d), 0.5);
+  EXPECT_THROW(SingularitySplit(std::make_shared<JointBoundsTask>("b", r)), std::invalid_argument);
+}
+
+
+TEST(SingularitySplit, FullyOnItChangesNothing) {
+  const RobotModel& r = panda();
+  auto ee = std::make_shared<FrameTask>("ee", r, "panda_hand_tcp");
+  auto posture = std::make_shared<JointTask>("posture", r);
+  auto split = std::make_shared<SingularitySplit>(ee);
+  auto ns = std::make_shared<SingularityPartTask>("ee_ns", r, split, false);
+  auto sg = std::make_shared<SingularityPartTask>("ee_s", r, split, true);
+  InverseDynamics plain(r, {{ee}, {posture}});
+  InverseDynamics splitId(r, {{ns}, {posture}});
+  splitId.insertStateDriven(sg, 0, false);
+  RobotData d = r.createData();
+  r.update(d, ready(), Eigen::VectorXd::Zero(7));
+  FrameReference ref = ee->currentAsReference(r, d);
+  ref.position.x() += 0.05;
+  ee->setReference(ref);
+  Eigen::VectorXd v = Eigen::VectorXd::Constant(7, 0.1);
+  ASSERT_EQ(plain.step(ready(), v, 0.0), SolveStatus::Optimal);
+  const Eigen::VectorXd tau = plain.torque();
+  ASSERT_EQ(splitId.step(ready(), v, 0.0), SolveStatus::Optimal);  // β of the singular part becomes 1 here
+  ASSERT_EQ(splitId.step(ready(), v, 0.0), SolveStatus::Optimal);
+  EXPECT_NEAR(split->activation(), 1.0, 1e-12);
+  EXPECT_LT((splitId.torque() - tau).norm(), 1e-6 * (1 + tau.norm()));
 }
