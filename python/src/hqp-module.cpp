@@ -63,6 +63,24 @@ auto levelSetter(const char* name, F get) {
   };
 }
 
+// IK and ID: the same constructor (a solver by name) and step().
+template <class F, class Settings>
+nb::class_<F, Formulation> bindFormulation(nb::module_& m, const char* name, const char* doc) {
+  return nb::class_<F, Formulation>(m, name, doc)
+      .def("__init__",
+           [](F* f, const RobotModel& robot, const std::vector<StackLevel>& levels, const std::string& solver,
+              const Settings& settings) { new (f) F(robot, levels, solverFactory(solver), settings); },
+           "robot"_a, "levels"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = Settings{})
+      .def(
+          "step",
+          [](F& f, const VecIn& q, const VecIn& v, double t) {
+            checkVec("q", q, f.robot().nq());
+            checkVec("v", v, f.robot().nv());
+            return f.step(q, v, t);
+          },
+          "q"_a, "v"_a, "t"_a, "One control tick at the measured state (q, v) and time t (s).");
+}
+
 }  // namespace
 
 NB_MODULE(_hqp, m) {
@@ -428,38 +446,9 @@ NB_MODULE(_hqp, m) {
       .def("setBeta", &Formulation::setBeta, "task"_a, "beta"_a)
       .def("order", &Formulation::order)
       .def("dumpProblems", &Formulation::dumpProblems, "dir"_a);
-  nb::class_<InverseKinematics, Formulation>(m, "InverseKinematics", "x = dq; hard level: velocity limits.")
-      .def("__init__",
-           [](InverseKinematics* f, const RobotModel& robot, const std::vector<StackLevel>& levels,
-              const std::string& solver, const IkSettings& settings) {
-             new (f) InverseKinematics(robot, levels, solverFactory(solver), settings);
-           },
-           "robot"_a, "levels"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = IkSettings{})
-      .def(
-          "step",
-          [](InverseKinematics& f, const VecIn& q, const VecIn& v, double t) {
-            checkVec("q", q, f.robot().nq());
-            checkVec("v", v, f.robot().nv());
-            return f.step(q, v, t);
-          },
-          "q"_a, "v"_a, "t"_a)
+  bindFormulation<InverseKinematics, IkSettings>(m, "InverseKinematics", "x = dq; hard level: velocity limits.")
       .def_prop_ro("velocity", [](const InverseKinematics& f) { return Vec(f.velocity()); }, "(nv) rad/s (a copy)");
-  nb::class_<InverseDynamics, Formulation>(m, "InverseDynamics",
-                                           "x = ddq, tau = M ddq + h; hard level: torque limits.")
-      .def("__init__",
-           [](InverseDynamics* f, const RobotModel& robot, const std::vector<StackLevel>& levels,
-              const std::string& solver, const IdSettings& settings) {
-             new (f) InverseDynamics(robot, levels, solverFactory(solver), settings);
-           },
-           "robot"_a, "levels"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = IdSettings{})
-      .def(
-          "step",
-          [](InverseDynamics& f, const VecIn& q, const VecIn& v, double t) {
-            checkVec("q", q, f.robot().nq());
-            checkVec("v", v, f.robot().nv());
-            return f.step(q, v, t);
-          },
-          "q"_a, "v"_a, "t"_a)
+  bindFormulation<InverseDynamics, IdSettings>(m, "InverseDynamics", "x = ddq, tau = M ddq + h; hard level: torque limits.")
       .def_prop_ro("acceleration", [](const InverseDynamics& f) { return Vec(f.acceleration()); }, "(nv) rad/s^2 (a copy)")
       .def_prop_ro("torque", [](const InverseDynamics& f) { return Vec(f.torque()); }, "(nv) N m (a copy)");
 }
