@@ -226,6 +226,22 @@ struct TransitionStack::Impl {
     return -1;
   }
 
+  // Starts a timed transition of one task whose reference is the stack
+  // without it (insert, remove): its member, auxiliary problem, chain place.
+  void startAlone(int id, Member::Kind kind, TaskPhase phase, double from, double to, Mode before, double t,
+                  double duration, Profile p) {
+    TaskState& T = tasks[id];
+    T.phase = phase;
+    T.timed = true;
+    T.beta = from;
+    T.act = {t, duration, from, to, p};
+    T.before = before;
+    const int mi = newMember(kind, {id});
+    rebuildAll();
+    addAux("without:" + T.name, structure, mi, id, {}, {id});
+    joinChain(mi);
+  }
+
   // Puts a task into the structure at `level` of order() (a request: allocates).
   void place(int id, int level, bool newLevel, const char* what) {
     noReorderRunning(what);
@@ -461,15 +477,7 @@ void TransitionStack::insert(int id, int level, bool newLevel, double t, double 
   }
   if (T.inStructure && !T.dormant) throw std::logic_error("insert: task '" + T.name + "' is already in the stack");
   I.place(id, level, newLevel, "insert");
-  T.phase = TaskPhase::Inserting;
-  T.timed = true;
-  T.beta = 0.0;
-  T.act = {t, duration, 0.0, 1.0, p};
-  T.before = Mode::Free;
-  const int mi = I.newMember(Member::Insert, {id});
-  I.rebuildAll();
-  I.addAux("without:" + T.name, I.structure, mi, id, {}, {id});
-  I.joinChain(mi);
+  I.startAlone(id, Member::Insert, TaskPhase::Inserting, 0.0, 1.0, Mode::Free, t, duration, p);
 }
 
 void TransitionStack::remove(int id, double t, double duration, Profile p) {
@@ -495,21 +503,12 @@ void TransitionStack::remove(int id, double t, double duration, Profile p) {
   }
   if (T.phase != TaskPhase::Settled && !T.stateDriven)
     throw std::logic_error("remove: task '" + T.name + "' is in a transition (" + toString(T.phase) + ")");
-  I.purge();
   if (T.stateDriven) {  // idle at 1: fade out like a settled task
     I.pool[T.member].retired = true;
     T.stateDriven = false;
-    I.purge();
   }
-  T.phase = TaskPhase::Removing;
-  T.timed = true;
-  T.beta = 1.0;
-  T.act = {t, duration, 1.0, 0.0, p};
-  T.before = Mode::Plain;
-  const int mi = I.newMember(Member::Remove, {id});
-  I.rebuildAll();
-  I.addAux("without:" + T.name, I.structure, mi, id, {}, {id});
-  I.joinChain(mi);
+  I.purge();
+  I.startAlone(id, Member::Remove, TaskPhase::Removing, 1.0, 0.0, Mode::Plain, t, duration, p);
 }
 
 void TransitionStack::replace(int oldId, int newId, double t, double duration, Profile p) {
