@@ -70,16 +70,19 @@ set_target_properties(hqp_io PROPERTIES EXPORT_NAME io OUTPUT_NAME hqp_io)
 add_library(hqp::io ALIAS hqp_io)
 
 # ---------------------------------------------------------------- robot, tasks, formulations
-# Only src/robot/robot-model.cpp includes Pinocchio's algorithms (slow to compile).
+# Only src/robot/robot-model.cpp (algorithms) and src/robot/collision.cpp
+# (geometry, coal) include Pinocchio: they are slow to compile.
 get_filename_component(HQP_ERD_PREFIX "${example-robot-data_DIR}/../../.." ABSOLUTE)
 add_library(hqp_robot
   src/robot/robot-model.cpp
+  src/robot/collision.cpp
   src/tasks/task.cpp
   src/tasks/frame-task.cpp
   src/tasks/joint-task.cpp
   src/tasks/joint-bounds-task.cpp
   src/tasks/joint-limit-task.cpp
   src/tasks/singularity-split.cpp
+  src/tasks/obstacle-task.cpp
   src/sim/plant.cpp
   src/formulations/formulation.cpp
   src/formulations/inverse-kinematics.cpp

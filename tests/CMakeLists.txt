@@ -65,6 +65,8 @@ target_link_libraries(test-robot-transitions PRIVATE hqp_robot hqp_io)
 
 hqp_test(test-avoidance test-avoidance.cpp)
 target_link_libraries(test-avoidance PRIVATE hqp_robot)
+hqp_test(test-obstacle test-obstacle.cpp)
+target_link_libraries(test-obstacle PRIVATE hqp_robot)
 
 # ---------------------------------------------------------------- scenario runs (shortened)
 foreach(sc joint_limit:2.5 swap:7)

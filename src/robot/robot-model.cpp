@@ -1,6 +1,8 @@
 // The only translation unit that includes Pinocchio's algorithms.
 #include "hqp/robot/robot-model.hpp"
 
+#include "pinocchio-impl.hpp"
+
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
@@ -23,19 +25,6 @@
 
 namespace hqp {
 
-namespace pin = pinocchio;
-
-struct RobotModel::Impl {
-  pin::Model model;
-  std::string name;
-};
-
-struct RobotData::Impl {
-  explicit Impl(const pin::Model& m) : data(m), zero(Eigen::VectorXd::Zero(m.nv)) {}
-  pin::Data data;
-  Eigen::VectorXd zero;
-};
-
 RobotData::RobotData(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 RobotData::RobotData(RobotData&&) noexcept = default;
 RobotData& RobotData::operator=(RobotData&&) noexcept = default;
@@ -50,6 +39,11 @@ std::string RobotModel::exampleRobotDataDir() {
 
 RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::string>& lockedJoints,
                                 const std::string& name) {
+  return fromUrdf(path, lockedJoints, name, path);
+}
+
+RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::string>& lockedJoints,
+                                const std::string& name, const std::string& collisionUrdf) {
   if (!std::filesystem::is_regular_file(path))
     throw std::invalid_argument("URDF file not found: '" + path + "'");
   pin::Model full;
@@ -75,6 +69,8 @@ RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::
     impl->model = pin::buildReducedModel(full, ids, qref);
   }
   impl->name = name.empty() ? impl->model.name : name;
+  impl->urdf = path;
+  impl->collisionUrdf = collisionUrdf;
   return RobotModel(std::move(impl));
 }
 
@@ -84,7 +80,7 @@ RobotModel RobotModel::load(const std::string& nameOrPath) {
   const std::string dir = exampleRobotDataDir();
   if (nameOrPath == "panda")
     return fromUrdf(dir + "/panda_description/urdf/panda.urdf", {"panda_finger_joint1", "panda_finger_joint2"},
-                    "panda");
+                    "panda", dir + "/panda_description/urdf/panda_collision.urdf");
   if (nameOrPath == "ur5") return fromUrdf(dir + "/ur_description/urdf/ur5_robot.urdf", {}, "ur5");
   if (nameOrPath.find('/') == std::string::npos && nameOrPath.find(".urdf") == std::string::npos)
     throw std::invalid_argument("unknown robot '" + nameOrPath + "' (known: panda, ur5; or give a path to a URDF file)");
@@ -92,6 +88,8 @@ RobotModel RobotModel::load(const std::string& nameOrPath) {
 }
 
 const std::string& RobotModel::name() const { return impl_->name; }
+const std::string& RobotModel::urdfPath() const { return impl_->urdf; }
+const std::string& RobotModel::collisionUrdfPath() const { return impl_->collisionUrdf; }
 int RobotModel::nq() const { return impl_->model.nq; }
 int RobotModel::nv() const { return impl_->model.nv; }
 const Eigen::VectorXd& RobotModel::positionLower() const { return impl_->model.lowerPositionLimit; }

@@ -41,6 +41,7 @@ class RobotData {
 
  private:
   friend class RobotModel;
+  friend class CollisionModel;
   struct Impl;
   explicit RobotData(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
@@ -53,8 +54,13 @@ class RobotModel {
   /// (missing file, parse failure, unknown joint to lock).
   static RobotModel fromUrdf(const std::string& path, const std::vector<std::string>& lockedJoints = {},
                              const std::string& name = "");
+  /// The same, with the collision geometry (CollisionModel) read from
+  /// another URDF of the same robot (e.g. one with primitive shapes).
+  static RobotModel fromUrdf(const std::string& path, const std::vector<std::string>& lockedJoints,
+                             const std::string& name, const std::string& collisionUrdf);
   /// A robot by example-robot-data name ("panda": the 7-DoF arm, fingers
-  /// locked; "ur5"), or else a path to a URDF file.
+  /// locked, collision geometry from panda_collision.urdf's spheres and
+  /// cylinders; "ur5"), or else a path to a URDF file.
   static RobotModel load(const std::string& nameOrPath);
   /// Names load() knows.
   static std::vector<std::string> knownRobots();
@@ -62,6 +68,8 @@ class RobotModel {
   static std::string exampleRobotDataDir();
 
   const std::string& name() const;
+  const std::string& urdfPath() const;
+  const std::string& collisionUrdfPath() const;
   int nq() const;
   int nv() const;
   const Eigen::VectorXd& positionLower() const;  ///< (nq) rad or m
@@ -108,6 +116,7 @@ class RobotModel {
   struct Impl;
 
  private:
+  friend class CollisionModel;
   explicit RobotModel(std::shared_ptr<const Impl> impl);
   std::shared_ptr<const Impl> impl_;
 };
