@@ -69,16 +69,24 @@ test-sanitize: $(SAN_DIR)/build.ninja
 	cd $(SAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j$(JOBS) -E 'package\.'
 
-# What runs today: the reach-and-swap demo, then the paper's scenarios that
-# `hqp run` supports so far, each with and without transitions.
-DEMO_SCENARIOS := joint_limit swap
+# The reach demo, then the paper's four experiments (DESIGN.md §5), each with
+# and without transitions (the obstacle one also without its avoidance task),
+# their plots, and out/report.md beside the paper's figures.
+DEMO_SCENARIOS := joint_limit singularity obstacle swap
 demo: build
 	$(BUILD_DIR)/bin/hqp demo --out out/demo
 	@for s in $(DEMO_SCENARIOS); do \
+	  echo "== scenario $$s: with transitions, then without"; \
 	  $(BUILD_DIR)/bin/hqp run $$s --out out/$$s --no-plots && \
-	  $(BUILD_DIR)/bin/hqp run $$s --out out/$${s}_no_transition --no-transition --no-plots && \
-	  $(PYTHON) -m hqp.plot out/$$s out/$${s}_no_transition || exit 1; \
+	  $(BUILD_DIR)/bin/hqp run $$s --out out/$${s}_no_transition --no-transition --no-plots || exit 1; \
+	  extra=""; \
+	  if [ $$s = obstacle ]; then \
+	    $(BUILD_DIR)/bin/hqp run $$s --out out/$${s}_no_avoidance --no-avoidance --no-plots || exit 1; \
+	    extra=out/$${s}_no_avoidance; \
+	  fi; \
+	  $(PYTHON) -m hqp.plot out/$$s out/$${s}_no_transition $$extra || exit 1; \
 	done
+	$(PYTHON) -m hqp.report out
 
 clean:
 	rm -rf $(BUILD_DIR)

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -83,23 +84,29 @@ std::string findScenario(const std::string& arg) {
   return arg;  // the runner reports that it cannot open it
 }
 
-int runRun(const std::string& scenario, const std::string& out, bool noTransition, bool plots, double duration) {
+int runRun(const std::string& scenario, const std::string& out, bool noTransition, bool noAvoidance, bool plots,
+           double duration) {
   hqp::RunOptions opt;
   opt.outDir = out;
   opt.duration = duration;
   opt.noTransition = noTransition;
+  opt.noAvoidance = noAvoidance;
 #ifdef HQP_COUNT_ALLOCATIONS
   CountingProbe probe;
   opt.allocations = &probe;
 #endif
   const std::string path = findScenario(scenario);
   try {
-    std::printf("hqp run %s%s -> %s\n", path.c_str(), noTransition ? " (no transition)" : "", out.c_str());
+    std::printf("hqp run %s%s%s -> %s\n", path.c_str(), noTransition ? " (no transition)" : "",
+                noAvoidance ? " (no obstacle avoidance)" : "", out.c_str());
     const hqp::RunSummary s = hqp::runScenario(path, opt);
     std::printf("%s: %ld ticks, max torque step %.4f N m, max |tau| %.2f N m, solve median %.1f us p99 %.1f us, "
                 "%.3f allocations per tick, %d non-optimal ticks\n",
                 s.scenario.c_str(), s.ticks, s.maxTorqueStep, s.maxAbsTorque, s.solveMedianUs, s.solveP99Us,
                 s.heapAllocationsPerTick, s.nonOptimalTicks);
+    if (std::isfinite(s.minObstacleDistance))
+      std::printf("%s: min obstacle distance %.4f m%s\n", s.scenario.c_str(), s.minObstacleDistance,
+                  s.minObstacleDistance < 0 ? " (collision)" : "");
   } catch (const hqp::ScenarioError& e) {
     std::cerr << "hqp run: " << e.what() << "\n";
     return 2;
@@ -134,10 +141,11 @@ int main(int argc, char** argv) {
 
   auto* run = app.add_subcommand("run", "Run a scenario file: log.csv, summary.json and plots in --out");
   std::string scenario, runOut = "out/run";
-  bool noTransition = false, noPlots = false;
+  bool noTransition = false, noAvoidance = false, noPlots = false;
   run->add_option("SCENARIO", scenario, "scenario file, or a name from scenarios/")->required();
   run->add_option("--out", runOut, "output directory")->capture_default_str();
   run->add_flag("--no-transition", noTransition, "the same changes, abruptly");
+  run->add_flag("--no-avoidance", noAvoidance, "obstacles only watched: no avoidance task");
   run->add_flag("--no-plots", noPlots, "skip the PNG plots");
   double runDuration = 0.0;
   run->add_option("--duration", runDuration, "simulate only this long (s; 0: the scenario's duration)");
@@ -150,6 +158,6 @@ int main(int argc, char** argv) {
   }
   if (*solve) return runSolve(file, solverName, asJson);
   if (*demo) return hqp::apps::runDemo(demoOpt);
-  if (*run) return runRun(scenario, runOut, noTransition, !noPlots, runDuration);
+  if (*run) return runRun(scenario, runOut, noTransition, noAvoidance, !noPlots, runDuration);
   return 2;
 }

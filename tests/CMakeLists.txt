@@ -69,19 +69,38 @@ hqp_test(test-obstacle test-obstacle.cpp)
 target_link_libraries(test-obstacle PRIVATE hqp_robot)
 
 # ---------------------------------------------------------------- scenario runs (shortened)
-foreach(sc joint_limit:2.5 swap:7)
+# Each scenario shortened, with and without transitions, then checked by
+# check-runs.py: the torque step ratio, no allocation (where counted), torque
+# and joint limits, obstacle distance and collision without avoidance, and
+# for the singularity a bounded run that keeps tracking where it can.
+if(HQP_ALLOCATION_TESTS)
+  set(counted 1)
+else()
+  set(counted 0)
+endif()
+foreach(sc joint_limit:2.5 singularity:6.5 obstacle:4 swap:7)
   string(REPLACE ":" ";" parts ${sc})
   list(GET parts 0 name)
   list(GET parts 1 secs)
   set(o ${CMAKE_CURRENT_BINARY_DIR}/runs/${name})
-  add_test(NAME run.${name}.transition COMMAND ${HQP_BIN} run ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml
-           --duration ${secs} --no-plots --out ${o}/with)
-  add_test(NAME run.${name}.abrupt COMMAND ${HQP_BIN} run ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml
-           --duration ${secs} --no-plots --no-transition --out ${o}/without)
-  add_test(NAME run.${name}.compare COMMAND ${CMAKE_COMMAND} -DWITH=${o}/with -DWITHOUT=${o}/without -DRATIO=10
-           -DCOUNTED=${HQP_ALLOCATION_TESTS} -DPY=${Python_EXECUTABLE} -P ${CMAKE_CURRENT_SOURCE_DIR}/compare-runs.cmake)
-  set_tests_properties(run.${name}.transition run.${name}.abrupt PROPERTIES FIXTURES_SETUP runs.${name})
-  set_tests_properties(run.${name}.compare PROPERTIES FIXTURES_REQUIRED runs.${name})
+  set(yaml ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml)
+  add_test(NAME run.${name}.transition COMMAND ${HQP_BIN} run ${yaml} --duration ${secs} --no-plots --out ${o}/with)
+  add_test(NAME run.${name}.abrupt COMMAND ${HQP_BIN} run ${yaml} --duration ${secs} --no-plots --no-transition
+           --out ${o}/without)
+  set(extra)
+  set(setups run.${name}.transition run.${name}.abrupt)
+  if(name STREQUAL "obstacle")
+    add_test(NAME run.${name}.no-avoidance COMMAND ${HQP_BIN} run ${yaml} --duration ${secs} --no-plots --no-avoidance
+             --out ${o}/no-avoidance)
+    list(APPEND setups run.${name}.no-avoidance)
+    set(extra --no-avoidance ${o}/no-avoidance)
+  elseif(name STREQUAL "singularity")
+    set(extra --singular)
+  endif()
+  add_test(NAME run.${name}.check COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check-runs.py
+           ${o}/with ${o}/without --counted ${counted} ${extra})
+  set_tests_properties(${setups} PROPERTIES FIXTURES_SETUP runs.${name})
+  set_tests_properties(run.${name}.check PROPERTIES FIXTURES_REQUIRED runs.${name})
 endforeach()
 add_test(NAME cli.reject.bad-scenario COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} -DARGS=run\;${BAD}/bad-scenario.yaml
          -DEXPECT=bad-scenario.yaml:[0-9]+:.*unknown.task -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)

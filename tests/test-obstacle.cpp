@@ -59,6 +59,15 @@ TEST(CollisionModel, PandaPrimitivesAndErrors) {
   Obstacle s = Obstacle::sphere("s", 0.1);
   EXPECT_THROW(s.setPose(Eigen::Vector3d::Zero(), 2.0 * Eigen::Matrix3d::Identity()), std::invalid_argument);
   EXPECT_THROW(s.setVelocity(Eigen::Vector3d::Constant(INFINITY)), std::invalid_argument);
+  EXPECT_THROW(s.setMove(Eigen::Vector3d::Zero(), 0.0, 0.0), std::invalid_argument);
+  // A move: velocity and acceleration are the derivatives of the position.
+  s.setVelocity(Eigen::Vector3d(0.1, 0.0, 0.0));
+  s.setMove(Eigen::Vector3d(0.0, 0.3, -0.1), 1.0, 2.0, Profile::Quintic);
+  for (double t : {0.5, 1.3, 2.0, 2.9, 3.5}) {
+    const double h = 1e-5;
+    EXPECT_NEAR((s.position(t + h) - s.position(t - h)).norm() / (2 * h), s.velocity(t).norm(), 1e-6) << t;
+    EXPECT_NEAR(((s.velocity(t + h) - s.velocity(t - h)) / (2 * h) - s.acceleration(t)).norm(), 0.0, 1e-5) << t;
+  }
 }
 
 TEST(CollisionModel, DistancesMatchAnalyticSphereAndCapsuleCases) {
@@ -94,8 +103,11 @@ TEST(CollisionModel, DistancesMatchAnalyticSphereAndCapsuleCases) {
       const Eigen::Vector3d p0 = center + Eigen::Vector3d(U(rng), U(rng), U(rng)) * 0.4, vel(0.1, -0.2, 0.05);
       cap.setPose(p0, R);
       cap.setVelocity(vel);
+      const Eigen::Vector3d move(0.05, 0.0, -0.1);
+      cap.setMove(move, 0.2, 0.6, Profile::Cubic);
       const double t = 0.5;
-      const Eigen::Vector3d a = p0 + vel * t - 0.2 * R.col(2), b = p0 + vel * t + 0.2 * R.col(2);
+      const Eigen::Vector3d centre = p0 + vel * t + move * shape(Profile::Cubic, 0.5);
+      const Eigen::Vector3d a = centre - 0.2 * R.col(2), b = centre + 0.2 * R.col(2);
       const double expected = segmentDistance(center, a, b) - rr - 0.02;
       if (expected > 1e-3) {  // GJK answers penetration depth through EPA: compare only apart
         EXPECT_NEAR(c.distance(d, g, cap, t).distance, expected, 1e-6) << c.name(g);
@@ -125,7 +137,7 @@ TEST(ObstacleTask, JacobianAndDriftMatchFiniteDifferences) {
     RobotData d2 = r.createData();
     r.update(d2, q + eps * v, v);
     const double d1 = c->distance(d2, g, *ball, eps).distance;
-    const double rate = task.rows().J.row(0).dot(v) - p0.normal.dot(ball->velocity());
+    const double rate = task.rows().J.row(0).dot(v) - p0.normal.dot(ball->velocity(0.0));
     EXPECT_NEAR((d1 - p0.distance) / eps, rate, 1e-4) << c->name(g);
     // Drift: d/dt [uᵀ ṗ] for the closest point fixed on its link, along q̈ = 0, u held.
     const int f = c->frame(g);
@@ -148,7 +160,7 @@ TEST(ObstacleTask, JacobianAndDriftMatchFiniteDifferences) {
     EXPECT_TRUE(std::isinf(task.rows().upper[0]));
     task.compute(r, d, 0.0, Order::Velocity);
     EXPECT_EQ(task.rows().drift[0], 0.0);
-    EXPECT_NEAR(task.rows().lower[0], s.kp * (s.dRef + s.buffer - p0.distance) + p0.normal.dot(ball->velocity()), 1e-9);
+    EXPECT_NEAR(task.rows().lower[0], s.kp * (s.dRef + s.buffer - p0.distance) + p0.normal.dot(ball->velocity(0.0)), 1e-9);
   }
 }
 

@@ -93,6 +93,8 @@ TEST(Activation, ProfilesAreMonotoneWithExactEnds) {
       EXPECT_GE(v, prev - 1e-15);
       EXPECT_NEAR((shape(p, s + 1e-7) - shape(p, s - 1e-7)) / 2e-7, shapeSlope(p, s), 1e-5)
           << toString(p) << " s=" << s;
+      EXPECT_NEAR((shapeSlope(p, s + 1e-6) - shapeSlope(p, s - 1e-6)) / 2e-6, shapeCurvature(p, s), 1e-4)
+          << toString(p) << " s=" << s;
       prev = v;
     }
     EXPECT_EQ(profileFromName(toString(p)), p);

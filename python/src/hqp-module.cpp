@@ -303,8 +303,15 @@ NB_MODULE(_hqp, m) {
   nb::class_<RobotModel>(m, "RobotModel",
                          "A robot from URDF through Pinocchio. Jacobians LOCAL_WORLD_ALIGNED, linear rows first.")
       .def_static("load", &RobotModel::load, "nameOrPath"_a, "'panda', 'ur5', or a URDF path")
-      .def_static("fromUrdf", &RobotModel::fromUrdf, "path"_a, "lockedJoints"_a = std::vector<std::string>{},
-                  "name"_a = "")
+      .def_static(
+          "fromUrdf",
+          [](const std::string& path, const std::vector<std::string>& locked, const std::string& name,
+             const std::string& collision) {
+            return RobotModel::fromUrdf(path, locked, name, collision.empty() ? path : collision);
+          },
+          "path"_a, "lockedJoints"_a = std::vector<std::string>{}, "name"_a = "", "collisionUrdf"_a = "",
+          "A URDF file (fixed base), joints to lock, a name, and optionally another URDF to read the collision "
+          "geometry from")
       .def_static("knownRobots", &RobotModel::knownRobots)
       .def("name", &RobotModel::name)
       .def_prop_ro("nq", &RobotModel::nq)

@@ -70,6 +70,33 @@ void Obstacle::setVelocity(const Eigen::Vector3d& velocity) {
   v_ = velocity;
 }
 
+void Obstacle::setMove(const Eigen::Vector3d& offset, double start, double duration, Profile profile) {
+  if (!offset.allFinite() || !std::isfinite(start))
+    throw std::invalid_argument("obstacle '" + name_ + "': move offset or start is not finite");
+  positive(duration, "move duration", name_);
+  moveOffset_ = offset;
+  moveStart_ = start;
+  moveDuration_ = duration;
+  moveProfile_ = profile;
+}
+
+Eigen::Vector3d Obstacle::position(double t) const {
+  return p0_ + v_ * t + moveOffset_ * hqp::shape(moveProfile_, (t - moveStart_) / moveDuration_);
+}
+
+Eigen::Vector3d Obstacle::velocity(double t) const {
+  const double s = (t - moveStart_) / moveDuration_;
+  const bool moving = s > 0.0 && s < 1.0;
+  return v_ + (moving ? Eigen::Vector3d(moveOffset_ * shapeSlope(moveProfile_, s) / moveDuration_)
+                      : Eigen::Vector3d::Zero());
+}
+
+Eigen::Vector3d Obstacle::acceleration(double t) const {
+  const double s = (t - moveStart_) / moveDuration_;
+  if (!(s > 0.0 && s < 1.0)) return Eigen::Vector3d::Zero();
+  return moveOffset_ * shapeCurvature(moveProfile_, s) / (moveDuration_ * moveDuration_);
+}
+
 // ---------------------------------------------------------------- robot geometry
 struct CollisionModel::Impl {
   pin::GeometryModel geom;
@@ -154,13 +181,54 @@ FramePose CollisionModel::placement(const RobotData& d, int g) const {
 }
 
 Proximity CollisionModel::distance(const RobotData& d, int g, const Obstacle& o, double t) const {
+  if (g < 0 || g >= size()) throw std::invalid_argument("geometry " + std::to_string(g) + " out of range");
+  const coal::ComputeDistance query(impl_->geom.geometryObjects[static_cast<std::size_t>(g)].geometry.get(),
+                                    o.geometry_->shape.get());
+  return run(d, g, o, t, &query);
+}
+
+struct DistanceQuery::Impl {
+  coal::ComputeDistance query;
+};
+
+DistanceQuery::DistanceQuery(std::shared_ptr<const CollisionModel> model, int geometry,
+                             std::shared_ptr<const Obstacle> obstacle)
+    : model_(std::move(model)), geometry_(geometry), obstacle_(std::move(obstacle)) {
+  if (!obstacle_) throw std::invalid_argument("DistanceQuery: null obstacle");
+  if (geometry < 0 || geometry >= model_->size())
+    throw std::invalid_argument("geometry " + std::to_string(geometry) + " out of range [0, " +
+                                std::to_string(model_->size()) + ")");
+  impl_ = std::make_unique<Impl>(Impl{coal::ComputeDistance(
+      model_->impl_->geom.geometryObjects[static_cast<std::size_t>(geometry)].geometry.get(),
+      obstacle_->geometry_->shape.get())});
+}
+
+DistanceQuery::DistanceQuery(DistanceQuery&&) noexcept = default;
+DistanceQuery& DistanceQuery::operator=(DistanceQuery&&) noexcept = default;
+DistanceQuery::~DistanceQuery() = default;
+
+Proximity DistanceQuery::compute(const RobotData& d, double t) const {
+  return model_->run(d, geometry_, *obstacle_, t, &impl_->query);
+}
+
+DistanceQuery CollisionModel::query(int geometry, std::shared_ptr<const Obstacle> obstacle) const {
+  std::shared_ptr<const CollisionModel> self;
+  try {
+    self = shared_from_this();
+  } catch (const std::bad_weak_ptr&) {
+    throw std::invalid_argument("CollisionModel::query: the model must be held by a std::shared_ptr");
+  }
+  return DistanceQuery(std::move(self), geometry, std::move(obstacle));
+}
+
+Proximity CollisionModel::run(const RobotData& d, int g, const Obstacle& o, double t, const void* computeDistance) const {
   const pin::GeometryObject& obj = impl_->geom.geometryObjects[static_cast<std::size_t>(g)];
   const pin::SE3 oMg = d.impl_->data.oMi[obj.parentJoint] * obj.placement;
   const coal::Transform3s tfRobot(oMg.rotation(), oMg.translation());
   const coal::Transform3s tfObstacle(o.rotation(), o.position(t));
   coal::DistanceRequest request;
   coal::DistanceResult result;
-  coal::distance(obj.geometry.get(), tfRobot, o.geometry_->shape.get(), tfObstacle, request, result);
+  (*static_cast<const coal::ComputeDistance*>(computeDistance))(tfRobot, tfObstacle, request, result);
   Proximity p;
   p.distance = result.min_distance;
   p.robotPoint = result.nearest_points[0];

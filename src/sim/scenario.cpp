@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -21,6 +22,8 @@
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-limit-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
+#include "hqp/tasks/obstacle-task.hpp"
+#include "hqp/tasks/singularity-split.hpp"
 
 namespace hqp {
 
@@ -79,20 +82,47 @@ struct Doc {
   }
 };
 
-// A frame task's reference: the start pose plus an offset reached along a profile.
+// A frame task's reference: the start pose plus an offset reached along a
+// profile, or an ellipse in the xy plane through the start pose
+// (offset(θ) = (a (1 − cos θ), b sin θ, 0), θ from 0 to 2π·cycles along the profile).
 struct Motion {
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   double start = 0.0, duration = 1.0;
   Profile profile = Profile::Quintic;
+  bool ellipse = false;
+  double a = 0.0, b = 0.0, cycles = 1.0;
 };
 
 struct TaskEntry {
   std::string name;
-  std::shared_ptr<Task> task;
-  std::shared_ptr<FrameTask> frame;  // set for frame tasks
+  std::shared_ptr<Task> task;              // the task as written (its error is logged)
+  std::vector<std::shared_ptr<Task>> parts;  // what the stack holds: the task, or its split parts
+  std::shared_ptr<Task> singular;          // the state-driven singular part of a split task
+  std::shared_ptr<SingularitySplit> split;
+  std::shared_ptr<FrameTask> frame;        // set for frame tasks
   std::optional<Motion> motion;
   FrameReference startPose;
 };
+
+// Position, velocity and acceleration offsets of a motion at time t.
+void motionAt(const Motion& m, double t, Eigen::Vector3d& p, Eigen::Vector3d& v, Eigen::Vector3d& a) {
+  const double s = std::clamp((t - m.start) / m.duration, 0.0, 1.0);
+  const bool moving = t > m.start && t < m.start + m.duration;
+  const double f = shape(m.profile, s), fd = moving ? shapeSlope(m.profile, s) / m.duration : 0.0,
+               fdd = moving ? shapeCurvature(m.profile, s) / (m.duration * m.duration) : 0.0;
+  if (!m.ellipse) {
+    p = m.offset * f;
+    v = m.offset * fd;
+    a = m.offset * fdd;
+    return;
+  }
+  const double total = 2.0 * 3.14159265358979323846 * m.cycles;
+  const double th = total * f, thd = total * fd, thdd = total * fdd;
+  const double c = std::cos(th), sn = std::sin(th);
+  p = Eigen::Vector3d(m.a * (1.0 - c), m.b * sn, 0.0);
+  v = Eigen::Vector3d(m.a * sn * thd, m.b * c * thd, 0.0);
+  a = Eigen::Vector3d(m.a * (c * thd * thd + sn * thdd), m.b * (-sn * thd * thd + c * thdd), 0.0);
+}
 
 struct Request {
   double at = 0.0, duration = 1.0;
@@ -105,16 +135,107 @@ struct Request {
   long tick = 0;
 };
 
-double curvature(Profile p, double s) {
-  const double h = 1e-5;
-  return (shapeSlope(p, std::min(1.0, s + h)) - shapeSlope(p, std::max(0.0, s - h))) /
-         (std::min(1.0, s + h) - std::max(0.0, s - h));
-}
-
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1) + 0.5))];
+}
+
+// The obstacles of a scenario, the robot geometry they are watched from, and
+// the avoidance tasks (none when avoidance is off: then they are only watched).
+struct Obstacles {
+  std::vector<std::shared_ptr<Obstacle>> list;
+  std::shared_ptr<CollisionModel> collision;
+  std::vector<DistanceQuery> watch;  // every (geometry, obstacle) pair
+  std::vector<std::shared_ptr<Task>> tasks;
+  ObstacleSettings settings;
+
+  // The smallest distance between the watched links and any obstacle (m).
+  double minDistance(const RobotData& d, double t) const {
+    double m = std::numeric_limits<double>::infinity();
+    for (const auto& q : watch) m = std::min(m, q.compute(d, t).distance);
+    return m;
+  }
+};
+
+Obstacles loadObstacles(const Doc& doc, const YAML::Node& root, const RobotModel& robot, const RunOptions& opt) {
+  Obstacles out;
+  const YAML::Node on = root["obstacles"];
+  const YAML::Node oa = root["obstacle_avoidance"];
+  if (!on) {
+    if (oa) doc.fail(oa, "obstacle_avoidance", "given without obstacles");
+    return out;
+  }
+  if (!on.IsSequence()) doc.fail(on, "obstacles", "expected a list");
+  for (std::size_t i = 0; i < on.size(); ++i) {
+    const YAML::Node o = on[i];
+    const std::string where = "obstacles[" + std::to_string(i) + "]";
+    const std::string name = doc.get<std::string>(o, "name", "obstacle" + std::to_string(i + 1), where);
+    for (const auto& other : out.list)
+      if (other->name() == name) doc.fail(o, where + ".name", "obstacle '" + name + "' defined twice");
+    const std::string type = doc.as<std::string>(doc.req(o, "shape", where), where + ".shape");
+    auto num = [&](const char* key) { return doc.number(doc.req(o, key, where), where + "." + key); };
+    try {
+      Obstacle ob = type == "sphere"    ? Obstacle::sphere(name, num("radius_m"))
+                    : type == "capsule" ? Obstacle::capsule(name, num("radius_m"), num("length_m"))
+                    : type == "box"     ? Obstacle::box(name, doc.vector(doc.req(o, "size_m", where), where + ".size_m", 3))
+                                        : (doc.fail(o["shape"], where + ".shape",
+                                                    "unknown shape '" + type + "' (expected sphere, capsule or box)"),
+                                           Obstacle::sphere(name, 1.0));
+      Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+      if (const YAML::Node rpy = o["rpy_deg"]) {
+        const Eigen::VectorXd a = doc.vector(rpy, where + ".rpy_deg", 3) * kDeg;
+        R = (Eigen::AngleAxisd(a[2], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(a[1], Eigen::Vector3d::UnitY()) *
+             Eigen::AngleAxisd(a[0], Eigen::Vector3d::UnitX()))
+                .toRotationMatrix();
+      }
+      ob.setPose(doc.vector(doc.req(o, "position_m", where), where + ".position_m", 3), R);
+      if (const YAML::Node v = o["velocity_mps"]) ob.setVelocity(doc.vector(v, where + ".velocity_mps", 3));
+      if (const YAML::Node mv = o["move"]) {
+        const std::string mw = where + ".move";
+        ob.setMove(doc.vector(doc.req(mv, "offset_m", mw), mw + ".offset_m", 3), doc.get<double>(mv, "start", 0.0, mw),
+                   doc.get<double>(mv, "duration", 1.0, mw), mv["profile"] ? doc.profile(mv, mw) : Profile::Quintic);
+      }
+      out.list.push_back(std::make_shared<Obstacle>(std::move(ob)));
+    } catch (const std::invalid_argument& ex) {
+      doc.fail(o, where, ex.what());
+    }
+  }
+  std::vector<std::string> links;
+  ObstacleSettings& s = out.settings;
+  bool enabled = true;
+  if (oa) {
+    if (!oa.IsMap()) doc.fail(oa, "obstacle_avoidance", "expected a mapping");
+    if (const YAML::Node l = oa["links"]) {
+      if (!l.IsSequence()) doc.fail(l, "obstacle_avoidance.links", "expected a list of link names");
+      for (std::size_t k = 0; k < l.size(); ++k) links.push_back(doc.as<std::string>(l[k], "obstacle_avoidance.links"));
+    }
+    s.dRef = doc.get<double>(oa, "d_ref_m", s.dRef, "obstacle_avoidance");
+    s.buffer = doc.get<double>(oa, "buffer_m", s.buffer, "obstacle_avoidance");
+    s.kp = doc.get<double>(oa, "kp", s.kp, "obstacle_avoidance");
+    s.kv = doc.get<double>(oa, "kv", s.kv, "obstacle_avoidance");
+    s.profile = doc.profile(oa, "obstacle_avoidance");
+    enabled = doc.get<bool>(oa, "enabled", true, "obstacle_avoidance");
+  }
+  s.abrupt = opt.noTransition;
+  try {
+    out.collision = std::make_shared<CollisionModel>(robot, links);
+  } catch (const std::invalid_argument& ex) {
+    doc.fail(oa && oa["links"] ? oa["links"] : on, "obstacle_avoidance.links", ex.what());
+  }
+  for (const auto& o : out.list)
+    for (int g = 0; g < out.collision->size(); ++g) out.watch.push_back(out.collision->query(g, o));
+  if (!enabled || opt.noAvoidance) return out;
+  for (const auto& o : out.list)
+    for (int g = 0; g < out.collision->size(); ++g) {
+      try {
+        out.tasks.push_back(std::make_shared<ObstacleTask>("avoid_" + out.collision->name(g) + "_" + o->name(), robot,
+                                                           out.collision, g, o, s));
+      } catch (const std::invalid_argument& ex) {
+        doc.fail(oa ? oa : on, "obstacle_avoidance", ex.what());
+      }
+    }
+  return out;
 }
 
 }  // namespace
@@ -190,7 +311,18 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
         e.task = e.frame;
         if (const YAML::Node mv = t["motion"]) {
           Motion mo;
-          mo.offset = doc.vector(doc.req(mv, "offset_m", where + ".motion"), where + ".motion.offset_m", 3);
+          const std::string mw = where + ".motion";
+          if (const YAML::Node el = mv["ellipse_m"]) {
+            const Eigen::VectorXd ab = doc.vector(el, mw + ".ellipse_m", 2);
+            mo.ellipse = true;
+            mo.a = ab[0];
+            mo.b = ab[1];
+            mo.cycles = doc.get<double>(mv, "cycles", 1.0, mw);
+            if (!(mo.cycles > 0)) doc.fail(mv, mw + ".cycles", "must be > 0");
+            if (mv["offset_m"]) doc.fail(mv, mw, "give either offset_m or ellipse_m, not both");
+          } else {
+            mo.offset = doc.vector(doc.req(mv, "offset_m", mw), mw + ".offset_m", 3);
+          }
           mo.start = doc.get<double>(mv, "start", 0.0, where + ".motion");
           mo.duration = doc.get<double>(mv, "duration", 1.0, where + ".motion");
           if (!(mo.duration > 0)) doc.fail(mv, where + ".motion.duration", "must be > 0");
@@ -211,6 +343,19 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
       } else {
         doc.fail(t["type"], where + ".type", "unknown task type '" + type + "' (expected frame or joints)");
       }
+      e.parts = {e.task};
+      if (const YAML::Node sg = t["singularity"]) {
+        // Paper eq. 20-22: the task's singular direction, removed as the manipulability falls.
+        SingularitySettings ss;
+        ss.wOff = doc.get<double>(sg, "w_off", ss.wOff, where + ".singularity");
+        ss.wOn = doc.get<double>(sg, "w_on", ss.wOn, where + ".singularity");
+        ss.profile = doc.profile(sg, where + ".singularity");
+        ss.abrupt = opt.noTransition;
+        e.split = std::make_shared<SingularitySplit>(e.task, ss);
+        e.parts = {std::make_shared<SingularityPartTask>(e.name + "_ns", robot, e.split, false)};
+        e.singular = std::make_shared<SingularityPartTask>(e.name + "_s", robot, e.split, true);
+        e.parts.push_back(e.singular);
+      }
     } catch (const std::invalid_argument& ex) {
       doc.fail(t, where, ex.what());
     }
@@ -219,6 +364,7 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
 
   // ---------------------------------------------------------------- the stack
   std::vector<StackLevel> levels;
+  std::vector<std::pair<std::shared_ptr<Task>, int>> singularParts;  // and their level
   const YAML::Node snode = doc.req(root, "stack", "");
   if (!snode.IsSequence()) doc.fail(snode, "stack", "expected a list of levels (lists of task names)");
   for (std::size_t k = 0; k < snode.size(); ++k) {
@@ -226,11 +372,21 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
     const YAML::Node l = snode[k];
     const std::string where = "stack[" + std::to_string(k) + "]";
     if (!l.IsSequence()) doc.fail(l, where, "expected a list of task names");
-    for (std::size_t j = 0; j < l.size(); ++j)
-      lv.push_back(findTask(doc.as<std::string>(l[j], where), l[j], where).task);
+    for (std::size_t j = 0; j < l.size(); ++j) {
+      const TaskEntry& e = findTask(doc.as<std::string>(l[j], where), l[j], where);
+      lv.push_back(e.parts.front());
+      if (e.singular) singularParts.emplace_back(e.singular, static_cast<int>(k));
+    }
     levels.push_back(lv);
   }
   InverseDynamics id(robot, levels, factory);
+  for (const auto& [part, level] : singularParts) id.insertStateDriven(part, level, false);
+  // The avoidance tasks (joint limits, obstacles) share one level at the top.
+  std::vector<std::shared_ptr<Task>> top;
+  auto addTop = [&](const std::shared_ptr<Task>& task) {
+    id.insertStateDriven(task, 0, top.empty());
+    top.push_back(task);
+  };
 
   // Joint-limit avoidance: a state-driven task per joint, on one level at the top.
   std::vector<std::shared_ptr<JointLimitTask>> limits;
@@ -253,9 +409,13 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
       } catch (const std::invalid_argument& ex) {
         doc.fail(jl, "joint_limits", ex.what());
       }
-      id.insertStateDriven(limits.back(), 0, j == 0);
+      addTop(limits.back());
     }
   }
+
+  // Obstacles, and one avoidance task per (link geometry, obstacle) pair.
+  Obstacles obstacles = loadObstacles(doc, root, robot, opt);
+  for (const auto& task : obstacles.tasks) addTop(task);
 
   // ---------------------------------------------------------------- timed requests
   std::vector<Request> requests;
@@ -282,12 +442,14 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
         }
       } else if (q.type == "insert" || q.type == "remove" || q.type == "replace") {
         q.task = doc.as<std::string>(doc.req(r, "task", where), where + ".task");
-        findTask(q.task, r["task"], where + ".task");
+        if (findTask(q.task, r["task"], where + ".task").singular)
+          doc.fail(r["task"], where + ".task", "a split task (singularity) can be reordered, not " + q.type + "d");
         q.level = doc.get<int>(r, "level", 0, where);
         q.newLevel = doc.get<bool>(r, "new_level", true, where);
         if (q.type == "replace") {
           q.other = doc.as<std::string>(doc.req(r, "with", where), where + ".with");
-          findTask(q.other, r["with"], where + ".with");
+          if (findTask(q.other, r["with"], where + ".with").singular)
+            doc.fail(r["with"], where + ".with", "a split task (singularity) cannot replace another");
         }
       } else {
         doc.fail(r["type"], where + ".type", "unknown request '" + q.type + "' (insert, remove, replace, reorder)");
@@ -318,6 +480,12 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
   for (int j = 0; j < nv; ++j) csv << ",tau" << j + 1;
   for (int i = 0; i < stack.taskCount(); ++i) csv << ",beta_" << stack.taskName(i);
   for (const auto& t : tasks) csv << ",err_" << t.name;
+  for (const auto& t : tasks)
+    if (t.split) csv << ",manipulability_" << t.name;
+  for (const auto& t : tasks)
+    if (t.frame) csv << ",x_" << t.name << ",y_" << t.name << ",z_" << t.name << ",xd_" << t.name << ",yd_" << t.name
+                     << ",zd_" << t.name;
+  if (!obstacles.list.empty()) csv << ",obstacle_distance";
   csv << ",solve_us,qp_solves,status\n";
 
   const long ticks = std::lround((opt.duration > 0 ? std::min(opt.duration, duration) : duration) * rate);
@@ -329,19 +497,18 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
   RunSummary sum;
   sum.scenario = scenarioName;
   std::size_t allocs = 0, next = 0;
+  double minDistance = std::numeric_limits<double>::infinity();
+  RobotData watch = robot.createData();
   for (long k = 0; k < ticks; ++k) {
     const double t = k * dt;
     for (auto& e : tasks)
       if (e.motion) {
-        const Motion& m = *e.motion;
-        const double s = std::clamp((t - m.start) / m.duration, 0.0, 1.0);
-        const bool moving = t > m.start && t < m.start + m.duration;
+        Eigen::Vector3d dp, dv, da;
+        motionAt(*e.motion, t, dp, dv, da);
         FrameReference ref = e.startPose;
-        ref.position += m.offset * shape(m.profile, s);
-        ref.velocity.head<3>() = moving ? Eigen::Vector3d(m.offset * shapeSlope(m.profile, s) / m.duration)
-                                        : Eigen::Vector3d::Zero();
-        ref.acceleration.head<3>() = moving ? Eigen::Vector3d(m.offset * curvature(m.profile, s) / (m.duration * m.duration))
-                                            : Eigen::Vector3d::Zero();
+        ref.position += dp;
+        ref.velocity.head<3>() = dv;
+        ref.acceleration.head<3>() = da;
         e.frame->setReference(ref);
       }
     while (next < requests.size() && requests[next].tick == k) {
@@ -351,13 +518,16 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
           std::vector<StackLevel> order;
           for (const auto& lv : r.order) {
             StackLevel l;
-            for (const auto& name : lv) l.push_back(findTask(name, root, "transitions").task);
+            for (const auto& name : lv) {
+              const auto& parts = findTask(name, root, "transitions").parts;
+              l.insert(l.end(), parts.begin(), parts.end());
+            }
             order.push_back(l);
           }
-          if (!limits.empty()) order.insert(order.begin(), StackLevel(limits.begin(), limits.end()));
+          if (!top.empty()) order.insert(order.begin(), StackLevel(top.begin(), top.end()));
           id.reorder(order, t, r.duration, r.profile);
         } else if (r.type == "insert") {
-          id.insert(findTask(r.task, root, "transitions").task, r.level + (limits.empty() ? 0 : 1), r.newLevel, t,
+          id.insert(findTask(r.task, root, "transitions").task, r.level + (top.empty() ? 0 : 1), r.newLevel, t,
                     r.duration, r.profile);
         } else if (r.type == "remove") {
           id.remove(*findTask(r.task, root, "transitions").task, t, r.duration, r.profile);
@@ -392,6 +562,20 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
       errSq[i] += e * e;
       csv << ',' << e;
     }
+    for (const auto& e : tasks)
+      if (e.split) csv << ',' << e.split->manipulability();
+    for (const auto& e : tasks)
+      if (e.frame) {
+        const Eigen::Vector3d x = robot.framePose(id.data(), e.frame->frame()).translation,
+                              xd = e.frame->reference().position;
+        csv << ',' << x[0] << ',' << x[1] << ',' << x[2] << ',' << xd[0] << ',' << xd[1] << ',' << xd[2];
+      }
+    if (!obstacles.list.empty()) {
+      robot.update(watch, plant.q(), plant.v());
+      const double dist = obstacles.minDistance(watch, t);
+      minDistance = std::min(minDistance, dist);
+      csv << ',' << dist;
+    }
     csv << ',' << us << ',' << stack.qpSolves() << ',' << toString(st) << '\n';
     if (!plant.step(tau)) throw ScenarioError(path + ": the simulation diverged at t = " + std::to_string(t) + " s");
     if (opt.progress && k % static_cast<long>(rate) == 0)
@@ -403,6 +587,7 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
   sum.solveP99Us = percentile(times, 0.99);
   sum.solveMaxUs = percentile(times, 1.0);
   sum.heapAllocationsPerTick = static_cast<double>(allocs) / static_cast<double>(ticks);
+  sum.minObstacleDistance = minDistance;
 
   nlohmann::json js;
   js["scenario"] = scenarioName;
@@ -414,7 +599,22 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
   js["max_torque_step"] = sum.maxTorqueStep;
   js["max_abs_torque"] = sum.maxAbsTorque;
   js["peak_joint_deg"] = std::vector<double>(peak.data(), peak.data() + nv);
-  js["min_obstacle_distance_m"] = nullptr;  // no obstacle task in hqp run yet
+  {
+    // The limits the run kept: the joint-limit tasks' (narrowed) ones, else the URDF's.
+    nlohmann::json lim = nlohmann::json::array();
+    for (int j = 0; j < nv; ++j) lim.push_back({robot.positionLower()[j] / kDeg, robot.positionUpper()[j] / kDeg});
+    for (const auto& l : limits) lim[l->jointIndex()] = {l->lowerLimit() / kDeg, l->upperLimit() / kDeg};
+    js["joint_limits_deg"] = lim;
+    js["joint_limit_tasks"] = !limits.empty();
+  }
+  if (obstacles.list.empty()) {
+    js["min_obstacle_distance_m"] = nullptr;
+  } else {
+    js["min_obstacle_distance_m"] = minDistance;
+    js["obstacle_d_ref_m"] = obstacles.settings.dRef;
+    js["obstacle_avoidance"] = !obstacles.tasks.empty();
+    js["collision"] = minDistance < 0.0;
+  }
   nlohmann::json rms;
   for (std::size_t i = 0; i < tasks.size(); ++i) rms[tasks[i].name] = std::sqrt(errSq[i] / static_cast<double>(ticks));
   js["task_error_rms"] = rms;

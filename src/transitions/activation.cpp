@@ -37,6 +37,20 @@ double shapeSlope(Profile p, double s) {
   return 1.0;
 }
 
+double shapeCurvature(Profile p, double s) {
+  s = clamp01(s);
+  switch (p) {
+    case Profile::Linear: return 0.0;
+    case Profile::Cubic: return 6.0 - 12.0 * s;
+    case Profile::Quintic: return s * (60.0 + s * (-180.0 + 120.0 * s));
+    case Profile::Sigmoid: {
+      const double x = kSigmoidGain * (2.0 * s - 1.0), c = std::cosh(x);
+      return -4.0 * kSigmoidGain * kSigmoidGain * std::tanh(x) / (c * c * std::tanh(kSigmoidGain));
+    }
+  }
+  return 0.0;
+}
+
 const char* toString(Profile p) {
   switch (p) {
     case Profile::Linear: return "linear";

@@ -8,7 +8,8 @@
 // are between surfaces (m): positive apart, negative when penetrating.
 //
 // Obstacles are spheres, capsules (axis z of their frame) or boxes, at a
-// pose, optionally moving at a constant velocity: p(t) = p0 + v t.
+// pose, optionally moving: p(t) = p0 + v t + offset · shape((t − start) / duration),
+// a constant velocity plus a move along an activation profile.
 
 #include <Eigen/Core>
 #include <memory>
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include "hqp/robot/robot-model.hpp"
+#include "hqp/transitions/activation.hpp"
 
 namespace hqp {
 
@@ -35,6 +37,8 @@ class Obstacle {
   void setPose(const Eigen::Vector3d& position, const Eigen::Matrix3d& rotation = Eigen::Matrix3d::Identity());
   /// Constant linear velocity in W (m/s).
   void setVelocity(const Eigen::Vector3d& velocity);
+  /// A move by `offset` (m, in W) over [start, start + duration] (s) along a profile.
+  void setMove(const Eigen::Vector3d& offset, double start, double duration, Profile profile = Profile::Quintic);
 
   const std::string& name() const { return name_; }
   ObstacleShape shape() const { return shape_; }
@@ -42,14 +46,17 @@ class Obstacle {
   double radius() const { return radius_; }
   double length() const { return length_; }
   const Eigen::Vector3d& size() const { return size_; }
-  Eigen::Vector3d position(double t) const { return p0_ + v_ * t; }
+  /// Position, velocity and acceleration of the obstacle's frame at time t (s), in W.
+  Eigen::Vector3d position(double t) const;
+  Eigen::Vector3d velocity(double t) const;
+  Eigen::Vector3d acceleration(double t) const;
   const Eigen::Matrix3d& rotation() const { return R_; }
-  const Eigen::Vector3d& velocity() const { return v_; }
 
   struct Geometry;  // coal's shape, hidden
 
  private:
   friend class CollisionModel;
+  friend class DistanceQuery;
   Obstacle(std::string name, ObstacleShape shape);
   std::string name_;
   ObstacleShape shape_;
@@ -57,6 +64,9 @@ class Obstacle {
   Eigen::Vector3d size_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d p0_ = Eigen::Vector3d::Zero(), v_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d R_ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d moveOffset_ = Eigen::Vector3d::Zero();
+  double moveStart_ = 0.0, moveDuration_ = 1.0;
+  Profile moveProfile_ = Profile::Quintic;
   std::shared_ptr<const Geometry> geometry_;
 };
 
@@ -68,7 +78,33 @@ struct Proximity {
   Eigen::Vector3d normal;            ///< unit, from the obstacle toward the robot (the direction d grows)
 };
 
-class CollisionModel {
+class CollisionModel;
+
+/// One (robot geometry, obstacle) pair, set up once (coal's pair dispatch and
+/// GJK workspace) so that compute() allocates nothing. Keeps the model and
+/// the obstacle alive.
+class DistanceQuery {
+ public:
+  DistanceQuery(DistanceQuery&&) noexcept;
+  DistanceQuery& operator=(DistanceQuery&&) noexcept;
+  ~DistanceQuery();
+  /// Closest points at time t with the robot at the state of `d` (after
+  /// RobotModel::update). Allocation-free.
+  Proximity compute(const RobotData& d, double t) const;
+  int geometry() const { return geometry_; }
+  const Obstacle& obstacle() const { return *obstacle_; }
+
+ private:
+  friend class CollisionModel;
+  struct Impl;
+  DistanceQuery(std::shared_ptr<const CollisionModel> model, int geometry, std::shared_ptr<const Obstacle> obstacle);
+  std::shared_ptr<const CollisionModel> model_;
+  int geometry_;
+  std::shared_ptr<const Obstacle> obstacle_;
+  std::unique_ptr<Impl> impl_;
+};
+
+class CollisionModel : public std::enable_shared_from_this<CollisionModel> {
  public:
   /// The robot's collision geometry; `links` restricts it to the geometry of
   /// those links (empty: every link that has some). Throws
@@ -92,10 +128,17 @@ class CollisionModel {
   std::vector<std::string> links() const;
 
   /// Closest points between a geometry and an obstacle at time t, with the
-  /// robot at the state of `d` (after RobotModel::update). Allocation-free.
+  /// robot at the state of `d` (after RobotModel::update). Sets up coal's
+  /// query each call (allocates): in a control loop use query().
   Proximity distance(const RobotData& d, int geometry, const Obstacle& obstacle, double t) const;
+  /// A reusable, allocation-free query for one pair. The model must be held
+  /// by a shared_ptr. Throws std::invalid_argument for a geometry out of range.
+  DistanceQuery query(int geometry, std::shared_ptr<const Obstacle> obstacle) const;
 
  private:
+  friend class DistanceQuery;
+  Proximity run(const RobotData& d, int geometry, const Obstacle& obstacle, double t,
+                const void* computeDistance) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

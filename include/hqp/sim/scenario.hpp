@@ -30,6 +30,8 @@ struct RunOptions {
   /// The same changes, abruptly: timed requests with duration 0, avoidance
   /// tasks switched on at their buffer's edge.
   bool noTransition = false;
+  /// Obstacles are only watched (their distance logged), no avoidance task.
+  bool noAvoidance = false;
   bool progress = true;  ///< a line on stdout every simulated second
   double duration = 0.0;  ///< > 0: simulate only this long (s), e.g. short test runs
   AllocationProbe* allocations = nullptr;
@@ -42,6 +44,7 @@ struct RunSummary {
   double maxAbsTorque = 0.0;
   double solveMedianUs = 0.0, solveP99Us = 0.0, solveMaxUs = 0.0;
   double heapAllocationsPerTick = 0.0;
+  double minObstacleDistance = 0.0;  ///< m; +inf without obstacles
   int nonOptimalTicks = 0;
 };
 

@@ -3,11 +3,12 @@
 // 23-24): a 1-row inequality on the distance d between them, meant for the
 // top of the stack and activated by the state.
 //
-//   J = uᵀ J_p,   drift = uᵀ J̇_p q̇,   lower = Kp ((d_ref + α) − d) − Kv ḋ,   upper = +∞
+//   J = uᵀ J_p,   drift = uᵀ (J̇_p q̇ − a_obstacle),   lower = Kp ((d_ref + α) − d) − Kv ḋ,   upper = +∞
 //
 // u: unit vector from the obstacle's closest point to the robot's; J_p: the
 // translation Jacobian of the robot's closest point (fixed on its link this
-// tick); ḋ = uᵀ (J_p q̇ − v_obstacle). In IK the row bounds ḋ instead:
+// tick); ḋ = uᵀ (J_p q̇ − v_obstacle); the change of u is neglected, as in
+// the paper. In IK the row bounds ḋ instead:
 // uᵀ J_p q̇ ≥ Kp ((d_ref + α) − d) + uᵀ v_obstacle. β rises from 0 at
 // d = d_ref + α to 1 at d = d_ref (paper: d_ref = 15 cm, α = 5 cm).
 
@@ -47,9 +48,9 @@ class ObstacleTask final : public Task {
   const ObstacleSettings& settings() const { return s_; }
 
  private:
-  std::shared_ptr<const CollisionModel> collision_;
   std::shared_ptr<const Obstacle> obstacle_;
-  int geometry_, frame_;
+  DistanceQuery query_;
+  int frame_;
   ObstacleSettings s_;
   Proximity prox_;
   Eigen::MatrixXd Jframe_;  // 6 x nv

@@ -18,6 +18,8 @@ enum class Profile {
 double shape(Profile p, double s);
 /// d shape / ds at s (clamped); for tests and rate bounds.
 double shapeSlope(Profile p, double s);
+/// d² shape / ds² at s (clamped): for accelerations of trajectories along a profile.
+double shapeCurvature(Profile p, double s);
 const char* toString(Profile p);
 /// "linear" | "cubic" | "quintic" | "sigmoid"; throws std::invalid_argument.
 Profile profileFromName(std::string_view name);

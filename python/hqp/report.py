@@ -1,0 +1,119 @@
+"""out/report.md: our runs of the paper's four experiments beside the
+paper's figures (Kim et al., RA-L 2019, Sec. V). Reads the summary.json of
+every run `make demo` wrote: DIR/<scenario> (with transitions),
+DIR/<scenario>_no_transition and DIR/obstacle_no_avoidance.
+
+Usage: python -m hqp.report DIR
+"""
+import json
+import os
+import platform
+import sys
+
+SCENARIOS = ["joint_limit", "singularity", "obstacle", "swap"]
+
+# What the paper reports (text of Sec. V and Figs. 7-10); None: not given as a number.
+PAPER = {
+    "joint_limit": {"peak": "9.1° (7.2° without)", "distance": "–", "step": "jump without (vibration heard)"},
+    "singularity": {"peak": "–", "distance": "–", "step": "bounded; tracking lost only along the singular direction"},
+    "obstacle": {"peak": "–", "distance": "> 16 cm (d_ref 15 cm); collision without the task", "step": "–"},
+    "swap": {"peak": "–", "distance": "–", "step": "continuous; without: robot shut down on torque"},
+}
+PAPER_TIME = "0.37 ± 0.13 ms per tick during the swap, 0.23 ± 0.14 ms plain (qpOASES, i7 4.2 GHz)"
+
+
+def load(path):
+    try:
+        with open(os.path.join(path, "summary.json")) as f:
+            return json.load(f)
+    except FileNotFoundError:
+        return None
+
+
+def fmt(v, unit="", digits=4):
+    return "–" if v is None else f"{v:.{digits}g}{unit}"
+
+
+def ratio(a, b):
+    return "–" if not a or b is None else f"{b / a:.0f}×"
+
+
+def plots(out, name):
+    d = os.path.join(out, name)
+    return sorted(f for f in os.listdir(d) if f.endswith(".png")) if os.path.isdir(d) else []
+
+
+def write_report(out):
+    rows, details = [], []
+    for name in SCENARIOS:
+        w, wo = load(os.path.join(out, name)), load(os.path.join(out, name + "_no_transition"))
+        if w is None:
+            continue
+        peak_q1 = w["peak_joint_deg"][0]
+        peak = f"{peak_q1:.2f}° ({wo['peak_joint_deg'][0]:.2f}° without)" if wo else f"{peak_q1:.2f}°"
+        if not w.get("joint_limit_tasks"):
+            peak = "–"  # q1 is limited (and compared with the paper) in joint_limit only
+        dist = "–"
+        if w.get("min_obstacle_distance_m") is not None:
+            dist = f"{100 * w['min_obstacle_distance_m']:.1f} cm (d_ref {100 * w['obstacle_d_ref_m']:.0f} cm)"
+            na = load(os.path.join(out, name + "_no_avoidance"))
+            if na:
+                hit = "collision" if na["min_obstacle_distance_m"] < 0 else "no collision"
+                dist += f"; without the task {100 * na['min_obstacle_distance_m']:.1f} cm ({hit})"
+        step = f"{fmt(w['max_torque_step'])} vs {fmt(wo['max_torque_step']) if wo else '–'} N·m"
+        step += f" ({ratio(w['max_torque_step'], wo['max_torque_step'] if wo else None)} smaller)"
+        st, sto = w["solve_time_us"], (wo or {}).get("solve_time_us")
+        time = f"{st['median']:.1f} / {st['p99']:.1f} µs"
+        if sto:
+            time += f" (without: {sto['median']:.1f} / {sto['p99']:.1f})"
+        rows.append(f"| {name} | {peak} | {dist} | {step} | {fmt(w['max_abs_torque'], ' N·m')} | {time} |")
+        rows.append(f"| *paper* | *{PAPER[name]['peak']}* | *{PAPER[name]['distance']}* | *{PAPER[name]['step']}* | | |")
+        figs = " · ".join(f"[{p[:-4]}]({name}/{p})" for p in plots(out, name))
+        allocs = w.get("heap_allocations_per_tick")
+        details.append(
+            f"- **{name}**: {w['ticks']} ticks at {w['rate_hz']:.0f} Hz, solver {w.get('solver', '?')}, "
+            f"QP solves per tick median {w['solves_per_tick']['median']:.0f} max {w['solves_per_tick']['max']:.0f}, "
+            f"heap allocations per tick {fmt(allocs)}, non-optimal ticks {w.get('non_optimal_ticks', '?')}. "
+            f"Plots: {figs}")
+    if not rows:
+        raise SystemExit(f"no runs found in {out}: run `make demo`")
+    text = [
+        "# hqp: the paper's four experiments on a simulated Panda",
+        "",
+        "Kim et al., *Continuous Task Transition Approach for Robot Controller based on Hierarchical "
+        "Quadratic Programming*, RA-L 2019, Sec. V, reproduced with `make demo`: inverse dynamics at 2 kHz, "
+        "Pinocchio's ABA as the plant, the Panda of example-robot-data. Each scenario runs with continuous "
+        "transitions and again with the same changes made abruptly (`--no-transition`); the obstacle "
+        "scenario also runs without its avoidance task (`--no-avoidance`). Paper figures in italics.",
+        "",
+        "| scenario | peak \\|q1\\| (joint limit ±10°) | min obstacle distance | max torque step, with vs without transition "
+        "| max \\|τ\\| | solve time per tick, median / p99 |",
+        "|---|---|---|---|---|---|",
+        *rows,
+        "",
+        f"Paper timing: {PAPER_TIME}. Ours: this machine ({platform.machine()}, {platform.system()}), "
+        "Release build; the tick time is the whole control step (dynamics, tasks, transitions, every QP).",
+        "",
+        "Distances are between surfaces: the Panda's collision spheres and cylinders (9 cm radius on the "
+        "arm links) and the obstacle; the paper measures to its own link model, so its 16 cm and ours "
+        "are not the same quantity.",
+        "",
+        *details,
+        "",
+    ]
+    path = os.path.join(out, "report.md")
+    with open(path, "w") as f:
+        f.write("\n".join(text))
+    return path
+
+
+def main(argv):
+    if len(argv) != 1:
+        print(__doc__)
+        return 2
+    print("wrote", write_report(argv[0]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
