@@ -148,12 +148,15 @@ if(HQP_BUILD_PYTHON)
   execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
                   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
   find_package(nanobind CONFIG REQUIRED)
-  nanobind_add_module(_hqp NB_STATIC python/src/hqp-module.cpp)
-  target_link_libraries(_hqp PRIVATE hqp_robot hqp_io hqp_backends hqp_transitions)
+  nanobind_add_module(_hqp NB_STATIC python/src/hqp-module.cpp python/src/avoidance-module.cpp)
+  target_link_libraries(_hqp PRIVATE hqp_robot hqp_io hqp_backends hqp_transitions hqp_scenario)
   set_target_properties(_hqp PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/hqp)
   foreach(py __init__.py plot.py report.py)
     configure_file(python/hqp/${py} ${CMAKE_BINARY_DIR}/python/hqp/${py} COPYONLY)
   endforeach()
+  # Type stubs for editors and type checkers, generated from the module's signatures and docstrings.
+  nanobind_add_stub(_hqp_stub MODULE hqp._hqp OUTPUT ${CMAKE_BINARY_DIR}/python/hqp/_hqp.pyi
+                    PYTHON_PATH ${CMAKE_BINARY_DIR}/python DEPENDS _hqp MARKER_FILE ${CMAKE_BINARY_DIR}/python/hqp/py.typed)
 endif()
 
 # ---------------------------------------------------------------- examples

@@ -23,35 +23,14 @@
 #include "hqp/tasks/joint-task.hpp"
 #include "hqp/transitions/transition-stack.hpp"
 
+#include "bindings.hpp"
+
 namespace nb = nanobind;
 using namespace nb::literals;
 using namespace hqp;
-
-using Vec = Eigen::VectorXd;
-using Mat = Eigen::MatrixXd;
-// Read without a copy when numpy hands a contiguous float64 array.
-using VecIn = nb::DRef<const Eigen::VectorXd>;
+using namespace hqp::python;
 
 namespace {
-
-std::string shapeOf(Eigen::Index r, Eigen::Index c = -1) {
-  std::ostringstream os;
-  os << "(" << r << (c >= 0 ? ", " + std::to_string(c) : ",") << ")";
-  return os.str();
-}
-
-template <class V>
-void checkVec(const char* name, const V& v, Eigen::Index n) {
-  if (v.size() != n)
-    throw nb::value_error((std::string(name) + ": expected shape " + shapeOf(n) + ", got " + shapeOf(v.size())).c_str());
-}
-
-void checkMat(const char* name, const Mat& m, Eigen::Index r, Eigen::Index c) {
-  if (m.rows() != r || m.cols() != c)
-    throw nb::value_error((std::string(name) + ": expected shape " + shapeOf(r, c) + ", got " +
-                           shapeOf(m.rows(), m.cols()))
-                              .c_str());
-}
 
 // Level A/lower/upper setters keep the shape the level was made with.
 template <class F>
@@ -410,6 +389,8 @@ NB_MODULE(_hqp, m) {
       .def("activation", &JointLimitTask::activation, "robot"_a, "data"_a)
       .def("lowerLimit", &JointLimitTask::lowerLimit)
       .def("upperLimit", &JointLimitTask::upperLimit);
+
+  bindAvoidance(m);
 
   // ------------------------------------------------------------ plant
   nb::class_<PlantSettings>(m, "PlantSettings")

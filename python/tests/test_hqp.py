@@ -161,14 +161,19 @@ def test_problem_files_round_trip(tmp_path):
     assert np.linalg.norm(a.x - b.x) < 1e-5
 
 
-@pytest.mark.parametrize("example", ["solve_problem.py", "ik_swap.py"])
+@pytest.mark.parametrize("example", ["solve_problem.py", "ik_swap.py", "swap_scenario.py"])
 def test_examples_run(example, tmp_path):
-    env = dict(os.environ, MPLBACKEND="Agg", HQP_EXAMPLE_OUT=str(tmp_path))
+    env = dict(os.environ, MPLBACKEND="Agg", HQP_EXAMPLE_OUT=str(tmp_path), HQP_EXAMPLE_DURATION="6.5")
     out = subprocess.run([sys.executable, os.path.join(ROOT, "examples", "python", example)], env=env,
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     if example == "ik_swap.py":
         assert os.path.getsize(tmp_path / "ik_swap.png") > 10000
+    if example == "swap_scenario.py":
+        assert os.path.getsize(tmp_path / "swap_torque.png") > 10000
+        steps = [float(line.split("max torque step ")[1].split()[0]) for line in out.stdout.splitlines()
+                 if "max torque step" in line]
+        assert len(steps) == 2 and steps[0] * 10 < steps[1], out.stdout
 
 
 def test_joint_limit_task_holds_its_limit_in_a_short_run():
@@ -202,3 +207,54 @@ def test_joint_limit_task_holds_its_limit_in_a_short_run():
         assert plant.step(ctrl.torque)
         peak = max(peak, abs(np.degrees(plant.q[0])))
     assert 5.0 < peak < 10.0
+
+
+def test_obstacle_distance_and_task_through_python():
+    robot = hqp.RobotModel.load("panda")
+    data = robot.createData()
+    robot.update(data, READY, np.zeros(7))
+    collision = hqp.CollisionModel(robot, ["panda_link0"])
+    g = next(i for i in range(collision.size()) if collision.kind(i) == "sphere")
+    centre, radius = collision.placement(data, g).translation, collision.radius(g)
+    ball = hqp.Obstacle.sphere("ball", 0.05)
+    ball.setPose(centre + np.array([0.0, 0.0, radius + 0.05 + 0.17]))
+    # Analytic: 17 cm between the surfaces, normal from the ball to the robot.
+    p = collision.distance(data, g, ball)
+    assert abs(p.distance - 0.17) < 1e-6 and np.allclose(p.normal, [0, 0, -1], atol=1e-6)
+    task = hqp.ObstacleTask("avoid", robot, collision, g, ball)
+    del collision, ball  # the task keeps both alive
+    gc.collect()
+    task.compute(robot, data, 0.0, hqp.Order.Acceleration)
+    beta = task.activation(robot, data)
+    assert 0.0 < beta < 1.0  # 17 cm: inside the 15-20 cm buffer
+    assert task.J.shape == (1, 7) and np.isinf(task.upper[0])
+    with pytest.raises(ValueError, match="position: expected shape \\(3,\\), got \\(2,\\)"):
+        hqp.Obstacle.sphere("b", 0.1).setPose(np.zeros(2))
+    with pytest.raises(ValueError, match="panda_link42"):
+        hqp.CollisionModel(robot, ["panda_link42"])
+
+
+def test_in_memory_scenario_runs_and_bad_ones_name_the_field(tmp_path):
+    scenario = {
+        "name": "tiny", "robot": "panda", "rate_hz": 1000, "duration": 0.2,
+        "initial_q_deg": [0, -45, 0, -135, 0, 90, 45],
+        "tasks": [{"name": "ee", "type": "frame", "frame": "panda_hand_tcp",
+                   "motion": {"offset_m": [0, 0.05, 0], "start": 0.0, "duration": 0.2}},
+                  {"name": "posture", "type": "joints"}],
+        "stack": [["ee"], ["posture"]],
+        "obstacles": [{"name": "ball", "shape": "sphere", "radius_m": 0.05, "position_m": [-0.6, 0, 0.55]}],
+    }
+    log, summary = hqp.run_scenario(scenario, out_dir=str(tmp_path / "ok"))
+    assert summary["ticks"] == 200 and log["time"].shape == (200,)
+    assert summary["min_obstacle_distance_m"] > 0.2 and summary["non_optimal_ticks"] == 0
+    scenario["obstacles"][0]["shape"] = "cone"
+    with pytest.raises(hqp.ScenarioError, match="obstacles\\[0\\].shape: unknown shape 'cone'"):
+        hqp.run_scenario(scenario, out_dir=str(tmp_path / "bad"))
+
+
+def test_type_stubs_are_generated_with_the_module():
+    stub = os.path.join(os.path.dirname(hqp.__file__), "_hqp.pyi")
+    text = open(stub).read()
+    for name in ("class RobotModel", "class InverseDynamics", "class ObstacleTask", "def runScenario"):
+        assert name in text, name
+    assert os.path.exists(os.path.join(os.path.dirname(hqp.__file__), "py.typed"))
