@@ -66,7 +66,7 @@ $(SAN_DIR)/build.ninja: | deps
 
 test-sanitize: $(SAN_DIR)/build.ninja
 	$(CMAKE) --build $(SAN_DIR) -j$(JOBS)
-	cd $(SAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	cd $(SAN_DIR) && HQP_FAST_TESTS=1 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j$(JOBS) -E 'package\.'
 
 # The reach demo, then the paper's four experiments (DESIGN.md §5), each with

@@ -10,6 +10,9 @@ endfunction()
 hqp_test(test-cascade test-cascade.cpp)
 target_link_libraries(test-cascade PRIVATE hqp_backends)
 
+hqp_test(test-native test-native.cpp)
+target_link_libraries(test-native PRIVATE hqp_backends hqp_io)
+
 hqp_test(test-robot test-robot.cpp)
 target_link_libraries(test-robot PRIVATE hqp_robot)
 

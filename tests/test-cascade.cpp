@@ -1,5 +1,6 @@
-// The reference cascade against independent references, on random problems
-// with fixed seeds, for every QP backend.
+// Every hierarchical solver (the reference cascade with each QP backend, and
+// the native active-set solver) against independent references, on random
+// problems with fixed seeds.
 #include <gtest/gtest.h>
 
 #include "hqp/solvers/backends.hpp"
@@ -11,12 +12,12 @@ using hqp::test::randomVector;
 
 namespace {
 
-class CascadeTest : public ::testing::TestWithParam<Backend> {
+class CascadeTest : public ::testing::TestWithParam<std::string> {
  protected:
-  std::unique_ptr<HierarchicalSolver> solver() { return makeSolver(backendName(GetParam())); }
+  std::unique_ptr<HierarchicalSolver> solver() { return makeSolver(GetParam()); }
 };
 
-std::string paramName(const ::testing::TestParamInfo<Backend>& info) { return backendName(info.param); }
+std::string paramName(const ::testing::TestParamInfo<std::string>& info) { return info.param; }
 
 // Equality hierarchy with given row counts and ranks.
 Hierarchy equalityHierarchy(std::mt19937& rng, int n, const std::vector<int>& rows,
@@ -189,14 +190,13 @@ TEST_P(CascadeTest, EmptyAndFreeLevels) {
   EXPECT_NEAR(sol.x[1], -1.0, 1e-6);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, CascadeTest,
-                         ::testing::Values(Backend::Proxqp, Backend::Eiquadprog, Backend::Qpoases), paramName);
+INSTANTIATE_TEST_SUITE_P(Solvers, CascadeTest, ::testing::ValuesIn(solverNames()), paramName);
 
 // All backends agree on mixed random problems of robot size.
 TEST(BackendsAgree, RandomMixedHierarchies) {
   std::mt19937 rng(2024);
   std::vector<std::unique_ptr<HierarchicalSolver>> solvers;
-  for (Backend b : allBackends()) solvers.push_back(makeSolver(backendName(b)));
+  for (const auto& name : solverNames()) solvers.push_back(makeSolver(name));
   for (int trial = 0; trial < 30; ++trial) {
     const int n = 7 + trial % 6;
     Hierarchy h(n);
@@ -247,12 +247,7 @@ TEST(Hierarchy, ValidateNamesTheProblem) {
   EXPECT_THROW(h.validate(), std::invalid_argument);
 }
 
-TEST(Solvers, NamesAndNative) {
+TEST(Solvers, Names) {
   EXPECT_THROW(makeSolver("gurobi"), std::invalid_argument);
-  try {
-    makeSolver("native");
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("not available"), std::string::npos);
-  }
+  for (const auto& name : solverNames()) EXPECT_EQ(makeSolver(name)->name().find(name) != std::string::npos, true) << name;
 }

@@ -9,6 +9,7 @@
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/formulations/inverse-kinematics.hpp"
 #include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/native-solver.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-bounds-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
@@ -24,13 +25,13 @@ struct Counts {
   std::size_t firstTick, laterTicks;
 };
 
-Counts countIdTicks(Backend backend, int ticks) {
+Counts countIdTicks(const std::string& solver, int ticks) {
   const RobotModel robot = RobotModel::load("panda");
   auto bounds = std::make_shared<JointBoundsTask>("bounds", robot, 0.05);
   auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp");
   auto posture = std::make_shared<JointTask>("posture", robot);
   InverseDynamics id(robot, {{bounds}, {ee}, {posture}},
-                     solverFactory(backendName(backend)));
+                     solverFactory(solver));
   RobotData sim = robot.createData();
   Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7), a(7);
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
@@ -66,7 +67,7 @@ TEST(NoAlloc, CounterSeesEigenAndNew) {
 
 TEST(NoAlloc, InverseDynamicsStepPerBackend) {
   for (Backend b : allBackends()) {
-    const Counts c = countIdTicks(b, 1000);
+    const Counts c = countIdTicks(backendName(b), 1000);
     const bool promised = makeBackend(b)->traits().allocationFreeSolve;
     std::printf("[ alloc ] %-10s first tick: %zu allocations, ticks 2..1001: %zu (promised allocation-free: %s)\n",
                 backendName(b), c.firstTick, c.laterTicks, promised ? "yes" : "no");
@@ -75,6 +76,35 @@ TEST(NoAlloc, InverseDynamicsStepPerBackend) {
       EXPECT_EQ(c.firstTick, 0u) << backendName(b);
     }
   }
+}
+
+TEST(NoAlloc, NativeSolverTicksAndRandomProblems) {
+  const Counts c = countIdTicks("native", 1000);
+  std::printf("[ alloc ] native     first tick: %zu allocations, ticks 2..1001: %zu\n", c.firstTick, c.laterTicks);
+  EXPECT_EQ(c.firstTick, 0u);
+  EXPECT_EQ(c.laterTicks, 0u);
+  // Random problems of one shape, after setup: nothing allocated whatever the working set does.
+  std::mt19937 rng(3);
+  Hierarchy h(9);
+  for (int k = 0; k < 4; ++k) h.addLevel("l" + std::to_string(k), 5, k == 0);
+  NativeSolver solver;
+  HierarchySolution sol;
+  solver.solve(h, sol);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::size_t allocations = 0;
+  for (int p = 0; p < 300; ++p) {
+    for (auto& l : h.levels)
+      for (int i = 0; i < l.rows(); ++i) {
+        for (int j = 0; j < h.n; ++j) l.A(i, j) = U(rng);
+        const double c0 = U(rng);
+        l.lower[i] = l.hard ? -2.0 : c0;
+        l.upper[i] = l.hard ? 2.0 : (i % 2 ? c0 : c0 + 0.5);
+      }
+    diagnostics::startCountingAllocations();
+    solver.solve(h, sol);
+    allocations += diagnostics::stopCountingAllocations();
+  }
+  EXPECT_EQ(allocations, 0u);
 }
 
 TEST(NoAlloc, InverseKinematicsStep) {

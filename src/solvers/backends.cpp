@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "hqp/solvers/native-solver.hpp"
+
 namespace hqp {
 
 std::unique_ptr<QpBackend> makeProxqpBackend();
@@ -40,10 +42,7 @@ std::vector<std::string> solverNames() { return {"native", "proxqp", "eiquadprog
 const char* defaultSolverName() { return "eiquadprog"; }
 
 std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const CascadeSettings& settings) {
-  if (name == "native")
-    throw std::invalid_argument(
-        "solver 'native' is not available in this build yet (the structure-exploiting solver "
-        "is still to come); use proxqp, eiquadprog or qpoases");
+  if (name == "native") return std::make_unique<NativeSolver>();
   const Backend b = [&] {
     try {
       return backendFromName(name);

@@ -1,0 +1,87 @@
+#pragma once
+// hqp's own hierarchical solver ("native"): a primal active-set method over
+// the whole hierarchy, on Eigen alone (Escande, Mansard, Wieber, "Hierarchical
+// quadratic programming", IJRR 2014, in spirit; written from the mathematics
+// of DESIGN.md §1, not from their code).
+//
+// Every row of every level has a status: off (satisfied, not in the
+// working set), at its lower bound, at its upper bound, or an equality. The
+// working set defines an equality hierarchy, solved level by level in the
+// null space left by the levels above (a Householder QR with column
+// pivoting of (A_k Z_{k-1})ᵀ gives the level's rank, its least-squares
+// least-norm step and the next basis Z_k); rows of a level that conflict
+// keep their least-squares slack. The minimum-norm objective is the last
+// level. A primal step toward that solution stops at the first off row it
+// would violate (the row joins the working set); at the solution, a row
+// leaves when its own slack has the wrong sign (it is over-satisfied) or
+// when a lower level's Lagrange multiplier on it (computed through the same
+// factorizations) says releasing it helps that level without hurting its
+// own. It ends when neither happens: the lexicographic optimum.
+//
+// Warm start: the next solve starts from the last working set and x (a tick
+// changes 0-2 rows typically). Bounded: at most maxIterations working-set
+// changes, then status IterationLimit with the last iterate (every iterate
+// keeps the higher levels' progress). Allocation-free after setup().
+//
+// Not yet (see issue 6): rank-1 factorization updates between iterations,
+// per-level damping with hysteresis, a time budget, reuse of a shared
+// prefix across the auxiliary problems of a transition (solveReusing falls
+// back to a full solve).
+
+#include <vector>
+
+#include "hqp/solvers/hierarchical-solver.hpp"
+
+namespace hqp {
+
+struct NativeSettings {
+  int maxIterations = 0;               ///< working-set changes per solve; 0: 50 + 4 (rows + n)
+  double rankTolerance = 1e-10;        ///< a pivot below this x the level's largest row norm is rank-deficient
+  double feasibilityTolerance = 1e-9;  ///< x (1 + |bound|): an off row this close to its bound is satisfied
+  double multiplierTolerance = 1e-9;   ///< x (1 + |gradient|): smaller wrong-sign multipliers are ignored
+  double hardTolerance = 1e-7;         ///< the hard level is feasible if its residual is below this
+  bool warmStart = true;               ///< start from the last solve's working set and x
+};
+
+class NativeSolver final : public HierarchicalSolver {
+ public:
+  explicit NativeSolver(NativeSettings settings = {});
+  std::string name() const override { return "native"; }
+  void setup(const Hierarchy& shape) override;
+  SolveStatus solve(const Hierarchy& h, HierarchySolution& out) override;
+  /// The next solve starts cold (empty working set, x = 0).
+  void reset();
+  const NativeSettings& settings() const { return s_; }
+  /// Working-set changes of the last solve.
+  int lastIterations() const { return lastIterations_; }
+
+ private:
+  enum Status : signed char { Off = 0, Lower = 1, Upper = 2, Equal = 3 };
+
+  void collect(const Hierarchy& h);            // working set -> per-level active lists
+  void solveEquality(const Hierarchy& h);      // the working set's hierarchy -> xStar_, rank_
+  int qrcp(int k, int r, int a, double tol);   // in place on level k's block; returns the rank
+  // Multipliers of the working rows of levels < k for the gradient g (n).
+  void multipliers(const Hierarchy& h, int k, const Eigen::VectorXd& g);
+  bool release(const Hierarchy& h);            // drops one row if the optimum needs it
+  double rowValue(const Hierarchy& h, int row, const Eigen::VectorXd& x) const;
+
+  NativeSettings s_;
+  int n_ = -1, L_ = 0, M_ = 0;
+  std::vector<int> rows_, off_;      // per level; off_ has L_ + 1 entries
+  std::vector<int> levelOf_, local_;  // per stacked row
+  std::vector<signed char> status_;
+  std::vector<char> keep_;    // rows not to release again until x makes progress
+  std::vector<char> recent_;  // rows released since x last made progress
+  std::vector<int> act_, nAct_;      // working rows of each level (stacked row ids), counts
+  std::vector<int> perm_, rank_, rdim_, zOf_;
+  Eigen::MatrixXd T_;                // n x M: per level, (A_act Z)ᵀ and its QR in place
+  Eigen::VectorXd tau_;              // M Householder coefficients
+  std::vector<Eigen::MatrixXd> Z_;   // L_ + 1 bases (n x n), Z_[0] = I
+  Eigen::MatrixXd W_, S_;            // n x n, M x n workspaces
+  Eigen::VectorXd x_, xStar_, d_, target_, w_, mu_, g_, h_, c_, work_, scale_;
+  bool warm_ = false;
+  int lastIterations_ = 0;
+};
+
+}  // namespace hqp

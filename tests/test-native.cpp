@@ -1,0 +1,202 @@
+// The native active-set solver against two cascade backends on random
+// problems of every kind (fixed seeds), warm against cold, and its bounds.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdlib>
+
+#include "hqp/io/problem-file.hpp"
+#include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/native-solver.hpp"
+#include "random-problems.hpp"
+#include "reference.hpp"
+
+using namespace hqp;
+
+namespace {
+
+// Fewer problems under sanitizers (HQP_FAST_TESTS set by make test-sanitize).
+int count(int full) { return std::getenv("HQP_FAST_TESTS") ? std::max(1, full / 10) : full; }
+
+double scaleOf(const Hierarchy& h, int k) {
+  const Level& l = h.levels[k];
+  double s = 1.0;
+  for (int i = 0; i < l.rows(); ++i) {
+    s = std::max(s, l.A.row(i).norm());
+    for (double b : {l.lower[i], l.upper[i]})
+      if (std::isfinite(b)) s = std::max(s, std::abs(b));
+  }
+  return s;
+}
+
+// Residuals of a against b, level by level, relative to each level's scale.
+double residualGap(const Hierarchy& h, const HierarchySolution& a, const HierarchySolution& b) {
+  double gap = 0.0;
+  for (std::size_t k = 0; k < h.levels.size(); ++k)
+    gap = std::max(gap, std::abs(a.levels[k].residual - b.levels[k].residual) / scaleOf(h, static_cast<int>(k)));
+  return gap;
+}
+
+// Lexicographic comparison of a with the reference b, level by level: +1
+// (a is worse) at the first level where a's residual is larger by more than
+// tol (relative to the level's scale); -1 (a is better) where it is smaller
+// by more than tol, or where, residuals agreeing, b violates some row by more
+// than a does (1e-9 of the scale: the cascade's regularisation and fixing
+// tolerance leave such violations, invisible in a residual norm, that buy
+// lower levels a little; b is then no point of that level's optimal set and
+// its lower levels prove nothing); 0 if every level agrees.
+int lexCompare(const Hierarchy& h, const HierarchySolution& a, const HierarchySolution& b, double tol) {
+  for (std::size_t k = 0; k < h.levels.size(); ++k) {
+    const Level& l = h.levels[k];
+    const double s = scaleOf(h, static_cast<int>(k)), ra = a.levels[k].residual, rb = b.levels[k].residual;
+    Eigen::VectorXd va(l.rows()), vb(l.rows());
+    violation(l, a.x, va);
+    violation(l, b.x, vb);
+    if (ra > rb + tol * s) return 1;
+    if (ra < rb - tol * s) return -1;
+    if (l.rows() > 0 && (vb - va).maxCoeff() > 1e-9 * s) return -1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+// Native and the two cascade backends on thousands of random problems. When
+// the references agree with each other (tolerance 1e-6 relative), native
+// must be at least as good lexicographically (lexCompare: residuals within
+// 1e-7 of each level's scale, or better); where every level agrees, x
+// within 1e-4 (relative).
+TEST(NativeSolver, AgreesWithTheCascadeOnRandomProblems) {
+  std::mt19937 rng(20261212);
+  NativeSolver native;
+  auto eiq = makeSolver("eiquadprog"), prox = makeSolver("qpoases");
+  const int problems = count(3000);
+  int compared = 0, refsDisagree = 0, hardInfeasible = 0, better = 0, borderline = 0;
+  double nativeSeconds = 0.0;
+  double worstResidual = 0.0, worstX = 0.0;
+  for (int p = 0; p < problems; ++p) {
+    test::RandomProblemSettings s;
+    s.infeasibleHard = 0.05;
+    test::RandomProblemInfo info;
+    const Hierarchy h = test::randomProblem(rng, s, &info);
+    ASSERT_NO_THROW(h.validate());
+    HierarchySolution a, b, c;
+    native.reset();
+    const auto t0 = std::chrono::steady_clock::now();
+    const SolveStatus sn = native.solve(h, a);
+    nativeSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ASSERT_TRUE(a.x.allFinite()) << "problem " << p;
+    EXPECT_NE(sn, SolveStatus::IterationLimit) << "problem " << p << " took " << native.lastIterations();
+    if (const char* dir = std::getenv("HQP_DUMP_DIR"); dir && sn == SolveStatus::IterationLimit)
+      io::writeProblemFile(h, std::string(dir) + "/native-limit-" + std::to_string(p) + ".json");
+    const SolveStatus se = eiq->solve(h, b), sp = prox->solve(h, c);
+    if (se != sp || residualGap(h, b, c) > 1e-6 || (se != SolveStatus::Optimal && se != SolveStatus::HardInfeasible)) {
+      ++refsDisagree;
+      continue;
+    }
+    if (se == SolveStatus::HardInfeasible) ++hardInfeasible;
+    EXPECT_EQ(sn, se) << "problem " << p;
+    const int lex = lexCompare(h, a, b, 1e-7);
+    if (lex < 0) ++better;
+    if (const char* dir = std::getenv("HQP_DUMP_DIR"); dir && lex > 0)
+      io::writeProblemFile(h, std::string(dir) + "/native-" + std::to_string(p) + ".json");
+    // Worse by a hair: the references' violations below 1e-9 still buy ill-conditioned
+    // lower levels up to ~1e-6 (relative); counted, and bounded below. Beyond 1e-4: a failure.
+    if (lex > 0) {
+      ++borderline;
+      EXPECT_LE(lexCompare(h, a, b, 1e-4), 0) << "problem " << p << " n=" << h.n << " levels " << h.levels.size()
+                                              << ": a level's residual is worse than the cascade's";
+    }
+    if (lex == 0) worstResidual = std::max(worstResidual, residualGap(h, a, b));
+    if (lex == 0 && se == SolveStatus::Optimal && (b.x - c.x).norm() < 1e-5 * (1.0 + b.x.norm())) {
+      const double gx = (a.x - b.x).norm() / (1.0 + b.x.norm());
+      worstX = std::max(worstX, gx);
+      if (const char* dir = std::getenv("HQP_DUMP_DIR"); dir && gx > 1e-4)
+        io::writeProblemFile(h, std::string(dir) + "/native-x-" + std::to_string(p) + ".json");
+      EXPECT_LT(gx, 1e-4) << "problem " << p;
+    }
+    ++compared;
+  }
+  std::printf("native vs cascade: %d problems, %d compared, %d where the references disagree, %d hard-infeasible, "
+              "%d where native is lexicographically better (beyond 1e-7), %d where worse by 1e-7..1e-4; where equal: worst residual gap %.2e, "
+              "worst x gap %.2e\n",
+              problems, compared, refsDisagree, hardInfeasible, better, borderline, worstResidual, worstX);
+  std::printf("native: %.1f us per problem on average (cold, Debug or Release as built)\n", 1e6 * nativeSeconds / problems);
+  EXPECT_GT(compared, problems * 8 / 10);
+  EXPECT_LE(borderline, compared / 200 + 1);
+}
+
+// A warm start from a neighbouring problem gives the cold answer.
+TEST(NativeSolver, WarmStartMatchesColdOnDriftingProblems) {
+  std::mt19937 rng(99);
+  const int series = count(200);
+  int maxWarmIterations = 0;
+  long warmTotal = 0, coldTotal = 0;
+  for (int sIdx = 0; sIdx < series; ++sIdx) {
+    test::RandomProblemSettings s;
+    s.maxLogScale = 0.0;
+    Hierarchy h = test::randomProblem(rng, s);
+    NativeSolver warm, cold;
+    std::uniform_real_distribution<double> U(-1.0, 1.0);
+    for (int tick = 0; tick < 20; ++tick) {
+      for (auto& l : h.levels)
+        for (int i = 0; i < l.rows(); ++i) {
+          const double delta = 0.02 * U(rng);
+          if (l.hard) continue;
+          if (std::isfinite(l.lower[i])) l.lower[i] += delta;
+          if (std::isfinite(l.upper[i])) l.upper[i] += delta;
+          l.A.row(i) *= 1.0 + 0.01 * U(rng);
+        }
+      HierarchySolution a, b;
+      warm.solve(h, a);
+      cold.reset();
+      cold.solve(h, b);
+      EXPECT_EQ(a.status, b.status);
+      EXPECT_LT(residualGap(h, a, b), 1e-7) << "series " << sIdx << " tick " << tick;
+      EXPECT_LT((a.x - b.x).norm(), 1e-5 * (1.0 + b.x.norm())) << "series " << sIdx << " tick " << tick;
+      if (tick > 0) {
+        maxWarmIterations = std::max(maxWarmIterations, warm.lastIterations());
+        warmTotal += warm.lastIterations();
+        coldTotal += cold.lastIterations();
+      }
+    }
+  }
+  std::printf("working-set changes per solve: warm %.2f (max %d), cold %.2f\n",
+              static_cast<double>(warmTotal) / (series * 19), maxWarmIterations,
+              static_cast<double>(coldTotal) / (series * 19));
+  EXPECT_LT(warmTotal, coldTotal);
+}
+
+TEST(NativeSolver, IterationLimitIsHonest) {
+  std::mt19937 rng(5);
+  NativeSettings s;
+  s.maxIterations = 1;
+  NativeSolver limited(s);
+  int limitedCount = 0;
+  for (int p = 0; p < 50; ++p) {
+    const Hierarchy h = test::randomProblem(rng);
+    HierarchySolution sol;
+    const SolveStatus st = limited.solve(h, sol);
+    limited.reset();
+    EXPECT_TRUE(sol.x.allFinite());
+    if (st == SolveStatus::IterationLimit) {
+      ++limitedCount;
+      for (const auto& l : sol.levels) EXPECT_TRUE(l.status == LevelStatus::IterationLimit || l.status == LevelStatus::Empty);
+    }
+  }
+  EXPECT_GT(limitedCount, 0);
+}
+
+TEST(NativeSolver, IsTheNativeEntryOfMakeSolver) {
+  auto s = makeSolver("native");
+  EXPECT_EQ(s->name(), "native");
+  Hierarchy h(2);
+  Level& l = h.addLevel("a", 1);
+  l.A << 1, 1;
+  l.lower << 2;
+  l.upper << 2;
+  HierarchySolution sol;
+  EXPECT_EQ(s->solve(h, sol), SolveStatus::Optimal);
+  EXPECT_NEAR(sol.x[0], 1.0, 1e-12);
+  EXPECT_NEAR(sol.x[1], 1.0, 1e-12);
+}
