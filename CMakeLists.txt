@@ -104,11 +104,22 @@ add_library(hqp::scenario ALIAS hqp_scenario)
 add_library(hqp_alloc_counter STATIC src/diagnostics/alloc-counter.cpp)
 target_include_directories(hqp_alloc_counter PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 
+# ---------------------------------------------------------------- benchmark cases (hqp bench, make bench)
+add_library(hqp_bench_cases STATIC bench/bench-cases.cpp)
+target_link_libraries(hqp_bench_cases PUBLIC hqp_robot PRIVATE nlohmann_json::nlohmann_json)
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(hqp-bench bench/hqp-bench.cpp)
+  target_link_libraries(hqp-bench PRIVATE hqp_bench_cases benchmark::benchmark)
+endif()
+
 # ---------------------------------------------------------------- command-line tool
 if(HQP_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   add_executable(hqp apps/hqp.cpp apps/demo.cpp)
-  target_link_libraries(hqp PRIVATE hqp_io hqp_backends hqp_robot hqp_scenario CLI11::CLI11 nlohmann_json::nlohmann_json)
+  target_link_libraries(hqp PRIVATE hqp_io hqp_backends hqp_robot hqp_scenario hqp_bench_cases CLI11::CLI11
+                                    nlohmann_json::nlohmann_json)
+  target_include_directories(hqp PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/bench)
   target_compile_definitions(hqp PRIVATE HQP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
                                          HQP_PYTHON="${Python_EXECUTABLE}")
   if(HQP_ALLOCATION_TESTS)

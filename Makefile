@@ -11,7 +11,7 @@ APT_PKGS   := libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev \
               nlohmann-json3-dev libcli11-dev ccache cmake ninja-build
 CMAKE      := cmake
 
-.PHONY: all deps apt-deps configure build test test-sanitize demo clean
+.PHONY: all deps apt-deps configure build test test-sanitize demo bench clean
 
 all: build
 
@@ -49,6 +49,11 @@ build: configure
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j$(JOBS)
 	$(PYTHON) -m pytest -q python/tests
+
+# Every solver on the benchmark cases (Release, Google Benchmark), then the
+# summary table with each solver's ratio to native (bench/bench-cases.hpp).
+bench: build
+	$(BUILD_DIR)/bin/hqp-bench --benchmark_counters_tabular=true
 
 # The C++ suite under AddressSanitizer + UndefinedBehaviorSanitizer (Debug).
 # The allocation-counting test is left out there: ASan owns malloc.

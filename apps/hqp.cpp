@@ -10,6 +10,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "bench-cases.hpp"
 #include "demo.hpp"
 #include "hqp/io/problem-file.hpp"
 #include "hqp/sim/scenario.hpp"
@@ -150,6 +151,13 @@ int main(int argc, char** argv) {
   double runDuration = 0.0;
   run->add_option("--duration", runDuration, "simulate only this long (s; 0: the scenario's duration)");
 
+  auto* bench = app.add_subcommand("bench", "Time every solver on the benchmark cases (median, p99, ratio to native)");
+  bool benchJson = false, benchQuick = false;
+  std::string benchFilter;
+  bench->add_flag("--json", benchJson, "print the results as JSON");
+  bench->add_flag("--quick", benchQuick, "100 ticks per case instead of 2000 (a smoke test)");
+  bench->add_option("--filter", benchFilter, "only cases whose 'case/solver' contains this");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -159,5 +167,10 @@ int main(int argc, char** argv) {
   if (*solve) return runSolve(file, solverName, asJson);
   if (*demo) return hqp::apps::runDemo(demoOpt);
   if (*run) return runRun(scenario, runOut, noTransition, noAvoidance, !noPlots, runDuration);
+  if (*bench) {
+    const auto results = hqp::bench::runAll(benchQuick, benchFilter);
+    std::printf("%s\n", benchJson ? hqp::bench::json(results).c_str() : hqp::bench::table(results).c_str());
+    return 0;
+  }
   return 2;
 }

@@ -219,6 +219,14 @@ bool NativeSolver::release(const Hierarchy& h) {
       }
     }
     if (k == 0) continue;
+    // Only tight inequality rows above can be released for level k: none, no multipliers needed.
+    bool candidates = false;
+    for (int j = 0; j < k && !candidates; ++j)
+      for (int i = 0; i < nAct_[j] && !candidates; ++i) {
+        const int row = act_[off_[j] + i];
+        candidates = status_[row] != Equal && !keep_[row] && tight(row);
+      }
+    if (!candidates) continue;
     // The gradient of level k's objective (or of ½‖x‖² after the last level).
     Eigen::VectorXd& grad = d_;
     if (k < L_) {

@@ -1,0 +1,293 @@
+#include "bench-cases.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+
+#include "hqp/formulations/inverse-dynamics.hpp"
+#include "hqp/formulations/inverse-kinematics.hpp"
+#include "hqp/sim/plant.hpp"
+#include "hqp/solvers/backends.hpp"
+#include "hqp/tasks/frame-task.hpp"
+#include "hqp/tasks/joint-limit-task.hpp"
+#include "hqp/tasks/joint-task.hpp"
+
+namespace hqp::bench {
+
+std::vector<std::string> benchSolvers() { return {"native", "eiquadprog", "proxqp", "qpoases", "qpoases-cold"}; }
+
+namespace {
+
+TransitionStack::SolverFactory factoryFor(const std::string& solver) {
+  if (solver == "qpoases-cold") {
+    CascadeSettings cold;
+    cold.qp.warmStart = false;  // the paper's use: init() for every level of every tick
+    return solverFactory("qpoases", cold);
+  }
+  return solverFactory(solver);
+}
+
+// ---------------------------------------------------------------- random drifting hierarchies
+struct Drift {
+  Hierarchy h;
+  std::vector<Eigen::MatrixXd> A0;
+  std::vector<Eigen::VectorXd> c0, phase;
+};
+
+Drift makeDrift(int n, int levels, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  Drift d;
+  d.h = Hierarchy(n);
+  Level& box = d.h.addLevel("box", n, true);
+  box.A.setIdentity();
+  box.lower.setConstant(-1.0);
+  box.upper.setConstant(1.0);
+  for (int k = 0; k < levels; ++k) {
+    const bool last = k == levels - 1;
+    const int m = last ? n : k == 0 ? std::min(n, 4) : k == 1 ? 6 : 3;
+    Level& l = d.h.addLevel(last ? "posture" : k == 0 ? "inequalities" : "task" + std::to_string(k), m);
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j < n; ++j) l.A(i, j) = last ? (i == j ? 1.0 : 0.0) : U(rng);
+  }
+  for (const auto& l : d.h.levels) {
+    d.A0.push_back(l.A);
+    Eigen::VectorXd c(l.rows()), ph(l.rows());
+    for (int i = 0; i < l.rows(); ++i) {
+      c[i] = 0.5 * U(rng);
+      ph[i] = 3.0 * U(rng);
+    }
+    d.c0.push_back(c);
+    d.phase.push_back(ph);
+  }
+  return d;
+}
+
+// Tick k of the drift: slowly rotating targets and rows (a 2 kHz control loop's pace).
+void driftTo(Drift& d, int k) {
+  const double t = k * 5e-4;
+  for (std::size_t lv = 1; lv < d.h.levels.size(); ++lv) {
+    Level& l = d.h.levels[lv];
+    const bool ineq = lv == 1, posture = lv + 1 == d.h.levels.size();
+    for (int i = 0; i < l.rows(); ++i) {
+      const double s = std::sin(2.0 * t + d.phase[lv][i]), c = std::cos(1.3 * t + d.phase[lv][i]);
+      if (!posture) l.A.row(i) = d.A0[lv].row(i) * (1.0 + 0.05 * s) + 0.05 * c * d.A0[lv].row((i + 1) % l.rows());
+      const double target = d.c0[lv][i] + 0.3 * s;
+      if (ineq) {
+        l.lower[i] = target;  // one-sided: A x >= target
+      } else {
+        l.lower[i] = l.upper[i] = target;
+      }
+    }
+  }
+}
+
+Runner randomRunner(int n, int levels, const std::string& solver, int ticks) {
+  auto d = std::make_shared<Drift>(makeDrift(n, levels, 1000u + 37u * n + levels));
+  std::shared_ptr<HierarchicalSolver> s = factoryFor(solver)();
+  auto sol = std::make_shared<HierarchySolution>();
+  auto k = std::make_shared<int>(0);
+  s->setup(d->h);
+  Runner r;
+  r.ticks = ticks;
+  r.tick = [d, s, sol, k, ticks] {
+    driftTo(*d, *k % ticks);
+    s->solve(d->h, *sol);
+    ++*k;
+  };
+  return r;
+}
+
+// ---------------------------------------------------------------- the Panda ID tick
+struct PandaRig {
+  RobotModel robot = RobotModel::load("panda");
+  std::shared_ptr<JointTask> posture, joints;
+  std::shared_ptr<FrameTask> ee;
+  std::vector<std::shared_ptr<Task>> limits;
+  std::unique_ptr<InverseDynamics> id;
+  std::unique_ptr<Plant> plant;
+  FrameReference start;
+  int k = 0;
+  bool swapped = false;
+};
+
+Runner pandaRunner(const std::string& solver, bool swap, int ticks) {
+  auto rig = std::make_shared<PandaRig>();
+  const RobotModel& robot = rig->robot;
+  Eigen::VectorXd q0(7);
+  q0 << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
+  rig->posture = std::make_shared<JointTask>("T1_posture", robot);
+  rig->posture->setGains(25.0, 10.0);
+  rig->posture->setReference(q0);
+  rig->joints = std::make_shared<JointTask>("T3_joints", robot, std::vector<std::string>{"panda_joint1", "panda_joint4"});
+  rig->joints->setGains(100.0, 20.0);
+  Eigen::VectorXd j0(2);
+  j0 << q0[0], q0[3];
+  rig->joints->setReference(j0);
+  rig->ee = std::make_shared<FrameTask>("T2_ee", robot, "panda_hand_tcp");
+  rig->ee->setGains(400.0, 40.0);
+  RobotData d = robot.createData();
+  robot.update(d, q0, Eigen::VectorXd::Zero(7));
+  rig->start = rig->ee->currentAsReference(robot, d);
+  rig->ee->setReference(rig->start);
+  rig->id = std::make_unique<InverseDynamics>(robot, std::vector<StackLevel>{{rig->posture}, {rig->joints}, {rig->ee}},
+                                              factoryFor(solver));
+  int j = 0;
+  for (const auto& name : robot.jointNames()) {
+    auto t = std::make_shared<JointLimitTask>("limit_" + name, robot, name);
+    rig->id->insertStateDriven(t, 0, j++ == 0);
+    rig->limits.push_back(t);
+  }
+  rig->plant = std::make_unique<Plant>(robot, q0, Eigen::VectorXd::Zero(7));
+  Runner r;
+  r.ticks = ticks;
+  r.tick = [rig, swap, ticks] {
+    PandaRig& g = *rig;
+    const double t = g.k * 5e-4;
+    if (swap && g.k % ticks == 0) {  // a non-adjacent swap over the next `ticks` ticks, back and forth
+      StackLevel top(g.limits.begin(), g.limits.end());
+      std::vector<StackLevel> order = g.swapped
+                                          ? std::vector<StackLevel>{top, {g.posture}, {g.joints}, {g.ee}}
+                                          : std::vector<StackLevel>{top, {g.ee}, {g.joints}, {g.posture}};
+      g.id->reorder(order, t, ticks * 5e-4);
+      g.swapped = !g.swapped;
+    }
+    FrameReference ref = g.start;
+    ref.position.x() += 0.05 * std::sin(0.5 * t);
+    g.ee->setReference(ref);
+    g.id->step(g.plant->q(), g.plant->v(), t);
+    g.plant->step(g.id->torque());
+    ++g.k;
+  };
+  return r;
+}
+
+// ---------------------------------------------------------------- Talos IK
+struct TalosRig {
+  RobotModel robot;
+  std::vector<std::shared_ptr<FrameTask>> frames;
+  std::shared_ptr<JointTask> posture;
+  std::unique_ptr<InverseKinematics> ik;
+  Eigen::VectorXd q;
+  std::vector<FrameReference> start;
+  int k = 0;
+};
+
+Runner talosRunner(const std::string& solver, int ticks) {
+  auto rig = std::make_shared<TalosRig>(TalosRig{
+      RobotModel::fromUrdf(RobotModel::exampleRobotDataDir() + "/talos_data/robots/talos_reduced.urdf", {}, "talos"),
+      {}, nullptr, nullptr, {}, {}, 0});
+  const RobotModel& robot = rig->robot;
+  rig->q = robot.neutral();
+  for (const auto& j : {"leg_left_4_joint", "leg_right_4_joint"}) rig->q[robot.jointIndexQ(j)] = 0.6;
+  for (const auto& j : {"arm_left_4_joint", "arm_right_4_joint"}) rig->q[robot.jointIndexQ(j)] = -0.8;
+  RobotData d = robot.createData();
+  robot.update(d, rig->q, Eigen::VectorXd::Zero(robot.nv()));
+  const std::vector<std::pair<const char*, FrameTaskMode>> frames = {
+      {"left_sole_link", FrameTaskMode::Full},     {"right_sole_link", FrameTaskMode::Full},
+      {"gripper_left_base_link", FrameTaskMode::Full}, {"gripper_right_base_link", FrameTaskMode::Position},
+      {"head_2_link", FrameTaskMode::Orientation}};
+  for (const auto& [name, mode] : frames) {
+    auto t = std::make_shared<FrameTask>(name, robot, name, mode);
+    t->setGains(10.0, 0.0);
+    rig->start.push_back(t->currentAsReference(robot, d));
+    t->setReference(rig->start.back());
+    rig->frames.push_back(t);
+  }
+  rig->posture = std::make_shared<JointTask>("posture", robot);
+  rig->posture->setGains(1.0, 0.0);
+  rig->posture->setReference(rig->q);
+  const auto& f = rig->frames;
+  rig->ik = std::make_unique<InverseKinematics>(
+      robot, std::vector<StackLevel>{{f[0], f[1]}, {f[2]}, {f[3]}, {f[4]}, {rig->posture}}, factoryFor(solver));
+  Runner r;
+  r.ticks = ticks;
+  r.tick = [rig] {
+    TalosRig& g = *rig;
+    const double t = g.k * 5e-4;
+    for (std::size_t i = 2; i < 4; ++i) {
+      FrameReference ref = g.start[i];
+      ref.position.z() += 0.1 * std::sin(t + static_cast<double>(i));
+      g.frames[i]->setReference(ref);
+    }
+    g.ik->step(g.q, Eigen::VectorXd::Zero(g.robot.nv()), t);
+    g.q += 5e-4 * g.ik->velocity();
+    ++g.k;
+  };
+  return r;
+}
+
+}  // namespace
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1) + 0.5))];
+}
+
+std::vector<Case> allCases(bool quick) {
+  const int ticks = quick ? 100 : 2000;
+  std::vector<Case> cases;
+  for (int n : {7, 20, 40})
+    for (int levels : {3, 5, 8})
+      cases.push_back({"random/n" + std::to_string(n) + "/L" + std::to_string(levels),
+                       [n, levels, ticks](const std::string& s) { return randomRunner(n, levels, s, ticks); }});
+  cases.push_back({"panda-id/steady", [ticks](const std::string& s) { return pandaRunner(s, false, ticks); }});
+  cases.push_back({"panda-id/swap", [ticks](const std::string& s) { return pandaRunner(s, true, ticks); }});
+  cases.push_back({"talos-ik/6-levels", [ticks](const std::string& s) { return talosRunner(s, ticks); }});
+  return cases;
+}
+
+std::vector<Result> runAll(bool quick, const std::string& filter) {
+  std::vector<Result> out;
+  for (const auto& c : allCases(quick))
+    for (const auto& s : benchSolvers()) {
+      if (!filter.empty() && (c.name + "/" + s).find(filter) == std::string::npos) continue;
+      Runner r = c.make(s);
+      std::vector<double> us;
+      us.reserve(r.ticks);
+      for (int k = 0; k < r.ticks; ++k) {
+        const auto t0 = std::chrono::steady_clock::now();
+        r.tick();
+        us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+      }
+      out.push_back({c.name, s, percentile(us, 0.5), percentile(us, 0.99), r.ticks});
+      std::fprintf(stderr, "  %-22s %-13s median %9.2f us  p99 %9.2f us\n", c.name.c_str(), s.c_str(),
+                   out.back().medianUs, out.back().p99Us);
+    }
+  return out;
+}
+
+std::string table(const std::vector<Result>& results) {
+  std::map<std::string, double> nativeMedian;
+  for (const auto& r : results)
+    if (r.solver == "native") nativeMedian[r.bench] = r.medianUs;
+  std::ostringstream os;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-22s %-13s %12s %12s %14s\n", "case", "solver", "median [us]", "p99 [us]",
+                "x native");
+  os << line;
+  for (const auto& r : results) {
+    const auto it = nativeMedian.find(r.bench);
+    const double ratio = it != nativeMedian.end() && it->second > 0 ? r.medianUs / it->second : 0.0;
+    std::snprintf(line, sizeof line, "%-22s %-13s %12.2f %12.2f %14.2f\n", r.bench.c_str(), r.solver.c_str(),
+                  r.medianUs, r.p99Us, ratio);
+    os << line;
+  }
+  return os.str();
+}
+
+std::string json(const std::vector<Result>& results) {
+  nlohmann::json js = nlohmann::json::array();
+  for (const auto& r : results)
+    js.push_back({{"case", r.bench}, {"solver", r.solver}, {"median_us", r.medianUs}, {"p99_us", r.p99Us},
+                  {"ticks", r.ticks}});
+  return js.dump(2);
+}
+
+}  // namespace hqp::bench

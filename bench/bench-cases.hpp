@@ -1,0 +1,58 @@
+#pragma once
+// The benchmark cases of issue 6, shared by `hqp bench` and `make bench`
+// (Google Benchmark): the same problems for every solver, timed per solve
+// (or per control tick), median and p99.
+//
+//   random/n{7,20,40}/L{3,5,8}: dense hierarchies drifting smoothly over the
+//     ticks (warm start matters): a hard box on x, one-sided inequalities at
+//     level 1, equality tasks of 6, 3, 3, ... rows below, a full-rank
+//     posture last (L counts the levels below the box);
+//   panda-id/steady, panda-id/swap: the whole inverse-dynamics tick of the
+//     Panda (dynamics, 3 tasks, 7 joint-limit tasks, transitions, solve),
+//     steady and during the paper's non-adjacent swap T1≺T3≺T2 → T2≺T3≺T1;
+//   talos-ik: a fixed-base Talos (example-robot-data), 6 levels of IK.
+//
+// Solvers: native; the cascade with proxqp, eiquadprog, qpoases (hot
+// started); qpoases-cold, the paper's use of qpOASES (a cold start for every
+// level of every tick).
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace hqp::bench {
+
+/// Names the cases accept: native, proxqp, eiquadprog, qpoases, qpoases-cold.
+std::vector<std::string> benchSolvers();
+
+/// One case, prepared for one solver: tick() does one solve (or control tick).
+struct Runner {
+  std::function<void()> tick;
+  int ticks = 2000;  ///< how many ticks the case is defined for (it cycles beyond)
+};
+
+struct Case {
+  std::string name;
+  std::function<Runner(const std::string& solver)> make;
+};
+
+/// Every case; `quick` shortens them (tests).
+std::vector<Case> allCases(bool quick = false);
+
+struct Result {
+  std::string bench, solver;
+  double medianUs = 0, p99Us = 0;
+  int ticks = 0;
+};
+
+/// Times every case with every solver (filter: substring of "case/solver"),
+/// printing a progress line per case to stderr.
+std::vector<Result> runAll(bool quick, const std::string& filter = "");
+/// The summary table, with each solver's ratio to native.
+std::string table(const std::vector<Result>& results);
+std::string json(const std::vector<Result>& results);
+/// The p-quantile (0..1) of v.
+double percentile(std::vector<double> v, double p);
+
+}  // namespace hqp::bench
