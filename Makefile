@@ -11,7 +11,7 @@ APT_PKGS   := libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev \
               nlohmann-json3-dev libcli11-dev ccache cmake ninja-build
 CMAKE      := cmake
 
-.PHONY: all deps apt-deps configure build test test-sanitize demo bench clean
+.PHONY: all deps apt-deps configure build test test-sanitize demo bench stress clean
 
 all: build
 
@@ -54,6 +54,12 @@ test: build
 # summary table with each solver's ratio to native (bench/bench-cases.hpp).
 bench: build
 	$(BUILD_DIR)/bin/hqp-bench --benchmark_counters_tabular=true
+
+# 100 000 random degenerate problems per solver (STRESS_PROBLEMS to change):
+# statuses, non-finite answers, dishonest "optimal", worst solve time.
+STRESS_PROBLEMS ?= 100000
+stress: build
+	$(BUILD_DIR)/bin/hqp-stress --problems $(STRESS_PROBLEMS)
 
 # The C++ suite under AddressSanitizer + UndefinedBehaviorSanitizer (Debug).
 # The allocation-counting test is left out there: ASan owns malloc.

@@ -10,6 +10,9 @@ endfunction()
 hqp_test(test-cascade test-cascade.cpp)
 target_link_libraries(test-cascade PRIVATE hqp_backends)
 
+add_executable(hqp-stress stress.cpp)  # `make stress`, not a ctest
+target_link_libraries(hqp-stress PRIVATE hqp_backends)
+
 hqp_test(test-native test-native.cpp)
 target_link_libraries(test-native PRIVATE hqp_backends hqp_io)
 

@@ -29,7 +29,7 @@ def nullspace_solution(As, bs):
     return x
 
 
-@pytest.mark.parametrize("solver", ["eiquadprog", "proxqp", "qpoases"])
+@pytest.mark.parametrize("solver", ["native", "eiquadprog", "proxqp", "qpoases"])
 def test_equality_hierarchies_match_nullspace_projection(solver):
     rng = np.random.default_rng(7)
     s = hqp.makeSolver(solver)
