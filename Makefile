@@ -51,9 +51,11 @@ test: build
 	$(PYTHON) -m pytest -q python/tests
 
 # Every solver on the benchmark cases (Release, Google Benchmark), then the
-# summary table with each solver's ratio to native (bench/bench-cases.hpp).
+# summary table with each solver's ratio to native (bench/bench-cases.hpp),
+# then the Python binding's overhead per Panda tick (python -m hqp.bench).
 bench: build
 	$(BUILD_DIR)/bin/hqp-bench --benchmark_counters_tabular=true
+	$(PYTHON) -m hqp.bench --hqp $(BUILD_DIR)/bin/hqp
 
 # 100 000 random degenerate problems per solver (STRESS_PROBLEMS to change):
 # statuses, non-finite answers, dishonest "optimal", worst solve time.

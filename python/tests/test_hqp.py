@@ -258,3 +258,10 @@ def test_type_stubs_are_generated_with_the_module():
     for name in ("class RobotModel", "class InverseDynamics", "class ObstacleTask", "def runScenario"):
         assert name in text, name
     assert os.path.exists(os.path.join(os.path.dirname(hqp.__file__), "py.typed"))
+
+
+def test_binding_overhead_benchmark_runs():
+    import hqp.bench
+
+    median, p99 = hqp.bench.python_ticks(200)
+    assert 0.0 < median <= p99 < 1e5
