@@ -125,8 +125,8 @@ def test_bad_input_raises_clearly():
         h.validate()
     with pytest.raises(ValueError, match="Level.A: expected shape"):
         lv.A = np.zeros((3, 2))
-    with pytest.raises(ValueError, match="not available"):
-        hqp.makeSolver("native")
+    with pytest.raises(ValueError, match="unknown solver 'gurobi'"):
+        hqp.makeSolver("gurobi")
 
 
 def make_controller(robot):
