@@ -11,7 +11,7 @@ APT_PKGS   := libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev \
               nlohmann-json3-dev libcli11-dev ccache cmake ninja-build
 CMAKE      := cmake
 
-.PHONY: all deps apt-deps configure build test test-sanitize demo bench stress clean
+.PHONY: all deps apt-deps configure build test test-sanitize demo bench stress soak clean
 
 all: build
 
@@ -62,6 +62,11 @@ bench: build
 STRESS_PROBLEMS ?= 100000
 stress: build
 	$(BUILD_DIR)/bin/hqp-stress --problems $(STRESS_PROBLEMS)
+
+# Ten simulated minutes of the Panda at 2 kHz under random transition
+# requests, per solver (tests/test-soak.cpp; make test runs 20 s of it).
+soak: build
+	HQP_SOAK_SECONDS=600 $(BUILD_DIR)/bin/test-soak
 
 # The C++ suite under AddressSanitizer + UndefinedBehaviorSanitizer (Debug).
 # The allocation-counting test is left out there: ASan owns malloc.

@@ -13,6 +13,13 @@ target_link_libraries(test-cascade PRIVATE hqp_backends)
 add_executable(hqp-stress stress.cpp)  # `make stress`, not a ctest
 target_link_libraries(hqp-stress PRIVATE hqp_backends)
 
+hqp_test(test-soak test-soak.cpp)
+target_link_libraries(test-soak PRIVATE hqp_robot)
+if(HQP_ALLOCATION_TESTS)
+  target_link_libraries(test-soak PRIVATE hqp_alloc_counter)
+  target_compile_definitions(test-soak PRIVATE HQP_COUNT_ALLOCATIONS)
+endif()
+
 hqp_test(test-native test-native.cpp)
 target_link_libraries(test-native PRIVATE hqp_backends hqp_io)
 

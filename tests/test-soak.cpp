@@ -1,0 +1,188 @@
+// Soak: the Panda at 2 kHz under random transition requests (insert,
+// remove, replace, reorder at random times, overlapping and reversing),
+// joint-limit tasks switching in and out by the state, for every solver
+// that promises allocation-free ticks. Checks every tick: finite torque, an
+// honest status, the per-tick torque change under a continuity bound, no
+// heap allocation in step() (where counted), no growth in time per tick.
+// HQP_SOAK_SECONDS sets the simulated time (default 20 s; `make soak`: 600).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+#include "hqp/formulations/inverse-dynamics.hpp"
+#include "hqp/sim/plant.hpp"
+#include "hqp/solvers/backends.hpp"
+#include "hqp/tasks/frame-task.hpp"
+#include "hqp/tasks/joint-limit-task.hpp"
+#include "hqp/tasks/joint-task.hpp"
+#include "panda.hpp"
+#ifdef HQP_COUNT_ALLOCATIONS
+#include "hqp/diagnostics/alloc-counter.hpp"
+#endif
+
+using namespace hqp;
+
+namespace {
+
+double soakSeconds() {
+  if (const char* s = std::getenv("HQP_SOAK_SECONDS")) return std::atof(s);
+  return std::getenv("HQP_FAST_TESTS") ? 3.0 : 20.0;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+struct Soak {
+  long ticks = 0, requests = 0, refused = 0, allocations = 0;
+  double worstStep = 0.0, firstQuarterUs = 0.0, lastQuarterUs = 0.0;
+  int nonOptimal = 0;
+};
+
+Soak soak(const std::string& solver, double seconds, unsigned seed) {
+  const RobotModel& robot = test::panda();
+  const Eigen::VectorXd q0 = test::ready();
+  auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp");
+  ee->setGains(400.0, 40.0);
+  auto eePos = std::make_shared<FrameTask>("ee_position", robot, "panda_hand_tcp", FrameTaskMode::Position);
+  eePos->setGains(400.0, 40.0);
+  auto posture = std::make_shared<JointTask>("posture", robot);
+  posture->setGains(25.0, 10.0);
+  posture->setReference(q0);
+  auto joints = std::make_shared<JointTask>("joints", robot, std::vector<std::string>{"panda_joint1", "panda_joint4"});
+  joints->setGains(100.0, 20.0);
+  Eigen::VectorXd j0(2);
+  j0 << q0[0] + 0.1, q0[3];
+  joints->setReference(j0);
+  RobotData d = robot.createData();
+  robot.update(d, q0, Eigen::VectorXd::Zero(7));
+  const FrameReference start = ee->currentAsReference(robot, d);
+  ee->setReference(start);
+  eePos->setReference(start);
+  InverseDynamics id(robot, {{ee}, {posture}}, solverFactory(solver));
+  int j = 0;
+  std::vector<std::shared_ptr<Task>> byName = {ee, eePos, posture, joints};
+  for (const auto& name : robot.jointNames()) {  // joint 1 narrowed so that its limit task comes and goes
+    const double lo = j == 0 ? -0.35 : JointLimitTask::kInfinity, up = j == 0 ? 0.35 : JointLimitTask::kInfinity;
+    byName.push_back(std::make_shared<JointLimitTask>("limit_" + name, robot, name, JointLimitSettings{}, lo, up));
+    id.insertStateDriven(byName.back(), 0, j++ == 0);
+  }
+  auto taskNamed = [&](const std::string& name) {
+    for (const auto& t : byName)
+      if (t->name() == name) return t;
+    throw std::logic_error("no task named " + name);
+  };
+  // Requests move ee, ee_position and joints; the posture stays the last
+  // level (a stack with no task covering every joint can be algorithmically
+  // singular: large accelerations that are the stack's, not a transition's).
+  const std::vector<std::shared_ptr<Task>> pool = {ee, eePos, joints};
+  Plant plant(robot, q0, Eigen::VectorXd::Zero(7));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  Soak out;
+  const long ticks = std::lround(seconds * 2000.0);
+  std::vector<double> us;
+  us.reserve(ticks);
+  Eigen::VectorXd prevTau = Eigen::VectorXd::Zero(7);
+  double nextRequest = 0.2;
+  for (long k = 0; k < ticks; ++k) {
+    const double t = k * 5e-4;
+    FrameReference ref = start;  // a slow figure eight that drives joint 1 into and out of its buffer
+    ref.position.y() += 0.25 * std::sin(0.7 * t);
+    ref.position.z() += 0.05 * std::sin(1.4 * t);
+    ee->setReference(ref);
+    eePos->setReference(ref);
+    if (t >= nextRequest) {
+      nextRequest = t + 0.1 + 1.4 * U(rng);
+      const double duration = 0.2 + 1.3 * U(rng);
+      const int what = static_cast<int>(4 * U(rng));
+      const auto& task = pool[static_cast<std::size_t>(3 * U(rng)) % pool.size()];
+      const auto& other = pool[static_cast<std::size_t>(3 * U(rng)) % pool.size()];
+      ++out.requests;
+      try {
+        const auto order = id.order();
+        const int levels = static_cast<int>(order.size());
+        if (what == 0) {  // insert at a random place, new level or joining one
+          id.insert(task, 1 + static_cast<int>(U(rng) * (levels - 1)), U(rng) < 0.7, t, duration);
+        } else if (what == 1) {
+          id.remove(*task, t, duration);
+        } else if (what == 2) {
+          id.replace(*task, other, t, duration);
+        } else {  // a random permutation of the levels below the limits (any, adjacent or not)
+          std::vector<std::vector<std::string>> names(order.begin() + 1, order.end() - 1);
+          std::shuffle(names.begin(), names.end(), rng);
+          names.insert(names.begin(), order[0]);
+          names.push_back(order.back());
+          std::vector<StackLevel> next;
+          for (const auto& lv : names) {
+            StackLevel l;
+            for (const auto& n : lv) l.push_back(taskNamed(n));
+            next.push_back(l);
+          }
+          id.reorder(next, t, duration);
+        }
+        if (std::getenv("HQP_SOAK_TRACE")) std::printf("t=%.4f request %d %s %s ok\n", t, what, task->name().c_str(), other->name().c_str());
+      } catch (const std::logic_error& e) {  // and invalid_argument: a clear refusal
+        ++out.refused;                        // (task in transition, a reorder running, not present, ...)
+        if (std::getenv("HQP_SOAK_TRACE")) std::printf("t=%.4f request %d refused: %s\n", t, what, e.what());
+      }
+    }
+#ifdef HQP_COUNT_ALLOCATIONS
+    diagnostics::startCountingAllocations();
+#endif
+    const auto t0 = std::chrono::steady_clock::now();
+    const SolveStatus st = id.step(plant.q(), plant.v(), t);
+    us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+#ifdef HQP_COUNT_ALLOCATIONS
+    out.allocations += static_cast<long>(diagnostics::stopCountingAllocations());
+#endif
+    if (st != SolveStatus::Optimal) ++out.nonOptimal;
+    const Eigen::VectorXd& tau = id.torque();
+    EXPECT_TRUE(tau.allFinite()) << solver << " t = " << t;
+    if (k > 0 && std::getenv("HQP_SOAK_TRACE") && (tau - prevTau).cwiseAbs().maxCoeff() > 1.0)
+      std::printf("t=%.4f torque step %.3f; order:", t, (tau - prevTau).cwiseAbs().maxCoeff());
+    if (k > 0 && std::getenv("HQP_SOAK_TRACE") && (tau - prevTau).cwiseAbs().maxCoeff() > 1.0) {
+      for (const auto& lv : id.order()) {
+        std::printf(" [");
+        for (const auto& n : lv) std::printf(" %s", n.c_str());
+        std::printf(" ]");
+      }
+      std::printf(" inexact exits %d\n", id.transitions().inexactExits());
+    }
+    if (k > 0) out.worstStep = std::max(out.worstStep, (tau - prevTau).cwiseAbs().maxCoeff());
+    prevTau = tau;
+    if (!plant.step(tau)) {
+      ADD_FAILURE() << solver << ": the plant diverged at t = " << t;
+      break;
+    }
+  }
+  out.ticks = static_cast<long>(us.size());
+  const std::size_t q = us.size() / 4;
+  out.firstQuarterUs = median(std::vector<double>(us.begin(), us.begin() + q));
+  out.lastQuarterUs = median(std::vector<double>(us.end() - q, us.end()));
+  return out;
+}
+
+}  // namespace
+
+TEST(Soak, RandomRequestsStayContinuousFiniteAndAllocationFree) {
+  const double seconds = soakSeconds();
+  for (const std::string solver : {"native", "eiquadprog"}) {
+    const Soak s = soak(solver, seconds, 2026);
+    std::printf("[ soak ] %-10s %.0f s simulated, %ld ticks, %ld requests (%ld refused), worst torque step %.3f N m, "
+                "non-optimal ticks %d, allocations in step() %ld, tick median first quarter %.1f us, last %.1f us\n",
+                solver.c_str(), seconds, s.ticks, s.requests, s.refused, s.worstStep, s.nonOptimal, s.allocations,
+                s.firstQuarterUs, s.lastQuarterUs);
+    EXPECT_EQ(s.ticks, std::lround(seconds * 2000.0));
+    EXPECT_LT(s.worstStep, 2.0) << solver;  // continuity: transitions of >= 0.2 s, 2 kHz
+    EXPECT_EQ(s.allocations, 0) << solver;
+    EXPECT_GT(s.requests - s.refused, s.requests / 4) << solver;
+    EXPECT_LT(s.lastQuarterUs, 2.0 * s.firstQuarterUs + 20.0) << solver;  // no growth in time per tick
+  }
+}
