@@ -13,6 +13,9 @@ target_link_libraries(test-cascade PRIVATE hqp_backends)
 add_executable(hqp-stress stress.cpp)  # `make stress`, not a ctest
 target_link_libraries(hqp-stress PRIVATE hqp_backends)
 
+hqp_test(test-impossible test-impossible.cpp)
+target_link_libraries(test-impossible PRIVATE hqp_robot)
+
 hqp_test(test-soak test-soak.cpp)
 target_link_libraries(test-soak PRIVATE hqp_robot)
 if(HQP_ALLOCATION_TESTS)
