@@ -140,7 +140,9 @@ Soak soak(const std::string& solver, double seconds, unsigned seed) {
     const SolveStatus st = id.step(plant.q(), plant.v(), t);
     us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
 #ifdef HQP_COUNT_ALLOCATIONS
-    out.allocations += static_cast<long>(diagnostics::stopCountingAllocations());
+    const long allocated = static_cast<long>(diagnostics::stopCountingAllocations());
+    out.allocations += allocated;
+    if (allocated && std::getenv("HQP_SOAK_TRACE")) std::printf("t=%.4f %ld allocations in step()\n", t, allocated);
 #endif
     if (st != SolveStatus::Optimal) ++out.nonOptimal;
     const Eigen::VectorXd& tau = id.torque();

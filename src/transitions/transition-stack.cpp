@@ -385,7 +385,7 @@ struct TransitionStack::Impl {
           std::swap(main.solver, s.solver);
           std::swap(main.sol, s.sol);
         }
-      structure = main.structure;
+      structure.swap(m.after);  // the new order, allocated at the request (a copy here could allocate)
     }
     if (m.kind != Member::State) m.retired = true;
   }
