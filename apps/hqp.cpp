@@ -80,7 +80,7 @@ struct CountingProbe final : hqp::AllocationProbe {
 std::string findScenario(const std::string& arg) {
   namespace fs = std::filesystem;
   if (fs::exists(arg)) return arg;
-  for (const std::string dir : {std::string("scenarios"), std::string(HQP_SOURCE_DIR) + "/scenarios"})
+  for (const std::string& dir : {std::string("scenarios"), std::string(HQP_SOURCE_DIR) + "/scenarios"})
     if (fs::exists(dir + "/" + arg + ".yaml")) return dir + "/" + arg + ".yaml";
   return arg;  // the runner reports that it cannot open it
 }
