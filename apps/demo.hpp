@@ -6,7 +6,7 @@ namespace hqp::apps {
 struct DemoOptions {
   std::string outDir = "out/demo";
   int ticks = 11000;  // 5.5 s at 2 kHz
-  std::string solver = "eiquadprog";
+  std::string solver = "native";
 };
 
 /// The Panda reaching: a 3-level inverse-dynamics stack (joint bounds ≺

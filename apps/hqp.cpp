@@ -138,7 +138,7 @@ int main(int argc, char** argv) {
   hqp::apps::DemoOptions demoOpt;
   demo->add_option("--out", demoOpt.outDir, "output directory (log.csv)")->capture_default_str();
   demo->add_option("--ticks", demoOpt.ticks, "control ticks at 2 kHz")->capture_default_str();
-  demo->add_option("--solver", demoOpt.solver, "eiquadprog | proxqp | qpoases")->capture_default_str();
+  demo->add_option("--solver", demoOpt.solver, "native | eiquadprog | proxqp | qpoases")->capture_default_str();
 
   auto* run = app.add_subcommand("run", "Run a scenario file: log.csv, summary.json and plots in --out");
   std::string scenario, runOut = "out/run";

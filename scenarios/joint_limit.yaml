@@ -7,7 +7,7 @@ robot: panda
 rate_hz: 2000
 duration: 4.0
 initial_q_deg: [0, -45, 0, -135, 0, 90, 45]
-solver: eiquadprog
+solver: native
 tasks:
   - name: ee
     type: frame

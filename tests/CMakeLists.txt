@@ -11,7 +11,7 @@ hqp_test(test-cascade test-cascade.cpp)
 target_link_libraries(test-cascade PRIVATE hqp_backends)
 
 add_executable(hqp-stress stress.cpp)  # `make stress`, not a ctest
-target_link_libraries(hqp-stress PRIVATE hqp_backends)
+target_link_libraries(hqp-stress PRIVATE hqp_backends hqp_io)
 
 hqp_test(test-impossible test-impossible.cpp)
 target_link_libraries(test-impossible PRIVATE hqp_robot)

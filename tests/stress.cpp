@@ -9,10 +9,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
 
+#include "hqp/io/problem-file.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "random-problems.hpp"
 
@@ -46,10 +48,18 @@ int main(int argc, char** argv) {
       s.maxN = p % 1000 == 999 ? 100 : 12;  // every thousandth problem is large
       const Hierarchy h = test::randomProblem(rng, s);
       HierarchySolution sol;
+      if (std::getenv("HQP_STRESS_TRACE")) std::fprintf(stderr, "problem %ld n=%d\n", p, h.n);
+      if (const char* dump = std::getenv("HQP_STRESS_DUMP"); dump && std::atol(dump) == p) {
+        io::writeProblemFile(h, "stress-" + std::to_string(p) + ".json");  // for `hqp solve`
+        std::fprintf(stderr, "wrote stress-%ld.json\n", p);
+      }
       const auto t0 = std::chrono::steady_clock::now();
       const SolveStatus st = solver->solve(h, sol);
       const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
       totalUs += us;
+      if (us > 1e6)
+        std::fprintf(stderr, "%s: problem %ld (n = %d, %zu levels) took %.1f s, status %s\n", name.c_str(), p, h.n,
+                     h.levels.size(), us * 1e-6, toString(st));
       if (us > worstUs) {
         worstUs = us;
         worstN = h.n;

@@ -7,7 +7,7 @@ import hqp
 here = os.path.dirname(os.path.abspath(__file__))
 path = sys.argv[1] if len(sys.argv) > 1 else os.path.join(here, "..", "problems", "panda-like-7dof.json")
 problem = hqp.readProblemFile(path)
-for name in ["eiquadprog", "proxqp", "qpoases"]:
+for name in ["native", "eiquadprog", "proxqp", "qpoases"]:
     sol = hqp.makeSolver(name).solve(problem)
     print(f"{name:>10}: {hqp.toString(sol.status)}, {sol.qpSolves} QPs")
     for k, lv in enumerate(sol.levels):

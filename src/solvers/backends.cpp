@@ -39,7 +39,7 @@ std::unique_ptr<QpBackend> makeBackend(Backend b) {
 
 std::vector<std::string> solverNames() { return {"native", "proxqp", "eiquadprog", "qpoases"}; }
 
-const char* defaultSolverName() { return "eiquadprog"; }
+const char* defaultSolverName() { return "native"; }
 
 std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const CascadeSettings& settings) {
   if (name == "native") return std::make_unique<NativeSolver>();
