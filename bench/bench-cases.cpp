@@ -236,10 +236,10 @@ std::vector<Case> allCases(bool quick) {
   for (int n : {7, 20, 40})
     for (int levels : {3, 5, 8})
       cases.push_back({"random/n" + std::to_string(n) + "/L" + std::to_string(levels),
-                       [n, levels, ticks](const std::string& s) { return randomRunner(n, levels, s, ticks); }});
-  cases.push_back({"panda-id/steady", [ticks](const std::string& s) { return pandaRunner(s, false, ticks); }});
-  cases.push_back({"panda-id/swap", [ticks](const std::string& s) { return pandaRunner(s, true, ticks); }});
-  cases.push_back({"talos-ik/6-levels", [ticks](const std::string& s) { return talosRunner(s, ticks); }});
+                       [n, levels, ticks](const std::string& s) { return randomRunner(n, levels, s, ticks); }, ticks});
+  cases.push_back({"panda-id/steady", [ticks](const std::string& s) { return pandaRunner(s, false, ticks); }, ticks});
+  cases.push_back({"panda-id/swap", [ticks](const std::string& s) { return pandaRunner(s, true, ticks); }, ticks});
+  cases.push_back({"talos-ik/6-levels", [ticks](const std::string& s) { return talosRunner(s, ticks); }, ticks});
   return cases;
 }
 

@@ -35,6 +35,7 @@ struct Runner {
 struct Case {
   std::string name;
   std::function<Runner(const std::string& solver)> make;
+  int ticks = 2000;  ///< the ticks its runners are defined for
 };
 
 /// Every case; `quick` shortens them (tests).

@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
         state.counters["median_us"] = med;
         state.counters["p99_us"] = p99;
         results.push_back({c.name, s, med, p99, static_cast<int>(us.size())});
-      })->UseManualTime()->Iterations(c.make ? 2000 : 1)->Unit(benchmark::kMicrosecond);
+      })->UseManualTime()->Iterations(c.ticks)->Unit(benchmark::kMicrosecond);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

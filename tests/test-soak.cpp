@@ -91,6 +91,7 @@ Soak soak(const std::string& solver, double seconds, unsigned seed) {
   us.reserve(ticks);
   Eigen::VectorXd prevTau = Eigen::VectorXd::Zero(7);
   double nextRequest = 0.2;
+  const bool trace = std::getenv("HQP_SOAK_TRACE") != nullptr;
   for (long k = 0; k < ticks; ++k) {
     const double t = k * 5e-4;
     FrameReference ref = start;  // a slow figure eight that drives joint 1 into and out of its buffer
@@ -127,10 +128,10 @@ Soak soak(const std::string& solver, double seconds, unsigned seed) {
           }
           id.reorder(next, t, duration);
         }
-        if (std::getenv("HQP_SOAK_TRACE")) std::printf("t=%.4f request %d %s %s ok\n", t, what, task->name().c_str(), other->name().c_str());
+        if (trace) std::printf("t=%.4f request %d %s %s ok\n", t, what, task->name().c_str(), other->name().c_str());
       } catch (const std::logic_error& e) {  // and invalid_argument: a clear refusal
         ++out.refused;                        // (task in transition, a reorder running, not present, ...)
-        if (std::getenv("HQP_SOAK_TRACE")) std::printf("t=%.4f request %d refused: %s\n", t, what, e.what());
+        if (trace) std::printf("t=%.4f request %d refused: %s\n", t, what, e.what());
       }
     }
 #ifdef HQP_COUNT_ALLOCATIONS
@@ -142,14 +143,14 @@ Soak soak(const std::string& solver, double seconds, unsigned seed) {
 #ifdef HQP_COUNT_ALLOCATIONS
     const long allocated = static_cast<long>(diagnostics::stopCountingAllocations());
     out.allocations += allocated;
-    if (allocated && std::getenv("HQP_SOAK_TRACE")) std::printf("t=%.4f %ld allocations in step()\n", t, allocated);
+    if (allocated && trace) std::printf("t=%.4f %ld allocations in step()\n", t, allocated);
 #endif
     if (st != SolveStatus::Optimal) ++out.nonOptimal;
     const Eigen::VectorXd& tau = id.torque();
     EXPECT_TRUE(tau.allFinite()) << solver << " t = " << t;
-    if (k > 0 && std::getenv("HQP_SOAK_TRACE") && (tau - prevTau).cwiseAbs().maxCoeff() > 1.0)
-      std::printf("t=%.4f torque step %.3f; order:", t, (tau - prevTau).cwiseAbs().maxCoeff());
-    if (k > 0 && std::getenv("HQP_SOAK_TRACE") && (tau - prevTau).cwiseAbs().maxCoeff() > 1.0) {
+    const double change = k > 0 ? (tau - prevTau).cwiseAbs().maxCoeff() : 0.0;
+    if (trace && change > 1.0) {
+      std::printf("t=%.4f torque step %.3f; order:", t, change);
       for (const auto& lv : id.order()) {
         std::printf(" [");
         for (const auto& n : lv) std::printf(" %s", n.c_str());
@@ -157,7 +158,7 @@ Soak soak(const std::string& solver, double seconds, unsigned seed) {
       }
       std::printf(" inexact exits %d\n", id.transitions().inexactExits());
     }
-    if (k > 0) out.worstStep = std::max(out.worstStep, (tau - prevTau).cwiseAbs().maxCoeff());
+    out.worstStep = std::max(out.worstStep, change);
     prevTau = tau;
     if (!plant.step(tau)) {
       ADD_FAILURE() << solver << ": the plant diverged at t = " << t;

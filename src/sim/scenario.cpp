@@ -498,7 +498,6 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
   sum.scenario = scenarioName;
   std::size_t allocs = 0, next = 0;
   double minDistance = std::numeric_limits<double>::infinity();
-  RobotData watch = robot.createData();
   for (long k = 0; k < ticks; ++k) {
     const double t = k * dt;
     for (auto& e : tasks)
@@ -571,8 +570,7 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
         csv << ',' << x[0] << ',' << x[1] << ',' << x[2] << ',' << xd[0] << ',' << xd[1] << ',' << xd[2];
       }
     if (!obstacles.list.empty()) {
-      robot.update(watch, plant.q(), plant.v());
-      const double dist = obstacles.minDistance(watch, t);
+      const double dist = obstacles.minDistance(id.data(), t);  // the state step() just updated
       minDistance = std::min(minDistance, dist);
       csv << ',' << dist;
     }
