@@ -14,6 +14,7 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 option(HQP_BUILD_TESTS "Build the tests" ON)
 option(HQP_BUILD_APPS "Build the hqp command-line tool" ON)
 option(HQP_BUILD_PYTHON "Build the Python module (nanobind)" ON)
+option(HQP_FUZZ "Build the libFuzzer targets of fuzz/ (clang; make fuzz)" OFF)
 option(HQP_ALLOCATION_TESTS "Count heap allocations (interposes malloc in tests and the tool: not with sanitizers)" ON)
 
 include(GNUInstallDirs)
@@ -151,6 +152,7 @@ if(HQP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+add_subdirectory(fuzz)
 
 # ---------------------------------------------------------------- Python module
 # build/python/hqp is the package: __init__.py and the compiled _hqp module.

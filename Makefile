@@ -11,7 +11,7 @@ APT_PKGS   := libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev \
               nlohmann-json3-dev libcli11-dev ccache cmake ninja-build
 CMAKE      := cmake
 
-.PHONY: all deps apt-deps configure build test test-sanitize demo bench stress soak clean
+.PHONY: all deps apt-deps fuzz-deps configure build test test-sanitize fuzz demo bench stress soak clean
 
 all: build
 
@@ -86,6 +86,43 @@ test-sanitize: $(SAN_DIR)/build.ninja
 	$(CMAKE) --build $(SAN_DIR) -j$(JOBS)
 	cd $(SAN_DIR) && HQP_FAST_TESTS=1 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j$(JOBS) -E 'package\.'
+
+# libFuzzer (Debian's clang 14) on the problem-file parser, the scenario
+# parser and the solvers (fuzz/): each target for FUZZ_SECONDS, from the seed
+# corpus in fuzz/corpus (plus tests/data and scenarios/); what it finds goes
+# to build-fuzz/artifacts/ (copy a finding into fuzz/regressions/TARGET/ once
+# fixed: `make test` replays it). Instrumented: our code, with ASan + UBSan.
+FUZZ_DIR     := build-fuzz
+FUZZ_SECONDS ?= 60
+FUZZ_TARGETS := problem-file scenario-file solvers
+FUZZ_APT     := clang-14 libclang-rt-14-dev libomp-14-dev
+FUZZ_FLAGS   := -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+fuzz-deps:
+	@missing=$$(for p in $(FUZZ_APT); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "[hqp] installing Debian packages:" $$missing; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
+	fi
+$(FUZZ_DIR)/build.ninja: | deps fuzz-deps
+	$(CMAKE) -S . -B $(FUZZ_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
+	  -DCMAKE_PREFIX_PATH="$$($(PYTHON) -m cmeel cmake)" -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
+	  -DCMAKE_CXX_FLAGS="$(FUZZ_FLAGS) -DEIGEN_MALLOC_ALREADY_ALIGNED=1" \
+	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DHQP_FUZZ=ON -DHQP_BUILD_TESTS=OFF \
+	  -DHQP_BUILD_PYTHON=OFF -DHQP_BUILD_APPS=OFF -DHQP_ALLOCATION_TESTS=OFF
+fuzz: $(FUZZ_DIR)/build.ninja
+	$(CMAKE) --build $(FUZZ_DIR) -j$(JOBS) $(addprefix --target fuzz-,$(FUZZ_TARGETS))
+	@mkdir -p $(FUZZ_DIR)/artifacts
+	@set -e; for t in $(FUZZ_TARGETS); do \
+	  seeds=fuzz/corpus/$$t; \
+	  case $$t in problem-file) seeds="$$seeds tests/data";; scenario-file) seeds="$$seeds scenarios";; esac; \
+	  mkdir -p $(FUZZ_DIR)/corpus/$$t; \
+	  echo "== fuzz $$t for $(FUZZ_SECONDS) s"; \
+	  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  $(FUZZ_DIR)/bin/fuzz-$$t $(FUZZ_DIR)/corpus/$$t $$seeds -max_total_time=$(FUZZ_SECONDS) -timeout=30 \
+	    -rss_limit_mb=4096 -max_len=4096 -print_final_stats=1 -artifact_prefix=$(FUZZ_DIR)/artifacts/$$t- \
+	    2>$(FUZZ_DIR)/fuzz-$$t.log || { tail -40 $(FUZZ_DIR)/fuzz-$$t.log; exit 1; }; \
+	  grep -E 'stat::number_of_executed_units|stat::new_units_added' $(FUZZ_DIR)/fuzz-$$t.log; \
+	done
 
 # The reach demo, then the paper's four experiments (DESIGN.md §5), each with
 # and without transitions (the obstacle one also without its avoidance task),

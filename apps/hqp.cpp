@@ -21,7 +21,7 @@
 
 namespace {
 
-int runSolve(const std::string& file, const std::string& solverName, bool asJson) {
+int runSolve(const std::string& file, const std::string& solverName, int maxIterations, bool asJson) {
   hqp::Hierarchy h;
   try {
     h = hqp::io::readProblemFile(file);
@@ -31,7 +31,7 @@ int runSolve(const std::string& file, const std::string& solverName, bool asJson
   }
   std::unique_ptr<hqp::HierarchicalSolver> solver;
   try {
-    solver = hqp::makeSolver(solverName);
+    solver = hqp::makeSolver(solverName, hqp::SolverSettings::withMaxIterations(maxIterations));
   } catch (const std::invalid_argument& e) {
     std::cerr << "hqp solve: --solver: " << e.what() << "\n";
     return 2;
@@ -130,8 +130,12 @@ int main(int argc, char** argv) {
   auto* solve = app.add_subcommand("solve", "Solve an hqp-problem/1 file and print x and per-level residuals");
   std::string file, solverName = hqp::defaultSolverName();
   bool asJson = false;
+  int maxIterations = 0;
   solve->add_option("FILE", file, "problem file (hqp-problem/1 JSON)")->required();
   solve->add_option("--solver", solverName, "native | proxqp | eiquadprog | qpoases")->capture_default_str();
+  solve->add_option("--max-iterations", maxIterations,
+                    "bound on working-set changes (native) or backend iterations per level (cascade); 0: the solver's default")
+      ->check(CLI::NonNegativeNumber);
   solve->add_flag("--json", asJson, "print the result as JSON");
 
   auto* demo = app.add_subcommand("demo", "Panda reaching with a 3-level inverse-dynamics stack");
@@ -164,7 +168,7 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
-  if (*solve) return runSolve(file, solverName, asJson);
+  if (*solve) return runSolve(file, solverName, maxIterations, asJson);
   if (*demo) return hqp::apps::runDemo(demoOpt);
   if (*run) return runRun(scenario, runOut, noTransition, noAvoidance, !noPlots, runDuration);
   if (*bench) {

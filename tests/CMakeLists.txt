@@ -8,7 +8,8 @@ function(hqp_test name)
 endfunction()
 
 hqp_test(test-cascade test-cascade.cpp)
-target_link_libraries(test-cascade PRIVATE hqp_backends)
+target_link_libraries(test-cascade PRIVATE hqp_backends hqp_io)
+target_compile_definitions(test-cascade PRIVATE HQP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 add_executable(hqp-stress stress.cpp)  # `make stress`, not a ctest
 target_link_libraries(hqp-stress PRIVATE hqp_backends hqp_io)

@@ -3,6 +3,7 @@
 // problems with fixed seeds.
 #include <gtest/gtest.h>
 
+#include "hqp/io/problem-file.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "reference.hpp"
 
@@ -250,4 +251,43 @@ TEST(Hierarchy, ValidateNamesTheProblem) {
 TEST(Solvers, Names) {
   EXPECT_THROW(makeSolver("gurobi"), std::invalid_argument);
   for (const auto& name : solverNames()) EXPECT_EQ(makeSolver(name)->name().find(name) != std::string::npos, true) << name;
+}
+
+TEST(Solvers, SettingsReachEverySolver) {
+  // withMaxIterations bounds the native solver as well as the cascades.
+  const SolverSettings s = SolverSettings::withMaxIterations(3);
+  EXPECT_EQ(s.native.maxIterations, 3);
+  EXPECT_EQ(s.cascade.qp.maxIterations, 3);
+  auto native = makeSolver("native", s);
+  EXPECT_EQ(dynamic_cast<NativeSolver&>(*native).settings().maxIterations, 3);
+  EXPECT_EQ(SolverSettings::withMaxIterations(0).native.maxIterations, NativeSettings{}.maxIterations);
+}
+
+TEST(Eiquadprog, DuplicatedHardRowsEnd) {
+  // Found by `make stress` (seed 1, problem 174, n = 10): a hard level with a
+  // duplicated row made eiquadprog's dual-step loop cycle without end. Its
+  // rows are now merged before the solve; the answer agrees with native.
+  const Hierarchy h = io::readProblemFile(HQP_TEST_DATA "/eiquadprog-duplicate-rows.json");
+  HierarchySolution a, b;
+  ASSERT_EQ(makeSolver("eiquadprog")->solve(h, a), SolveStatus::Optimal);
+  ASSERT_EQ(makeSolver("native")->solve(h, b), SolveStatus::Optimal);
+  for (std::size_t k = 0; k < h.levels.size(); ++k)
+    EXPECT_NEAR(a.levels[k].residual, b.levels[k].residual, 1e-6 * (1.0 + b.levels[k].residual)) << "level " << k;
+}
+
+TEST(Eiquadprog, ConflictingParallelRowsAreInfeasible) {
+  // x0 >= 1 and 2 x0 <= 0 on the hard level: merged, they cannot hold.
+  Hierarchy h(2);
+  Level& hard = h.addLevel("hard", 2, true);
+  hard.A << 1, 0, 2, 0;
+  hard.lower << 1, -kInf;
+  hard.upper << kInf, 0;
+  Level& task = h.addLevel("task", 1);
+  task.A << 0, 1;
+  task.lower << 0.5;
+  task.upper << 0.5;
+  HierarchySolution sol;
+  EXPECT_EQ(makeSolver("eiquadprog")->solve(h, sol), SolveStatus::HardInfeasible);
+  EXPECT_TRUE(sol.x.allFinite());
+  EXPECT_NEAR(sol.x[1], 0.5, 1e-6);
 }

@@ -2,7 +2,6 @@
 
 #include <stdexcept>
 
-#include "hqp/solvers/native-solver.hpp"
 
 namespace hqp {
 
@@ -41,8 +40,17 @@ std::vector<std::string> solverNames() { return {"native", "proxqp", "eiquadprog
 
 const char* defaultSolverName() { return "native"; }
 
-std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const CascadeSettings& settings) {
-  if (name == "native") return std::make_unique<NativeSolver>();
+SolverSettings SolverSettings::withMaxIterations(int n) {
+  SolverSettings s;
+  if (n > 0) {
+    s.cascade.qp.maxIterations = n;
+    s.native.maxIterations = n;
+  }
+  return s;
+}
+
+std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const SolverSettings& settings) {
+  if (name == "native") return std::make_unique<NativeSolver>(settings.native);
   const Backend b = [&] {
     try {
       return backendFromName(name);
@@ -51,11 +59,11 @@ std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const Casc
                                   "' (expected one of: native, proxqp, eiquadprog, qpoases)");
     }
   }();
-  return std::make_unique<CascadeSolver>([b] { return makeBackend(b); }, settings);
+  return std::make_unique<CascadeSolver>([b] { return makeBackend(b); }, settings.cascade);
 }
 
 std::function<std::unique_ptr<HierarchicalSolver>()> solverFactory(std::string_view name,
-                                                                  const CascadeSettings& settings) {
+                                                                  const SolverSettings& settings) {
   makeSolver(name, settings);  // validates the name
   return [n = std::string(name), settings] { return makeSolver(n, settings); };
 }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "hqp/solvers/cascade-solver.hpp"
+#include "hqp/solvers/native-solver.hpp"
 #include "hqp/solvers/qp-backend.hpp"
 
 namespace hqp {
@@ -25,12 +26,22 @@ std::unique_ptr<QpBackend> makeBackend(Backend b);
 std::vector<std::string> solverNames();
 /// The default solver: the fastest that is correct (see README, "Solvers").
 const char* defaultSolverName();
-/// "proxqp" | "eiquadprog" | "qpoases": the cascade on that backend.
-/// "native" is reserved for the structure-exploiting solver, not built yet:
-/// asking for it throws std::invalid_argument saying so.
-std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const CascadeSettings& settings = {});
+/// Settings of every kind of solver; makeSolver uses the part its solver reads.
+struct SolverSettings {
+  CascadeSettings cascade;  ///< "proxqp", "eiquadprog", "qpoases"
+  NativeSettings native;    ///< "native"
+  SolverSettings() = default;
+  SolverSettings(const CascadeSettings& c) : cascade(c) {}  // NOLINT: a cascade's settings alone
+  /// The same bound on working-set changes (native) and backend iterations
+  /// per level (cascade); <= 0 keeps each solver's default.
+  static SolverSettings withMaxIterations(int n);
+};
+
+/// "native": hqp's hierarchical solver; "proxqp" | "eiquadprog" | "qpoases":
+/// the cascade on that backend. Throws std::invalid_argument for another name.
+std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const SolverSettings& settings = {});
 /// A function that makes such solvers (checked now: throws like makeSolver).
 std::function<std::unique_ptr<HierarchicalSolver>()> solverFactory(std::string_view name,
-                                                                  const CascadeSettings& settings = {});
+                                                                  const SolverSettings& settings = {});
 
 }  // namespace hqp

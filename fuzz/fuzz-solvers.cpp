@@ -1,0 +1,136 @@
+// libFuzzer target: the hierarchical solvers. Bytes -> a problem of bounded
+// size (n <= 12, up to 5 levels of up to 6 rows, an optional hard level;
+// zero, duplicate and scaled rows, equalities, boxes, one-sided and free
+// rows, entries from 1e-3 to 1e3) -> every solver. Asserted for each:
+//  - no crash, and a finite x whenever the status is optimal or hard_infeasible;
+//  - "optimal" with a hard level: the hard rows hold;
+//  - strict priority: level k's residual is no worse than what the same
+//    solver reaches on levels 0..k alone (lower levels never cost a higher
+//    one). Not asserted the other way: on ill-conditioned levels (rows 1e-3
+//    beside 1e3 in one level) the rank decision, and with it what a prefix
+//    reaches, may differ with the active set; the fuzzer found such a case
+//    (native, a rank-4-vs-3 level; kept in fuzz/regressions/solvers/), the
+//    remedy being issue 6's per-level damping with rank hysteresis.
+// HQP_FUZZ_SOLVERS (comma-separated) picks the solvers. The default, for
+// libFuzzer, is native and qpoases: ProxQP's header-only templates, compiled
+// with the fuzzer's instrumentation, take ~3 s per input (0 exec/s), and
+// eiquadprog's active-set loop can cycle forever on degenerate input (the
+// library's limitation: 1 problem in 100 000 of `make stress`). The replay of
+// the corpus in `make test` runs all four (tests set HQP_FUZZ_SOLVERS).
+// HQP_FUZZ_DUMP=FILE writes the input's problem as an hqp-problem/1 file.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "fuzz-input.hpp"
+#include "hqp/io/problem-file.hpp"
+#include "hqp/solvers/backends.hpp"
+
+namespace {
+
+using hqp::Hierarchy;
+using hqp::kInf;
+using hqp::Level;
+using hqp::SolveStatus;
+
+Hierarchy problemFrom(hqp::fuzz::Bytes& in) {
+  const int n = 1 + in.below(12);
+  const int L = 1 + in.below(5);
+  const bool hard = in.byte() & 1;
+  Hierarchy h(n);
+  for (int k = 0; k < L; ++k) {
+    const int rows = in.below(7);
+    Level& l = h.addLevel("l" + std::to_string(k), rows, hard && k == 0);
+    for (int i = 0; i < rows; ++i) {
+      const int kind = in.below(8);
+      const double scale = std::pow(10.0, in.below(7) - 3);
+      if (kind == 0) {
+        l.A.row(i).setZero();
+      } else if (kind == 1 && i > 0) {
+        l.A.row(i) = l.A.row(i - 1);
+      } else if (kind == 2 && i > 0) {
+        l.A.row(i) = scale * l.A.row(i - 1);
+      } else {
+        for (int j = 0; j < n; ++j) l.A(i, j) = in.byte() < 64 ? 0.0 : scale * in.unit();
+      }
+      const double b = std::pow(10.0, in.below(5) - 2) * in.unit(), w = std::abs(in.unit()) * scale;
+      switch (in.below(6)) {
+        case 0: l.lower[i] = l.upper[i] = b; break;
+        case 1: l.lower[i] = b - w; l.upper[i] = b + w; break;
+        case 2: l.lower[i] = -kInf; l.upper[i] = b; break;
+        case 3: l.lower[i] = b; l.upper[i] = kInf; break;
+        case 4: l.lower[i] = -kInf; l.upper[i] = kInf; break;
+        default: l.lower[i] = l.upper[i] = -b; break;
+      }
+    }
+  }
+  return h;
+}
+
+double levelScale(const Level& l, const Eigen::VectorXd& x) {
+  double s = 1.0;
+  for (int i = 0; i < l.rows(); ++i)
+    for (double b : {l.lower[i], l.upper[i]})
+      if (std::isfinite(b)) s = std::max(s, std::abs(b));
+  if (l.rows() > 0) s = std::max(s, l.A.cwiseAbs().maxCoeff() * (1.0 + x.cwiseAbs().maxCoeff()));
+  return s;
+}
+
+[[noreturn]] void bug(const std::string& solver, const std::string& what, const Hierarchy& h) {
+  std::fprintf(stderr, "fuzz-solvers: %s: %s (n = %d, %zu levels)\n", solver.c_str(), what.c_str(), h.n,
+               h.levels.size());
+  std::abort();
+}
+
+std::vector<std::string> solversToFuzz() {
+  std::vector<std::string> out;
+  const char* env = std::getenv("HQP_FUZZ_SOLVERS");
+  std::stringstream ss(env ? env : "native,qpoases");
+  for (std::string name; std::getline(ss, name, ',');)
+    if (!name.empty()) out.push_back(name);
+  return out;
+}
+
+bool solved(SolveStatus s) { return s == SolveStatus::Optimal || s == SolveStatus::HardInfeasible; }
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static const std::vector<std::string> names = solversToFuzz();
+  hqp::fuzz::Bytes in(data, size);
+  const Hierarchy h = problemFrom(in);
+  if (const char* dump = std::getenv("HQP_FUZZ_DUMP")) hqp::io::writeProblemFile(h, dump);  // for `hqp solve`
+  for (const auto& name : names) {
+    auto solver = hqp::makeSolver(name);
+    hqp::HierarchySolution sol;
+    const SolveStatus st = solver->solve(h, sol);
+    if (!solved(st)) continue;  // an honest failure status
+    if (!sol.x.allFinite()) bug(name, std::string("non-finite x with status ") + hqp::toString(st), h);
+    if (st == SolveStatus::Optimal && h.hasHardLevel()) {
+      const Level& hard = h.levels[0];
+      if (hqp::residual(hard, sol.x) > 1e-6 * levelScale(hard, sol.x))
+        bug(name, "status optimal, but the hard level does not hold", h);
+    }
+    // Strict priority: levels below k leave level k's residual as it is on 0..k alone.
+    for (std::size_t k = 0; k + 1 < h.levels.size(); ++k) {
+      Hierarchy top(h.n);
+      top.levels.assign(h.levels.begin(), h.levels.begin() + static_cast<long>(k) + 1);
+      auto fresh = hqp::makeSolver(name);
+      hqp::HierarchySolution part;
+      if (fresh->solve(top, part) != st) continue;  // e.g. the prefix hit a limit the whole did not
+      const double full = sol.levels[k].residual, alone = part.levels[k].residual;
+      const double tol = 1e-6 * std::max(levelScale(h.levels[k], sol.x), levelScale(h.levels[k], part.x));
+      if (full > alone + tol)
+        bug(name, "level " + std::to_string(k) + " residual " + std::to_string(full) + " with the lower levels, " +
+                      std::to_string(alone) + " without them",
+            h);
+    }
+  }
+  return 0;
+}
