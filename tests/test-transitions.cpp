@@ -366,7 +366,7 @@ struct SevenResult {
   int inexact = 0;
   bool swapped = false;
 };
-SevenResult sevenLimitsAndASwap(double dt, double swapAt, double signalsFrom) {
+SevenResult sevenLimitsAndASwap(double dt, double swapAt, double signalsFrom, double until = 2.0) {
   const int n = 7;
   std::mt19937 rng(31);
   TransitionStack s(n, factory());
@@ -386,7 +386,7 @@ SevenResult sevenLimitsAndASwap(double dt, double swapAt, double signalsFrom) {
   for (int j = 0; j < 7; ++j) s.insertStateDriven(limits[j], 0, j == 0);  // one level, all seven
   SevenResult res;
   Eigen::VectorXd prev;
-  for (double t = 0.0; t <= 2.0 + 1e-12; t += dt) {
+  for (double t = 0.0; t <= until + 1e-12; t += dt) {
     const double on = shape(Profile::Quintic, (t - signalsFrom) / 0.1);
     const double off = shape(Profile::Quintic, (t - 1.3) / 0.4);
     for (int j = 0; j < 7; ++j) {
@@ -415,15 +415,19 @@ TEST(Transitions, SevenStateDrivenInsertionsAndASwap) {
   EXPECT_TRUE(fine.swapped);  // the swap held its end state until the limits were quiet
 }
 
-TEST(Transitions, LimitsActiveBeforeASwapReportTheInexactExit) {
-  // Limits already mid-buffer when the swap starts: at the swap's end the
-  // chain may hold limits back at 0 in front of it, the one inexact case.
-  // Measured and reported, not hidden.
-  const SevenResult coarse = sevenLimitsAndASwap(2e-3, 0.5, 0.0), fine = sevenLimitsAndASwap(1e-3, 0.5, 0.0);
+TEST(Transitions, LimitsActiveBeforeASwapRebaseExactly) {
+  // Limits already mid-buffer when the swap starts, in the chain before it:
+  // at its end the swap rebases (their references move over 1 s to the new
+  // order's view), limits that end behind it rebase too (0.25 s each), and
+  // every one leaves exactly: no inexact exit, the command continuous.
+  const SevenResult coarse = sevenLimitsAndASwap(2e-3, 0.5, 0.0, 3.5), fine = sevenLimitsAndASwap(1e-3, 0.5, 0.0, 3.5);
   EXPECT_TRUE(fine.swapped);
-  EXPECT_TRUE(std::isfinite(fine.worst));
-  std::printf("[ concurrency ] limits before the swap: largest step %.4f (dt 2 ms) / %.4f (dt 1 ms), "
-              "inexact exits %d\n", coarse.worst, fine.worst, fine.inexact);
+  EXPECT_EQ(fine.inexact, 0);
+  EXPECT_EQ(coarse.inexact, 0);
+  EXPECT_LT(fine.worst, 0.7 * coarse.worst);
+  EXPECT_GT(fine.worst, 0.3 * coarse.worst);
+  std::printf("[ concurrency ] limits before the swap: largest step %.4f (dt 2 ms) / %.4f (dt 1 ms)\n", coarse.worst,
+              fine.worst);
 }
 
 // The paper's cases, counted in level QPs (the paper's unit: one QP per
@@ -570,4 +574,43 @@ TEST(Transitions, ProblemsCanBeDumpedAndReplayed) {
   HierarchySolution sol;
   makeSolver("proxqp")->solve(replay, sol);
   EXPECT_LT((sol.x - r.stack->x()).norm(), tol(sol.x));
+}
+
+namespace {
+// A state-driven task idle at 0 through a reorder, then rising smoothly:
+// its reference must come from the new order (the slots the reorder built
+// for it at its request), or its start jumps to the old order's solution.
+double idleThroughAReorder(double dt) {
+  const int n = 6;
+  std::mt19937 rng(17);
+  TransitionStack s(n, factory());
+  const int a = s.addTask("a", 4), b = s.addTask("b", 4), lim = s.addTask("limit", 1);  // a and b conflict
+  randomTask(rng, s.taskRows(a), 0);
+  randomTask(rng, s.taskRows(b), 0);
+  Level& L = s.taskRows(lim);
+  L.A.setZero();
+  L.A(0, 0) = 1.0;
+  L.lower << -0.05;
+  L.upper << 0.05;
+  s.setOrder({{a}, {b}});
+  s.insertStateDriven(lim, 0, true);
+  double worst = 0.0;
+  Eigen::VectorXd prev;
+  for (double t = 0.0; t <= 1.2 + 1e-12; t += dt) {
+    if (std::abs(t - 0.1) < dt / 2) s.reorder({{lim}, {b}, {a}}, t, 0.3);
+    s.setBeta(lim, shape(Profile::Cubic, (t - 0.6) / 0.4));
+    EXPECT_EQ(s.solve(t), SolveStatus::Optimal);
+    if (prev.size()) worst = std::max(worst, (s.x() - prev).norm());
+    prev = s.x();
+  }
+  EXPECT_EQ(s.inexactExits(), 0);
+  EXPECT_FALSE(s.busy());
+  return worst;
+}
+}  // namespace
+
+TEST(Transitions, AStateDrivenTaskIdleThroughAReorderStartsSmoothly) {
+  const double coarse = idleThroughAReorder(2e-3), fine = idleThroughAReorder(1e-3);
+  EXPECT_LT(fine, 0.7 * coarse);
+  EXPECT_GT(fine, 0.3 * coarse);
 }

@@ -41,6 +41,7 @@ struct TaskState {
   Eigen::VectorXd ref;
   int member = -1;   // pool index of the transition that drives it (-1: none)
   Mode before = Mode::Plain;  // how it looked before its transition started
+  bool afterPlain = true;     // how it will look after its end (fixed when a rebase starts)
 };
 
 struct Slot {
@@ -55,6 +56,9 @@ struct Slot {
   std::vector<int> forcedPlain;  // treated as plain (or scaled by scaledBy's β)
   int scaledBy = -1;
   std::vector<int> writes;  // tasks whose reference this problem gives
+  int twinOf = -1;   // a reorder's twin: the aux slot it mirrors
+  int afterOf = -1;  // a twin or spare sees this member's tasks as after its end
+  std::unique_ptr<Slot> spare;  // the same problem for a rebase of a later transition
 };
 
 struct Member {
@@ -65,6 +69,11 @@ struct Member {
   bool inChain = false;
   bool retired = false;
   int pos = -1;  // position in the chain this tick
+  // A reorder's twins of every other transition's slots, in the new order
+  // and seeing it as after its end: for its rebase, and they become those
+  // slots at its end. (Other transitions rebase on the slots' spares.)
+  std::vector<int> twins;
+  TimedActivation rebase;  // γ while its rebase runs (0 -> 1, or back to 0)
 };
 
 }  // namespace
@@ -81,6 +90,8 @@ struct TransitionStack::Impl {
   std::vector<Member> pool;
   std::vector<int> chain;  // pool indices in the order they started
   std::vector<const Slot*> solved;  // problems solved so far in this tick
+  int rebasing = -1;   // the member whose rebase runs (-1: none)
+  double gamma = 0.0;  // its γ this tick
 
   // Number of leading levels with identical rows and bounds.
   static int sharedPrefix(const Hierarchy& a, const Hierarchy& b) {
@@ -152,16 +163,79 @@ struct TransitionStack::Impl {
     s->forcedPlain = std::move(forcedPlain);
     s->writes = std::move(writes);
     build(*s, st);
+    s->spare = spareOf(*s);
     aux.push_back(std::move(s));
     pool[member].slots.push_back(static_cast<int>(aux.size()) - 1);
     return *aux.back();
+  }
+
+  // A copy of slot o's problem (same rows, modes, writes), unsolved.
+  std::unique_ptr<Slot> spareOf(const Slot& o, const Structure* st = nullptr) {
+    auto w = std::make_unique<Slot>();
+    w->name = "rebase:" + o.name;
+    w->member = o.member;
+    w->excluded = o.excluded;
+    w->forcedPlain = o.forcedPlain;
+    w->scaledBy = o.scaledBy;
+    w->writes = o.writes;
+    build(*w, st ? *st : o.structure);
+    return w;
+  }
+
+  // A reorder's twins: of every slot of every live transition, in the new order.
+  void addTwins(int b) {
+    const int members = static_cast<int>(pool.size());
+    for (int mi = 0; mi < members; ++mi) {
+      if (mi == b || pool[mi].retired) continue;
+      const std::vector<int> slots = pool[mi].slots;
+      for (int si : slots) {
+        auto w = spareOf(*aux[si], &pool[b].after);
+        w->twinOf = si;
+        w->afterOf = b;
+        w->spare = spareOf(*w);
+        aux.push_back(std::move(w));
+        pool[b].twins.push_back(static_cast<int>(aux.size()) - 1);
+      }
+    }
+  }
+
+  // Slot si's problem as the rebasing transition will leave it, or nullptr.
+  // Only the transitions before it in the chain see it in their before-mode.
+  Slot* twinFor(int si) const {
+    if (rebasing < 0 || pool[aux[si]->member].pos >= pool[rebasing].pos) return nullptr;
+    if (pool[rebasing].kind != Member::Reorder) return aux[si]->spare.get();
+    for (int tw : pool[rebasing].twins)
+      if (aux[tw]->twinOf == si) return aux[tw].get();
+    return nullptr;
+  }
+
+  // Starts member b's rebase at t: its γ rises over its own duration (a
+  // state-driven one: settings.rebaseDuration).
+  void startRebase(int b, double t) {
+    Member& B = pool[b];
+    const TaskState& T = tasks[B.tasks.front()];
+    B.rebase = {t, T.timed ? T.act.duration : settings.rebaseDuration, 0.0, 1.0,
+                T.timed ? T.act.profile : Profile::Cubic};
+    rebasing = b;
+    for (int id : B.tasks) tasks[id].afterPlain = B.kind == Member::Reorder || tasks[id].beta >= 1.0;
+    if (B.kind != Member::Reorder)
+      for (int mi : chain)
+        for (int si : pool[mi].slots) aux[si]->spare->afterOf = b;
   }
 
   void rebuildAll() {
     build(main, structure);
     for (auto& m : pool) {
       if (m.retired) continue;
-      for (int si : m.slots) build(*aux[si], m.kind == Member::Reorder && aux[si]->name == "reorder:new" ? m.after : structure);
+      for (int si : m.slots) {
+        const Structure& st = m.kind == Member::Reorder && aux[si]->name == "reorder:new" ? m.after : structure;
+        build(*aux[si], st);
+        build(*aux[si]->spare, st);
+      }
+      for (int tw : m.twins) {
+        build(*aux[tw], m.after);
+        build(*aux[tw]->spare, m.after);
+      }
     }
     chain.reserve(pool.size() + tasks.size());
     solved.reserve(aux.size() + 2 * pool.size() + 2);
@@ -186,25 +260,38 @@ struct TransitionStack::Impl {
     for (auto& m : pool)
       for (auto& lv : m.after)
         lv.erase(std::remove_if(lv.begin(), lv.end(), [&](int id) { return !tasks[id].inStructure; }), lv.end());
-    // Compact the pool and the slots.
+    // Compact the pool and the slots (twins follow the slots they mirror).
     std::vector<Member> keptPool;
     std::vector<std::unique_ptr<Slot>> keptAux;
-    std::vector<int> remap(pool.size(), -1);
+    std::vector<int> remap(pool.size(), -1), slotRemap(aux.size(), -1);
     for (std::size_t i = 0; i < pool.size(); ++i) {
       if (pool[i].retired) continue;
       remap[i] = static_cast<int>(keptPool.size());
-      Member m = std::move(pool[i]);
-      std::vector<int> slots;
-      for (int si : m.slots) {
-        aux[si]->member = remap[i];
-        keptAux.push_back(std::move(aux[si]));
-        slots.push_back(static_cast<int>(keptAux.size()) - 1);
+      keptPool.push_back(std::move(pool[i]));
+      for (int& si : keptPool.back().slots) {
+        const int was = si;
+        si = slotRemap[was] = static_cast<int>(keptAux.size());
+        aux[was]->member = aux[was]->spare->member = remap[i];
+        aux[was]->spare->afterOf = -1;
+        keptAux.push_back(std::move(aux[was]));
       }
-      m.slots = slots;
-      keptPool.push_back(std::move(m));
+    }
+    for (auto& m : keptPool) {
+      std::vector<int> twins;
+      for (int tw : m.twins) {
+        Slot& w = *aux[tw];
+        if (w.twinOf < 0 || slotRemap[w.twinOf] < 0) continue;  // what it mirrors is gone
+        w.twinOf = slotRemap[w.twinOf];
+        w.member = w.spare->member = keptAux[w.twinOf]->member;
+        w.afterOf = static_cast<int>(&m - keptPool.data());
+        twins.push_back(static_cast<int>(keptAux.size()));
+        keptAux.push_back(std::move(aux[tw]));
+      }
+      m.twins = twins;
     }
     pool = std::move(keptPool);
     aux = std::move(keptAux);
+    rebasing = rebasing >= 0 ? remap[rebasing] : -1;
     for (int& c : chain) c = remap[c];
     for (auto& T : tasks) T.member = T.member >= 0 ? remap[T.member] : -1;
   }
@@ -267,6 +354,8 @@ struct TransitionStack::Impl {
     const TaskState& T = tasks[id];
     if (T.dormant) return Mode::Free;
     const int mi = T.member;
+    if (s.afterOf >= 0 && mi == s.afterOf)  // a twin or spare: as after that transition's end
+      return T.afterPlain ? Mode::Plain : Mode::Free;
     if (mi < 0 || !pool[mi].inChain) {  // not in transition
       if (T.phase == TaskPhase::Settled) return Mode::Plain;
       if (T.stateDriven) return T.beta >= 1.0 ? Mode::Plain : Mode::Free;
@@ -356,6 +445,16 @@ struct TransitionStack::Impl {
     return true;
   }
 
+  // Exchanges two slots' problems (shape, solver and solution): no allocation.
+  static void swapProblem(Slot& a, Slot& b) {
+    std::swap(a.structure, b.structure);
+    std::swap(a.h, b.h);
+    std::swap(a.levelOf, b.levelOf);
+    std::swap(a.offsetOf, b.offsetOf);
+    std::swap(a.solver, b.solver);
+    std::swap(a.sol, b.sol);
+  }
+
   // A transition leaves the chain: its tasks settle, leave or go idle.
   void leave(int mi) {
     Member& m = pool[mi];
@@ -375,16 +474,14 @@ struct TransitionStack::Impl {
       T.member = -1;
     }
     if (m.kind == Member::Reorder) {
-      for (int si : m.slots)
-        if (aux[si]->name == "reorder:new") {  // it already has the final shape: it becomes main
-          Slot& s = *aux[si];
-          std::swap(main.structure, s.structure);
-          std::swap(main.h, s.h);
-          std::swap(main.levelOf, s.levelOf);
-          std::swap(main.offsetOf, s.offsetOf);
-          std::swap(main.solver, s.solver);
-          std::swap(main.sol, s.sol);
-        }
+      for (int tw : m.twins) {  // the other transitions' slots take the new order
+        Slot& w = *aux[tw];
+        swapProblem(*aux[w.twinOf], w);
+        std::swap(aux[w.twinOf]->spare, w.spare);
+        w.twinOf = -1;  // spent
+      }
+      for (int si : m.slots)  // reorder:new already has the final shape: it becomes main
+        if (aux[si]->name == "reorder:new") swapProblem(main, *aux[si]);
       structure.swap(m.after);  // the new order, allocated at the request (a copy here could allocate)
     }
     if (m.kind != Member::State) m.retired = true;
@@ -605,6 +702,7 @@ void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, dou
   I.rebuildAll();
   I.addAux("reorder:old", I.structure, mi, -1, group, risers);
   I.addAux("reorder:new", newOrder, mi, -1, group, fallers);
+  I.addTwins(mi);  // every other slot: they take the new order at its end
   I.joinChain(mi);
 }
 
@@ -673,12 +771,18 @@ SolveStatus TransitionStack::solve(double t) {
     return st;
   };
   levelSolves_ = 0;
+  I.gamma = I.rebasing >= 0 ? I.pool[I.rebasing].rebase.at(t) : 0.0;
   for (int mi : I.chain)
     for (int si : I.pool[mi].slots) {
       Slot& s = *I.aux[si];
       if (!I.slotNeeded(s)) continue;
       solveSlot(s);
-      for (int id : s.writes) I.tasks[id].ref = s.sol.x;
+      if (Slot* w = I.twinFor(si)) {  // a rebase: the reference moves to the twin's view
+        solveSlot(*w);
+        for (int id : s.writes) I.tasks[id].ref = (1.0 - I.gamma) * s.sol.x + I.gamma * w->sol.x;
+      } else {
+        for (int id : s.writes) I.tasks[id].ref = s.sol.x;
+      }
     }
   const SolveStatus status = solveSlot(I.main);
 
@@ -694,16 +798,48 @@ SolveStatus TransitionStack::solve(double t) {
       I.chain.erase(I.chain.begin());
       changed = true;
     }
+    // (Not while a rebase blends the earlier ones' references toward another
+    // view of it: it leaves by its rebase, or once γ is back at 0.)
     while (!I.chain.empty() && I.atEnd(I.pool[I.chain.back()], t) &&
+           (I.chain.back() != I.rebasing || I.chain.size() == 1) &&
            I.canLeave(I.pool[I.chain.back()], false, I.chain.size() == 1)) {
       I.leave(I.chain.back());
       I.chain.pop_back();
       changed = true;
     }
-    if (!changed && !I.chain.empty()) {
+    // The back of the chain at its end, held by transitions before it: it
+    // rebases (their references move, along γ over its own duration, to how
+    // they will see it after its end), then leaves from the back exactly. If
+    // it leaves its end meanwhile (a reversal, a state-driven β), γ goes back.
+    if (!changed && I.rebasing >= 0) {
+      const int b = I.rebasing;
+      Member& B = I.pool[b];
+      const bool up = B.rebase.to > 0.5;
+      if (!B.inChain) {
+        I.rebasing = -1;  // left by the plain rules (then nothing depends on γ)
+      } else if (up && !I.atEnd(B, t)) {
+        B.rebase = {t, B.rebase.duration, I.gamma, 0.0, B.rebase.profile};
+      } else if (!up && B.rebase.finished(t)) {
+        I.rebasing = -1;
+      } else if (up && B.rebase.finished(t) && I.chain.back() == b) {
+        I.leave(b);
+        I.chain.pop_back();
+        I.rebasing = -1;
+        changed = true;
+        continue;
+      }
+    }
+    if (!changed && I.rebasing < 0 && I.chain.size() > 1 && I.atEnd(I.pool[I.chain.back()], t)) {
+      I.startRebase(I.chain.back(), t);
+      if (I.pool[I.rebasing].rebase.duration <= 0.0) {  // abrupt, as it was asked: leaves on the next pass
+        changed = true;
+        continue;
+      }
+    }
+    if (!changed && I.rebasing < 0 && !I.chain.empty()) {
       bool allAtEnd = true;
       for (int mi : I.chain) allAtEnd = allAtEnd && I.atEnd(I.pool[mi], t);
-      if (allAtEnd) {  // every one holds its end and none may leave exactly: the last one goes
+      if (allAtEnd) {  // every one holds its end, none may leave exactly nor rebase: the last one goes
         I.leave(I.chain.back());
         I.chain.pop_back();
         ++inexactExits_;
@@ -741,7 +877,10 @@ std::vector<TaskProgress> TransitionStack::progress(double t) const {
 std::vector<TransitionStack::Problem> TransitionStack::problems() const {
   std::vector<Problem> out{{"main", &impl_->main.h}};
   for (int mi : impl_->chain)
-    for (int si : impl_->pool[mi].slots) out.push_back({impl_->aux[si]->name, &impl_->aux[si]->h});
+    for (int si : impl_->pool[mi].slots) {
+      out.push_back({impl_->aux[si]->name, &impl_->aux[si]->h});
+      if (const Slot* w = impl_->twinFor(si)) out.push_back({w->name, &w->h});
+    }
   return out;
 }
 

@@ -23,13 +23,21 @@
 // transition at its end leaves the chain where that changes nothing: from
 // the front when it ends at β = 1; from the back when it ends as the
 // earlier ones already see it (an insertion that ends at 0 again, a removal
-// that ends at 1 again); at any place once it is alone. A reorder or a
-// replacement leaves only alone. Until then it holds its end state, which
-// may cost its auxiliary solve but moves nothing. If every transition in
-// the chain holds its end and none may leave, the last one leaves anyway:
-// the one inexact case (counted by inexactExits()); it arises when a
-// state-driven task that started before a reorder is back at 0 when the
-// reorder ends.
+// that ends at 1 again); at any place once it is alone. Otherwise, once it is
+// at the back and at its end, it rebases: the references of the transitions
+// before it move continuously (γ from 0 to 1 over its own duration; a
+// state-driven task's over settings.rebaseDuration) from their problems that
+// see it as before it started to the same problems seeing it as after its
+// end (for a reorder: in the new order; those problems are built at the
+// request, and at its end they replace the old ones, so every transition
+// keeps solving in the current order), then it leaves exactly. If it leaves
+// its end during the rebase (a reversal, a state-driven β moving again), γ
+// returns to 0 the same way. One rebase runs at a time; a transition held
+// behind a finished rebase holds its end state, which may cost its
+// auxiliary solve but moves nothing. If every transition in the chain holds
+// its end, none may leave and none may rebase, the last one leaves anyway:
+// the inexact case (counted by inexactExits()); it needs transitions joining
+// behind a rebase that has finished and is itself held.
 // State-driven tasks (setBeta) join the chain when β leaves 0 or 1.
 //
 // Endpoints: a transition running alone starts at the old stack's solution
@@ -63,6 +71,9 @@ struct TransitionSettings {
   /// Reuse the levels a problem shares with one solved earlier in the tick
   /// (off: solve every problem in full, e.g. to count as the paper does).
   bool shareLevels = true;
+  /// How long a state-driven task's rebase takes (s); a timed transition's
+  /// takes its own duration (see "Concurrency" above).
+  double rebaseDuration = 0.25;
 };
 
 enum class TaskPhase { Absent, Settled, Inserting, Removing, ReplacedOut, ReplacedIn, Falling, Rising, StateDriven };
