@@ -614,3 +614,35 @@ TEST(Transitions, AStateDrivenTaskIdleThroughAReorderStartsSmoothly) {
   EXPECT_LT(fine, 0.7 * coarse);
   EXPECT_GT(fine, 0.3 * coarse);
 }
+
+TEST(Transitions, ARefusedRequestChangesNothing) {
+  // Two identical stacks; one also receives requests that are refused while
+  // a removal holds its end in front of an insertion that rebases behind it.
+  // A refusal must not touch the running transitions: the commands agree.
+  std::mt19937 rng(23);
+  RandomStack one = makeStack(rng, 6, 5, false);  // the fifth task waits outside
+  std::mt19937 rng2(23);
+  RandomStack two = makeStack(rng2, 6, 5, false);
+  for (RandomStack* r : {&one, &two}) r->stack->setOrder({{r->ids[0]}, {r->ids[1]}, {r->ids[2]}});
+  int refused = 0;
+  for (double t = 0.0; t <= 1.0 + 1e-12; t += 1e-3) {
+    for (RandomStack* r : {&one, &two}) {
+      if (std::abs(t - 0.0) < 5e-4) r->stack->remove(r->ids[0], t, 0.3);
+      if (std::abs(t - 0.1) < 5e-4) r->stack->insert(r->ids[3], 1, true, t, 0.3);
+    }
+    if (std::abs(t - 0.5) < 5e-4) {
+      const auto order = two.stack->order();
+      std::vector<std::vector<int>> reversed(order.rbegin(), order.rend());
+      EXPECT_ANY_THROW(two.stack->reorder(reversed, t, 0.3));
+      EXPECT_ANY_THROW(two.stack->insert(two.ids[4], 99, true, t, 0.3));  // no such level
+      EXPECT_ANY_THROW(two.stack->replace(two.ids[1], two.ids[1], t, 0.3));
+      refused += 3;
+    }
+    one.stack->solve(t);
+    two.stack->solve(t);
+    ASSERT_LT((one.stack->x() - two.stack->x()).norm(), 1e-12) << "t = " << t;
+  }
+  EXPECT_EQ(refused, 3);
+  EXPECT_FALSE(two.stack->busy());
+  EXPECT_EQ(two.stack->inexactExits(), 0);
+}

@@ -272,7 +272,6 @@ struct TransitionStack::Impl {
         const int was = si;
         si = slotRemap[was] = static_cast<int>(keptAux.size());
         aux[was]->member = aux[was]->spare->member = remap[i];
-        aux[was]->spare->afterOf = -1;
         keptAux.push_back(std::move(aux[was]));
       }
     }
@@ -289,6 +288,9 @@ struct TransitionStack::Impl {
       }
       m.twins = twins;
     }
+    for (auto& m : keptPool)  // a running rebase keeps its view
+      for (int si : m.slots)
+        if (int& a = keptAux[si]->spare->afterOf; a >= 0) a = remap[a];
     pool = std::move(keptPool);
     aux = std::move(keptAux);
     rebasing = rebasing >= 0 ? remap[rebasing] : -1;
@@ -330,13 +332,14 @@ struct TransitionStack::Impl {
   }
 
   // Puts a task into the structure at `level` of order() (a request: allocates).
+  // A refused request changes nothing: every check comes before purge().
   void place(int id, int level, bool newLevel, const char* what) {
     noReorderRunning(what);
-    purge();
-    const int L = static_cast<int>(structure.size());
+    const int L = static_cast<int>(visibleOrder().size());
     if (level < 0 || level > (newLevel ? L : L - 1))
       throw std::invalid_argument(std::string(what) + " '" + tasks[id].name + "': level " + std::to_string(level) +
                                   " out of range [0, " + std::to_string(newLevel ? L : L - 1) + "]");
+    purge();
     if (newLevel) structure.insert(structure.begin() + level, std::vector<int>{id});
     else structure[level].push_back(id);
     tasks[id].inStructure = true;
@@ -647,8 +650,7 @@ void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, dou
   Impl& I = *impl_;
   I.noReorderRunning("reorder");
   checkDuration("reorder", duration);
-  I.purge();
-  const Structure old = I.structure;
+  const Structure old = I.visibleOrder();  // the structure purge() leaves, checked before it runs
   std::multiset<int> a, b;
   for (const auto& lv : old) a.insert(lv.begin(), lv.end());
   for (const auto& lv : newOrder) {
@@ -674,6 +676,7 @@ void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, dou
                              toString(T.phase) + ")");
     (loses ? fallers : risers).push_back(x);
   }
+  I.purge();
   if (fallers.empty() && risers.empty()) {  // the same ranks: nothing moves
     I.structure = newOrder;
     I.rebuildAll();
