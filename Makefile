@@ -10,6 +10,9 @@ PIP_STAMP  := $(VENV)/.requirements-installed
 APT_PKGS   := libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev \
               nlohmann-json3-dev libcli11-dev ccache cmake ninja-build
 CMAKE      := cmake
+# ccache: paths relative to the checkout, so a fresh clone (CI) reuses the cache.
+export CCACHE_BASEDIR   := $(CURDIR)
+export CCACHE_NOHASHDIR := 1
 
 .PHONY: all deps apt-deps fuzz-deps configure build test test-sanitize fuzz demo bench stress soak clean
 
