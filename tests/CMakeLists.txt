@@ -123,3 +123,5 @@ foreach(sc joint_limit:2.5 singularity:6.5 obstacle:4 swap:7)
 endforeach()
 add_test(NAME cli.reject.bad-scenario COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} -DARGS=run\;${BAD}/bad-scenario.yaml
          -DEXPECT=bad-scenario.yaml:[0-9]+:.*unknown.task -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+add_test(NAME cli.reject.non-utf8-scenario COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} -DARGS=run\;${BAD}/bad-utf8-scenario.yaml
+         -DEXPECT=bad-utf8-scenario.yaml:4:.*not.valid.UTF-8 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)

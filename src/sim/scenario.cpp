@@ -13,6 +13,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <type_traits>
 #include <vector>
 
 #include "hqp/formulations/inverse-dynamics.hpp"
@@ -48,10 +49,27 @@ struct Doc {
   template <class T>
   T as(const YAML::Node& n, const std::string& field) const {
     try {
-      return n.as<T>();
+      T v = n.as<T>();
+      if constexpr (std::is_same_v<T, std::string>)  // names go into log.csv and summary.json
+        if (!validUtf8(v)) fail(n, field, "is not valid UTF-8");
+      return v;
     } catch (const YAML::Exception&) {
       fail(n, field, "has the wrong type");
     }
+  }
+  static bool validUtf8(const std::string& s) {
+    for (std::size_t i = 0; i < s.size();) {
+      const auto c = static_cast<unsigned char>(s[i]);
+      const int len = c < 0x80 ? 1 : c >= 0xC2 && c <= 0xDF ? 2 : (c >> 4) == 0xE ? 3 : c >= 0xF0 && c <= 0xF4 ? 4 : 0;
+      if (len == 0 || i + len > s.size()) return false;
+      for (int k = 1; k < len; ++k)
+        if ((static_cast<unsigned char>(s[i + k]) >> 6) != 0x2) return false;
+      const auto c1 = static_cast<unsigned char>(len > 1 ? s[i + 1] : 0);  // no overlong form, surrogate, > U+10FFFF
+      if ((c == 0xE0 && c1 < 0xA0) || (c == 0xED && c1 >= 0xA0) || (c == 0xF0 && c1 < 0x90) || (c == 0xF4 && c1 >= 0x90))
+        return false;
+      i += len;
+    }
+    return true;
   }
   template <class T>
   T get(const YAML::Node& parent, const std::string& key, const T& def, const std::string& where) const {
@@ -620,7 +638,8 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
   js["solves_per_tick"] = {{"median", percentile(solves, 0.5)}, {"max", percentile(solves, 1.0)}};
   js["heap_allocations_per_tick"] = opt.allocations ? nlohmann::json(sum.heapAllocationsPerTick) : nlohmann::json(nullptr);
   js["non_optimal_ticks"] = sum.nonOptimalTicks;
-  std::ofstream(opt.outDir + "/summary.json") << js.dump(2) << "\n";
+  // (a name from the file name may not be UTF-8: replaced, not thrown)
+  std::ofstream(opt.outDir + "/summary.json") << js.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   return sum;
 }
 
