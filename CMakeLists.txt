@@ -90,6 +90,10 @@ add_library(hqp_robot
   src/formulations/inverse-kinematics.cpp
   src/formulations/inverse-dynamics.cpp)
 target_link_libraries(hqp_robot PUBLIC hqp_core hqp_transitions hqp_backends PRIVATE hqp_io pinocchio::pinocchio)
+if(HQP_FUZZ)  # the Pinocchio TUs are robot model code, not what the fuzzers explore: build them plain and fast
+  set_source_files_properties(src/robot/robot-model.cpp src/robot/collision.cpp PROPERTIES
+    COMPILE_OPTIONS "-g0;-fno-sanitize=fuzzer-no-link;-fno-sanitize=address,undefined")
+endif()
 target_compile_definitions(hqp_robot PRIVATE
   HQP_EXAMPLE_ROBOT_DATA_DIR="${HQP_ERD_PREFIX}/share/example-robot-data/robots")
 set_target_properties(hqp_robot PROPERTIES EXPORT_NAME robot OUTPUT_NAME hqp_robot)
