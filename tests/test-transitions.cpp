@@ -646,3 +646,18 @@ TEST(Transitions, ARefusedRequestChangesNothing) {
   EXPECT_FALSE(two.stack->busy());
   EXPECT_EQ(two.stack->inexactExits(), 0);
 }
+
+TEST(Transitions, SetOrderDuringARebaseStartsClean) {
+  // setOrder() drops every transition, a running rebase included.
+  std::mt19937 rng(29);
+  RandomStack r = makeStack(rng, 6, 4, false);
+  r.stack->setOrder({{r.ids[0]}, {r.ids[1]}, {r.ids[2]}});
+  r.stack->remove(r.ids[0], 0.0, 0.3);
+  r.stack->insert(r.ids[3], 1, true, 0.1, 0.3);
+  for (double t = 0.0; t < 0.5; t += 1e-3) r.stack->solve(t);  // the insertion rebases from 0.4 on
+  EXPECT_TRUE(r.stack->busy());
+  r.stack->setOrder({{r.ids[1]}, {r.ids[2]}});
+  EXPECT_FALSE(r.stack->busy());
+  EXPECT_EQ(r.stack->solve(0.5), SolveStatus::Optimal);
+  EXPECT_LT((r.stack->x() - plainSolution(*r.stack, {{r.ids[1]}, {r.ids[2]}})).norm(), tol(r.stack->x()));
+}

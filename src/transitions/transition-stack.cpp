@@ -554,6 +554,7 @@ void TransitionStack::setOrder(const std::vector<std::vector<int>>& levels) {
   I.aux.clear();
   I.pool.clear();
   I.chain.clear();
+  I.rebasing = -1;
   I.rebuildAll();
 }
 
@@ -839,7 +840,11 @@ SolveStatus TransitionStack::solve(double t) {
         continue;
       }
     }
-    if (!changed && I.rebasing < 0 && !I.chain.empty()) {
+    // A finished rebase held by a transition behind it that can neither leave
+    // nor rebase (one rebase at a time) would wait forever: the fallback below.
+    const bool heldRebase = I.rebasing >= 0 && !I.chain.empty() && I.pool[I.rebasing].rebase.to > 0.5 &&
+                            I.pool[I.rebasing].rebase.finished(t) && I.chain.back() != I.rebasing;
+    if (!changed && (I.rebasing < 0 || heldRebase) && !I.chain.empty()) {
       bool allAtEnd = true;
       for (int mi : I.chain) allAtEnd = allAtEnd && I.atEnd(I.pool[mi], t);
       if (allAtEnd) {  // every one holds its end, none may leave exactly nor rebase: the last one goes
