@@ -16,7 +16,8 @@
 // with the fuzzer's instrumentation, take ~3 s per input (0 exec/s), and
 // eiquadprog's active-set loop can cycle forever on degenerate input (the
 // library's limitation: 1 problem in 100 000 of `make stress`). The replay of
-// the corpus in `make test` runs all four (tests set HQP_FUZZ_SOLVERS).
+// the corpus in `make test` runs all four (tests set HQP_FUZZ_SOLVERS; the
+// sanitizer build leaves out ProxQP, minutes in Debug).
 // HQP_FUZZ_DUMP=FILE writes the input's problem as an hqp-problem/1 file.
 #include <algorithm>
 #include <cmath>
