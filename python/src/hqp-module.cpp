@@ -185,8 +185,15 @@ NB_MODULE(_hqp, m) {
             return sol;
           },
           "problem"_a, "Validates and solves; returns a HierarchySolution.");
-  m.def("makeSolver", [](const std::string& name) { return makeSolver(name); }, "name"_a,
-        "'eiquadprog' | 'proxqp' | 'qpoases' (the cascade on that QP backend); 'native' is not built yet.");
+  m.def(
+      "makeSolver",
+      [](const std::string& name, int maxIterations) {
+        return makeSolver(name, SolverSettings::withMaxIterations(maxIterations));
+      },
+      "name"_a, "max_iterations"_a = 0,
+      "'native' (hqp's hierarchical solver, the default) | 'eiquadprog' | 'proxqp' | 'qpoases' (the cascade on "
+      "that QP backend). max_iterations > 0 bounds working-set changes (native) or backend iterations per level "
+      "(cascade); 0 keeps the solver's default.");
   m.def("solverNames", &solverNames);
   m.def("defaultSolverName", [] { return std::string(defaultSolverName()); });
 
@@ -227,7 +234,9 @@ NB_MODULE(_hqp, m) {
   nb::class_<TransitionSettings>(m, "TransitionSettings")
       .def(nb::init<>())
       .def_rw("paperScaledAuxiliary", &TransitionSettings::paperScaledAuxiliary)
-      .def_rw("shareLevels", &TransitionSettings::shareLevels);
+      .def_rw("shareLevels", &TransitionSettings::shareLevels)
+      .def_rw("rebaseDuration", &TransitionSettings::rebaseDuration,
+              "s: how long a state-driven task's rebase takes (a timed transition's takes its own duration)");
   nb::class_<TransitionStack>(m, "TransitionStack",
                               "Tasks as rows whose stack changes while it runs, continuously (DESIGN.md §3).")
       .def("__init__",

@@ -129,6 +129,22 @@ def test_bad_input_raises_clearly():
         hqp.makeSolver("gurobi")
 
 
+def test_max_iterations_bounds_every_solver():
+    # Twelve violated one-sided rows: the native solver needs a working-set
+    # change per row, so one allowed change ends in iteration_limit; the
+    # default bound solves it. The same keyword reaches the cascades.
+    rng = np.random.default_rng(5)
+    h = hqp.Hierarchy(4)
+    h.addLevel("rows", rng.standard_normal((12, 4)), np.ones(12), np.full(12, np.inf))
+    h.addLevel("posture", np.eye(4), np.zeros(4), np.zeros(4))
+    assert hqp.makeSolver("native", max_iterations=1).solve(h).status == hqp.SolveStatus.IterationLimit
+    assert hqp.makeSolver("native").solve(h).status == hqp.SolveStatus.Optimal
+    assert hqp.makeSolver("eiquadprog", max_iterations=1).solve(h).status == hqp.SolveStatus.IterationLimit
+    settings = hqp.TransitionSettings()
+    settings.rebaseDuration = 0.1
+    assert settings.rebaseDuration == 0.1
+
+
 def make_controller(robot):
     # The tasks exist only inside this function: the controller must keep them alive.
     ee = hqp.FrameTask("ee", robot, "panda_hand_tcp", hqp.FrameTaskMode.Position)
