@@ -73,6 +73,7 @@ struct Doc {
   }
   template <class T>
   T get(const YAML::Node& parent, const std::string& key, const T& def, const std::string& where) const {
+    if (!parent.IsMap()) fail(parent, where.empty() ? key : where, "expected a mapping");
     const YAML::Node n = parent[key];
     return n ? as<T>(n, where.empty() ? key : where + "." + key) : def;
   }
@@ -258,7 +259,23 @@ Obstacles loadObstacles(const Doc& doc, const YAML::Node& root, const RobotModel
 
 }  // namespace
 
+namespace {
+RunSummary runChecked(const std::string& path, const RunOptions& opt);
+}  // namespace
+
+// Every field is checked where it is read; a YAML error that still escapes
+// (a key asked of a scalar deep in the file, found by make fuzz) becomes a
+// ScenarioError with its line too.
 RunSummary runScenario(const std::string& path, const RunOptions& opt) {
+  try {
+    return runChecked(path, opt);
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+namespace {
+RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   Doc doc{path};
   YAML::Node root;
   try {
@@ -642,5 +659,7 @@ RunSummary runScenario(const std::string& path, const RunOptions& opt) {
   std::ofstream(opt.outDir + "/summary.json") << js.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   return sum;
 }
+
+}  // namespace
 
 }  // namespace hqp
