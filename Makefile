@@ -97,6 +97,13 @@ test-sanitize: $(SAN_DIR)/build.ninja
 # fixed: `make test` replays it). Instrumented: our code, with ASan + UBSan.
 FUZZ_DIR     := build-fuzz
 FUZZ_SECONDS ?= 60
+# FUZZ_RUNS=1 (CI): instead of FUZZ_SECONDS, a fixed seed and a fixed number
+# of inputs per target (~30 s each here), so a run is the same on every
+# machine and CI fails only on what a developer can reproduce.
+FUZZ_RUNS    ?=
+FUZZ_CI_RUNS_problem-file  := 300000
+FUZZ_CI_RUNS_scenario-file := 4000
+FUZZ_CI_RUNS_solvers       := 3000
 FUZZ_TARGETS := problem-file scenario-file solvers
 FUZZ_APT     := clang-14 libclang-rt-14-dev libomp-14-dev
 FUZZ_FLAGS   := -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
@@ -119,9 +126,14 @@ fuzz: $(FUZZ_DIR)/build.ninja
 	  seeds=fuzz/corpus/$$t; \
 	  case $$t in problem-file) seeds="$$seeds tests/data";; scenario-file) seeds="$$seeds scenarios";; esac; \
 	  mkdir -p $(FUZZ_DIR)/corpus/$$t; \
-	  echo "== fuzz $$t for $(FUZZ_SECONDS) s"; \
+	  if [ -n "$(FUZZ_RUNS)" ]; then \
+	    case $$t in problem-file) n=$(FUZZ_CI_RUNS_problem-file);; scenario-file) n=$(FUZZ_CI_RUNS_scenario-file);; \
+	                solvers) n=$(FUZZ_CI_RUNS_solvers);; esac; \
+	    budget="-runs=$$n -seed=1"; rm -rf $(FUZZ_DIR)/corpus/$$t; mkdir -p $(FUZZ_DIR)/corpus/$$t; \
+	    echo "== fuzz $$t: $$n inputs, seed 1"; \
+	  else budget="-max_total_time=$(FUZZ_SECONDS)"; echo "== fuzz $$t for $(FUZZ_SECONDS) s"; fi; \
 	  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	  $(FUZZ_DIR)/bin/fuzz-$$t $(FUZZ_DIR)/corpus/$$t $$seeds -max_total_time=$(FUZZ_SECONDS) -timeout=30 \
+	  $(FUZZ_DIR)/bin/fuzz-$$t $(FUZZ_DIR)/corpus/$$t $$seeds $$budget -timeout=30 \
 	    -rss_limit_mb=4096 -max_len=4096 -print_final_stats=1 -artifact_prefix=$(FUZZ_DIR)/artifacts/$$t- \
 	    2>$(FUZZ_DIR)/fuzz-$$t.log || { tail -40 $(FUZZ_DIR)/fuzz-$$t.log; exit 1; }; \
 	  grep -E 'stat::number_of_executed_units|stat::new_units_added' $(FUZZ_DIR)/fuzz-$$t.log; \
