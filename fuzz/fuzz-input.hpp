@@ -2,10 +2,8 @@
 // Shared by the fuzz targets: reading values out of the fuzzer's bytes
 // (past the end every read gives 0, so any input is a valid one), and a
 // small temporary file for the targets whose code under test reads files.
-#include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
 #include <string>
 #include <unistd.h>
 
@@ -25,7 +23,6 @@ class Bytes {
     const unsigned v = byte() | (static_cast<unsigned>(byte()) << 8);
     return v / 32767.5 - 1.0;
   }
-  std::size_t left() const { return n_; }
 
  private:
   const std::uint8_t* p_;
