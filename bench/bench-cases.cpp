@@ -95,8 +95,8 @@ Runner randomRunner(int n, int levels, const std::string& solver, int ticks) {
   s->setup(d->h);
   Runner r;
   r.ticks = ticks;
-  r.tick = [d, s, sol, k, ticks] {
-    driftTo(*d, *k % ticks);
+  r.prepare = [d, k, ticks] { driftTo(*d, *k % ticks); };
+  r.tick = [d, s, sol, k] {
     s->solve(d->h, *sol);
     ++*k;
   };
@@ -252,6 +252,7 @@ std::vector<Result> runAll(bool quick, const std::string& filter) {
       std::vector<double> us;
       us.reserve(r.ticks);
       for (int k = 0; k < r.ticks; ++k) {
+        if (r.prepare) r.prepare();
         const auto t0 = std::chrono::steady_clock::now();
         r.tick();
         us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());

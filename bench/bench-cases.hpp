@@ -26,8 +26,10 @@ namespace hqp::bench {
 /// Names the cases accept: native, proxqp, eiquadprog, qpoases, qpoases-cold.
 std::vector<std::string> benchSolvers();
 
-/// One case, prepared for one solver: tick() does one solve (or control tick).
+/// One case, prepared for one solver: prepare() (untimed, may be empty)
+/// sets up the next problem, tick() does one solve (or control tick).
 struct Runner {
+  std::function<void()> prepare;
   std::function<void()> tick;
   int ticks = 2000;  ///< how many ticks the case is defined for (it cycles beyond)
 };

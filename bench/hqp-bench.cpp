@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
         Runner r = c.make(s);
         std::vector<double> us;
         for (auto _ : state) {
+          if (r.prepare) r.prepare();
           const auto t0 = std::chrono::steady_clock::now();
           r.tick();
           const double dt = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();

@@ -1,6 +1,7 @@
 #include "hqp/solvers/native-solver.hpp"
 
-#include <Eigen/Householder>
+#include "householder.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -36,11 +37,16 @@ void NativeSolver::setup(const Hierarchy& shape) {
   rank_.assign(L_, 0);
   rdim_.assign(L_ + 1, 0);
   zOf_.assign(L_ + 1, 0);
+  zStart_.assign(L_ + 1, 0);
   T_.setZero(std::max(n_, 1), std::max(M_, 1));
   tau_.setZero(std::max(M_, 1));
   Z_.assign(L_ + 1, Eigen::MatrixXd::Zero(n_, n_));
   Z_[0].setIdentity();
-  W_.setZero(n_, n_);
+  basisB_.setup(n_);
+  fullRank_.assign(L_, -1);
+  seenA_.assign(L_, Eigen::MatrixXd());
+  for (int k = 0; k < L_; ++k)
+    if (rows_[k] >= n_) seenA_[k].setZero(rows_[k], n_);
   S_.setZero(std::max(M_, 1), std::max(n_, 1));
   for (Eigen::VectorXd* v : {&x_, &xStar_, &d_, &g_, &h_}) v->setZero(n_);
   for (Eigen::VectorXd* v : {&target_, &w_, &mu_, &c_, &scale_}) v->setZero(M_);
@@ -66,38 +72,34 @@ void NativeSolver::collect(const Hierarchy& h) {
   }
 }
 
-int NativeSolver::qrcp(int k, int r, int a, double tol) {
-  auto Mt = T_.block(0, off_[k], r, a);
-  int* perm = &perm_[off_[k]];
-  for (int j = 0; j < a; ++j) perm[j] = j;
-  const int steps = std::min(r, a);
-  for (int j = 0; j < steps; ++j) {
-    int p = j;
-    double best = -1.0;
-    for (int c = j; c < a; ++c) {
-      const double nrm = Mt.col(c).tail(r - j).squaredNorm();
-      if (nrm > best) {
-        best = nrm;
-        p = c;
-      }
-    }
-    if (std::sqrt(best) <= tol) return j;
-    if (p != j) {
-      Mt.col(j).swap(Mt.col(p));
-      std::swap(perm[j], perm[p]);
-    }
-    double t, beta;
-    Mt.col(j).tail(r - j).makeHouseholderInPlace(t, beta);
-    tau_[off_[k] + j] = t;
-    Mt(j, j) = beta;
-    if (j + 1 < a)
-      Mt.block(j, j + 1, r - j, a - j - 1).applyHouseholderOnTheLeft(Mt.col(j).tail(r - j - 1), t, work_.data());
-  }
-  return steps;
+bool NativeSolver::determines(const Hierarchy& h, int k) {
+  // Equality rows of full column rank: a strictly convex level, whose
+  // minimiser over what the levels above leave is a single point. The rank
+  // is kept while the rows stay the same (a posture task's usually do).
+  const Level& lv = h.levels[k];
+  if (rows_[k] < n_) return false;
+  for (int i = 0; i < rows_[k]; ++i)
+    if (status_[off_[k] + i] != Equal) return false;
+  Eigen::MatrixXd& seen = seenA_[k];
+  if (fullRank_[k] >= 0 && seen == lv.A) return fullRank_[k] == 1;
+  seen = lv.A;
+  basisB_.clear();
+  for (int i = 0; i < rows_[k] && basisB_.rank() < n_; ++i) basisB_.add(lv.A.row(i).transpose(), s_.rankTolerance, 0.0);
+  fullRank_[k] = basisB_.rank() == n_ ? 1 : 0;
+  return fullRank_[k] == 1;
+}
+
+const double* NativeSolver::basis(int k) const {
+  const int b = zOf_[k];
+  return Z_[b].data() + static_cast<long>(zStart_[b]) * n_;
 }
 
 void NativeSolver::solveEquality(const Hierarchy& h) {
+  namespace hh = householder;
   xStar_.setZero();
+  const int ldT = static_cast<int>(T_.rows());
+  double* arow = g_.data();  // a row of A, contiguous (g_ is free here)
+  double* y = h_.data();
   int r = n_;
   for (int k = 0; k < L_; ++k) {
     rdim_[k] = r;
@@ -105,52 +107,69 @@ void NativeSolver::solveEquality(const Hierarchy& h) {
     zOf_[k + 1] = zOf_[k];
     const int a = nAct_[k];
     if (a == 0 || r == 0) continue;
-    const Eigen::MatrixXd& Z = Z_[zOf_[k]];
+    const double* Z = basis(k);
     const Level& lv = h.levels[k];
-    auto Mt = T_.block(0, off_[k], r, a);
+    double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;  // r x a: (A_act Z)ᵀ
     double maxNorm = 0.0;
     for (int j = 0; j < a; ++j) {
       const int row = act_[off_[k] + j];
-      Mt.col(j).noalias() = Z.leftCols(r).transpose() * lv.A.row(local_[row]).transpose();
+      for (int c = 0; c < n_; ++c) arow[c] = lv.A(local_[row], c);
+      double* col = Mt + static_cast<long>(j) * ldT;
+      for (int i = 0; i < r; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, arow, n_);
       maxNorm = std::max(maxNorm, scale_[row]);
     }
-    const int rho = qrcp(k, r, a, s_.rankTolerance * maxNorm);
+    const int* perm = &perm_[off_[k]];
+    const double* tau = &tau_[off_[k]];
+    const int rho = hh::qrcp(Mt, ldT, r, a, s_.rankTolerance * maxNorm, &perm_[off_[k]], &tau_[off_[k]]);
     rank_[k] = rho;
     if (rho == 0) continue;
+    auto R = [&](int i, int j) { return Mt[i + static_cast<long>(j) * ldT]; };
     // Right-hand side in pivot order: target − A x of the rows so far.
     for (int j = 0; j < a; ++j) {
-      const int row = act_[off_[k] + perm_[off_[k] + j]];
+      const int row = act_[off_[k] + perm[j]];
       c_[j] = target_[row] - lv.A.row(local_[row]).dot(xStar_);
     }
     // M z = c with M = P Rᵀ Qᵀ; y = Qᵀ z = (y1, 0) is the least-norm choice.
-    auto y = h_.head(r);
-    if (rho == a) {
-      y.head(rho) = c_.head(rho);
-      Mt.topLeftCorner(rho, rho).triangularView<Eigen::Upper>().transpose().solveInPlace(y.head(rho));
-    } else {  // more rows than rank: least squares on Rᵀ (a x rho), by a QR of its own
-      auto S = S_.topLeftCorner(a, rho);
-      S = Mt.topLeftCorner(rho, a).transpose();
-      S.topRows(rho).triangularView<Eigen::StrictlyUpper>().setZero();
+    if (rho == a) {  // Rᵀ y1 = c: forward substitution
       for (int j = 0; j < rho; ++j) {
-        double t, beta;
-        S.col(j).tail(a - j).makeHouseholderInPlace(t, beta);
-        S(j, j) = beta;
-        c_.segment(j, a - j).applyHouseholderOnTheLeft(S.col(j).tail(a - j - 1), t, work_.data());
-        if (j + 1 < rho)
-          S.block(j, j + 1, a - j, rho - j - 1).applyHouseholderOnTheLeft(S.col(j).tail(a - j - 1), t, work_.data());
+        double v = c_[j];
+        for (int i = 0; i < j; ++i) v -= R(i, j) * y[i];
+        y[j] = v / R(j, j);
       }
-      y.head(rho) = c_.head(rho);
-      S.topLeftCorner(rho, rho).triangularView<Eigen::Upper>().solveInPlace(y.head(rho));
+    } else {  // more rows than rank: least squares on Rᵀ (a x rho), by a QR of its own
+      const int ldS = static_cast<int>(S_.rows());
+      double* S = S_.data();
+      for (int j = 0; j < rho; ++j) {
+        double* sc = S + static_cast<long>(j) * ldS;
+        for (int i = 0; i < j; ++i) sc[i] = 0.0;
+        for (int i = j; i < a; ++i) sc[i] = R(j, i);
+      }
+      for (int j = 0; j < rho; ++j) {
+        double* sc = S + static_cast<long>(j) * ldS;
+        const double t = hh::make(sc + j, a - j);
+        hh::applyLeft(c_.data() + j, a, a - j, 1, sc + j + 1, t);
+        if (j + 1 < rho) hh::applyLeft(sc + ldS + j, ldS, a - j, rho - j - 1, sc + j + 1, t);
+      }
+      for (int j = rho - 1; j >= 0; --j) {  // R_S y1 = (Qᵀ c)_1: back substitution
+        double v = c_[j];
+        for (int i = j + 1; i < rho; ++i) v -= S[j + static_cast<long>(i) * ldS] * y[i];
+        y[j] = v / S[j + static_cast<long>(j) * ldS];
+      }
     }
-    y.tail(r - rho).setZero();
-    for (int j = rho - 1; j >= 0; --j)
-      y.tail(r - j).applyHouseholderOnTheLeft(Mt.col(j).tail(r - j - 1), tau_[off_[k] + j], work_.data());
-    xStar_.noalias() += Z.leftCols(r) * y;
-    if (rho < r) {  // the basis of what is left: Z Q(:, rho:)
-      W_.leftCols(r) = Z.leftCols(r);
+    for (int i = rho; i < r; ++i) y[i] = 0.0;
+    for (int j = rho - 1; j >= 0; --j) hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
+    for (int i = 0; i < r; ++i) {
+      const double* z = Z + static_cast<long>(i) * n_;
+      const double yi = y[i];
+      for (int c = 0; c < n_; ++c) xStar_[c] += yi * z[c];
+    }
+    if (rho < r) {  // the basis of what is left: Z Q, columns rho..r−1
+      double* W = Z_[k + 1].data();
+      std::copy(Z, Z + static_cast<long>(r) * n_, W);
       for (int j = 0; j < rho; ++j)
-        W_.middleCols(j, r - j).applyHouseholderOnTheRight(Mt.col(j).tail(r - j - 1), tau_[off_[k] + j], work_.data());
-      Z_[k + 1].leftCols(r - rho) = W_.middleCols(rho, r - rho);
+        hh::applyRight(W + static_cast<long>(j) * n_, n_, n_, r - j, Mt + static_cast<long>(j) * ldT + j + 1, tau[j],
+                       work_.data());
+      zStart_[k + 1] = rho;
     }
     zOf_[k + 1] = k + 1;
     r -= rho;
@@ -162,17 +181,23 @@ void NativeSolver::multipliers(const Hierarchy& h, int k, const Eigen::VectorXd&
   // Σ_{j<k} A_jᵀ μ_j = g, level by level from k − 1 up: the part of g in
   // span(Z_{j−1}) is level j's (rows above vanish there), μ_j = R⁻¹ Qᵀ Zᵀ g
   // through level j's factorization (the basic solution: dependent rows get 0).
+  namespace hh = householder;
+  const int ldT = static_cast<int>(T_.rows());
   g_ = g;
+  double* hv = h_.data();
   for (int j = k - 1; j >= 0; --j) {
     const int a = nAct_[j], rho = rank_[j], r = rdim_[j];
     for (int i = 0; i < a; ++i) mu_[act_[off_[j] + i]] = 0.0;
     if (a == 0 || rho == 0) continue;
-    const auto Mt = T_.block(0, off_[j], r, a);
-    auto hv = h_.head(r);
-    hv.noalias() = Z_[zOf_[j]].leftCols(r).transpose() * g_;
-    for (int i = 0; i < rho; ++i)
-      hv.tail(r - i).applyHouseholderOnTheLeft(Mt.col(i).tail(r - i - 1), tau_[off_[j] + i], work_.data());
-    Mt.topLeftCorner(rho, rho).triangularView<Eigen::Upper>().solveInPlace(hv.head(rho));
+    const double* Mt = T_.data() + static_cast<long>(off_[j]) * ldT;
+    const double* Z = basis(j);
+    for (int i = 0; i < r; ++i) hv[i] = hh::dot(Z + static_cast<long>(i) * n_, g_.data(), n_);
+    for (int i = 0; i < rho; ++i) hh::applyLeft(hv + i, r, r - i, 1, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
+    for (int i = rho - 1; i >= 0; --i) {  // R μ = (Qᵀ Zᵀ g)_1
+      double v = hv[i];
+      for (int l = i + 1; l < rho; ++l) v -= Mt[i + static_cast<long>(l) * ldT] * hv[l];
+      hv[i] = v / Mt[i + static_cast<long>(i) * ldT];
+    }
     const Level& lv = h.levels[j];
     for (int i = 0; i < rho; ++i) {
       const int row = act_[off_[j] + perm_[off_[j] + i]];
@@ -189,7 +214,8 @@ bool NativeSolver::release(const Hierarchy& h) {
       w_[row] = target_[row] - rowValue(h, row, x_);
     }
   auto tight = [&](int row) { return std::abs(w_[row]) <= s_.feasibilityTolerance * (1.0 + std::abs(target_[row])); };
-  for (int k = 0; k <= L_; ++k) {
+  // Below a level that fixes x (determined_), nothing can change x: no checks.
+  for (int k = 0; k <= std::min(L_, determined_); ++k) {
     if (k < L_) {  // the level's own rows: over-satisfied ones leave
       int worst = -1;
       double most = 0.0;
@@ -256,12 +282,84 @@ bool NativeSolver::release(const Hierarchy& h) {
         }
       }
     if (worst >= 0) {
+      // Rows of levels < k that depend on each other make the multipliers
+      // ambiguous: a wrong sign of the basic ones may be no descent at all.
+      int rows = 0, rank = 0;
+      for (int j = 0; j < k; ++j) {
+        rows += nAct_[j];
+        rank += rank_[j];
+      }
+      if (rows > rank) {
+        const int verdict = coneTest(h, k, grad);
+        if (verdict == 0) continue;  // level k is optimal: no release helps it
+        if (verdict > 0) worst = verdict - 1;
+      }
       recent_[worst] = 1;
       status_[worst] = Off;
       return true;
     }
   }
   return false;
+}
+
+int NativeSolver::coneTest(const Hierarchy& h, int k, const Eigen::VectorXd& grad) {
+  // The directions that keep every level < k as it is, apart from tight
+  // inequality rows moving inward: P = null(B), B the other working rows of
+  // levels < k (equalities, and rows held at a nonzero slack, which a lexicographic
+  // optimum fixes). Level k improves iff some p in P has gradᵀp < 0 and
+  // moves no tight row outward. Decided exactly when dim P <= 1.
+  auto tight = [&](int row) {
+    return status_[row] != Equal && std::abs(w_[row]) <= s_.feasibilityTolerance * (1.0 + std::abs(target_[row]));
+  };
+  int m = 0;
+  for (int j = 0; j < k; ++j)
+    for (int i = 0; i < nAct_[j]; ++i) m += tight(act_[off_[j] + i]) ? 0 : 1;
+  if (m < n_ - 1) return -1;  // dim P >= 2
+  // An orthonormal basis of B's rows, the lowest levels first (a full-rank
+  // posture ends it soon): dim P = n − its rank.
+  basisB_.clear();
+  for (int j = k - 1; j >= 0 && basisB_.rank() < n_; --j)
+    for (int i = 0; i < nAct_[j] && basisB_.rank() < n_; ++i) {
+      const int row = act_[off_[j] + i];
+      if (!tight(row)) basisB_.add(h.levels[j].A.row(local_[row]).transpose(), s_.rankTolerance, 0.0);
+    }
+  const int rho = basisB_.rank();
+  if (rho == n_) return 0;
+  if (rho < n_ - 1) return -1;
+  // P = span(v): the unit vector with the least in the basis, its projection removed.
+  const Eigen::MatrixXd& U = basisB_.directions();
+  int best0 = 0;
+  double least = 2.0;
+  for (int c = 0; c < n_; ++c) {
+    const double in = U.row(c).head(rho).squaredNorm();
+    if (in < least) {
+      least = in;
+      best0 = c;
+    }
+  }
+  Eigen::VectorXd& v = h_;
+  v.setZero();
+  v[best0] = 1.0;
+  v /= basisB_.removeProjection(v);
+  const double slope = grad.dot(v);
+  if (std::abs(slope) <= s_.multiplierTolerance * (1.0 + grad.norm())) return 0;
+  if (slope > 0.0) v = -v;  // the descent direction
+  int best = -1;
+  double most = 0.0;
+  for (int j = 0; j < k; ++j)
+    for (int i = 0; i < nAct_[j]; ++i) {
+      const int row = act_[off_[j] + i];
+      if (!tight(row)) continue;
+      const double sgn = status_[row] == Lower ? 1.0 : -1.0;
+      const double inward = sgn * h.levels[j].A.row(local_[row]).dot(v) / std::max(scale_[row], 1e-300);
+      if (inward < -s_.multiplierTolerance) return 0;  // this row holds against the descent
+      if (inward > most && !keep_[row]) {
+        most = inward;
+        best = row;
+      }
+    }
+  if (best < 0 || most <= s_.multiplierTolerance) return 0;
+  return best + 1;
 }
 
 SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
@@ -288,6 +386,9 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
       }
     }
   }
+  determined_ = L_;
+  for (int k = 0; k < L_ && determined_ == L_; ++k)
+    if (determines(h, k)) determined_ = k;
   // Off rows violated at the start join the working set.
   for (int row = 0; row < M_; ++row) {
     if (status_[row] != Off) continue;

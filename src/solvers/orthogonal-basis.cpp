@@ -21,6 +21,12 @@ bool OrthogonalBasis::add(const Eigen::Ref<const Eigen::VectorXd, 0, Eigen::Inne
   return true;
 }
 
+double OrthogonalBasis::removeProjection(Eigen::VectorXd& v) const {
+  for (int pass = 0; pass < 2; ++pass)
+    for (int j = 0; j < rank_; ++j) v -= basis_.col(j).dot(v) * basis_.col(j);
+  return v.norm();
+}
+
 void OrthogonalBasis::copyPrefix(const OrthogonalBasis& other, int rank) {
   basis_.leftCols(rank) = other.basis_.leftCols(rank);
   rank_ = rank;

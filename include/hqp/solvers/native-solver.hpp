@@ -18,6 +18,17 @@
 // factorizations) says releasing it helps that level without hurting its
 // own. It ends when neither happens: the lexicographic optimum.
 //
+// Multipliers: with more working rows above level k than rank (over-
+// determined tasks, conflicting rows), the multipliers are not unique and a
+// wrong sign of the basic ones may be no descent at all. Then the cone test
+// decides exactly when at most one direction is free: P = null(the working
+// rows above that are not tight inequalities); level k can improve iff a p in
+// P descends without moving a tight row outward. (Releasing on the basic
+// sign alone cost the random n = 7 benchmark 4 working-set changes per tick,
+// each blocked again at once.) With more freedom, it releases and lets the
+// step decide, as before. Below a level of equality rows with full column
+// rank, x is fixed and no level is checked.
+//
 // Warm start: the next solve starts from the last working set and x (a tick
 // changes 0-2 rows typically). Bounded: at most maxIterations working-set
 // changes, then status IterationLimit with the last iterate (every iterate
@@ -27,10 +38,15 @@
 // per-level damping with hysteresis, a time budget, reuse of a shared
 // prefix across the auxiliary problems of a transition (solveReusing falls
 // back to a full solve).
+//
+// The dense kernels (Householder QR with column pivoting, reflections) are
+// written on raw storage (src/solvers/householder.hpp): at these sizes
+// Eigen's block expressions cost more in dispatch than in arithmetic.
 
 #include <vector>
 
 #include "hqp/solvers/hierarchical-solver.hpp"
+#include "hqp/solvers/orthogonal-basis.hpp"
 
 namespace hqp {
 
@@ -60,10 +76,14 @@ class NativeSolver final : public HierarchicalSolver {
 
   void collect(const Hierarchy& h);            // working set -> per-level active lists
   void solveEquality(const Hierarchy& h);      // the working set's hierarchy -> xStar_, rank_
-  int qrcp(int k, int r, int a, double tol);   // in place on level k's block; returns the rank
+  bool determines(const Hierarchy& h, int k);  // level k alone fixes x (full-rank equalities)
+  const double* basis(int k) const;            // Z_{k-1}: n x rdim_[k], column-major
   // Multipliers of the working rows of levels < k for the gradient g (n).
   void multipliers(const Hierarchy& h, int k, const Eigen::VectorXd& g);
   bool release(const Hierarchy& h);            // drops one row if the optimum needs it
+  // Exact optimality test for level k when the rows above are dependent:
+  // 0 optimal, row + 1 to release, -1 undecided (more than one free direction).
+  int coneTest(const Hierarchy& h, int k, const Eigen::VectorXd& grad);
   double rowValue(const Hierarchy& h, int row, const Eigen::VectorXd& x) const;
 
   NativeSettings s_;
@@ -74,11 +94,15 @@ class NativeSolver final : public HierarchicalSolver {
   std::vector<char> keep_;    // rows not to release again until x makes progress
   std::vector<char> recent_;  // rows released since x last made progress
   std::vector<int> act_, nAct_;      // working rows of each level (stacked row ids), counts
-  std::vector<int> perm_, rank_, rdim_, zOf_;
+  std::vector<int> perm_, rank_, rdim_, zOf_, zStart_;
   Eigen::MatrixXd T_;                // n x M: per level, (A_act Z)ᵀ and its QR in place
   Eigen::VectorXd tau_;              // M Householder coefficients
-  std::vector<Eigen::MatrixXd> Z_;   // L_ + 1 bases (n x n), Z_[0] = I
-  Eigen::MatrixXd W_, S_;            // n x n, M x n workspaces
+  std::vector<Eigen::MatrixXd> Z_;   // L_ + 1 bases (n x n, from column zStart_), Z_[0] = I
+  Eigen::MatrixXd S_;                // M x n workspace
+  OrthogonalBasis basisB_;           // the cone test's rows
+  std::vector<signed char> fullRank_;  // per level: -1 unknown, else whether its rows have rank n
+  std::vector<Eigen::MatrixXd> seenA_;  // the rows fullRank_ was decided for
+  int determined_ = 0;                 // the first level that fixes x, or L_
   Eigen::VectorXd x_, xStar_, d_, target_, w_, mu_, g_, h_, c_, work_, scale_;
   bool warm_ = false;
   int lastIterations_ = 0;

@@ -21,6 +21,10 @@ class OrthogonalBasis {
   /// Becomes the first `rank` directions of `other` (same dimension).
   void copyPrefix(const OrthogonalBasis& other, int rank);
   int dim() const { return static_cast<int>(basis_.rows()); }
+  /// v minus its projection on the basis (applied twice); returns the norm left.
+  double removeProjection(Eigen::VectorXd& v) const;
+  /// Columns 0..rank()-1: the orthonormal directions.
+  const Eigen::MatrixXd& directions() const { return basis_; }
 
  private:
   Eigen::MatrixXd basis_;  // (n x n), columns 0..rank-1 are orthonormal
