@@ -21,7 +21,8 @@
 
 namespace {
 
-int runSolve(const std::string& file, const std::string& solverName, int maxIterations, bool asJson) {
+int runSolve(const std::string& file, const std::string& solverName, int maxIterations, double timeBudget,
+             bool asJson) {
   hqp::Hierarchy h;
   try {
     h = hqp::io::readProblemFile(file);
@@ -31,7 +32,11 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
   }
   std::unique_ptr<hqp::HierarchicalSolver> solver;
   try {
-    solver = hqp::makeSolver(solverName, hqp::SolverSettings::withMaxIterations(maxIterations));
+    if (timeBudget > 0.0 && solverName != "native")
+      throw std::invalid_argument("a time budget is a setting of the native solver only, not of '" + solverName + "'");
+    hqp::SolverSettings settings = hqp::SolverSettings::withMaxIterations(maxIterations);
+    settings.native.timeBudget = timeBudget;
+    solver = hqp::makeSolver(solverName, settings);
   } catch (const std::invalid_argument& e) {
     std::cerr << "hqp solve: --solver: " << e.what() << "\n";
     return 2;
@@ -136,6 +141,11 @@ int main(int argc, char** argv) {
   solve->add_option("--max-iterations", maxIterations,
                     "bound on working-set changes (native) or backend iterations per level (cascade); 0: the solver's default")
       ->check(CLI::NonNegativeNumber);
+  double timeBudget = 0.0;
+  solve->add_option("--time-budget", timeBudget,
+                    "seconds the native solve may take; on running out, the levels solved so far are kept "
+                    "(status time_limit); 0: none")
+      ->check(CLI::NonNegativeNumber);
   solve->add_flag("--json", asJson, "print the result as JSON");
 
   auto* demo = app.add_subcommand("demo", "Panda reaching with a 3-level inverse-dynamics stack");
@@ -168,7 +178,7 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
-  if (*solve) return runSolve(file, solverName, maxIterations, asJson);
+  if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, asJson);
   if (*demo) return hqp::apps::runDemo(demoOpt);
   if (*run) return runRun(scenario, runOut, noTransition, noAvoidance, !noPlots, runDuration);
   if (*bench) {

@@ -62,6 +62,11 @@ add_test(NAME cli.reject.missing-file COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} 
          -DEXPECT=cannot.open -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
 add_test(NAME cli.reject.unknown-solver COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} -DARGS=solve\;${PROBLEM}\;--solver\;gurobi
          -DEXPECT=unknown.solver -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+add_test(NAME cli.reject.time-budget-of-a-cascade COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN}
+         -DARGS=solve\;${PROBLEM}\;--solver\;proxqp\;--time-budget\;0.01
+         -DEXPECT=native.solver.only -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+add_test(NAME cli.solve.time-budget COMMAND ${HQP_BIN} solve ${PROBLEM} --time-budget 1 --json)
+set_tests_properties(cli.solve.time-budget PROPERTIES PASS_REGULAR_EXPRESSION "\"status\": \"optimal\"")
 add_test(NAME example.id-controller COMMAND $<TARGET_FILE:example-id-controller>)
 set_tests_properties(example.id-controller PROPERTIES PASS_REGULAR_EXPRESSION "position error after 1 s: 0\\.[0-9]+ mm")
 add_test(NAME cli.bench.quick COMMAND ${HQP_BIN} bench --quick --filter panda-id --json)

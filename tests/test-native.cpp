@@ -167,24 +167,68 @@ TEST(NativeSolver, WarmStartMatchesColdOnDriftingProblems) {
   EXPECT_LT(warmTotal, coldTotal);
 }
 
-TEST(NativeSolver, IterationLimitIsHonest) {
+// An early exit (iteration limit, time budget) keeps the priorities of the
+// levels it calls solved: each level with status Optimal has the residual of
+// the full solve; the others carry the limit's status.
+void expectHonestEarlyExits(const NativeSettings& settings, SolveStatus expected) {
   std::mt19937 rng(5);
-  NativeSettings s;
-  s.maxIterations = 1;
-  NativeSolver limited(s);
-  int limitedCount = 0;
-  for (int p = 0; p < 50; ++p) {
-    const Hierarchy h = test::randomProblem(rng);
-    HierarchySolution sol;
-    const SolveStatus st = limited.solve(h, sol);
+  NativeSolver limited(settings), full;
+  int early = 0, partial = 0;
+  for (int p = 0; p < 200; ++p) {
+    test::RandomProblemSettings rs;
+    rs.maxLogScale = 0.0;
+    const Hierarchy h = test::randomProblem(rng, rs);
+    HierarchySolution sol, ref;
     limited.reset();
+    full.reset();
+    const SolveStatus st = limited.solve(h, sol);
+    ASSERT_EQ(full.solve(h, ref), SolveStatus::Optimal) << "problem " << p;
     EXPECT_TRUE(sol.x.allFinite());
-    if (st == SolveStatus::IterationLimit) {
-      ++limitedCount;
-      for (const auto& l : sol.levels) EXPECT_TRUE(l.status == LevelStatus::IterationLimit || l.status == LevelStatus::Empty);
+    if (st == SolveStatus::Optimal) continue;
+    ASSERT_EQ(st, expected) << "problem " << p;
+    ++early;
+    const int solved = sol.solvedLevels();
+    if (solved > 0) ++partial;
+    for (int k = 0; k < static_cast<int>(h.levels.size()); ++k) {
+      const LevelStatus ls = sol.levels[k].status;
+      if (k < solved) {
+        EXPECT_NEAR(sol.levels[k].residual, ref.levels[k].residual, 1e-7 * scaleOf(h, k))
+            << "problem " << p << " level " << k << " is called solved";
+      } else {
+        EXPECT_TRUE(ls == (expected == SolveStatus::TimeLimit ? LevelStatus::TimeLimit : LevelStatus::IterationLimit) ||
+                    ls == LevelStatus::Empty)
+            << "problem " << p << " level " << k << ": " << toString(ls);
+      }
     }
   }
-  EXPECT_GT(limitedCount, 0);
+  std::printf("%s: %d early exits, %d with some levels solved\n", toString(expected), early, partial);
+  EXPECT_GT(early, 20);
+  EXPECT_GT(partial, 0);
+}
+
+TEST(NativeSolver, IterationLimitIsHonest) {
+  for (int limit : {1, 3, 6}) {
+    NativeSettings s;
+    s.maxIterations = limit;
+    expectHonestEarlyExits(s, SolveStatus::IterationLimit);
+  }
+}
+
+TEST(NativeSolver, TimeBudgetIsHonest) {
+  NativeSettings s;
+  s.timeBudget = 1e-9;  // runs out at the first check, after one working-set change
+  expectHonestEarlyExits(s, SolveStatus::TimeLimit);
+  // A budget that is never reached changes nothing.
+  std::mt19937 rng(3);
+  NativeSettings roomy;
+  roomy.timeBudget = 10.0;
+  NativeSolver a(roomy), b;
+  for (int p = 0; p < 50; ++p) {
+    const Hierarchy h = test::randomProblem(rng);
+    HierarchySolution sa, sb;
+    EXPECT_EQ(a.solve(h, sa), b.solve(h, sb));
+    EXPECT_EQ(sa.x, sb.x);
+  }
 }
 
 TEST(NativeSolver, IsTheNativeEntryOfMakeSolver) {

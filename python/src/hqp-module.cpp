@@ -72,13 +72,15 @@ NB_MODULE(_hqp, m) {
       .value("Optimal", SolveStatus::Optimal)
       .value("HardInfeasible", SolveStatus::HardInfeasible)
       .value("IterationLimit", SolveStatus::IterationLimit)
-      .value("NumericalFailure", SolveStatus::NumericalFailure);
+      .value("NumericalFailure", SolveStatus::NumericalFailure)
+      .value("TimeLimit", SolveStatus::TimeLimit);
   nb::enum_<LevelStatus>(m, "LevelStatus", "Outcome for one level.")
       .value("Optimal", LevelStatus::Optimal)
       .value("Empty", LevelStatus::Empty)
       .value("IterationLimit", LevelStatus::IterationLimit)
       .value("NumericalFailure", LevelStatus::NumericalFailure)
-      .value("NotSolved", LevelStatus::NotSolved);
+      .value("NotSolved", LevelStatus::NotSolved)
+      .value("TimeLimit", LevelStatus::TimeLimit);
   nb::enum_<Profile>(m, "Profile", "Activation profile s -> [0, 1].")
       .value("Linear", Profile::Linear)
       .value("Cubic", Profile::Cubic)
@@ -171,7 +173,9 @@ NB_MODULE(_hqp, m) {
       .def_ro("levels", &HierarchySolution::levels)
       .def_ro("qpSolves", &HierarchySolution::qpSolves)
       .def_ro("levelSolves", &HierarchySolution::levelSolves)
-      .def_ro("iterations", &HierarchySolution::iterations);
+      .def_ro("iterations", &HierarchySolution::iterations)
+      .def("solvedLevels", &HierarchySolution::solvedLevels,
+           "How many leading levels were solved fully (all after an Optimal solve).");
 
   nb::class_<HierarchicalSolver>(m, "HierarchicalSolver")
       .def("name", &HierarchicalSolver::name)
@@ -187,13 +191,19 @@ NB_MODULE(_hqp, m) {
           "problem"_a, "Validates and solves; returns a HierarchySolution.");
   m.def(
       "makeSolver",
-      [](const std::string& name, int maxIterations) {
-        return makeSolver(name, SolverSettings::withMaxIterations(maxIterations));
+      [](const std::string& name, int maxIterations, double timeBudget) {
+        if (!(timeBudget >= 0.0)) throw nb::value_error("time_budget must be >= 0 (seconds)");
+        if (timeBudget > 0.0 && name != "native")
+          throw nb::value_error(("a time budget is a setting of the native solver only, not of '" + name + "'").c_str());
+        SolverSettings settings = SolverSettings::withMaxIterations(maxIterations);
+        settings.native.timeBudget = timeBudget;
+        return makeSolver(name, settings);
       },
-      "name"_a, "max_iterations"_a = 0,
+      "name"_a, "max_iterations"_a = 0, "time_budget"_a = 0.0,
       "'native' (hqp's hierarchical solver, the default) | 'eiquadprog' | 'proxqp' | 'qpoases' (the cascade on "
       "that QP backend). max_iterations > 0 bounds working-set changes (native) or backend iterations per level "
-      "(cascade); 0 keeps the solver's default.");
+      "(cascade); 0 keeps the solver's default. time_budget > 0 (native only): seconds a solve may take; when it "
+      "runs out the status is TimeLimit and the levels with status Optimal are solved (solvedLevels()).");
   m.def("solverNames", &solverNames);
   m.def("defaultSolverName", [] { return std::string(defaultSolverName()); });
 

@@ -129,7 +129,7 @@ def test_bad_input_raises_clearly():
         hqp.makeSolver("gurobi")
 
 
-def test_max_iterations_bounds_every_solver():
+def test_iteration_and_time_limits():
     # Twelve violated one-sided rows: the native solver needs a working-set
     # change per row, so one allowed change ends in iteration_limit; the
     # default bound solves it. The same keyword reaches the cascades.
@@ -140,6 +140,18 @@ def test_max_iterations_bounds_every_solver():
     assert hqp.makeSolver("native", max_iterations=1).solve(h).status == hqp.SolveStatus.IterationLimit
     assert hqp.makeSolver("native").solve(h).status == hqp.SolveStatus.Optimal
     assert hqp.makeSolver("eiquadprog", max_iterations=1).solve(h).status == hqp.SolveStatus.IterationLimit
+    # A time budget that runs out at once: time_limit, and the levels called
+    # solved are (here none or the first, whose residual then matches).
+    sol = hqp.makeSolver("native", time_budget=1e-9).solve(h)
+    full = hqp.makeSolver("native").solve(h)
+    assert sol.status == hqp.SolveStatus.TimeLimit
+    k = sol.solvedLevels()
+    assert k < 2 and full.solvedLevels() == 2
+    assert [l.status for l in sol.levels[k:]] == [hqp.LevelStatus.TimeLimit] * (2 - k)
+    for a, b in zip(sol.levels[:k], full.levels[:k]):
+        assert abs(a.residual - b.residual) < 1e-9
+    with pytest.raises(ValueError, match="native solver only"):
+        hqp.makeSolver("eiquadprog", time_budget=0.01)
     settings = hqp.TransitionSettings()
     settings.rebaseDuration = 0.1
     assert settings.rebaseDuration == 0.1

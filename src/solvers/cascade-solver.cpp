@@ -19,6 +19,14 @@ void HierarchySolution::resize(int n, int levelCount) {
   if (static_cast<int>(levels.size()) != levelCount) levels.resize(levelCount);
 }
 
+int HierarchySolution::solvedLevels() const {
+  int k = 0;
+  while (k < static_cast<int>(levels.size()) &&
+         (levels[k].status == LevelStatus::Optimal || levels[k].status == LevelStatus::Empty))
+    ++k;
+  return k;
+}
+
 namespace {
 bool allFree(const Level& l) {
   for (int i = 0; i < l.rows(); ++i)

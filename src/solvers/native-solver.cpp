@@ -3,6 +3,7 @@
 #include "householder.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 namespace hqp {
@@ -214,8 +215,12 @@ bool NativeSolver::release(const Hierarchy& h) {
       w_[row] = target_[row] - rowValue(h, row, x_);
     }
   auto tight = [&](int row) { return std::abs(w_[row]) <= s_.feasibilityTolerance * (1.0 + std::abs(target_[row])); };
+  // verified_: the leading levels this check found optimal (a level where a
+  // kept row would have left, doubt_, is not counted).
+  doubt_ = L_;
   // Below a level that fixes x (determined_), nothing can change x: no checks.
   for (int k = 0; k <= std::min(L_, determined_); ++k) {
+    verified_ = std::min(k, doubt_);
     if (k < L_) {  // the level's own rows: over-satisfied ones leave
       int worst = -1;
       double most = 0.0;
@@ -223,6 +228,7 @@ bool NativeSolver::release(const Hierarchy& h) {
         const int row = act_[off_[k] + j];
         const double tol = s_.multiplierTolerance * 1e-3 * (1.0 + std::abs(target_[row]));
         const double over = status_[row] == Lower ? -w_[row] : status_[row] == Upper ? w_[row] : 0.0;
+        if (over > tol && keep_[row]) doubt_ = std::min(doubt_, k);
         if (over > tol && over > most && !keep_[row]) {
           most = over;
           worst = row;
@@ -276,6 +282,7 @@ bool NativeSolver::release(const Hierarchy& h) {
         const int row = act_[off_[j] + i];
         if (status_[row] == Equal || !tight(row)) continue;  // equalities and saturated rows stay
         const double wrong = status_[row] == Lower ? -mu_[row] : mu_[row];
+        if (wrong > tol && keep_[row]) doubt_ = std::min(doubt_, k);
         if (wrong > tol && wrong > most && !keep_[row]) {
           most = wrong;
           worst = row;
@@ -299,6 +306,7 @@ bool NativeSolver::release(const Hierarchy& h) {
       return true;
     }
   }
+  verified_ = std::min(L_, doubt_);
   return false;
 }
 
@@ -353,6 +361,7 @@ int NativeSolver::coneTest(const Hierarchy& h, int k, const Eigen::VectorXd& gra
       const double sgn = status_[row] == Lower ? 1.0 : -1.0;
       const double inward = sgn * h.levels[j].A.row(local_[row]).dot(v) / std::max(scale_[row], 1e-300);
       if (inward < -s_.multiplierTolerance) return 0;  // this row holds against the descent
+      if (inward > s_.multiplierTolerance && keep_[row]) doubt_ = std::min(doubt_, k);
       if (inward > most && !keep_[row]) {
         most = inward;
         best = row;
@@ -363,6 +372,7 @@ int NativeSolver::coneTest(const Hierarchy& h, int k, const Eigen::VectorXd& gra
 }
 
 SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
+  const auto start = std::chrono::steady_clock::now();
   bool same = h.n == n_ && static_cast<int>(h.levels.size()) == L_;
   for (int k = 0; same && k < L_; ++k) same = h.levels[k].rows() == rows_[k];
   if (!same) setup(h);
@@ -404,7 +414,7 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
   std::fill(keep_.begin(), keep_.end(), 0);
   std::fill(recent_.begin(), recent_.end(), 0);
   SolveStatus status = SolveStatus::Optimal;
-  int it = 0;
+  int it = 0, solved = 0;  // solved: leading levels found optimal so far (they stay so, see the header)
   for (;;) {
     collect(h);
     solveEquality(h);
@@ -455,10 +465,17 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
       status_[block] = blockAs;
     } else {
       x_ = xStar_;
-      if (!release(h)) break;
+      const bool released = release(h);
+      solved = std::max(solved, verified_);
+      if (!released) break;
     }
     if (++it >= maxIt) {
       status = SolveStatus::IterationLimit;
+      break;
+    }
+    if (s_.timeBudget > 0.0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > s_.timeBudget) {
+      status = SolveStatus::TimeLimit;
       break;
     }
   }
@@ -471,11 +488,13 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
   out.x = x_;
   const LevelStatus ls = status == SolveStatus::Optimal          ? LevelStatus::Optimal
                          : status == SolveStatus::IterationLimit ? LevelStatus::IterationLimit
+                         : status == SolveStatus::TimeLimit      ? LevelStatus::TimeLimit
                                                                  : LevelStatus::NumericalFailure;
+  if (status == SolveStatus::NumericalFailure) solved = 0;
   for (int k = 0; k < L_; ++k) {
     out.levels[k].residual = residual(h.levels[k], x_);
     out.levels[k].rank = rank_[k];
-    out.levels[k].status = rows_[k] == 0 ? LevelStatus::Empty : ls;
+    out.levels[k].status = rows_[k] == 0 ? LevelStatus::Empty : k < solved ? LevelStatus::Optimal : ls;
   }
   if (status == SolveStatus::Optimal && h.hasHardLevel()) {
     const Level& hard = h.levels[0];

@@ -18,6 +18,7 @@ const char* toString(SolveStatus s) {
     case SolveStatus::HardInfeasible: return "hard_infeasible";
     case SolveStatus::IterationLimit: return "iteration_limit";
     case SolveStatus::NumericalFailure: return "numerical_failure";
+    case SolveStatus::TimeLimit: return "time_limit";
   }
   return "unknown";
 }
@@ -29,6 +30,7 @@ const char* toString(LevelStatus s) {
     case LevelStatus::IterationLimit: return "iteration_limit";
     case LevelStatus::NumericalFailure: return "numerical_failure";
     case LevelStatus::NotSolved: return "not_solved";
+    case LevelStatus::TimeLimit: return "time_limit";
   }
   return "unknown";
 }

@@ -25,6 +25,9 @@ struct HierarchySolution {
   int iterations = 0;               ///< backend iterations summed over those QPs
 
   void resize(int n, int levelCount);
+  /// How many leading levels were solved fully (status Optimal or Empty):
+  /// all of them after an Optimal solve, fewer after an early exit.
+  int solvedLevels() const;
 };
 
 class HierarchicalSolver {

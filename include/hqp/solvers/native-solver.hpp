@@ -31,8 +31,15 @@
 //
 // Warm start: the next solve starts from the last working set and x (a tick
 // changes 0-2 rows typically). Bounded: at most maxIterations working-set
-// changes, then status IterationLimit with the last iterate (every iterate
-// keeps the higher levels' progress). Allocation-free after setup().
+// changes (status IterationLimit), and optionally a time budget (status
+// TimeLimit), both returning the last iterate. Such an early exit keeps the
+// priorities of the levels already solved: once a check at a full step has
+// found levels 0..k−1 optimal, every later step keeps them so (each step
+// moves along a segment on which those levels' objectives are convex and
+// not above their optimum; releases never cost a higher level), and the
+// returned levels say it: 0..k−1 Optimal, the others IterationLimit or
+// TimeLimit (HierarchySolution::solvedLevels() counts them).
+// Allocation-free after setup().
 //
 // Not yet (see issue 6): rank-1 factorization updates between iterations,
 // per-level damping with hysteresis, a time budget, reuse of a shared
@@ -57,6 +64,9 @@ struct NativeSettings {
   double multiplierTolerance = 1e-9;   ///< x (1 + |gradient|): smaller wrong-sign multipliers are ignored
   double hardTolerance = 1e-7;         ///< the hard level is feasible if its residual is below this
   bool warmStart = true;               ///< start from the last solve's working set and x
+  /// Seconds a solve may take (checked after each working-set change); 0: no
+  /// budget. When it runs out: status TimeLimit, see the header comment.
+  double timeBudget = 0.0;
 };
 
 class NativeSolver final : public HierarchicalSolver {
@@ -103,6 +113,7 @@ class NativeSolver final : public HierarchicalSolver {
   std::vector<signed char> fullRank_;  // per level: -1 unknown, else whether its rows have rank n
   std::vector<Eigen::MatrixXd> seenA_;  // the rows fullRank_ was decided for
   int determined_ = 0;                 // the first level that fixes x, or L_
+  int verified_ = 0, doubt_ = 0;       // release(): leading levels found optimal; first level relying on keep_
   Eigen::VectorXd x_, xStar_, d_, target_, w_, mu_, g_, h_, c_, work_, scale_;
   bool warm_ = false;
   int lastIterations_ = 0;

@@ -12,6 +12,7 @@ enum class SolveStatus {
   HardInfeasible,    ///< the hard level cannot hold; x minimises its residual first (DESIGN §1)
   IterationLimit,    ///< a level hit the iteration limit; higher levels kept, lower ones dropped
   NumericalFailure,  ///< a level failed numerically; higher levels kept, lower ones dropped
+  TimeLimit,         ///< the time budget ran out (native); levels with status Optimal are solved
 };
 
 /// Outcome for one level of a hierarchical solve.
@@ -21,6 +22,7 @@ enum class LevelStatus {
   IterationLimit,    ///< its QP hit the iteration limit; the level was dropped
   NumericalFailure,  ///< its QP failed; the level was dropped
   NotSolved,         ///< a higher level failed, so this one was not attempted
+  TimeLimit,         ///< the time budget ran out before the level was proven optimal (native)
 };
 
 const char* toString(QpStatus s);
