@@ -296,3 +296,33 @@ TEST(NativeSolver, AmbiguousMultipliersCostNoIterations) {
               static_cast<double>(changes) / (ticks - 1));
   EXPECT_LT(changes, ticks / 10);
 }
+
+// A pivot hovering about the rank tolerance: without hysteresis the rank
+// chatters between 1 and 2; with it, the rank once reached stays.
+TEST(NativeSolver, RankHysteresisStopsChatter) {
+  auto changes = [](double hysteresis) {
+    NativeSettings s;
+    s.rankTolerance = 1e-3;
+    s.rankHysteresis = hysteresis;
+    NativeSolver solver(s);
+    Hierarchy h(2);
+    h.addLevel("task", 2);
+    Level& task = h.levels[0];
+    task.lower << 0.5, 0.5;
+    task.upper = task.lower;
+    HierarchySolution sol;
+    int flips = 0, last = -1;
+    for (int k = 0; k < 400; ++k) {
+      const double delta = 1e-3 * (1.0 + 0.6 * std::sin(0.1 * k));  // pivot ~ delta / sqrt(2), about the tolerance
+      task.A << 1.0, 0.0, 1.0, delta;
+      solver.solve(h, sol);
+      if (last >= 0 && sol.levels[0].rank != last) ++flips;
+      last = sol.levels[0].rank;
+    }
+    return flips;
+  };
+  const int without = changes(1.0), with = changes(10.0);
+  std::printf("rank changes over 400 ticks: without hysteresis %d, with (10) %d\n", without, with);
+  EXPECT_GE(without, 6);
+  EXPECT_LE(with, 1);
+}

@@ -67,9 +67,11 @@ inline void applyRight(double* W, int ldw, int rows, int cols, const double* ess
 }
 
 /// Householder QR with column pivoting of A (rows x cols, lda), in place,
-/// stopping at the first pivot of norm <= tol: returns that rank. perm gets
+/// stopping at the first pivot of norm <= tol (<= tolKeep for the first
+/// `keep` pivots: a rank kept with hysteresis): returns that rank. perm gets
 /// the column order, tau the coefficients; R is on and above the diagonal.
-inline int qrcp(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau) {
+inline int qrcp(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep = 0,
+                double tolKeep = 0.0) {
   for (int j = 0; j < cols; ++j) perm[j] = j;
   const int steps = rows < cols ? rows : cols;
   for (int j = 0; j < steps; ++j) {
@@ -83,7 +85,7 @@ inline int qrcp(double* A, int lda, int rows, int cols, double tol, int* perm, d
         p = c;
       }
     }
-    if (std::sqrt(best) <= tol) return j;
+    if (std::sqrt(best) <= (j < keep ? tolKeep : tol)) return j;
     double* aj = A + static_cast<long>(j) * lda;
     if (p != j) {
       double* ap = A + static_cast<long>(p) * lda;

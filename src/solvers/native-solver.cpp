@@ -10,7 +10,10 @@ namespace hqp {
 
 NativeSolver::NativeSolver(NativeSettings settings) : s_(settings) {}
 
-void NativeSolver::reset() { warm_ = false; }
+void NativeSolver::reset() {
+  warm_ = false;
+  std::fill(lastRank_.begin(), lastRank_.end(), 0);
+}
 
 void NativeSolver::setup(const Hierarchy& shape) {
   n_ = shape.n;
@@ -49,6 +52,7 @@ void NativeSolver::setup(const Hierarchy& shape) {
   for (int k = 0; k < L_; ++k)
     if (rows_[k] >= n_) seenA_[k].setZero(rows_[k], n_);
   S_.setZero(std::max(M_, 1), std::max(n_, 1));
+  lastRank_.assign(L_, 0);
   for (Eigen::VectorXd* v : {&x_, &xStar_, &d_, &g_, &h_}) v->setZero(n_);
   for (Eigen::VectorXd* v : {&target_, &w_, &mu_, &c_, &scale_}) v->setZero(M_);
   work_.setZero(std::max(n_, M_) + 1);
@@ -121,7 +125,11 @@ void NativeSolver::solveEquality(const Hierarchy& h) {
     }
     const int* perm = &perm_[off_[k]];
     const double* tau = &tau_[off_[k]];
-    const int rho = hh::qrcp(Mt, ldT, r, a, s_.rankTolerance * maxNorm, &perm_[off_[k]], &tau_[off_[k]]);
+    // Rank with hysteresis: the rank of the last solve stays while its pivots
+    // are above rankTolerance / rankHysteresis; more needs rankTolerance.
+    const double tol = s_.rankTolerance * maxNorm;
+    const int rho = hh::qrcp(Mt, ldT, r, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
+                             tol / std::max(1.0, s_.rankHysteresis));
     rank_[k] = rho;
     if (rho == 0) continue;
     auto R = [&](int i, int j) { return Mt[i + static_cast<long>(j) * ldT]; };
@@ -480,6 +488,7 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
     }
   }
   lastIterations_ = it;
+  std::copy(rank_.begin(), rank_.end(), lastRank_.begin());
   if (!x_.allFinite()) {
     status = SolveStatus::NumericalFailure;
     x_.setZero();

@@ -42,7 +42,9 @@
 // Allocation-free after setup().
 //
 // Not yet (see issue 6): rank-1 factorization updates between iterations,
-// per-level damping with hysteresis, a time budget, reuse of a shared
+// per-level damping (see the note on issue 6: a damped level's solution is
+// a point, not an affine set, so an inequality row that a lower level holds
+// at its bound must not enter that level's least squares), reuse of a shared
 // prefix across the auxiliary problems of a transition (solveReusing falls
 // back to a full solve).
 //
@@ -64,6 +66,13 @@ struct NativeSettings {
   double multiplierTolerance = 1e-9;   ///< x (1 + |gradient|): smaller wrong-sign multipliers are ignored
   double hardTolerance = 1e-7;         ///< the hard level is feasible if its residual is below this
   bool warmStart = true;               ///< start from the last solve's working set and x
+  /// >= 1: a level keeps the rank it had in the last solve while its pivots
+  /// stay above rankTolerance / rankHysteresis (a new direction still needs
+  /// rankTolerance), so a task near a singularity does not chatter between
+  /// ranks. 1: no hysteresis. With a larger rankTolerance it makes a
+  /// truncated (regularised) hierarchy: directions weaker than the tolerance
+  /// are left to the levels below instead of being taken with a gain 1/σ.
+  double rankHysteresis = 1.0;
   /// Seconds a solve may take (checked after each working-set change); 0: no
   /// budget. When it runs out: status TimeLimit, see the header comment.
   double timeBudget = 0.0;
@@ -104,7 +113,7 @@ class NativeSolver final : public HierarchicalSolver {
   std::vector<char> keep_;    // rows not to release again until x makes progress
   std::vector<char> recent_;  // rows released since x last made progress
   std::vector<int> act_, nAct_;      // working rows of each level (stacked row ids), counts
-  std::vector<int> perm_, rank_, rdim_, zOf_, zStart_;
+  std::vector<int> perm_, rank_, lastRank_, rdim_, zOf_, zStart_;
   Eigen::MatrixXd T_;                // n x M: per level, (A_act Z)ᵀ and its QR in place
   Eigen::VectorXd tau_;              // M Householder coefficients
   std::vector<Eigen::MatrixXd> Z_;   // L_ + 1 bases (n x n, from column zStart_), Z_[0] = I
