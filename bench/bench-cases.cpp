@@ -146,6 +146,10 @@ Runner pandaRunner(const std::string& solver, bool swap, int ticks) {
   rig->plant = std::make_unique<Plant>(robot, q0, Eigen::VectorXd::Zero(7));
   Runner r;
   r.ticks = ticks;
+  // The simulated robot moves between ticks (untimed): the tick is the controller's.
+  r.prepare = [rig] {
+    if (rig->k > 0) rig->plant->step(rig->id->torque());
+  };
   r.tick = [rig, swap, ticks] {
     PandaRig& g = *rig;
     const double t = g.k * 5e-4;
@@ -161,7 +165,6 @@ Runner pandaRunner(const std::string& solver, bool swap, int ticks) {
     ref.position.x() += 0.05 * std::sin(0.5 * t);
     g.ee->setReference(ref);
     g.id->step(g.plant->q(), g.plant->v(), t);
-    g.plant->step(g.id->torque());
     ++g.k;
   };
   return r;

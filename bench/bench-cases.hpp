@@ -9,7 +9,8 @@
 //     posture last (L counts the levels below the box);
 //   panda-id/steady, panda-id/swap: the whole inverse-dynamics tick of the
 //     Panda (dynamics, 3 tasks, 7 joint-limit tasks, transitions, solve),
-//     steady and during the paper's non-adjacent swap T1≺T3≺T2 → T2≺T3≺T1;
+//     steady and during the paper's non-adjacent swap T1≺T3≺T2 → T2≺T3≺T1
+//     (the simulated plant steps between ticks, untimed);
 //   talos-ik: a fixed-base Talos (example-robot-data), 6 levels of IK.
 //
 // Solvers: native; the cascade with proxqp, eiquadprog, qpoases (hot

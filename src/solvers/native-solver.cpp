@@ -47,6 +47,8 @@ void NativeSolver::setup(const Hierarchy& shape) {
   Z_.assign(L_ + 1, Eigen::MatrixXd::Zero(n_, n_));
   Z_[0].setIdentity();
   basisB_.setup(n_);
+  Ar_.setZero(M_, n_);
+  ax_.setZero(M_);
   fullRank_.assign(L_, -1);
   seenA_.assign(L_, Eigen::MatrixXd());
   for (int k = 0; k < L_; ++k)
@@ -60,7 +62,8 @@ void NativeSolver::setup(const Hierarchy& shape) {
 }
 
 double NativeSolver::rowValue(const Hierarchy& h, int row, const Eigen::VectorXd& x) const {
-  return h.levels[levelOf_[row]].A.row(local_[row]).dot(x);
+  (void)h;  // the rows of h, copied contiguously by solve()
+  return householder::dot(Ar_.data() + static_cast<long>(row) * n_, x.data(), n_);
 }
 
 void NativeSolver::collect(const Hierarchy& h) {
@@ -103,7 +106,6 @@ void NativeSolver::solveEquality(const Hierarchy& h) {
   namespace hh = householder;
   xStar_.setZero();
   const int ldT = static_cast<int>(T_.rows());
-  double* arow = g_.data();  // a row of A, contiguous (g_ is free here)
   double* y = h_.data();
   int r = n_;
   for (int k = 0; k < L_; ++k) {
@@ -113,12 +115,11 @@ void NativeSolver::solveEquality(const Hierarchy& h) {
     const int a = nAct_[k];
     if (a == 0 || r == 0) continue;
     const double* Z = basis(k);
-    const Level& lv = h.levels[k];
     double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;  // r x a: (A_act Z)ᵀ
     double maxNorm = 0.0;
     for (int j = 0; j < a; ++j) {
       const int row = act_[off_[k] + j];
-      for (int c = 0; c < n_; ++c) arow[c] = lv.A(local_[row], c);
+      const double* arow = Ar_.data() + static_cast<long>(row) * n_;
       double* col = Mt + static_cast<long>(j) * ldT;
       for (int i = 0; i < r; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, arow, n_);
       maxNorm = std::max(maxNorm, scale_[row]);
@@ -136,7 +137,7 @@ void NativeSolver::solveEquality(const Hierarchy& h) {
     // Right-hand side in pivot order: target − A x of the rows so far.
     for (int j = 0; j < a; ++j) {
       const int row = act_[off_[k] + perm[j]];
-      c_[j] = target_[row] - lv.A.row(local_[row]).dot(xStar_);
+      c_[j] = target_[row] - rowValue(h, row, xStar_);
     }
     // M z = c with M = P Rᵀ Qᵀ; y = Qᵀ z = (y1, 0) is the least-norm choice.
     if (rho == a) {  // Rᵀ y1 = c: forward substitution
@@ -186,7 +187,7 @@ void NativeSolver::solveEquality(const Hierarchy& h) {
   rdim_[L_] = r;
 }
 
-void NativeSolver::multipliers(const Hierarchy& h, int k, const Eigen::VectorXd& g) {
+void NativeSolver::multipliers(int k, const Eigen::VectorXd& g) {
   // Σ_{j<k} A_jᵀ μ_j = g, level by level from k − 1 up: the part of g in
   // span(Z_{j−1}) is level j's (rows above vanish there), μ_j = R⁻¹ Qᵀ Zᵀ g
   // through level j's factorization (the basic solution: dependent rows get 0).
@@ -207,11 +208,10 @@ void NativeSolver::multipliers(const Hierarchy& h, int k, const Eigen::VectorXd&
       for (int l = i + 1; l < rho; ++l) v -= Mt[i + static_cast<long>(l) * ldT] * hv[l];
       hv[i] = v / Mt[i + static_cast<long>(i) * ldT];
     }
-    const Level& lv = h.levels[j];
     for (int i = 0; i < rho; ++i) {
       const int row = act_[off_[j] + perm_[off_[j] + i]];
       mu_[row] = hv[i];
-      g_.noalias() -= hv[i] * lv.A.row(local_[row]).transpose();
+      g_.noalias() -= hv[i] * Ar_.row(row).transpose();
     }
   }
 }
@@ -271,17 +271,16 @@ bool NativeSolver::release(const Hierarchy& h) {
     Eigen::VectorXd& grad = d_;
     if (k < L_) {
       grad.setZero();
-      const Level& lv = h.levels[k];
       for (int j = 0; j < nAct_[k]; ++j) {
         const int row = act_[off_[k] + j];
-        grad.noalias() -= w_[row] * lv.A.row(local_[row]).transpose();
+        grad.noalias() -= w_[row] * Ar_.row(row).transpose();
       }
     } else {
       grad = x_;
     }
     const double gnorm = grad.norm();
     if (gnorm == 0.0) continue;
-    multipliers(h, k, grad);
+    multipliers(k, grad);
     const double tol = s_.multiplierTolerance * (1.0 + gnorm);
     int worst = -1;
     double most = 0.0;
@@ -367,7 +366,7 @@ int NativeSolver::coneTest(const Hierarchy& h, int k, const Eigen::VectorXd& gra
       const int row = act_[off_[j] + i];
       if (!tight(row)) continue;
       const double sgn = status_[row] == Lower ? 1.0 : -1.0;
-      const double inward = sgn * h.levels[j].A.row(local_[row]).dot(v) / std::max(scale_[row], 1e-300);
+      const double inward = sgn * rowValue(h, row, v) / std::max(scale_[row], 1e-300);
       if (inward < -s_.multiplierTolerance) return 0;  // this row holds against the descent
       if (inward > s_.multiplierTolerance && keep_[row]) doubt_ = std::min(doubt_, k);
       if (inward > most && !keep_[row]) {
@@ -385,6 +384,8 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
   for (int k = 0; same && k < L_; ++k) same = h.levels[k].rows() == rows_[k];
   if (!same) setup(h);
   out.resize(n_, L_);
+  for (int k = 0; k < L_; ++k)
+    if (rows_[k] > 0) Ar_.middleRows(off_[k], rows_[k]) = h.levels[k].A;
   // Row kinds, scales; the working set kept from the last solve where it still fits.
   const bool warm = warm_ && s_.warmStart && x_.allFinite();
   if (!warm) x_.setZero();
@@ -392,7 +393,7 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
     const Level& lv = h.levels[k];
     for (int i = 0; i < rows_[k]; ++i) {
       const int row = off_[k] + i;
-      scale_[row] = lv.A.row(i).norm();
+      scale_[row] = Ar_.row(row).norm();
       const double lo = lv.lower[i], up = lv.upper[i];
       signed char& st = status_[row];
       switch (rowKind(lo, up)) {
@@ -434,9 +435,9 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
       if (status_[row] != Off) continue;
       const Level& lv = h.levels[levelOf_[row]];
       const int i = local_[row];
-      const double ad = lv.A.row(i).dot(d_);
+      const double ad = rowValue(h, row, d_);
       if (ad == 0.0) continue;
-      const double v = lv.A.row(i).dot(x_);
+      const double v = rowValue(h, row, x_);
       if (ad < 0.0 && std::isfinite(lv.lower[i])) {
         const double t = std::max(0.0, (lv.lower[i] - v) / ad);
         if (t < step) {
@@ -500,8 +501,15 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
                          : status == SolveStatus::TimeLimit      ? LevelStatus::TimeLimit
                                                                  : LevelStatus::NumericalFailure;
   if (status == SolveStatus::NumericalFailure) solved = 0;
+  ax_.noalias() = Ar_ * x_;
   for (int k = 0; k < L_; ++k) {
-    out.levels[k].residual = residual(h.levels[k], x_);
+    double sq = 0.0;  // r_k(x) = ‖v_k(x)‖ (as hqp::residual)
+    for (int i = 0; i < rows_[k]; ++i) {
+      const double a = ax_[off_[k] + i];
+      const double v = std::max({0.0, h.levels[k].lower[i] - a, a - h.levels[k].upper[i]});
+      sq += v * v;
+    }
+    out.levels[k].residual = std::sqrt(sq);
     out.levels[k].rank = rank_[k];
     out.levels[k].status = rows_[k] == 0 ? LevelStatus::Empty : k < solved ? LevelStatus::Optimal : ls;
   }

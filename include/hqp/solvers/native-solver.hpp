@@ -98,7 +98,7 @@ class NativeSolver final : public HierarchicalSolver {
   bool determines(const Hierarchy& h, int k);  // level k alone fixes x (full-rank equalities)
   const double* basis(int k) const;            // Z_{k-1}: n x rdim_[k], column-major
   // Multipliers of the working rows of levels < k for the gradient g (n).
-  void multipliers(const Hierarchy& h, int k, const Eigen::VectorXd& g);
+  void multipliers(int k, const Eigen::VectorXd& g);
   bool release(const Hierarchy& h);            // drops one row if the optimum needs it
   // Exact optimality test for level k when the rows above are dependent:
   // 0 optimal, row + 1 to release, -1 undecided (more than one free direction).
@@ -118,6 +118,8 @@ class NativeSolver final : public HierarchicalSolver {
   Eigen::VectorXd tau_;              // M Householder coefficients
   std::vector<Eigen::MatrixXd> Z_;   // L_ + 1 bases (n x n, from column zStart_), Z_[0] = I
   Eigen::MatrixXd S_;                // M x n workspace
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ar_;  // M x n: every level's rows, contiguous
+  Eigen::VectorXd ax_;               // M: A x at the end
   OrthogonalBasis basisB_;           // the cone test's rows
   std::vector<signed char> fullRank_;  // per level: -1 unknown, else whether its rows have rank n
   std::vector<Eigen::MatrixXd> seenA_;  // the rows fullRank_ was decided for
