@@ -1,6 +1,7 @@
 """Per-tick overhead of the Python binding: the Panda inverse-dynamics tick
 of `hqp bench` (case panda-id/steady: posture, joints 1 and 4, end effector,
-7 joint-limit tasks, native solver, the plant) driven from Python, against
+7 joint-limit tasks, native solver; the plant steps between ticks, untimed)
+driven from Python, against
 the same tick driven from C++ in the same run (`hqp bench`).
 
 Usage: python -m hqp.bench [--ticks N] [--hqp PATH_TO_HQP_TOOL]
@@ -21,7 +22,7 @@ READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 
 
 def python_ticks(ticks, solver="native"):
-    """Median and p99 (us) of one tick (step + plant step + reading tau) from Python."""
+    """Median and p99 (us) of one controller tick (references, step, reading tau) from Python."""
     robot = hqp.RobotModel.load("panda")
     posture = hqp.JointTask("T1_posture", robot)
     posture.setGains(25.0, 10.0)
@@ -45,12 +46,15 @@ def python_ticks(ticks, solver="native"):
     times = []
     for k in range(ticks):
         t = k * 5e-4
+        if k > 0:
+            plant.step(ctrl.torque)  # the simulated robot moves between ticks, untimed (as in hqp bench)
         t0 = time.perf_counter()
         ref.position = p0 + np.array([0.05 * math.sin(0.5 * t), 0.0, 0.0])
         ee.setReference(ref)
         ctrl.step(plant.q, plant.v, t)
-        plant.step(ctrl.torque)
+        tau = ctrl.torque
         times.append(time.perf_counter() - t0)
+    assert np.all(np.isfinite(tau))
     us = np.array(times) * 1e6
     return float(np.median(us)), float(np.percentile(us, 99))
 
