@@ -47,6 +47,14 @@ void NativeSolver::setup(const Hierarchy& shape) {
   Z_.assign(L_ + 1, Eigen::MatrixXd::Zero(n_, n_));
   Z_[0].setIdentity();
   basisB_.setup(n_);
+  coneE_.setZero(std::max(n_, 1), std::max(M_, 1));
+  coneW_.setZero(std::max(n_, 1), std::max(M_, 1));
+  for (Eigen::VectorXd* v : {&coneQ_, &coneR_, &coneB_}) v->setZero(std::max(n_, 1));
+  for (Eigen::VectorXd* v : {&coneMu_, &coneZ_, &coneTau_}) v->setZero(std::max(M_, 1));
+  coneRows_.assign(std::max(M_, 1), 0);
+  coneIdx_.assign(std::max(M_, 1), 0);
+  conePerm_.assign(std::max(M_, 1), 0);
+  conePassive_.assign(std::max(M_, 1), 0);
   Ar_.setZero(M_, n_);
   ax_.setZero(M_);
   fullRank_.assign(L_, -1);
@@ -304,7 +312,7 @@ bool NativeSolver::release(const Hierarchy& h) {
         rank += rank_[j];
       }
       if (rows > rank) {
-        const int verdict = coneTest(h, k, grad);
+        const int verdict = coneTest(k, grad);
         if (verdict == 0) continue;  // level k is optimal: no release helps it
         if (verdict > 0) worst = verdict - 1;
       }
@@ -317,65 +325,116 @@ bool NativeSolver::release(const Hierarchy& h) {
   return false;
 }
 
-int NativeSolver::coneTest(const Hierarchy& h, int k, const Eigen::VectorXd& grad) {
+int NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
   // The directions that keep every level < k as it is, apart from tight
   // inequality rows moving inward: P = null(B), B the other working rows of
   // levels < k (equalities, and rows held at a nonzero slack, which a lexicographic
   // optimum fixes). Level k improves iff some p in P has gradᵀp < 0 and
-  // moves no tight row outward. Decided exactly when dim P <= 1.
+  // moves no tight row outward (Farkas: iff Vᵀg is no nonnegative
+  // combination of the tight rows' (TV)ᵀ, V a basis of P; a nonnegative
+  // least-squares problem decides it). Returns 0 (optimal) or −1 (not).
   auto tight = [&](int row) {
     return status_[row] != Equal && std::abs(w_[row]) <= s_.feasibilityTolerance * (1.0 + std::abs(target_[row]));
   };
-  int m = 0;
-  for (int j = 0; j < k; ++j)
-    for (int i = 0; i < nAct_[j]; ++i) m += tight(act_[off_[j] + i]) ? 0 : 1;
-  if (m < n_ - 1) return -1;  // dim P >= 2
   // An orthonormal basis of B's rows, the lowest levels first (a full-rank
   // posture ends it soon): dim P = n − its rank.
   basisB_.clear();
   for (int j = k - 1; j >= 0 && basisB_.rank() < n_; --j)
     for (int i = 0; i < nAct_[j] && basisB_.rank() < n_; ++i) {
       const int row = act_[off_[j] + i];
-      if (!tight(row)) basisB_.add(h.levels[j].A.row(local_[row]).transpose(), s_.rankTolerance, 0.0);
+      if (!tight(row)) basisB_.add(Ar_.row(row).transpose(), s_.rankTolerance, 0.0);
     }
   const int rho = basisB_.rank();
   if (rho == n_) return 0;
-  if (rho < n_ - 1) return -1;
-  // P = span(v): the unit vector with the least in the basis, its projection removed.
-  const Eigen::MatrixXd& U = basisB_.directions();
-  int best0 = 0;
-  double least = 2.0;
-  for (int c = 0; c < n_; ++c) {
-    const double in = U.row(c).head(rho).squaredNorm();
-    if (in < least) {
-      least = in;
-      best0 = c;
-    }
+  // V: the basis completed with unit vectors (columns rho..n−1 of the directions).
+  for (int i = 0; i < n_ && basisB_.rank() < n_; ++i) {
+    h_.setZero();
+    h_[i] = 1.0;
+    basisB_.add(h_, 1e-6, 0.0);
   }
-  Eigen::VectorXd& v = h_;
-  v.setZero();
-  v[best0] = 1.0;
-  v /= basisB_.removeProjection(v);
-  const double slope = grad.dot(v);
-  if (std::abs(slope) <= s_.multiplierTolerance * (1.0 + grad.norm())) return 0;
-  if (slope > 0.0) v = -v;  // the descent direction
-  int best = -1;
-  double most = 0.0;
+  const int dim = basisB_.rank() - rho;
+  const auto V = basisB_.directions().middleCols(rho, dim);
+  // q = Vᵀg; G: the tight rows (unit, signed inward) in P's coordinates.
+  const double gnorm = grad.norm(), tol = s_.multiplierTolerance * (1.0 + gnorm);
+  auto q = coneQ_.head(dim);
+  q.noalias() = V.transpose() * grad;
+  int mt = 0;
   for (int j = 0; j < k; ++j)
     for (int i = 0; i < nAct_[j]; ++i) {
       const int row = act_[off_[j] + i];
       if (!tight(row)) continue;
-      const double sgn = status_[row] == Lower ? 1.0 : -1.0;
-      const double inward = sgn * rowValue(h, row, v) / std::max(scale_[row], 1e-300);
-      if (inward < -s_.multiplierTolerance) return 0;  // this row holds against the descent
-      if (inward > s_.multiplierTolerance && keep_[row]) doubt_ = std::min(doubt_, k);
-      if (inward > most && !keep_[row]) {
-        most = inward;
-        best = row;
+      const double sgn = (status_[row] == Lower ? 1.0 : -1.0) / std::max(scale_[row], 1e-300);
+      coneRows_[mt] = row;
+      coneE_.col(mt).head(dim).noalias() = sgn * V.transpose() * Ar_.row(row).transpose();
+      ++mt;
+    }
+  // Nonnegative least squares (Lawson and Hanson): min ‖E μ − q‖, μ >= 0, E = Gᵀ.
+  auto r = coneR_.head(dim);
+  for (int i = 0; i < mt; ++i) {
+    coneMu_[i] = 0.0;
+    conePassive_[i] = 0;
+  }
+  r = q;
+  for (int outer = 0; outer < 3 * mt + 3; ++outer) {
+    int enter = -1;
+    double most = tol;
+    for (int i = 0; i < mt; ++i) {
+      if (conePassive_[i]) continue;
+      const double wi = coneE_.col(i).head(dim).dot(r);
+      if (wi > most) {
+        most = wi;
+        enter = i;
       }
     }
-  if (best < 0 || most <= s_.multiplierTolerance) return 0;
-  return best + 1;
+    if (enter < 0) break;
+    conePassive_[enter] = 1;
+    for (int inner = 0; inner < mt + 1; ++inner) {
+      // z: the least-squares solution on the passive columns (basic, by a pivoted QR).
+      int p = 0;
+      for (int i = 0; i < mt; ++i)
+        if (conePassive_[i]) {
+          coneIdx_[p] = i;
+          coneW_.col(p).head(dim) = coneE_.col(i).head(dim);
+          ++p;
+        }
+      const int ldW = static_cast<int>(coneW_.rows());
+      const int rk = householder::qrcp(coneW_.data(), ldW, dim, p, 1e-12 * (1.0 + gnorm), conePerm_.data(),
+                                       coneTau_.data());
+      auto b = coneB_.head(dim);
+      b = q;
+      for (int j = 0; j < rk; ++j)
+        householder::applyLeft(b.data() + j, dim, dim - j, 1, coneW_.data() + static_cast<long>(j) * ldW + j + 1,
+                               coneTau_[j]);
+      for (int j = 0; j < p; ++j) coneZ_[coneIdx_[j]] = 0.0;
+      for (int j = rk - 1; j >= 0; --j) {
+        double v = b[j];
+        for (int l = j + 1; l < rk; ++l) v -= coneW_(j, l) * coneZ_[coneIdx_[conePerm_[l]]];
+        coneZ_[coneIdx_[conePerm_[j]]] = v / coneW_(j, j);
+      }
+      double alpha = 1.0;
+      for (int j = 0; j < p; ++j) {
+        const int i = coneIdx_[j];
+        if (coneZ_[i] <= 0.0) alpha = std::min(alpha, coneMu_[i] / std::max(coneMu_[i] - coneZ_[i], 1e-300));
+      }
+      for (int j = 0; j < p; ++j) {
+        const int i = coneIdx_[j];
+        coneMu_[i] += alpha * (coneZ_[i] - coneMu_[i]);
+        if (alpha < 1.0 && coneMu_[i] <= 1e-15) {
+          coneMu_[i] = 0.0;
+          conePassive_[i] = 0;
+        }
+      }
+      if (alpha >= 1.0) break;
+    }
+    r = q;
+    for (int i = 0; i < mt; ++i)
+      if (coneMu_[i] != 0.0) r.noalias() -= coneMu_[i] * coneE_.col(i).head(dim);
+  }
+  // Vᵀg in the cone: no descent keeps the tight rows, level k is optimal.
+  // Otherwise p = −V r descends, moving some tight rows inward, but perhaps
+  // only several of them together; which one to release is left to the
+  // basic multipliers and the step.
+  return r.norm() <= tol ? 0 : -1;
 }
 
 SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {

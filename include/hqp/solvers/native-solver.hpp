@@ -21,13 +21,15 @@
 // Multipliers: with more working rows above level k than rank (over-
 // determined tasks, conflicting rows), the multipliers are not unique and a
 // wrong sign of the basic ones may be no descent at all. Then the cone test
-// decides exactly when at most one direction is free: P = null(the working
-// rows above that are not tight inequalities); level k can improve iff a p in
-// P descends without moving a tight row outward. (Releasing on the basic
-// sign alone cost the random n = 7 benchmark 4 working-set changes per tick,
-// each blocked again at once.) With more freedom, it releases and lets the
-// step decide, as before. Below a level of equality rows with full column
-// rank, x is fixed and no level is checked.
+// decides: P = null(the working rows above that are not tight inequalities);
+// level k can improve iff a p in P descends without moving a tight row
+// outward, i.e. (Farkas) iff the gradient projected on P is no nonnegative
+// combination of the tight rows there, which a small nonnegative least-squares
+// problem settles. Optimal: no release. Not: a release by the basic
+// multipliers, the step deciding as before. (Releasing on the basic sign alone
+// cost the random n = 7 benchmark 4 working-set changes per tick and n = 20,
+// 8 levels 10, each blocked again at once; now 0.) Below a level of equality
+// rows with full column rank, x is fixed and no level is checked.
 //
 // Warm start: the next solve starts from the last working set and x (a tick
 // changes 0-2 rows typically). Bounded: at most maxIterations working-set
@@ -101,8 +103,8 @@ class NativeSolver final : public HierarchicalSolver {
   void multipliers(int k, const Eigen::VectorXd& g);
   bool release(const Hierarchy& h);            // drops one row if the optimum needs it
   // Exact optimality test for level k when the rows above are dependent:
-  // 0 optimal, row + 1 to release, -1 undecided (more than one free direction).
-  int coneTest(const Hierarchy& h, int k, const Eigen::VectorXd& grad);
+  // 0 optimal, −1 not (a release is needed).
+  int coneTest(int k, const Eigen::VectorXd& grad);
   double rowValue(const Hierarchy& h, int row, const Eigen::VectorXd& x) const;
 
   NativeSettings s_;
@@ -121,6 +123,10 @@ class NativeSolver final : public HierarchicalSolver {
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ar_;  // M x n: every level's rows, contiguous
   Eigen::VectorXd ax_;               // M: A x at the end
   OrthogonalBasis basisB_;           // the cone test's rows
+  Eigen::MatrixXd coneE_, coneW_;    // the cone test: tight rows in P's coordinates (dim x tight), a QR workspace
+  Eigen::VectorXd coneQ_, coneR_, coneB_, coneMu_, coneZ_, coneTau_;
+  std::vector<int> coneRows_, coneIdx_, conePerm_;
+  std::vector<char> conePassive_;
   std::vector<signed char> fullRank_;  // per level: -1 unknown, else whether its rows have rank n
   std::vector<Eigen::MatrixXd> seenA_;  // the rows fullRank_ was decided for
   int determined_ = 0;                 // the first level that fixes x, or L_
