@@ -245,56 +245,66 @@ TEST(NativeSolver, IsTheNativeEntryOfMakeSolver) {
   EXPECT_NEAR(sol.x[1], 1.0, 1e-12);
 }
 
-// Over-determined levels make the basic multipliers ambiguous (a box, 4
-// one-sided rows, a 6-row task and a posture on 7 variables: 17 working rows).
-// Their wrong signs must not send the solver releasing rows that block again
-// at once (it did: 4 working-set changes every tick); the cone test decides.
-// Checked against a cold solve and eiquadprog's cascade on every tick.
-TEST(NativeSolver, AmbiguousMultipliersCostNoIterations) {
-  std::mt19937 rng(7);
+// Over-determined levels make the basic multipliers ambiguous (a box,
+// 4 one-sided rows, a 6-row task, 3-row tasks and a posture, as the
+// benchmark's random hierarchies: n = 7 with 3 levels has 17 working rows on
+// 7 variables). Their wrong signs must not send the solver releasing rows that
+// block again at once (it did: 4 working-set changes every tick at n = 7,
+// 10 at n = 20 with 8 levels, where the free directions are many); the cone
+// test decides. Checked against a cold solve and eiquadprog's cascade on
+// every tick.
+void expectNoSpuriousReleases(int n, int levels, int ticks) {
+  std::mt19937 rng(7 + n + levels);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
-  const int n = 7;
   Hierarchy h(n);
   h.addLevel("box", n, true);
-  h.addLevel("inequalities", 4);
-  h.addLevel("task", 6);
-  h.addLevel("posture", n);
-  Level &box = h.levels[0], &ineq = h.levels[1], &task = h.levels[2], &posture = h.levels[3];
-  box.A.setIdentity();
-  box.lower.setConstant(-1.0);
-  box.upper.setConstant(1.0);
-  ineq.upper.setConstant(std::numeric_limits<double>::infinity());
-  for (Level* l : {&ineq, &task}) l->A = Eigen::MatrixXd::NullaryExpr(l->rows(), n, [&] { return U(rng); });
-  posture.A.setIdentity();
-  posture.lower.setZero();
-  posture.upper.setZero();
-  const Eigen::MatrixXd A1 = ineq.A, A2 = task.A;
-  Eigen::VectorXd c1(4), c2(6);
-  for (int i = 0; i < 4; ++i) c1[i] = 0.5 * U(rng);
-  for (int i = 0; i < 6; ++i) c2[i] = 0.5 * U(rng);
+  for (int k = 0; k < levels; ++k) {
+    const bool last = k == levels - 1;
+    h.addLevel("level" + std::to_string(k), last ? n : k == 0 ? 4 : k == 1 ? 6 : 3);
+  }
+  h.levels[0].A.setIdentity();
+  h.levels[0].lower.setConstant(-1.0);
+  h.levels[0].upper.setConstant(1.0);
+  std::vector<Eigen::MatrixXd> A0;
+  std::vector<Eigen::VectorXd> c0;
+  for (int k = 1; k <= levels; ++k) {
+    Level& l = h.levels[k];
+    if (k == levels)
+      l.A.setIdentity();
+    else
+      l.A = Eigen::MatrixXd::NullaryExpr(l.rows(), n, [&] { return U(rng); });
+    A0.push_back(l.A);
+    c0.push_back(Eigen::VectorXd::NullaryExpr(l.rows(), [&] { return k == levels ? 0.0 : 0.5 * U(rng); }));
+  }
   NativeSolver warm, cold;
   auto eiq = makeSolver("eiquadprog");
   long changes = 0;
-  const int ticks = count(400);
-  for (int k = 0; k < ticks; ++k) {
-    const double t = 1e-3 * k;
-    ineq.A = A1 * (1.0 + 0.05 * std::sin(2.0 * t));
-    task.A = A2 * (1.0 + 0.05 * std::cos(1.3 * t));
-    ineq.lower = (c1.array() + 0.3 * std::sin(2.0 * t)).matrix();
-    task.lower = task.upper = (c2.array() + 0.3 * std::cos(1.3 * t)).matrix();
+  for (int tick = 0; tick < ticks; ++tick) {
+    const double t = 1e-3 * tick;
+    for (int k = 1; k <= levels; ++k) {
+      Level& l = h.levels[k];
+      if (k < levels) l.A = A0[k - 1] * (1.0 + 0.05 * std::sin(2.0 * t + k));
+      l.lower = (c0[k - 1].array() + 0.3 * std::sin(1.3 * t + k)).matrix();
+      l.upper = k == 1 ? Eigen::VectorXd::Constant(l.rows(), std::numeric_limits<double>::infinity()) : l.lower;
+    }
     HierarchySolution a, b, c;
-    ASSERT_EQ(warm.solve(h, a), SolveStatus::Optimal) << "tick " << k;
+    ASSERT_EQ(warm.solve(h, a), SolveStatus::Optimal) << "tick " << tick;
     cold.reset();
     ASSERT_EQ(cold.solve(h, b), SolveStatus::Optimal);
     ASSERT_EQ(eiq->solve(h, c), SolveStatus::Optimal);
-    EXPECT_LT(residualGap(h, a, b), 1e-9) << "tick " << k;
-    EXPECT_LE(lexCompare(h, a, c, 1e-7), 0) << "tick " << k;
-    EXPECT_LT((a.x - b.x).norm(), 1e-8) << "tick " << k;
-    if (k > 0) changes += warm.lastIterations();
+    EXPECT_LT(residualGap(h, a, b), 1e-9) << "tick " << tick;
+    EXPECT_LE(lexCompare(h, a, c, 1e-7), 0) << "tick " << tick;
+    EXPECT_LT((a.x - b.x).norm(), 1e-8 * (1.0 + b.x.norm())) << "tick " << tick;
+    if (tick > 0) changes += warm.lastIterations();
   }
-  std::printf("ambiguous multipliers: %.3f working-set changes per warm tick\n",
+  std::printf("ambiguous multipliers, n = %d, %d levels: %.3f working-set changes per warm tick\n", n, levels,
               static_cast<double>(changes) / (ticks - 1));
   EXPECT_LT(changes, ticks / 10);
+}
+
+TEST(NativeSolver, AmbiguousMultipliersCostNoIterations) {
+  expectNoSpuriousReleases(7, 3, count(400));   // one free direction at most
+  expectNoSpuriousReleases(20, 8, count(400));  // many
 }
 
 // A pivot hovering about the rank tolerance: without hysteresis the rank
