@@ -22,7 +22,7 @@
 namespace {
 
 int runSolve(const std::string& file, const std::string& solverName, int maxIterations, double timeBudget,
-             bool asJson) {
+             double damping, bool asJson) {
   hqp::Hierarchy h;
   try {
     h = hqp::io::readProblemFile(file);
@@ -34,8 +34,12 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
   try {
     if (timeBudget > 0.0 && solverName != "native")
       throw std::invalid_argument("a time budget is a setting of the native solver only, not of '" + solverName + "'");
+    if (damping > 0.0 && solverName == "native")
+      throw std::invalid_argument("damping is a setting of the cascade solvers (proxqp, eiquadprog, qpoases); "
+                                  "the native solver has none yet");
     hqp::SolverSettings settings = hqp::SolverSettings::withMaxIterations(maxIterations);
     settings.native.timeBudget = timeBudget;
+    settings.cascade.damping = damping;
     solver = hqp::makeSolver(solverName, settings);
   } catch (const std::invalid_argument& e) {
     std::cerr << "hqp solve: --solver: " << e.what() << "\n";
@@ -146,6 +150,10 @@ int main(int argc, char** argv) {
                     "seconds the native solve may take; on running out, the levels solved so far are kept "
                     "(status time_limit); 0: none")
       ->check(CLI::NonNegativeNumber);
+  double damping = 0.0;
+  solve->add_option("--damping", damping,
+                    "λ of the cascades' damped least squares: soft levels minimise |w|² + λ²|x|²; 0: none")
+      ->check(CLI::NonNegativeNumber);
   solve->add_flag("--json", asJson, "print the result as JSON");
 
   auto* demo = app.add_subcommand("demo", "Panda reaching with a 3-level inverse-dynamics stack");
@@ -178,7 +186,7 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
-  if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, asJson);
+  if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, damping, asJson);
   if (*demo) return hqp::apps::runDemo(demoOpt);
   if (*run) return runRun(scenario, runOut, noTransition, noAvoidance, !noPlots, runDuration);
   if (*bench) {

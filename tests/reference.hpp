@@ -47,6 +47,22 @@ inline Eigen::VectorXd nullspaceHierarchy(const std::vector<Eigen::MatrixXd>& A,
   return x;
 }
 
+/// The same with every level damped by λ: x += N (MᵀM + λ²I)⁻¹ Mᵀ (b − A x),
+/// M = A N, then N <- N null(M) (the damped least squares of ‖M y − c‖² + λ²‖y‖²).
+inline Eigen::VectorXd dampedNullspaceHierarchy(const std::vector<Eigen::MatrixXd>& A,
+                                                const std::vector<Eigen::VectorXd>& b, int n, double lambda) {
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+  Eigen::MatrixXd N = Eigen::MatrixXd::Identity(n, n);
+  for (std::size_t k = 0; k < A.size(); ++k) {
+    if (A[k].rows() == 0 || N.cols() == 0) continue;
+    const Eigen::MatrixXd M = A[k] * N;
+    const Eigen::MatrixXd H = M.transpose() * M + lambda * lambda * Eigen::MatrixXd::Identity(N.cols(), N.cols());
+    x += N * H.ldlt().solve(M.transpose() * (b[k] - A[k] * x));
+    N = N * nullBasis(M);
+  }
+  return x;
+}
+
 struct BruteForceResult {
   Eigen::VectorXd x;
   std::vector<double> residuals;

@@ -191,19 +191,25 @@ NB_MODULE(_hqp, m) {
           "problem"_a, "Validates and solves; returns a HierarchySolution.");
   m.def(
       "makeSolver",
-      [](const std::string& name, int maxIterations, double timeBudget) {
+      [](const std::string& name, int maxIterations, double timeBudget, double damping) {
         if (!(timeBudget >= 0.0)) throw nb::value_error("time_budget must be >= 0 (seconds)");
+        if (!(damping >= 0.0)) throw nb::value_error("damping must be >= 0");
         if (timeBudget > 0.0 && name != "native")
           throw nb::value_error(("a time budget is a setting of the native solver only, not of '" + name + "'").c_str());
+        if (damping > 0.0 && name == "native")
+          throw nb::value_error("damping is a setting of the cascade solvers (proxqp, eiquadprog, qpoases); "
+                                "the native solver has none yet");
         SolverSettings settings = SolverSettings::withMaxIterations(maxIterations);
         settings.native.timeBudget = timeBudget;
+        settings.cascade.damping = damping;
         return makeSolver(name, settings);
       },
-      "name"_a, "max_iterations"_a = 0, "time_budget"_a = 0.0,
+      "name"_a, "max_iterations"_a = 0, "time_budget"_a = 0.0, "damping"_a = 0.0,
       "'native' (hqp's hierarchical solver, the default) | 'eiquadprog' | 'proxqp' | 'qpoases' (the cascade on "
       "that QP backend). max_iterations > 0 bounds working-set changes (native) or backend iterations per level "
       "(cascade); 0 keeps the solver's default. time_budget > 0 (native only): seconds a solve may take; when it "
-      "runs out the status is TimeLimit and the levels with status Optimal are solved (solvedLevels()).");
+      "runs out the status is TimeLimit and the levels with status Optimal are solved (solvedLevels()). damping > 0 "
+      "(cascades only): every soft level minimises ||w||^2 + damping^2 ||x||^2 (damped least squares).");
   m.def("solverNames", &solverNames);
   m.def("defaultSolverName", [] { return std::string(defaultSolverName()); });
 

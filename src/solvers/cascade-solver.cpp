@@ -84,7 +84,9 @@ void CascadeSolver::setup(const Hierarchy& shape) {
     Stage& st = stages_[k];
     const int vars = n_ + m, cons = offset_[k] + m;
     st.qp.resize(vars, cons);
-    st.qp.H.diagonal().head(n_).setConstant(settings_.regularization);
+    const bool soft = !(hard_ && k == 0);
+    st.qp.H.diagonal().head(n_).setConstant(soft && settings_.damping > 0.0 ? settings_.damping * settings_.damping
+                                                                         : settings_.regularization);
     st.qp.H.diagonal().tail(m).setOnes();
     st.qp.C.bottomRightCorner(m, m).setIdentity();
     st.backend = factory_();

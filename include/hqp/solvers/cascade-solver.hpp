@@ -13,6 +13,10 @@
 // constraints; if they cannot hold, it is first solved in slack form and the
 // status is HardInfeasible.
 //
+// With CascadeSettings::damping = λ, the soft levels' QPs use λ² for eps
+// (damped least squares, the levels below keeping the null space of the
+// values reached).
+//
 // Tolerance: residuals agree with the exact definition to ~1e-7 (relative to
 // the data's scale) for well-conditioned problems; the eps regularisation
 // (default 1e-10) perturbs intermediate levels by O(eps). Checked in
@@ -31,6 +35,12 @@ namespace hqp {
 struct CascadeSettings {
   QpSettings qp;                     ///< passed to every backend instance
   double regularization = 1e-9;     ///< eps on ||x||^2 in the level QPs
+  /// λ > 0: every soft level's QP minimises ||w||^2 + λ^2 ||x||^2 instead
+  /// (damped least squares: a near-singular task direction of singular value
+  /// σ gets σ/(σ² + λ²) of its target, not 1/σ); its rows are then fixed at
+  /// the values it reached, as always. 0: the strict hierarchy. (The
+  /// native solver has no damping yet: see issue 6.)
+  double damping = 0.0;
   double fixTolerance = 1e-6;        ///< a row violated by more than this (x (1 + |bound|)) is fixed as equality
   double hardTolerance = 1e-7;       ///< hard level counts as feasible if its residual is below this (x scale)
   double rankTolerance = 1e-8;       ///< relative tolerance of the rank count
