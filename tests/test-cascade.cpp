@@ -33,6 +33,14 @@ Hierarchy equalityHierarchy(std::mt19937& rng, int n, const std::vector<int>& ro
   return h;
 }
 
+// The rows and targets of an equality hierarchy, for the references.
+void rowsAndTargets(const Hierarchy& h, std::vector<Eigen::MatrixXd>& A, std::vector<Eigen::VectorXd>& b) {
+  for (const auto& l : h.levels) {
+    A.push_back(l.A);
+    b.push_back(l.lower);
+  }
+}
+
 }  // namespace
 
 TEST_P(CascadeTest, EqualityHierarchyMatchesNullspaceProjection) {
@@ -52,10 +60,7 @@ TEST_P(CascadeTest, EqualityHierarchyMatchesNullspaceProjection) {
       Hierarchy h = equalityHierarchy(rng, c.n, c.rows, c.ranks);
       std::vector<Eigen::MatrixXd> A;
       std::vector<Eigen::VectorXd> b;
-      for (auto& l : h.levels) {
-        A.push_back(l.A);
-        b.push_back(l.lower);
-      }
+      rowsAndTargets(h, A, b);
       const Eigen::VectorXd xref = test::nullspaceHierarchy(A, b, c.n);
       HierarchySolution sol;
       ASSERT_EQ(s->solve(h, sol), SolveStatus::Optimal);
@@ -83,10 +88,7 @@ TEST_P(CascadeTest, DampedLevelsMatchTheDampedProjection) {
         Hierarchy h = equalityHierarchy(rng, c.n, c.rows, c.ranks);
         std::vector<Eigen::MatrixXd> A;
         std::vector<Eigen::VectorXd> b;
-        for (auto& l : h.levels) {
-          A.push_back(l.A);
-          b.push_back(l.lower);
-        }
+        rowsAndTargets(h, A, b);
         const Eigen::VectorXd xref = test::dampedNullspaceHierarchy(A, b, c.n, lambda);
         const Eigen::VectorXd xstrict = test::nullspaceHierarchy(A, b, c.n);
         HierarchySolution sol;
