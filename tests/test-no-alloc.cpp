@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <limits>
 
 #include "hqp/diagnostics/alloc-counter.hpp"
 #include "hqp/formulations/inverse-dynamics.hpp"
@@ -105,6 +106,34 @@ TEST(NoAlloc, NativeSolverTicksAndRandomProblems) {
     allocations += diagnostics::stopCountingAllocations();
   }
   EXPECT_EQ(allocations, 0u);
+  // Over-determined levels (a box, one-sided rows, a task, a posture: 24 rows on
+  // 7 variables), where the cone test decides: nothing allocated either.
+  Hierarchy o(7);
+  o.addLevel("box", 7, true);
+  o.addLevel("inequalities", 4);
+  o.addLevel("task", 6);
+  o.addLevel("posture", 7);
+  o.levels[0].A.setIdentity();
+  o.levels[0].lower.setConstant(-1.0);
+  o.levels[0].upper.setConstant(1.0);
+  o.levels[3].A.setIdentity();
+  o.levels[3].lower.setZero();
+  o.levels[3].upper.setZero();
+  NativeSolver over;
+  over.solve(o, sol);
+  std::size_t overAllocations = 0;
+  for (int p = 0; p < 300; ++p) {
+    for (int k : {1, 2})
+      for (int i = 0; i < o.levels[k].rows(); ++i) {
+        for (int j = 0; j < o.n; ++j) o.levels[k].A(i, j) = U(rng);
+        o.levels[k].lower[i] = 0.5 * U(rng);
+        o.levels[k].upper[i] = k == 1 ? std::numeric_limits<double>::infinity() : o.levels[k].lower[i];
+      }
+    diagnostics::startCountingAllocations();
+    over.solve(o, sol);
+    overAllocations += diagnostics::stopCountingAllocations();
+  }
+  EXPECT_EQ(overAllocations, 0u);
 }
 
 TEST(NoAlloc, InverseKinematicsStep) {

@@ -51,7 +51,6 @@ void NativeSolver::setup(const Hierarchy& shape) {
   coneW_.setZero(std::max(n_, 1), std::max(M_, 1));
   for (Eigen::VectorXd* v : {&coneQ_, &coneR_, &coneB_}) v->setZero(std::max(n_, 1));
   for (Eigen::VectorXd* v : {&coneMu_, &coneZ_, &coneTau_}) v->setZero(std::max(M_, 1));
-  coneRows_.assign(std::max(M_, 1), 0);
   coneIdx_.assign(std::max(M_, 1), 0);
   conePerm_.assign(std::max(M_, 1), 0);
   conePassive_.assign(std::max(M_, 1), 0);
@@ -311,11 +310,7 @@ bool NativeSolver::release(const Hierarchy& h) {
         rows += nAct_[j];
         rank += rank_[j];
       }
-      if (rows > rank) {
-        const int verdict = coneTest(k, grad);
-        if (verdict == 0) continue;  // level k is optimal: no release helps it
-        if (verdict > 0) worst = verdict - 1;
-      }
+      if (rows > rank && coneTest(k, grad)) continue;  // level k is optimal: no release helps it
       recent_[worst] = 1;
       status_[worst] = Off;
       return true;
@@ -325,14 +320,14 @@ bool NativeSolver::release(const Hierarchy& h) {
   return false;
 }
 
-int NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
+bool NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
   // The directions that keep every level < k as it is, apart from tight
   // inequality rows moving inward: P = null(B), B the other working rows of
   // levels < k (equalities, and rows held at a nonzero slack, which a lexicographic
   // optimum fixes). Level k improves iff some p in P has gradᵀp < 0 and
   // moves no tight row outward (Farkas: iff Vᵀg is no nonnegative
   // combination of the tight rows' (TV)ᵀ, V a basis of P; a nonnegative
-  // least-squares problem decides it). Returns 0 (optimal) or −1 (not).
+  // least-squares problem decides it). Returns whether level k is optimal.
   auto tight = [&](int row) {
     return status_[row] != Equal && std::abs(w_[row]) <= s_.feasibilityTolerance * (1.0 + std::abs(target_[row]));
   };
@@ -345,7 +340,7 @@ int NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
       if (!tight(row)) basisB_.add(Ar_.row(row).transpose(), s_.rankTolerance, 0.0);
     }
   const int rho = basisB_.rank();
-  if (rho == n_) return 0;
+  if (rho == n_) return true;
   // V: the basis completed with unit vectors (columns rho..n−1 of the directions).
   for (int i = 0; i < n_ && basisB_.rank() < n_; ++i) {
     h_.setZero();
@@ -364,7 +359,6 @@ int NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
       const int row = act_[off_[j] + i];
       if (!tight(row)) continue;
       const double sgn = (status_[row] == Lower ? 1.0 : -1.0) / std::max(scale_[row], 1e-300);
-      coneRows_[mt] = row;
       coneE_.col(mt).head(dim).noalias() = sgn * V.transpose() * Ar_.row(row).transpose();
       ++mt;
     }
@@ -434,7 +428,7 @@ int NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
   // Otherwise p = −V r descends, moving some tight rows inward, but perhaps
   // only several of them together; which one to release is left to the
   // basic multipliers and the step.
-  return r.norm() <= tol ? 0 : -1;
+  return r.norm() <= tol;
 }
 
 SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {

@@ -102,9 +102,8 @@ class NativeSolver final : public HierarchicalSolver {
   // Multipliers of the working rows of levels < k for the gradient g (n).
   void multipliers(int k, const Eigen::VectorXd& g);
   bool release(const Hierarchy& h);            // drops one row if the optimum needs it
-  // Exact optimality test for level k when the rows above are dependent:
-  // 0 optimal, −1 not (a release is needed).
-  int coneTest(int k, const Eigen::VectorXd& grad);
+  // Exact optimality test for level k when the rows above are dependent.
+  bool coneTest(int k, const Eigen::VectorXd& grad);
   double rowValue(const Hierarchy& h, int row, const Eigen::VectorXd& x) const;
 
   NativeSettings s_;
@@ -125,7 +124,7 @@ class NativeSolver final : public HierarchicalSolver {
   OrthogonalBasis basisB_;           // the cone test's rows
   Eigen::MatrixXd coneE_, coneW_;    // the cone test: tight rows in P's coordinates (dim x tight), a QR workspace
   Eigen::VectorXd coneQ_, coneR_, coneB_, coneMu_, coneZ_, coneTau_;
-  std::vector<int> coneRows_, coneIdx_, conePerm_;
+  std::vector<int> coneIdx_, conePerm_;
   std::vector<char> conePassive_;
   std::vector<signed char> fullRank_;  // per level: -1 unknown, else whether its rows have rank n
   std::vector<Eigen::MatrixXd> seenA_;  // the rows fullRank_ was decided for
