@@ -73,50 +73,51 @@ TEST_P(CascadeTest, EqualityHierarchyMatchesNullspaceProjection) {
 // Damping: each level minimises ‖w‖² + λ²‖x‖², then its rows keep the values
 // reached; on equality hierarchies that is the damped null-space recursion.
 // And a task turning singular stays bounded and continuous.
-TEST_P(CascadeTest, DampedLevelsMatchTheDampedProjection) {
-  if (GetParam() == "native") GTEST_SKIP() << "damping is a setting of the cascade (native: issue 6)";
-  std::mt19937 rng(43);
-  struct Case { int n; std::vector<int> rows, ranks; };
-  const std::vector<Case> cases = {
-      {7, {3, 3, 7}, {3, 3, 7}}, {7, {6, 4}, {6, 4}}, {7, {4, 3, 7}, {2, 2, 7}}, {5, {2, 2, 2}, {2, 1, 2}}};
-  for (double lambda : {0.1, 0.5}) {
+TEST(CascadeDamping, MatchesTheDampedProjection) {
+  for (const std::string backend : {"proxqp", "eiquadprog", "qpoases"}) {
+    std::mt19937 rng(43);
+    struct Case { int n; std::vector<int> rows, ranks; };
+    const std::vector<Case> cases = {
+        {7, {3, 3, 7}, {3, 3, 7}}, {7, {6, 4}, {6, 4}}, {7, {4, 3, 7}, {2, 2, 7}}, {5, {2, 2, 2}, {2, 1, 2}}};
+    for (double lambda : {0.1, 0.5}) {
+      CascadeSettings cs;
+      cs.damping = lambda;
+      auto s = makeSolver(backend, cs);
+      for (int trial = 0; trial < 3; ++trial)
+        for (const auto& c : cases) {
+          Hierarchy h = equalityHierarchy(rng, c.n, c.rows, c.ranks);
+          std::vector<Eigen::MatrixXd> A;
+          std::vector<Eigen::VectorXd> b;
+          rowsAndTargets(h, A, b);
+          const Eigen::VectorXd xref = test::dampedNullspaceHierarchy(A, b, c.n, lambda);
+          const Eigen::VectorXd xstrict = test::nullspaceHierarchy(A, b, c.n);
+          HierarchySolution sol;
+          ASSERT_EQ(s->solve(h, sol), SolveStatus::Optimal);
+          EXPECT_LT((sol.x - xref).norm(), 1e-5 * (1 + xref.norm())) << backend << " n=" << c.n << " lambda " << lambda;
+          EXPECT_GT((xstrict - xref).norm(), 1e-3) << "the damping must change something";
+        }
+    }
+    // Rows [1 0; 1 ε] with ε from 0.02 to −0.02: undamped |x| ~ 0.1/ε; damped bounded, small steps.
     CascadeSettings cs;
-    cs.damping = lambda;
-    auto s = makeSolver(GetParam(), cs);
-    for (int trial = 0; trial < 3; ++trial)
-      for (const auto& c : cases) {
-        Hierarchy h = equalityHierarchy(rng, c.n, c.rows, c.ranks);
-        std::vector<Eigen::MatrixXd> A;
-        std::vector<Eigen::VectorXd> b;
-        rowsAndTargets(h, A, b);
-        const Eigen::VectorXd xref = test::dampedNullspaceHierarchy(A, b, c.n, lambda);
-        const Eigen::VectorXd xstrict = test::nullspaceHierarchy(A, b, c.n);
-        HierarchySolution sol;
-        ASSERT_EQ(s->solve(h, sol), SolveStatus::Optimal);
-        EXPECT_LT((sol.x - xref).norm(), 1e-5 * (1 + xref.norm())) << "n=" << c.n << " lambda " << lambda;
-        EXPECT_GT((xstrict - xref).norm(), 1e-3) << "the damping must change something";
-      }
+    cs.damping = 0.05;
+    auto s = makeSolver(backend, cs);
+    Hierarchy h(2);
+    h.addLevel("task", 2);
+    h.levels[0].lower << 0.5, 0.6;
+    h.levels[0].upper = h.levels[0].lower;
+    HierarchySolution sol;
+    Eigen::VectorXd prev;
+    double biggest = 0.0, worstStep = 0.0;
+    for (int k = 0; k <= 400; ++k) {
+      h.levels[0].A << 1.0, 0.0, 1.0, 0.02 - 1e-4 * k;
+      ASSERT_EQ(s->solve(h, sol), SolveStatus::Optimal);
+      biggest = std::max(biggest, sol.x.norm());
+      if (k > 0) worstStep = std::max(worstStep, (sol.x - prev).norm());
+      prev = sol.x;
+    }
+    EXPECT_LT(biggest, 2.0) << backend;
+    EXPECT_LT(worstStep, 0.05) << backend;
   }
-  // Rows [1 0; 1 ε] with ε from 0.02 to −0.02: undamped |x| ~ 0.1/ε; damped bounded, small steps.
-  CascadeSettings cs;
-  cs.damping = 0.05;
-  auto s = makeSolver(GetParam(), cs);
-  Hierarchy h(2);
-  h.addLevel("task", 2);
-  h.levels[0].lower << 0.5, 0.6;
-  h.levels[0].upper = h.levels[0].lower;
-  HierarchySolution sol;
-  Eigen::VectorXd prev;
-  double biggest = 0.0, worstStep = 0.0;
-  for (int k = 0; k <= 400; ++k) {
-    h.levels[0].A << 1.0, 0.0, 1.0, 0.02 - 1e-4 * k;
-    ASSERT_EQ(s->solve(h, sol), SolveStatus::Optimal);
-    biggest = std::max(biggest, sol.x.norm());
-    if (k > 0) worstStep = std::max(worstStep, (sol.x - prev).norm());
-    prev = sol.x;
-  }
-  EXPECT_LT(biggest, 2.0);
-  EXPECT_LT(worstStep, 0.05);
 }
 
 TEST_P(CascadeTest, EqualityRanksAreReported) {
