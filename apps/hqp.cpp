@@ -32,11 +32,6 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
   }
   std::unique_ptr<hqp::HierarchicalSolver> solver;
   try {
-    if (timeBudget > 0.0 && solverName != "native")
-      throw std::invalid_argument("a time budget is a setting of the native solver only, not of '" + solverName + "'");
-    if (damping > 0.0 && solverName == "native")
-      throw std::invalid_argument("damping is a setting of the cascade solvers (proxqp, eiquadprog, qpoases); "
-                                  "the native solver has none yet");
     hqp::SolverSettings settings = hqp::SolverSettings::withMaxIterations(maxIterations);
     settings.native.timeBudget = timeBudget;
     settings.cascade.damping = damping;

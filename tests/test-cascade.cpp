@@ -316,6 +316,15 @@ TEST(Solvers, SettingsReachEverySolver) {
   auto native = makeSolver("native", s);
   EXPECT_EQ(dynamic_cast<NativeSolver&>(*native).settings().maxIterations, 3);
   EXPECT_EQ(SolverSettings::withMaxIterations(0).native.maxIterations, NativeSettings{}.maxIterations);
+  // A setting the chosen solver does not have is refused, not ignored.
+  SolverSettings damped;
+  damped.cascade.damping = 0.1;
+  EXPECT_THROW(makeSolver("native", damped), std::invalid_argument);
+  EXPECT_NO_THROW(makeSolver("eiquadprog", damped));
+  SolverSettings budget;
+  budget.native.timeBudget = 1e-3;
+  EXPECT_THROW(makeSolver("qpoases", budget), std::invalid_argument);
+  EXPECT_NO_THROW(makeSolver("native", budget));
 }
 
 TEST(Eiquadprog, DuplicatedHardRowsEnd) {

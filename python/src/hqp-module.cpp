@@ -194,11 +194,6 @@ NB_MODULE(_hqp, m) {
       [](const std::string& name, int maxIterations, double timeBudget, double damping) {
         if (!(timeBudget >= 0.0)) throw nb::value_error("time_budget must be >= 0 (seconds)");
         if (!(damping >= 0.0)) throw nb::value_error("damping must be >= 0");
-        if (timeBudget > 0.0 && name != "native")
-          throw nb::value_error(("a time budget is a setting of the native solver only, not of '" + name + "'").c_str());
-        if (damping > 0.0 && name == "native")
-          throw nb::value_error("damping is a setting of the cascade solvers (proxqp, eiquadprog, qpoases); "
-                                "the native solver has none yet");
         SolverSettings settings = SolverSettings::withMaxIterations(maxIterations);
         settings.native.timeBudget = timeBudget;
         settings.cascade.damping = damping;

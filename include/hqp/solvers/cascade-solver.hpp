@@ -39,7 +39,7 @@ struct CascadeSettings {
   /// (damped least squares: a near-singular task direction of singular value
   /// σ gets σ/(σ² + λ²) of its target, not 1/σ); its rows are then fixed at
   /// the values it reached, as always. 0: the strict hierarchy. (The
-  /// native solver has no damping yet: see issue 6.)
+  /// native solver has no damping yet: makeSolver("native", ...) refuses one.)
   double damping = 0.0;
   double fixTolerance = 1e-6;        ///< a row violated by more than this (x (1 + |bound|)) is fixed as equality
   double hardTolerance = 1e-7;       ///< hard level counts as feasible if its residual is below this (x scale)
