@@ -39,21 +39,17 @@ inline void nullspaceStep(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, Ei
 }
 
 /// Least-norm solution of an equality hierarchy (targets b_k) by recursion.
+/// With lambda > 0 every level is damped: x += N (MᵀM + λ²I)⁻¹ Mᵀ (b − A x),
+/// M = A N, then N <- N null(M) (the minimiser of ‖M y − c‖² + λ²‖y‖²).
 inline Eigen::VectorXd nullspaceHierarchy(const std::vector<Eigen::MatrixXd>& A,
-                                          const std::vector<Eigen::VectorXd>& b, int n) {
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
-  Eigen::MatrixXd N = Eigen::MatrixXd::Identity(n, n);
-  for (std::size_t k = 0; k < A.size(); ++k) nullspaceStep(A[k], b[k], x, N);
-  return x;
-}
-
-/// The same with every level damped by λ: x += N (MᵀM + λ²I)⁻¹ Mᵀ (b − A x),
-/// M = A N, then N <- N null(M) (the damped least squares of ‖M y − c‖² + λ²‖y‖²).
-inline Eigen::VectorXd dampedNullspaceHierarchy(const std::vector<Eigen::MatrixXd>& A,
-                                                const std::vector<Eigen::VectorXd>& b, int n, double lambda) {
+                                          const std::vector<Eigen::VectorXd>& b, int n, double lambda = 0.0) {
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
   Eigen::MatrixXd N = Eigen::MatrixXd::Identity(n, n);
   for (std::size_t k = 0; k < A.size(); ++k) {
+    if (lambda == 0.0) {
+      nullspaceStep(A[k], b[k], x, N);
+      continue;
+    }
     if (A[k].rows() == 0 || N.cols() == 0) continue;
     const Eigen::MatrixXd M = A[k] * N;
     const Eigen::MatrixXd H = M.transpose() * M + lambda * lambda * Eigen::MatrixXd::Identity(N.cols(), N.cols());

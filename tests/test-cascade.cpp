@@ -34,11 +34,17 @@ Hierarchy equalityHierarchy(std::mt19937& rng, int n, const std::vector<int>& ro
 }
 
 // The rows and targets of an equality hierarchy, for the references.
-void rowsAndTargets(const Hierarchy& h, std::vector<Eigen::MatrixXd>& A, std::vector<Eigen::VectorXd>& b) {
+struct RowsAndTargets {
+  std::vector<Eigen::MatrixXd> A;
+  std::vector<Eigen::VectorXd> b;
+};
+RowsAndTargets rowsAndTargets(const Hierarchy& h) {
+  RowsAndTargets r;
   for (const auto& l : h.levels) {
-    A.push_back(l.A);
-    b.push_back(l.lower);
+    r.A.push_back(l.A);
+    r.b.push_back(l.lower);
   }
+  return r;
 }
 
 }  // namespace
@@ -58,9 +64,7 @@ TEST_P(CascadeTest, EqualityHierarchyMatchesNullspaceProjection) {
   for (int trial = 0; trial < 5; ++trial)
     for (const auto& c : cases) {
       Hierarchy h = equalityHierarchy(rng, c.n, c.rows, c.ranks);
-      std::vector<Eigen::MatrixXd> A;
-      std::vector<Eigen::VectorXd> b;
-      rowsAndTargets(h, A, b);
+      const auto [A, b] = rowsAndTargets(h);
       const Eigen::VectorXd xref = test::nullspaceHierarchy(A, b, c.n);
       HierarchySolution sol;
       ASSERT_EQ(s->solve(h, sol), SolveStatus::Optimal);
@@ -86,10 +90,8 @@ TEST(CascadeDamping, MatchesTheDampedProjection) {
       for (int trial = 0; trial < 3; ++trial)
         for (const auto& c : cases) {
           Hierarchy h = equalityHierarchy(rng, c.n, c.rows, c.ranks);
-          std::vector<Eigen::MatrixXd> A;
-          std::vector<Eigen::VectorXd> b;
-          rowsAndTargets(h, A, b);
-          const Eigen::VectorXd xref = test::dampedNullspaceHierarchy(A, b, c.n, lambda);
+          const auto [A, b] = rowsAndTargets(h);
+          const Eigen::VectorXd xref = test::nullspaceHierarchy(A, b, c.n, lambda);
           const Eigen::VectorXd xstrict = test::nullspaceHierarchy(A, b, c.n);
           HierarchySolution sol;
           ASSERT_EQ(s->solve(h, sol), SolveStatus::Optimal);

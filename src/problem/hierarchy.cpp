@@ -77,16 +77,14 @@ void Hierarchy::validate() const {
 void violation(const Level& level, const Eigen::Ref<const Eigen::VectorXd>& x,
                Eigen::Ref<Eigen::VectorXd> v) {
   for (Eigen::Index i = 0; i < level.A.rows(); ++i) {
-    const double a = level.A.row(i).dot(x);
-    v[i] = std::max({0.0, level.lower[i] - a, a - level.upper[i]});
+    v[i] = rowViolation(level.lower[i], level.upper[i], level.A.row(i).dot(x));
   }
 }
 
 double residual(const Level& level, const Eigen::Ref<const Eigen::VectorXd>& x) {
   double s = 0.0;
   for (Eigen::Index i = 0; i < level.A.rows(); ++i) {
-    const double a = level.A.row(i).dot(x);
-    const double v = std::max({0.0, level.lower[i] - a, a - level.upper[i]});
+    const double v = rowViolation(level.lower[i], level.upper[i], level.A.row(i).dot(x));
     s += v * v;
   }
   return std::sqrt(s);

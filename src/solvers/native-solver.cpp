@@ -68,8 +68,7 @@ void NativeSolver::setup(const Hierarchy& shape) {
   warm_ = false;
 }
 
-double NativeSolver::rowValue(const Hierarchy& h, int row, const Eigen::VectorXd& x) const {
-  (void)h;  // the rows of h, copied contiguously by solve()
+double NativeSolver::rowValue(int row, const Eigen::VectorXd& x) const {  // Ar_: the rows, copied by solve()
   return householder::dot(Ar_.data() + static_cast<long>(row) * n_, x.data(), n_);
 }
 
@@ -109,7 +108,7 @@ const double* NativeSolver::basis(int k) const {
   return Z_[b].data() + static_cast<long>(zStart_[b]) * n_;
 }
 
-void NativeSolver::solveEquality(const Hierarchy& h) {
+void NativeSolver::solveEquality() {
   namespace hh = householder;
   xStar_.setZero();
   const int ldT = static_cast<int>(T_.rows());
@@ -144,7 +143,7 @@ void NativeSolver::solveEquality(const Hierarchy& h) {
     // Right-hand side in pivot order: target − A x of the rows so far.
     for (int j = 0; j < a; ++j) {
       const int row = act_[off_[k] + perm[j]];
-      c_[j] = target_[row] - rowValue(h, row, xStar_);
+      c_[j] = target_[row] - rowValue(row, xStar_);
     }
     // M z = c with M = P Rᵀ Qᵀ; y = Qᵀ z = (y1, 0) is the least-norm choice.
     if (rho == a) {  // Rᵀ y1 = c: forward substitution
@@ -227,7 +226,7 @@ bool NativeSolver::release(const Hierarchy& h) {
   for (int k = 0; k < L_; ++k)
     for (int j = 0; j < nAct_[k]; ++j) {
       const int row = act_[off_[k] + j];
-      w_[row] = target_[row] - rowValue(h, row, x_);
+      w_[row] = target_[row] - rowValue(row, x_);
     }
   auto tight = [&](int row) { return std::abs(w_[row]) <= s_.feasibilityTolerance * (1.0 + std::abs(target_[row])); };
   // verified_: the leading levels this check found optimal (a level where a
@@ -432,7 +431,8 @@ bool NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
 }
 
 SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
-  const auto start = std::chrono::steady_clock::now();
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start = s_.timeBudget > 0.0 ? Clock::now() : Clock::time_point{};
   bool same = h.n == n_ && static_cast<int>(h.levels.size()) == L_;
   for (int k = 0; same && k < L_; ++k) same = h.levels[k].rows() == rows_[k];
   if (!same) setup(h);
@@ -466,7 +466,7 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
     if (status_[row] != Off) continue;
     const Level& lv = h.levels[levelOf_[row]];
     const int i = local_[row];
-    const double v = rowValue(h, row, x_);
+    const double v = rowValue(row, x_);
     if (v < lv.lower[i] - s_.feasibilityTolerance * (1.0 + std::abs(lv.lower[i])))
       status_[row] = Lower;
     else if (v > lv.upper[i] + s_.feasibilityTolerance * (1.0 + std::abs(lv.upper[i])))
@@ -479,7 +479,7 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
   int it = 0, solved = 0;  // solved: leading levels found optimal so far (they stay so, see the header)
   for (;;) {
     collect(h);
-    solveEquality(h);
+    solveEquality();
     d_ = xStar_ - x_;
     double step = 1.0;
     int block = -1;
@@ -488,9 +488,9 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
       if (status_[row] != Off) continue;
       const Level& lv = h.levels[levelOf_[row]];
       const int i = local_[row];
-      const double ad = rowValue(h, row, d_);
+      const double ad = rowValue(row, d_);
       if (ad == 0.0) continue;
-      const double v = rowValue(h, row, x_);
+      const double v = rowValue(row, x_);
       if (ad < 0.0 && std::isfinite(lv.lower[i])) {
         const double t = std::max(0.0, (lv.lower[i] - v) / ad);
         if (t < step) {
@@ -536,7 +536,7 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
       break;
     }
     if (s_.timeBudget > 0.0 &&
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > s_.timeBudget) {
+        std::chrono::duration<double>(Clock::now() - start).count() > s_.timeBudget) {
       status = SolveStatus::TimeLimit;
       break;
     }
@@ -558,8 +558,7 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
   for (int k = 0; k < L_; ++k) {
     double sq = 0.0;  // r_k(x) = ‖v_k(x)‖ (as hqp::residual)
     for (int i = 0; i < rows_[k]; ++i) {
-      const double a = ax_[off_[k] + i];
-      const double v = std::max({0.0, h.levels[k].lower[i] - a, a - h.levels[k].upper[i]});
+      const double v = rowViolation(h.levels[k].lower[i], h.levels[k].upper[i], ax_[off_[k] + i]);
       sq += v * v;
     }
     out.levels[k].residual = std::sqrt(sq);

@@ -4,6 +4,7 @@
 // be +-infinity; lower == upper is an equality row).
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <limits>
 #include <string>
 #include <vector>
@@ -49,6 +50,9 @@ struct Hierarchy {
   /// lower > upper, or a level other than the first is hard.
   void validate() const;
 };
+
+/// How far a row value a lies outside [lower, upper]: max(0, lower - a, a - upper).
+inline double rowViolation(double lower, double upper, double a) { return std::max({0.0, lower - a, a - upper}); }
 
 /// Componentwise violation v = max(0, lower - A x, A x - upper) of one level.
 void violation(const Level& level, const Eigen::Ref<const Eigen::VectorXd>& x,

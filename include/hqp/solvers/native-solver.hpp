@@ -96,7 +96,7 @@ class NativeSolver final : public HierarchicalSolver {
   enum Status : signed char { Off = 0, Lower = 1, Upper = 2, Equal = 3 };
 
   void collect(const Hierarchy& h);            // working set -> per-level active lists
-  void solveEquality(const Hierarchy& h);      // the working set's hierarchy -> xStar_, rank_
+  void solveEquality();                        // the working set's hierarchy -> xStar_, rank_
   bool determines(const Hierarchy& h, int k);  // level k alone fixes x (full-rank equalities)
   const double* basis(int k) const;            // Z_{k-1}: n x rdim_[k], column-major
   // Multipliers of the working rows of levels < k for the gradient g (n).
@@ -104,7 +104,7 @@ class NativeSolver final : public HierarchicalSolver {
   bool release(const Hierarchy& h);            // drops one row if the optimum needs it
   // Exact optimality test for level k when the rows above are dependent.
   bool coneTest(int k, const Eigen::VectorXd& grad);
-  double rowValue(const Hierarchy& h, int row, const Eigen::VectorXd& x) const;
+  double rowValue(int row, const Eigen::VectorXd& x) const;
 
   NativeSettings s_;
   int n_ = -1, L_ = 0, M_ = 0;
