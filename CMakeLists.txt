@@ -37,6 +37,7 @@ add_library(hqp_core
   src/problem/hierarchy.cpp
   src/solvers/cascade-solver.cpp
   src/solvers/native-solver.cpp
+  src/solvers/native-damped.cpp
   src/solvers/orthogonal-basis.cpp
   src/solvers/status.cpp)
 target_include_directories(hqp_core PUBLIC

@@ -34,7 +34,7 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
   try {
     hqp::SolverSettings settings = hqp::SolverSettings::withMaxIterations(maxIterations);
     settings.native.timeBudget = timeBudget;
-    settings.cascade.damping = damping;
+    settings.cascade.damping = settings.native.damping = damping;
     solver = hqp::makeSolver(solverName, settings);
   } catch (const std::invalid_argument& e) {
     std::cerr << "hqp solve: --solver: " << e.what() << "\n";
@@ -147,7 +147,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   double damping = 0.0;
   solve->add_option("--damping", damping,
-                    "λ of the cascades' damped least squares: soft levels minimise |w|² + λ²|x|²; 0: none")
+                    "λ of damped least squares (every solver): soft levels minimise |w|² + λ²|x|²; 0: none")
       ->check(CLI::NonNegativeNumber);
   solve->add_flag("--json", asJson, "print the result as JSON");
 

@@ -65,9 +65,8 @@ add_test(NAME cli.reject.unknown-solver COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN
 add_test(NAME cli.reject.time-budget-of-a-cascade COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN}
          -DARGS=solve\;${PROBLEM}\;--solver\;proxqp\;--time-budget\;0.01
          -DEXPECT=native.solver.only -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
-add_test(NAME cli.reject.damping-of-native COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN}
-         -DARGS=solve\;${PROBLEM}\;--damping\;0.1
-         -DEXPECT=native.solver.has.none -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+add_test(NAME cli.solve.damped-native COMMAND ${HQP_BIN} solve ${PROBLEM} --damping 0.1 --json)
+set_tests_properties(cli.solve.damped-native PROPERTIES PASS_REGULAR_EXPRESSION "\"solver\": \"native\"")
 add_test(NAME cli.solve.damped COMMAND ${HQP_BIN} solve ${PROBLEM} --solver eiquadprog --damping 0.1 --json)
 set_tests_properties(cli.solve.damped PROPERTIES PASS_REGULAR_EXPRESSION "\"status\": \"optimal\"")
 add_test(NAME cli.solve.time-budget COMMAND ${HQP_BIN} solve ${PROBLEM} --time-budget 1 --json)

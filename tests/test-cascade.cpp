@@ -75,17 +75,18 @@ TEST_P(CascadeTest, EqualityHierarchyMatchesNullspaceProjection) {
 }
 
 // Damping: each level minimises ‖w‖² + λ²‖x‖², then its rows keep the values
-// reached; on equality hierarchies that is the damped null-space recursion.
+// reached; on equality hierarchies that is the damped null-space recursion
+// (every solver: the native solver's damped mode and the damped cascades).
 // And a task turning singular stays bounded and continuous.
-TEST(CascadeDamping, MatchesTheDampedProjection) {
-  for (const std::string backend : {"proxqp", "eiquadprog", "qpoases"}) {
+TEST(Damping, MatchesTheDampedProjection) {
+  for (const std::string backend : {"native", "proxqp", "eiquadprog", "qpoases"}) {
     std::mt19937 rng(43);
     struct Case { int n; std::vector<int> rows, ranks; };
     const std::vector<Case> cases = {
         {7, {3, 3, 7}, {3, 3, 7}}, {7, {6, 4}, {6, 4}}, {7, {4, 3, 7}, {2, 2, 7}}, {5, {2, 2, 2}, {2, 1, 2}}};
     for (double lambda : {0.1, 0.5}) {
-      CascadeSettings cs;
-      cs.damping = lambda;
+      SolverSettings cs;
+      cs.cascade.damping = cs.native.damping = lambda;
       auto s = makeSolver(backend, cs);
       for (int trial = 0; trial < 3; ++trial)
         for (const auto& c : cases) {
@@ -100,8 +101,8 @@ TEST(CascadeDamping, MatchesTheDampedProjection) {
         }
     }
     // Rows [1 0; 1 ε] with ε from 0.02 to −0.02: undamped |x| ~ 0.1/ε; damped bounded, small steps.
-    CascadeSettings cs;
-    cs.damping = 0.05;
+    SolverSettings cs;
+    cs.cascade.damping = cs.native.damping = 0.05;
     auto s = makeSolver(backend, cs);
     Hierarchy h(2);
     h.addLevel("task", 2);
@@ -320,9 +321,16 @@ TEST(Solvers, SettingsReachEverySolver) {
   EXPECT_EQ(SolverSettings::withMaxIterations(0).native.maxIterations, NativeSettings{}.maxIterations);
   // A setting the chosen solver does not have is refused, not ignored.
   SolverSettings damped;
-  damped.cascade.damping = 0.1;
+  damped.cascade.damping = 0.1;  // set for the cascades only
   EXPECT_THROW(makeSolver("native", damped), std::invalid_argument);
   EXPECT_NO_THROW(makeSolver("eiquadprog", damped));
+  damped.native.damping = 0.1;
+  EXPECT_EQ(dynamic_cast<NativeSolver&>(*makeSolver("native", damped)).settings().damping, 0.1);
+  damped.cascade.damping = 0.0;  // for native only
+  EXPECT_THROW(makeSolver("proxqp", damped), std::invalid_argument);
+  NativeSettings bad;
+  bad.damping = -1.0;
+  EXPECT_THROW(NativeSolver{bad}, std::invalid_argument);
   SolverSettings budget;
   budget.native.timeBudget = 1e-3;
   EXPECT_THROW(makeSolver("qpoases", budget), std::invalid_argument);

@@ -126,45 +126,50 @@ TEST(NativeSolver, AgreesWithTheCascadeOnRandomProblems) {
   EXPECT_LE(borderline, compared / 200 + 1);
 }
 
-// A warm start from a neighbouring problem gives the cold answer.
+// A warm start from a neighbouring problem gives the cold answer (strict and
+// damped; the strict mode's warm start also saves working-set changes).
 TEST(NativeSolver, WarmStartMatchesColdOnDriftingProblems) {
-  std::mt19937 rng(99);
-  const int series = count(200);
-  int maxWarmIterations = 0;
-  long warmTotal = 0, coldTotal = 0;
-  for (int sIdx = 0; sIdx < series; ++sIdx) {
-    test::RandomProblemSettings s;
-    s.maxLogScale = 0.0;
-    Hierarchy h = test::randomProblem(rng, s);
-    NativeSolver warm, cold;
-    std::uniform_real_distribution<double> U(-1.0, 1.0);
-    for (int tick = 0; tick < 20; ++tick) {
-      for (auto& l : h.levels)
-        for (int i = 0; i < l.rows(); ++i) {
-          const double delta = 0.02 * U(rng);
-          if (l.hard) continue;
-          if (std::isfinite(l.lower[i])) l.lower[i] += delta;
-          if (std::isfinite(l.upper[i])) l.upper[i] += delta;
-          l.A.row(i) *= 1.0 + 0.01 * U(rng);
+  for (double damping : {0.0, 0.1}) {
+    std::mt19937 rng(99);
+    const int series = count(200);
+    int maxWarmIterations = 0;
+    long warmTotal = 0, coldTotal = 0;
+    NativeSettings settings;
+    settings.damping = damping;
+    for (int sIdx = 0; sIdx < series; ++sIdx) {
+      test::RandomProblemSettings s;
+      s.maxLogScale = 0.0;
+      Hierarchy h = test::randomProblem(rng, s);
+      NativeSolver warm(settings), cold(settings);
+      std::uniform_real_distribution<double> U(-1.0, 1.0);
+      for (int tick = 0; tick < 20; ++tick) {
+        for (auto& l : h.levels)
+          for (int i = 0; i < l.rows(); ++i) {
+            const double delta = 0.02 * U(rng);
+            if (l.hard) continue;
+            if (std::isfinite(l.lower[i])) l.lower[i] += delta;
+            if (std::isfinite(l.upper[i])) l.upper[i] += delta;
+            l.A.row(i) *= 1.0 + 0.01 * U(rng);
+          }
+        HierarchySolution a, b;
+        warm.solve(h, a);
+        cold.reset();
+        cold.solve(h, b);
+        EXPECT_EQ(a.status, b.status);
+        EXPECT_LT(residualGap(h, a, b), 1e-7) << "series " << sIdx << " tick " << tick;
+        EXPECT_LT((a.x - b.x).norm(), 1e-5 * (1.0 + b.x.norm())) << "series " << sIdx << " tick " << tick;
+        if (tick > 0) {
+          maxWarmIterations = std::max(maxWarmIterations, warm.lastIterations());
+          warmTotal += warm.lastIterations();
+          coldTotal += cold.lastIterations();
         }
-      HierarchySolution a, b;
-      warm.solve(h, a);
-      cold.reset();
-      cold.solve(h, b);
-      EXPECT_EQ(a.status, b.status);
-      EXPECT_LT(residualGap(h, a, b), 1e-7) << "series " << sIdx << " tick " << tick;
-      EXPECT_LT((a.x - b.x).norm(), 1e-5 * (1.0 + b.x.norm())) << "series " << sIdx << " tick " << tick;
-      if (tick > 0) {
-        maxWarmIterations = std::max(maxWarmIterations, warm.lastIterations());
-        warmTotal += warm.lastIterations();
-        coldTotal += cold.lastIterations();
       }
     }
+    std::printf("damping %.1f: working-set changes per solve: warm %.2f (max %d), cold %.2f\n", damping,
+                static_cast<double>(warmTotal) / (series * 19), maxWarmIterations,
+                static_cast<double>(coldTotal) / (series * 19));
+    if (damping == 0.0) EXPECT_LT(warmTotal, coldTotal);
   }
-  std::printf("working-set changes per solve: warm %.2f (max %d), cold %.2f\n",
-              static_cast<double>(warmTotal) / (series * 19), maxWarmIterations,
-              static_cast<double>(coldTotal) / (series * 19));
-  EXPECT_LT(warmTotal, coldTotal);
 }
 
 // An early exit (iteration limit, time budget) keeps the priorities of the
@@ -172,7 +177,9 @@ TEST(NativeSolver, WarmStartMatchesColdOnDriftingProblems) {
 // the full solve; the others carry the limit's status.
 void expectHonestEarlyExits(const NativeSettings& settings, SolveStatus expected) {
   std::mt19937 rng(5);
-  NativeSolver limited(settings), full;
+  NativeSettings unlimited;
+  unlimited.damping = settings.damping;
+  NativeSolver limited(settings), full(unlimited);
   int early = 0, partial = 0;
   for (int p = 0; p < 200; ++p) {
     test::RandomProblemSettings rs;
@@ -211,12 +218,16 @@ TEST(NativeSolver, IterationLimitIsHonest) {
     NativeSettings s;
     s.maxIterations = limit;
     expectHonestEarlyExits(s, SolveStatus::IterationLimit);
+    s.damping = 0.1;  // the damped mode: levels finished are final too
+    if (limit < 6) expectHonestEarlyExits(s, SolveStatus::IterationLimit);
   }
 }
 
 TEST(NativeSolver, TimeBudgetIsHonest) {
   NativeSettings s;
   s.timeBudget = 1e-9;  // runs out at the first check, after one working-set change
+  expectHonestEarlyExits(s, SolveStatus::TimeLimit);
+  s.damping = 0.1;
   expectHonestEarlyExits(s, SolveStatus::TimeLimit);
   // A budget that is never reached changes nothing.
   std::mt19937 rng(3);
@@ -335,4 +346,53 @@ TEST(NativeSolver, RankHysteresisStopsChatter) {
   std::printf("rank changes over 400 ticks: without hysteresis %d, with (10) %d\n", without, with);
   EXPECT_GE(without, 6);
   EXPECT_LE(with, 1);
+}
+
+// Damping: the native solver's damped mode against the damped cascades (two
+// backends) on random problems of every kind (hard-infeasible ones too):
+// where the references agree, the same status and x (1e-7 relative).
+TEST(NativeDamping, AgreesWithTheDampedCascade) {
+  for (double lambda : {0.05, 0.3}) {
+    std::mt19937 rng(777);
+    SolverSettings ss;
+    ss.cascade.damping = ss.native.damping = lambda;
+    // A damped level leaves violations of O(λ²/σ²) on strong rows: far below the
+    // cascade's default fixing tolerance (1e-6), which would count them satisfied.
+    ss.cascade.fixTolerance = 1e-9;
+    auto native = makeSolver("native", ss), eiq = makeSolver("eiquadprog", ss), qpo = makeSolver("qpoases", ss);
+    const int problems = count(2000);
+    int compared = 0, refsDisagree = 0, limits = 0, far = 0;
+    double worstX = 0.0, worstR = 0.0;
+    for (int p = 0; p < problems; ++p) {
+      test::RandomProblemSettings s;
+      s.infeasibleHard = 0.05;
+      const Hierarchy h = test::randomProblem(rng, s);
+      HierarchySolution a, b, c;
+      const SolveStatus sn = native->solve(h, a);
+      ASSERT_TRUE(a.x.allFinite()) << "problem " << p;
+      if (sn == SolveStatus::IterationLimit) ++limits;
+      const SolveStatus se = eiq->solve(h, b), sq = qpo->solve(h, c);
+      if (se != sq || (se != SolveStatus::Optimal && se != SolveStatus::HardInfeasible) ||
+          (b.x - c.x).norm() > 1e-6 * (1.0 + b.x.norm())) {
+        ++refsDisagree;
+        continue;
+      }
+      ++compared;
+      EXPECT_EQ(sn, se) << "problem " << p;
+      const double gx = (a.x - b.x).norm() / (1.0 + b.x.norm());
+      worstX = std::max(worstX, gx);
+      worstR = std::max(worstR, residualGap(h, a, b));
+      if (gx > 1e-7) {
+        ++far;
+        if (const char* dir = std::getenv("HQP_DUMP_DIR"))
+          io::writeProblemFile(h, std::string(dir) + "/damped-" + std::to_string(p) + ".json");
+      }
+    }
+    std::printf("damped native vs damped cascade, lambda %.2f: %d problems, %d compared, %d where the references "
+                "disagree, %d iteration limits, %d beyond 1e-7; worst x gap %.2e, worst residual gap %.2e\n",
+                lambda, problems, compared, refsDisagree, limits, far, worstX, worstR);
+    EXPECT_EQ(limits, 0);
+    EXPECT_EQ(far, 0);
+    EXPECT_GT(compared, problems * 8 / 10);
+  }
 }

@@ -84,16 +84,21 @@ TEST(NoAlloc, NativeSolverTicksAndRandomProblems) {
   std::printf("[ alloc ] native     first tick: %zu allocations, ticks 2..1001: %zu\n", c.firstTick, c.laterTicks);
   EXPECT_EQ(c.firstTick, 0u);
   EXPECT_EQ(c.laterTicks, 0u);
-  // Random problems of one shape, after setup: nothing allocated whatever the working set does.
+  // Random problems of one shape, after setup: nothing allocated whatever the
+  // working set does, strict or damped.
   std::mt19937 rng(3);
   Hierarchy h(9);
   for (int k = 0; k < 4; ++k) h.addLevel("l" + std::to_string(k), 5, k == 0);
-  NativeSolver solver;
+  NativeSettings damped;
+  damped.damping = 0.05;
+  NativeSolver plainSolver, dampedSolver(damped);
   HierarchySolution sol;
-  solver.solve(h, sol);
+  plainSolver.solve(h, sol);
+  dampedSolver.solve(h, sol);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
   std::size_t allocations = 0;
-  for (int p = 0; p < 300; ++p) {
+  for (int p = 0; p < 600; ++p) {
+    NativeSolver& solver = p % 2 ? dampedSolver : plainSolver;  // the strict and the damped mode
     for (auto& l : h.levels)
       for (int i = 0; i < l.rows(); ++i) {
         for (int j = 0; j < h.n; ++j) l.A(i, j) = U(rng);
@@ -119,10 +124,12 @@ TEST(NoAlloc, NativeSolverTicksAndRandomProblems) {
   o.levels[3].A.setIdentity();
   o.levels[3].lower.setZero();
   o.levels[3].upper.setZero();
-  NativeSolver over;
-  over.solve(o, sol);
+  NativeSolver overPlain, overDamped(damped);
+  overPlain.solve(o, sol);
+  overDamped.solve(o, sol);
   std::size_t overAllocations = 0;
-  for (int p = 0; p < 300; ++p) {
+  for (int p = 0; p < 600; ++p) {
+    NativeSolver& over = p % 2 ? overDamped : overPlain;
     for (int k : {1, 2})
       for (int i = 0; i < o.levels[k].rows(); ++i) {
         for (int j = 0; j < o.n; ++j) o.levels[k].A(i, j) = U(rng);

@@ -45,7 +45,12 @@ struct Soak {
   int nonOptimal = 0;
 };
 
-Soak soak(const std::string& solver, double seconds, unsigned seed) {
+double soakDamping() {
+  const char* s = std::getenv("HQP_SOAK_DAMPING");
+  return s ? std::atof(s) : 0.0;
+}
+
+Soak soak(const std::string& solver, double seconds, unsigned seed, double damping) {
   const RobotModel& robot = test::panda();
   const Eigen::VectorXd q0 = test::ready();
   auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp");
@@ -65,7 +70,9 @@ Soak soak(const std::string& solver, double seconds, unsigned seed) {
   const FrameReference start = ee->currentAsReference(robot, d);
   ee->setReference(start);
   eePos->setReference(start);
-  InverseDynamics id(robot, {{ee}, {posture}}, solverFactory(solver));
+  SolverSettings settings;
+  settings.cascade.damping = settings.native.damping = damping;
+  InverseDynamics id(robot, {{ee}, {posture}}, solverFactory(solver, settings));
   int j = 0;
   std::vector<std::shared_ptr<Task>> byName = {ee, eePos, posture, joints};
   for (const auto& name : robot.jointNames()) {  // joint 1 narrowed so that its limit task comes and goes
@@ -177,7 +184,7 @@ Soak soak(const std::string& solver, double seconds, unsigned seed) {
 TEST(Soak, RandomRequestsStayContinuousFiniteAndAllocationFree) {
   const double seconds = soakSeconds();
   for (const std::string solver : {"native", "eiquadprog"}) {
-    const Soak s = soak(solver, seconds, 2026);
+    const Soak s = soak(solver, seconds, 2026, soakDamping());
     std::printf("[ soak ] %-10s %.0f s simulated, %ld ticks, %ld requests (%ld refused), worst torque step %.3f N m, "
                 "non-optimal ticks %d, allocations in step() %ld, tick median first quarter %.1f us, last %.1f us\n",
                 solver.c_str(), seconds, s.ticks, s.requests, s.refused, s.worstStep, s.nonOptimal, s.allocations,

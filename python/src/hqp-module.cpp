@@ -196,15 +196,15 @@ NB_MODULE(_hqp, m) {
         if (!(damping >= 0.0)) throw nb::value_error("damping must be >= 0");
         SolverSettings settings = SolverSettings::withMaxIterations(maxIterations);
         settings.native.timeBudget = timeBudget;
-        settings.cascade.damping = damping;
+        settings.cascade.damping = settings.native.damping = damping;
         return makeSolver(name, settings);
       },
       "name"_a, "max_iterations"_a = 0, "time_budget"_a = 0.0, "damping"_a = 0.0,
       "'native' (hqp's hierarchical solver, the default) | 'eiquadprog' | 'proxqp' | 'qpoases' (the cascade on "
       "that QP backend). max_iterations > 0 bounds working-set changes (native) or backend iterations per level "
       "(cascade); 0 keeps the solver's default. time_budget > 0 (native only): seconds a solve may take; when it "
-      "runs out the status is TimeLimit and the levels with status Optimal are solved (solvedLevels()). damping > 0 "
-      "(cascades only): every soft level minimises ||w||^2 + damping^2 ||x||^2 (damped least squares).");
+      "runs out the status is TimeLimit and the levels with status Optimal are solved (solvedLevels()). damping > 0: "
+      "every soft level minimises ||w||^2 + damping^2 ||x||^2 (damped least squares).");
   m.def("solverNames", &solverNames);
   m.def("defaultSolverName", [] { return std::string(defaultSolverName()); });
 

@@ -152,13 +152,16 @@ def test_iteration_and_time_limits():
         assert abs(a.residual - b.residual) < 1e-9
     with pytest.raises(ValueError, match="native solver only"):
         hqp.makeSolver("eiquadprog", time_budget=0.01)
-    # Damping (cascades): a task row turning parallel to another stays bounded.
+    # Damping (every solver): a task row turning parallel to another stays bounded.
     t = hqp.Hierarchy(2)
     t.addLevel("task", np.array([[1.0, 0.0], [1.0, 1e-4]]), np.array([0.5, 0.6]), np.array([0.5, 0.6]))
-    assert np.linalg.norm(hqp.makeSolver("eiquadprog").solve(t).x) > 100.0
-    assert np.linalg.norm(hqp.makeSolver("eiquadprog", damping=0.05).solve(t).x) < 2.0
-    with pytest.raises(ValueError, match="has none yet"):
-        hqp.makeSolver("native", damping=0.05)
+    for name in ("native", "eiquadprog"):
+        assert np.linalg.norm(hqp.makeSolver(name).solve(t).x) > 100.0
+        assert np.linalg.norm(hqp.makeSolver(name, damping=0.05).solve(t).x) < 2.0
+    assert np.allclose(hqp.makeSolver("native", damping=0.05).solve(t).x,
+                       hqp.makeSolver("eiquadprog", damping=0.05).solve(t).x, atol=1e-7)
+    with pytest.raises(ValueError, match="damping must be >= 0"):
+        hqp.makeSolver("native", damping=-1.0)
     settings = hqp.TransitionSettings()
     settings.rebaseDuration = 0.1
     assert settings.rebaseDuration == 0.1

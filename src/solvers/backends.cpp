@@ -51,13 +51,15 @@ SolverSettings SolverSettings::withMaxIterations(int n) {
 
 std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const SolverSettings& settings) {
   // Settings that only one kind of solver has are refused by the other, not ignored.
-  if (name == "native" && settings.cascade.damping > 0.0)
-    throw std::invalid_argument("damping is a setting of the cascade solvers (proxqp, eiquadprog, qpoases); "
-                                "the native solver has none yet");
-  if (name != "native" && settings.native.timeBudget > 0.0)
+  const bool native = name == "native";
+  if (settings.cascade.damping != settings.native.damping && (native ? settings.cascade.damping : settings.native.damping) > 0.0)
+    throw std::invalid_argument(std::string("a damping is set for the ") + (native ? "cascade" : "native") +
+                                " solvers only, not for '" + std::string(name) +
+                                "' (set SolverSettings::cascade.damping and native.damping alike)");
+  if (!native && settings.native.timeBudget > 0.0)
     throw std::invalid_argument("a time budget is a setting of the native solver only, not of '" + std::string(name) +
                                 "'");
-  if (name == "native") return std::make_unique<NativeSolver>(settings.native);
+  if (native) return std::make_unique<NativeSolver>(settings.native);
   const Backend b = [&] {
     try {
       return backendFromName(name);

@@ -5,10 +5,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 namespace hqp {
 
-NativeSolver::NativeSolver(NativeSettings settings) : s_(settings) {}
+NativeSolver::NativeSolver(NativeSettings settings) : s_(settings) {
+  if (!(s_.damping >= 0.0) || !std::isfinite(s_.damping))
+    throw std::invalid_argument("NativeSettings::damping must be finite and >= 0");
+}
 
 void NativeSolver::reset() {
   warm_ = false;
@@ -65,6 +69,7 @@ void NativeSolver::setup(const Hierarchy& shape) {
   for (Eigen::VectorXd* v : {&x_, &xStar_, &d_, &g_, &h_}) v->setZero(n_);
   for (Eigen::VectorXd* v : {&target_, &w_, &mu_, &c_, &scale_}) v->setZero(M_);
   work_.setZero(std::max(n_, M_) + 1);
+  setupDamped();
   warm_ = false;
 }
 
@@ -439,6 +444,7 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
   out.resize(n_, L_);
   for (int k = 0; k < L_; ++k)
     if (rows_[k] > 0) Ar_.middleRows(off_[k], rows_[k]) = h.levels[k].A;
+  if (s_.damping > 0.0) return solveDamped(h, out, start);
   // Row kinds, scales; the working set kept from the last solve where it still fits.
   const bool warm = warm_ && s_.warmStart && x_.allFinite();
   if (!warm) x_.setZero();
@@ -542,6 +548,10 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
     }
   }
   lastIterations_ = it;
+  return finish(h, out, status, solved, it);
+}
+
+SolveStatus NativeSolver::finish(const Hierarchy& h, HierarchySolution& out, SolveStatus status, int solved, int it) {
   std::copy(rank_.begin(), rank_.end(), lastRank_.begin());
   if (!x_.allFinite()) {
     status = SolveStatus::NumericalFailure;

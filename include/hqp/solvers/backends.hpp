@@ -39,8 +39,8 @@ struct SolverSettings {
 
 /// "native": hqp's hierarchical solver; "proxqp" | "eiquadprog" | "qpoases":
 /// the cascade on that backend. Throws std::invalid_argument for another name,
-/// and for a setting the chosen solver does not have (a damping for native,
-/// a time budget for a cascade).
+/// and for a setting the chosen solver does not have (a time budget for a
+/// cascade) or that only the other kind's settings carry (a damping).
 std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const SolverSettings& settings = {});
 /// A function that makes such solvers (checked now: throws like makeSolver).
 std::function<std::unique_ptr<HierarchicalSolver>()> solverFactory(std::string_view name,

@@ -38,8 +38,8 @@ struct CascadeSettings {
   /// λ > 0: every soft level's QP minimises ||w||^2 + λ^2 ||x||^2 instead
   /// (damped least squares: a near-singular task direction of singular value
   /// σ gets σ/(σ² + λ²) of its target, not 1/σ); its rows are then fixed at
-  /// the values it reached, as always. 0: the strict hierarchy. (The
-  /// native solver has no damping yet: makeSolver("native", ...) refuses one.)
+  /// the values it reached, as always. 0: the strict hierarchy.
+  /// (NativeSettings::damping has the same semantics.)
   double damping = 0.0;
   double fixTolerance = 1e-6;        ///< a row violated by more than this (x (1 + |bound|)) is fixed as equality
   double hardTolerance = 1e-7;       ///< hard level counts as feasible if its residual is below this (x scale)

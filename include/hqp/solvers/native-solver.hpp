@@ -43,10 +43,11 @@
 // TimeLimit (HierarchySolution::solvedLevels() counts them).
 // Allocation-free after setup().
 //
+// Damping (NativeSettings::damping) runs a different algorithm with the
+// damped cascade's semantics: see src/solvers/native-damped.cpp.
+//
 // Not yet (see issue 6): rank-1 factorization updates between iterations,
-// per-level damping (see the note on issue 6: a damped level's solution is
-// a point, not an affine set, so an inequality row that a lower level holds
-// at its bound must not enter that level's least squares), reuse of a shared
+// reuse of a shared
 // prefix across the auxiliary problems of a transition (solveReusing falls
 // back to a full solve).
 //
@@ -54,6 +55,7 @@
 // written on raw storage (src/solvers/householder.hpp): at these sizes
 // Eigen's block expressions cost more in dispatch than in arithmetic.
 
+#include <chrono>
 #include <vector>
 
 #include "hqp/solvers/hierarchical-solver.hpp"
@@ -78,6 +80,13 @@ struct NativeSettings {
   /// Seconds a solve may take (checked after each working-set change); 0: no
   /// budget. When it runs out: status TimeLimit, see the header comment.
   double timeBudget = 0.0;
+  /// λ > 0: damped levels, with the damped cascade's semantics (every soft
+  /// level minimises ½‖w‖² + ½λ²‖x‖², its equality and violated rows then
+  /// keep the values reached, its satisfied rows their bounds): a near-
+  /// singular direction of singular value σ gets σ/(σ² + λ²) of its target,
+  /// not 1/σ, and no rank decision is needed within a level. Solved level by
+  /// level (src/solvers/native-damped.cpp). 0: the strict hierarchy.
+  double damping = 0.0;
 };
 
 class NativeSolver final : public HierarchicalSolver {
@@ -105,6 +114,19 @@ class NativeSolver final : public HierarchicalSolver {
   // Exact optimality test for level k when the rows above are dependent.
   bool coneTest(int k, const Eigen::VectorXd& grad);
   double rowValue(int row, const Eigen::VectorXd& x) const;
+  // Residuals, ranks, statuses of the result; the hard level's feasibility.
+  SolveStatus finish(const Hierarchy& h, HierarchySolution& out, SolveStatus status, int solved, int it);
+
+  // Damped mode (settings().damping > 0), src/solvers/native-damped.cpp.
+  enum Role : signed char { RoleNone = 0, RoleOwn, RoleFrozen, RoleConstraint };
+  void setupDamped();
+  SolveStatus solveDamped(const Hierarchy& h, HierarchySolution& out, std::chrono::steady_clock::time_point start);
+  int dampedNullSpace();                                   // QR of W in Z -> Y_; returns the freedom left
+  void dampedStep(const Hierarchy& h, int k, double lambda, int q);  // -> p_
+  bool dampedUpdateOwn(const Hierarchy& h, int k);         // level k's inequality rows in/out of its least squares
+  int dampedRelease(const Hierarchy& h, int k, double lambda);  // W position of a wrong-sign multiplier, or -1
+  void dampedFreeze(const Hierarchy& h, int k);            // level k done: fix or bound its rows
+  double dampedTarget(const Level& lv, int row) const;
 
   NativeSettings s_;
   int n_ = -1, L_ = 0, M_ = 0;
@@ -133,6 +155,15 @@ class NativeSolver final : public HierarchicalSolver {
   Eigen::VectorXd x_, xStar_, d_, target_, w_, mu_, g_, h_, c_, work_, scale_;
   bool warm_ = false;
   int lastIterations_ = 0;
+  // Damped mode's state.
+  Eigen::MatrixXd U_;              // n x n orthogonal: columns [0, nF_) span the frozen rows, the rest Z
+  int nF_ = 0, nW_ = 0;            // frozen directions; constraint rows in the working set
+  std::vector<signed char> role_;  // per row: Role
+  std::vector<char> wasFrozen_;    // per row: added a frozen direction in the last solve (rank hysteresis)
+  std::vector<int> frozen_, wList_;  // per level: frozen directions added (its rank); W's rows
+  Eigen::VectorXd cLo_, cUp_;      // per row: a constraint row's bounds
+  Eigen::MatrixXd Bt_, Y_, G_;     // Zᵀ C_Wᵀ and its QR; Z Q; the level's stacked least squares and its QR
+  Eigen::VectorXd tauW_, rhs_, e_, p_;
 };
 
 }  // namespace hqp

@@ -1,0 +1,355 @@
+// The native solver's damped mode (NativeSettings::damping = λ > 0): the
+// semantics of the damped cascade (CascadeSolver with CascadeSettings::damping),
+// solved level by level in the null space of what the levels above fixed.
+//
+// Level k minimises  ½ Σ_i dist(a_i x, [l_i, u_i])² + ½ λ² ‖x‖²  (its rows
+// soft) subject to the levels above: their equality rows and violated
+// inequality rows are fixed at the values they reached (the frozen rows:
+// x = x₀ + Z d with Z an orthonormal basis of their null space, grown by one
+// Householder reflection per independent row), their satisfied inequality
+// rows and the hard level's inequality rows keep their bounds (the constraint
+// rows). A damped level's solution is a single point, so (unlike the plain
+// hierarchy) a constraint row that holds level k at its bound is level k's
+// active constraint, never part of a higher level's least squares.
+//
+// Each level is a strictly convex piecewise-quadratic problem, solved by a
+// primal active-set method from the point the level above left (feasible
+// for every constraint row): the rows in the least squares are the level's
+// equality rows and its inequality rows violated at the current point; the
+// working set W holds constraint rows at a bound. An iteration solves
+//   min_e ‖A_S Y e − (t_S − A_S x)‖² + λ² ‖e + Yᵀ x‖²,  Y = null(C_W) within Z,
+// as one stacked least-squares problem (a Householder QR, full rank since
+// λ > 0), steps toward it until a constraint row or an off inequality row of
+// the level reaches its bound, and drops rows the step took inside. At a full
+// step with no such change, a constraint row leaves W when its multiplier has
+// the wrong sign; none: the level is optimal and freezes. Every iteration
+// lowers the level's objective (the least-squares surrogate equals it at the
+// start of each step and bounds it above along the step), so levels finished
+// are final: lower levels never change their rows' values or bounds.
+//
+// The hard level is solved the same way with a tiny damping (1e-9 of its
+// largest row norm): it only has to reach a point of least violation, from
+// which the soft levels start; its rows then freeze or constrain like any
+// level's. Since every soft level's solution is a point, the last one is
+// also the least-norm point of what all levels leave: no final stage.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "householder.hpp"
+#include "hqp/solvers/native-solver.hpp"
+
+namespace hqp {
+
+namespace hh = householder;
+
+void NativeSolver::setupDamped() {
+  const int n1 = std::max(n_, 1);
+  int maxRows = 0;
+  for (int k = 0; k < L_; ++k) maxRows = std::max(maxRows, rows_[k]);
+  U_.setIdentity(n_, n_);
+  nF_ = 0;
+  nW_ = 0;
+  role_.assign(M_, RoleNone);
+  wasFrozen_.assign(M_, 0);
+  frozen_.assign(L_, 0);
+  wList_.assign(n1, 0);
+  cLo_.setZero(M_);
+  cUp_.setZero(M_);
+  Bt_.setZero(n1, n1);
+  Y_.setZero(n1, n1);
+  G_.setZero(maxRows + n1, n1);
+  tauW_.setZero(n1);
+  rhs_.setZero(maxRows + n1);
+  e_.setZero(n1);
+  p_.setZero(n_);
+}
+
+int NativeSolver::dampedNullSpace() {
+  // Bt = Zᵀ C_Wᵀ = Q R (Householder, in place); a W row whose column is
+  // (numerically) in the span of the ones before it is implied by them and
+  // leaves W. Y = Z Q: its columns from nW_ on span the null space of C_W in Z.
+  const int nz = n_ - nF_;
+  const double* Z = U_.data() + static_cast<long>(nF_) * n_;
+  const int ldB = static_cast<int>(Bt_.rows());
+  int j = 0;
+  for (int w = 0; w < nW_; ++w) {
+    const int row = wList_[w];
+    const double* a = Ar_.data() + static_cast<long>(row) * n_;
+    double* col = Bt_.data() + static_cast<long>(j) * ldB;
+    for (int i = 0; i < nz; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, a, n_);
+    for (int c = 0; c < j; ++c)
+      hh::applyLeft(col + c, ldB, nz - c, 1, Bt_.data() + static_cast<long>(c) * ldB + c + 1, tauW_[c]);
+    if (j >= nz || std::sqrt(hh::dot(col + j, col + j, nz - j)) <= s_.rankTolerance * scale_[row]) {
+      status_[row] = Off;
+      continue;
+    }
+    tauW_[j] = hh::make(col + j, nz - j);
+    wList_[j++] = row;
+  }
+  nW_ = j;
+  if (nz > 0) Y_.leftCols(nz) = U_.middleCols(nF_, nz);
+  for (int c = 0; c < j; ++c)
+    hh::applyRight(Y_.data() + static_cast<long>(c) * n_, n_, n_, nz - c,
+                   Bt_.data() + static_cast<long>(c) * ldB + c + 1, tauW_[c], work_.data());
+  return nz - j;
+}
+
+double NativeSolver::dampedTarget(const Level& lv, int row) const {
+  const int i = local_[row];
+  return status_[row] == Upper ? lv.upper[i] : lv.lower[i];
+}
+
+void NativeSolver::dampedStep(const Hierarchy& h, int k, double lambda, int q) {
+  p_.setZero();
+  if (q == 0) return;
+  const Level& lv = h.levels[k];
+  const double* Y = Y_.data() + static_cast<long>(nW_) * n_;
+  const int ldG = static_cast<int>(G_.rows());
+  double* G = G_.data();
+  int m = 0;
+  for (int i = 0; i < rows_[k]; ++i) {
+    const int row = off_[k] + i;
+    if (role_[row] != RoleOwn || status_[row] == Off) continue;
+    const double* a = Ar_.data() + static_cast<long>(row) * n_;
+    for (int c = 0; c < q; ++c) G[m + static_cast<long>(c) * ldG] = hh::dot(a, Y + static_cast<long>(c) * n_, n_);
+    rhs_[m] = dampedTarget(lv, row) - hh::dot(a, x_.data(), n_);
+    ++m;
+  }
+  for (int c = 0; c < q; ++c) {
+    double* col = G + static_cast<long>(c) * ldG + m;
+    for (int r = 0; r < q; ++r) col[r] = r == c ? lambda : 0.0;
+    rhs_[m + c] = -lambda * hh::dot(Y + static_cast<long>(c) * n_, x_.data(), n_);
+  }
+  const int rows = m + q;
+  for (int c = 0; c < q; ++c) {
+    double* col = G + static_cast<long>(c) * ldG;
+    const double tau = hh::make(col + c, rows - c);
+    if (c + 1 < q) hh::applyLeft(col + ldG + c, ldG, rows - c, q - c - 1, col + c + 1, tau);
+    hh::applyLeft(rhs_.data() + c, rows, rows - c, 1, col + c + 1, tau);
+  }
+  for (int c = q - 1; c >= 0; --c) {
+    double s = rhs_[c];
+    for (int j = c + 1; j < q; ++j) s -= G[c + static_cast<long>(j) * ldG] * e_[j];
+    e_[c] = s / G[c + static_cast<long>(c) * ldG];
+  }
+  for (int c = 0; c < q; ++c) {
+    const double ec = e_[c];
+    const double* y = Y + static_cast<long>(c) * n_;
+    for (int i = 0; i < n_; ++i) p_[i] += ec * y[i];
+  }
+}
+
+bool NativeSolver::dampedUpdateOwn(const Hierarchy& h, int k) {
+  // Inequality rows of level k in the least squares when violated, out of it
+  // when the step took them inside (by more than the tolerance).
+  const Level& lv = h.levels[k];
+  bool changed = false;
+  for (int i = 0; i < rows_[k]; ++i) {
+    const int row = off_[k] + i;
+    signed char& st = status_[row];
+    if (role_[row] != RoleOwn || st == Equal) continue;
+    const double lo = lv.lower[i], up = lv.upper[i], v = rowValue(row, x_);
+    const double tolLo = s_.feasibilityTolerance * (1.0 + std::abs(lo));
+    const double tolUp = s_.feasibilityTolerance * (1.0 + std::abs(up));
+    signed char want = st;
+    if (v < lo - tolLo) want = Lower;
+    else if (v > up + tolUp) want = Upper;
+    else if ((st == Lower && v > lo + tolLo) || (st == Upper && v < up - tolUp)) want = Off;
+    if (want != st) {
+      st = want;
+      changed = true;
+    }
+  }
+  return changed;
+}
+
+int NativeSolver::dampedRelease(const Hierarchy& h, int k, double lambda) {
+  // KKT of level k on the working set: Zᵀ (g + C_Wᵀ μ) = 0, g the gradient
+  // of its objective; a row at its upper bound needs μ >= 0, at its lower μ <= 0.
+  if (nW_ == 0) return -1;
+  const Level& lv = h.levels[k];
+  g_ = (lambda * lambda) * x_;
+  for (int i = 0; i < rows_[k]; ++i) {
+    const int row = off_[k] + i;
+    if (role_[row] != RoleOwn || status_[row] == Off) continue;
+    const double r = rowValue(row, x_) - dampedTarget(lv, row);
+    g_.noalias() += r * Ar_.row(row).transpose();
+  }
+  const int nz = n_ - nF_;
+  const double* Z = U_.data() + static_cast<long>(nF_) * n_;
+  const int ldB = static_cast<int>(Bt_.rows());
+  for (int i = 0; i < nz; ++i) h_[i] = hh::dot(Z + static_cast<long>(i) * n_, g_.data(), n_);
+  for (int c = 0; c < nW_; ++c)
+    hh::applyLeft(h_.data() + c, nz, nz - c, 1, Bt_.data() + static_cast<long>(c) * ldB + c + 1, tauW_[c]);
+  for (int c = nW_ - 1; c >= 0; --c) {
+    double s = -h_[c];
+    for (int j = c + 1; j < nW_; ++j) s -= Bt_(c, j) * mu_[j];
+    mu_[c] = s / Bt_(c, c);
+  }
+  const double tol = s_.multiplierTolerance * (1.0 + g_.norm());
+  int worst = -1;
+  double worstBy = tol;
+  for (int c = 0; c < nW_; ++c) {
+    const int row = wList_[c];
+    const double m = mu_[c] * scale_[row];  // the multiplier of the unit-norm row
+    const double wrong = status_[row] == Upper ? -m : m;
+    if (wrong > worstBy) {
+      worstBy = wrong;
+      worst = c;
+    }
+  }
+  return worst;
+}
+
+void NativeSolver::dampedFreeze(const Hierarchy& h, int k) {
+  const Level& lv = h.levels[k];
+  const double hyst = std::max(1.0, s_.rankHysteresis);
+  for (int i = 0; i < rows_[k]; ++i) {
+    const int row = off_[k] + i;
+    if (role_[row] != RoleOwn) continue;
+    const double lo = lv.lower[i], up = lv.upper[i], v = rowValue(row, x_);
+    const bool violated = status_[row] == Equal ||
+                          (status_[row] == Lower && v < lo - s_.feasibilityTolerance * (1.0 + std::abs(lo))) ||
+                          (status_[row] == Upper && v > up + s_.feasibilityTolerance * (1.0 + std::abs(up)));
+    status_[row] = Off;
+    if (!violated) {  // satisfied: keeps its bounds (widened to hold v) for the levels below
+      role_[row] = RoleConstraint;
+      wasFrozen_[row] = 0;
+      cLo_[row] = std::min(lo, v);
+      cUp_[row] = std::max(up, v);
+      continue;
+    }
+    role_[row] = RoleFrozen;
+    const int nz = n_ - nF_;
+    if (nz == 0) continue;
+    // Its component in Z; if independent, a reflection turns Z so that its
+    // first column is that direction, which then joins the frozen span.
+    double* Z = U_.data() + static_cast<long>(nF_) * n_;
+    const double* a = Ar_.data() + static_cast<long>(row) * n_;
+    for (int c = 0; c < nz; ++c) h_[c] = hh::dot(Z + static_cast<long>(c) * n_, a, n_);
+    const double tol = s_.rankTolerance * scale_[row] / (wasFrozen_[row] ? hyst : 1.0);
+    const bool independent = std::sqrt(hh::dot(h_.data(), h_.data(), nz)) > tol;
+    wasFrozen_[row] = independent;
+    if (!independent) continue;
+    const double tau = hh::make(h_.data(), nz);
+    hh::applyRight(Z, n_, n_, nz, h_.data() + 1, tau, work_.data());
+    ++nF_;
+    ++frozen_[k];
+  }
+}
+
+SolveStatus NativeSolver::solveDamped(const Hierarchy& h, HierarchySolution& out,
+                                      std::chrono::steady_clock::time_point start) {
+  using Clock = std::chrono::steady_clock;
+  const bool warm = warm_ && s_.warmStart && x_.allFinite();
+  if (!warm) x_.setZero();
+  for (int row = 0; row < M_; ++row) scale_[row] = Ar_.row(row).norm();
+  U_.setIdentity();
+  nF_ = 0;
+  nW_ = 0;
+  std::fill(role_.begin(), role_.end(), RoleNone);
+  std::fill(status_.begin(), status_.end(), Off);
+  std::fill(frozen_.begin(), frozen_.end(), 0);
+  const int maxIt = s_.maxIterations > 0 ? s_.maxIterations : 50 + 4 * (M_ + n_);
+  SolveStatus status = SolveStatus::Optimal;
+  int it = 0, solved = 0;  // solved: leading levels finished (final, see the file comment)
+  bool stopped = false;
+  for (int k = 0; k < L_ && !stopped; ++k) {
+    if (nF_ == n_) {  // x is fixed: no level below can change it
+      solved = L_;
+      break;
+    }
+    const Level& lv = h.levels[k];
+    double lambda = s_.damping;
+    if (k == 0 && h.hasHardLevel()) {
+      double big = 0.0;
+      for (int i = 0; i < rows_[0]; ++i) big = std::max(big, scale_[i]);
+      lambda = 1e-9 * std::max(big, 1e-300);
+    }
+    bool any = false;
+    for (int i = 0; i < rows_[k]; ++i) {
+      const int row = off_[k] + i;
+      switch (rowKind(lv.lower[i], lv.upper[i])) {
+        case RowKind::Free: break;
+        case RowKind::Equality:
+          role_[row] = RoleOwn;
+          status_[row] = Equal;
+          any = true;
+          break;
+        case RowKind::Inequality:
+          role_[row] = RoleOwn;
+          any = true;
+          break;
+      }
+    }
+    dampedUpdateOwn(h, k);
+    for (;;) {
+      if (!any) break;
+      const int q = dampedNullSpace();
+      dampedStep(h, k, lambda, q);
+      const double pn = p_.norm();
+      double step = 1.0;
+      int block = -1;
+      signed char blockAs = Off;
+      for (int row = 0; row < off_[k + 1] && pn > 0.0; ++row) {
+        if (status_[row] != Off || (role_[row] != RoleConstraint && role_[row] != RoleOwn)) continue;
+        const bool own = role_[row] == RoleOwn;
+        const double lo = own ? lv.lower[local_[row]] : cLo_[row];
+        const double up = own ? lv.upper[local_[row]] : cUp_[row];
+        const double ad = rowValue(row, p_);
+        if (std::abs(ad) <= 1e-12 * scale_[row] * pn) continue;  // moves along it
+        const double v = rowValue(row, x_);
+        if (ad < 0.0 && std::isfinite(lo)) {
+          const double t = std::max(0.0, (lo - v) / ad);
+          if (t < step) {
+            step = t;
+            block = row;
+            blockAs = Lower;
+          }
+        } else if (ad > 0.0 && std::isfinite(up)) {
+          const double t = std::max(0.0, (up - v) / ad);
+          if (t < step) {
+            step = t;
+            block = row;
+            blockAs = Upper;
+          }
+        }
+      }
+      x_.noalias() += step * p_;
+      bool changed = false;
+      if (block >= 0) {
+        status_[block] = blockAs;
+        if (role_[block] == RoleConstraint) wList_[nW_++] = block;
+        changed = true;
+      }
+      if (dampedUpdateOwn(h, k)) changed = true;
+      if (!changed) {
+        const int c = dampedRelease(h, k, lambda);
+        if (c < 0) break;  // level k is optimal
+        status_[wList_[c]] = Off;
+        for (int j = c + 1; j < nW_; ++j) wList_[j - 1] = wList_[j];
+        --nW_;
+      }
+      if (++it >= maxIt) {
+        status = SolveStatus::IterationLimit;
+        stopped = true;
+        break;
+      }
+      if (s_.timeBudget > 0.0 && std::chrono::duration<double>(Clock::now() - start).count() > s_.timeBudget) {
+        status = SolveStatus::TimeLimit;
+        stopped = true;
+        break;
+      }
+    }
+    if (stopped) break;
+    dampedFreeze(h, k);
+    solved = k + 1;
+  }
+  lastIterations_ = it;
+  for (int k = 0; k < L_; ++k) rank_[k] = frozen_[k];
+  return finish(h, out, status, solved, it);
+}
+
+}  // namespace hqp
