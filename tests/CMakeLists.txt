@@ -18,7 +18,7 @@ hqp_test(test-impossible test-impossible.cpp)
 target_link_libraries(test-impossible PRIVATE hqp_robot)
 
 hqp_test(test-soak test-soak.cpp)
-target_link_libraries(test-soak PRIVATE hqp_robot)
+target_link_libraries(test-soak PRIVATE hqp_robot hqp_io)
 if(HQP_ALLOCATION_TESTS)
   target_link_libraries(test-soak PRIVATE hqp_alloc_counter)
   target_compile_definitions(test-soak PRIVATE HQP_COUNT_ALLOCATIONS)

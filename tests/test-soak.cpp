@@ -13,8 +13,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <string>
 
 #include "hqp/formulations/inverse-dynamics.hpp"
+#include "hqp/io/problem-file.hpp"
 #include "hqp/sim/plant.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "hqp/tasks/frame-task.hpp"
@@ -34,6 +36,16 @@ double soakSeconds() {
   return std::getenv("HQP_FAST_TESTS") ? 3.0 : 20.0;
 }
 
+std::string fmt(const Eigen::VectorXd& v) {
+  std::string s;
+  char buf[32];
+  for (int i = 0; i < v.size(); ++i) {
+    std::snprintf(buf, sizeof buf, " %9.4f", v[i]);
+    s += buf;
+  }
+  return s;
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0.0 : v[v.size() / 2];
@@ -44,6 +56,13 @@ struct Soak {
   double worstStep = 0.0, firstQuarterUs = 0.0, lastQuarterUs = 0.0;
   int nonOptimal = 0;
 };
+
+// HQP_SOAK_DT: the control period (default 5e-4 s, 2 kHz). A continuous
+// command's per-tick change scales with it, a jump does not.
+double soakDt() {
+  const char* s = std::getenv("HQP_SOAK_DT");
+  return s ? std::atof(s) : 5e-4;
+}
 
 double soakDamping() {
   const char* s = std::getenv("HQP_SOAK_DAMPING");
@@ -89,18 +108,20 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
   // level (a stack with no task covering every joint can be algorithmically
   // singular: large accelerations that are the stack's, not a transition's).
   const std::vector<std::shared_ptr<Task>> pool = {ee, eePos, joints};
-  Plant plant(robot, q0, Eigen::VectorXd::Zero(7));
+  PlantSettings ps;
+  ps.dt = soakDt();
+  Plant plant(robot, q0, Eigen::VectorXd::Zero(7), ps);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   Soak out;
-  const long ticks = std::lround(seconds * 2000.0);
+  const long ticks = std::lround(seconds / ps.dt);
   std::vector<double> us;
   us.reserve(ticks);
   Eigen::VectorXd prevTau = Eigen::VectorXd::Zero(7);
   double nextRequest = 0.2;
   const bool trace = std::getenv("HQP_SOAK_TRACE") != nullptr;
   for (long k = 0; k < ticks; ++k) {
-    const double t = k * 5e-4;
+    const double t = k * ps.dt;
     FrameReference ref = start;  // a slow figure eight that drives joint 1 into and out of its buffer
     ref.position.y() += 0.25 * std::sin(0.7 * t);
     ref.position.z() += 0.05 * std::sin(1.4 * t);
@@ -164,7 +185,13 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
         std::printf(" ]");
       }
       std::printf(" inexact exits %d\n", id.transitions().inexactExits());
+      for (const auto& pr : id.transitions().progress(t))
+        if (pr.level >= 0) std::printf("    %s level %d beta %.6f %s\n", pr.name.c_str(), pr.level, pr.beta, toString(pr.phase));
+      for (const auto& pb : id.transitions().problems()) std::printf("    problem %s\n", pb.name.c_str());
+      std::printf("    tau before %s\n    tau now    %s\n", fmt(prevTau).c_str(), fmt(tau).c_str());
     }
+    if (const char* dir = std::getenv("HQP_SOAK_DUMP"); dir && t > 130.02 && t < 130.035)
+      io::writeProblemFile(id.transitions().mainProblem(), std::string(dir) + "/tick-" + std::to_string(k) + ".json");
     out.worstStep = std::max(out.worstStep, change);
     prevTau = tau;
     if (!plant.step(tau)) {
@@ -184,12 +211,13 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
 TEST(Soak, RandomRequestsStayContinuousFiniteAndAllocationFree) {
   const double seconds = soakSeconds();
   for (const std::string solver : {"native", "eiquadprog"}) {
+    if (const char* only = std::getenv("HQP_SOAK_SOLVER"); only && solver != only) continue;
     const Soak s = soak(solver, seconds, 2026, soakDamping());
     std::printf("[ soak ] %-10s %.0f s simulated, %ld ticks, %ld requests (%ld refused), worst torque step %.3f N m, "
                 "non-optimal ticks %d, allocations in step() %ld, tick median first quarter %.1f us, last %.1f us\n",
                 solver.c_str(), seconds, s.ticks, s.requests, s.refused, s.worstStep, s.nonOptimal, s.allocations,
                 s.firstQuarterUs, s.lastQuarterUs);
-    EXPECT_EQ(s.ticks, std::lround(seconds * 2000.0));
+    EXPECT_EQ(s.ticks, std::lround(seconds / soakDt()));
     EXPECT_LT(s.worstStep, 2.0) << solver;  // continuity: transitions of >= 0.2 s, 2 kHz
     EXPECT_EQ(s.allocations, 0) << solver;
     EXPECT_GT(s.requests - s.refused, s.requests / 4) << solver;

@@ -661,3 +661,46 @@ TEST(Transitions, SetOrderDuringARebaseStartsClean) {
   EXPECT_EQ(r.stack->solve(0.5), SolveStatus::Optimal);
   EXPECT_LT((r.stack->x() - plainSolution(*r.stack, {{r.ids[1]}, {r.ids[2]}})).norm(), tol(r.stack->x()));
 }
+
+TEST(Transitions, TheCommandSolvesTheMainProblemWhenAReorderEnds) {
+  // Found by the soak (a 2 N·m torque spike for one tick at t = 130.03 s): a
+  // reorder leaving the chain hands its new-order problem to the main one, and
+  // did so within the tick, so x() for that tick was the auxiliary problem's
+  // answer (a removal running behind it seen at full strength), not the main
+  // problem's. Every tick, x() must be the solution of mainProblem(), and
+  // continuous.
+  std::mt19937 rng(31);
+  RandomStack r = makeStack(rng, 6, 3, false);
+  const int a = r.ids[0], b = r.ids[1], c = r.ids[2];
+  r.stack->setOrder({{a}, {b}, {c}});
+  auto reference = makeSolver("eiquadprog");
+  double worst = 0.0, worstStep = 0.0, stepAtEnd = 0.0;
+  Eigen::VectorXd prev;
+  int ends = 0;
+  bool wasBusy = false;
+  for (double t = 0.0; t <= 2.0 + 1e-12; t += 1e-3) {
+    if (std::abs(t - 0.0) < 5e-4) r.stack->reorder({{b}, {a}, {c}}, t, 0.3);
+    if (std::abs(t - 0.1) < 5e-4) r.stack->remove(c, t, 0.4);  // behind the reorder in the chain
+    const bool busy = r.stack->busy();
+    ASSERT_EQ(r.stack->solve(t), SolveStatus::Optimal);
+    const double step = prev.size() ? (r.stack->x() - prev).norm() : 0.0;
+    prev = r.stack->x();
+    worstStep = std::max(worstStep, step);
+    if (busy && !r.stack->busy()) {  // the reorder leaves last, alone, in the tick the removal leaves
+      ++ends;
+      stepAtEnd = step;
+    }
+    HierarchySolution ref;
+    reference->solve(r.stack->mainProblem(), ref);
+    worst = std::max(worst, (r.stack->x() - ref.x).norm() / (1.0 + ref.x.norm()));
+    wasBusy = wasBusy || r.stack->busy();
+  }
+  EXPECT_TRUE(wasBusy);
+  EXPECT_EQ(ends, 1);
+  EXPECT_FALSE(r.stack->busy());
+  EXPECT_LT(worst, 1e-6);
+  // The rows are constant: x moves only by the blends, ~3.5e-4 per tick here
+  // (the handover gave 9.4e-2 in the tick the reorder left, and back).
+  EXPECT_LT(worstStep, 2e-3);
+  EXPECT_LT(stepAtEnd, 1e-6);
+}

@@ -86,6 +86,7 @@ struct TransitionStack::Impl {
   Level hard;
   Structure structure;  // of the main problem, dormant tasks included
   Slot main;
+  int pendingMain = -1;  // an aux slot whose problem becomes main at the next solve() (a reorder's end)
   std::vector<std::unique_ptr<Slot>> aux;
   std::vector<Member> pool;
   std::vector<int> chain;  // pool indices in the order they started
@@ -224,6 +225,7 @@ struct TransitionStack::Impl {
   }
 
   void rebuildAll() {
+    pendingMain = -1;  // main is built from the structure (the new order) here
     build(main, structure);
     for (auto& m : pool) {
       if (m.retired) continue;
@@ -243,6 +245,7 @@ struct TransitionStack::Impl {
 
   // Drops dormant tasks, empty levels and retired transitions (at a request).
   void purge() {
+    pendingMain = -1;  // the slot may go; main is rebuilt from the structure after every purge
     Structure st;
     for (auto& lv : structure) {
       std::vector<int> keep;
@@ -483,8 +486,12 @@ struct TransitionStack::Impl {
         std::swap(aux[w.twinOf]->spare, w.spare);
         w.twinOf = -1;  // spent
       }
-      for (int si : m.slots)  // reorder:new already has the final shape: it becomes main
-        if (aux[si]->name == "reorder:new") swapProblem(main, *aux[si]);
+      // reorder:new already has the final shape: it becomes main at the start
+      // of the next tick (now would hand this tick's command over to that
+      // auxiliary problem's answer, with the transitions still in the chain
+      // seen as before they started).
+      for (int si : m.slots)
+        if (aux[si]->name == "reorder:new") pendingMain = si;
       structure.swap(m.after);  // the new order, allocated at the request (a copy here could allocate)
     }
     if (m.kind != Member::State) m.retired = true;
@@ -747,6 +754,10 @@ void TransitionStack::setBeta(int id, double beta) {
 
 SolveStatus TransitionStack::solve(double t) {
   Impl& I = *impl_;
+  if (I.pendingMain >= 0) {  // a reorder ended in the last tick: main takes the new order now
+    Impl::swapProblem(I.main, *I.aux[I.pendingMain]);
+    I.pendingMain = -1;
+  }
   hqpSolves_ = qpSolves_ = 0;
   for (auto& T : I.tasks)
     if (T.timed) T.beta = T.act.at(t);
