@@ -14,7 +14,7 @@ CMAKE      := cmake
 export CCACHE_BASEDIR   := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps apt-deps fuzz-deps configure build test test-sanitize fuzz demo bench stress soak clean
+.PHONY: all deps apt-deps fuzz-deps bench-deps configure build test test-sanitize fuzz demo bench stress soak clean
 
 all: build
 
@@ -56,9 +56,23 @@ test: build
 # Every solver on the benchmark cases (Release, Google Benchmark), then the
 # summary table with each solver's ratio to native (bench/bench-cases.hpp),
 # then the Python binding's overhead per Panda tick (python -m hqp.bench).
-bench: build
+bench: bench-deps build
 	$(BUILD_DIR)/bin/hqp-bench --benchmark_counters_tabular=true
 	$(PYTHON) -m hqp.bench --hqp $(BUILD_DIR)/bin/hqp
+
+# TSID for the benchmark's comparison: PyPI has only a source package of
+# libtsid 1.10.0 (the C++ library), built here once against the environment's
+# Pinocchio (~15 min on 2 cores; pip caches the wheel), then CMake is rerun
+# so that hqp-bench compiles bench/tsid-panda.cpp. Not needed by `make test`.
+BENCH_STAMP := $(VENV)/.bench-deps-installed
+$(BENCH_STAMP): $(PIP_STAMP)
+	@echo "[hqp] building TSID (libtsid 1.10.0) from source for the benchmark: once, ~15 min"
+	$(PYTHON) -m pip install -q wheel
+	CMEEL_JOBS=$(JOBS) $(PYTHON) -m pip install -q --no-build-isolation --no-deps libtsid==1.10.0
+	@if [ -f $(BUILD_DIR)/build.ninja ]; then $(CMAKE) -S . -B $(BUILD_DIR) > /dev/null; fi
+	@touch $@
+
+bench-deps: $(BENCH_STAMP)
 
 # 100 000 random degenerate problems per solver (STRESS_PROBLEMS to change):
 # statuses, non-finite answers, dishonest "optimal", worst solve time.

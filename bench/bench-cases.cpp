@@ -19,7 +19,19 @@
 
 namespace hqp::bench {
 
-std::vector<std::string> benchSolvers() { return {"native", "eiquadprog", "proxqp", "qpoases", "qpoases-cold"}; }
+bool haveTsid() {
+#ifdef HQP_HAVE_TSID
+  return true;
+#else
+  return false;
+#endif
+}
+
+std::vector<std::string> benchSolvers() {
+  std::vector<std::string> s = {"native", "native-damped", "eiquadprog", "proxqp", "qpoases", "qpoases-cold"};
+  if (haveTsid()) s.push_back("tsid");
+  return s;
+}
 
 namespace {
 
@@ -28,6 +40,11 @@ TransitionStack::SolverFactory factoryFor(const std::string& solver) {
     CascadeSettings cold;
     cold.qp.warmStart = false;  // the paper's use: init() for every level of every tick
     return solverFactory("qpoases", cold);
+  }
+  if (solver == "native-damped") {
+    SolverSettings damped;
+    damped.native.damping = 0.01;
+    return solverFactory("native", damped);
   }
   return solverFactory(solver);
 }
@@ -240,7 +257,14 @@ std::vector<Case> allCases(bool quick) {
     for (int levels : {3, 5, 8})
       cases.push_back({"random/n" + std::to_string(n) + "/L" + std::to_string(levels),
                        [n, levels, ticks](const std::string& s) { return randomRunner(n, levels, s, ticks); }, ticks});
-  cases.push_back({"panda-id/steady", [ticks](const std::string& s) { return pandaRunner(s, false, ticks); }, ticks});
+  cases.push_back({"panda-id/steady",
+                   [ticks](const std::string& s) {
+#ifdef HQP_HAVE_TSID
+                     if (s == "tsid") return tsidPandaRunner(ticks);
+#endif
+                     return pandaRunner(s, false, ticks);
+                   },
+                   ticks, haveTsid()});
   cases.push_back({"panda-id/swap", [ticks](const std::string& s) { return pandaRunner(s, true, ticks); }, ticks});
   cases.push_back({"talos-ik/6-levels", [ticks](const std::string& s) { return talosRunner(s, ticks); }, ticks});
   return cases;
@@ -250,7 +274,7 @@ std::vector<Result> runAll(bool quick, const std::string& filter) {
   std::vector<Result> out;
   for (const auto& c : allCases(quick))
     for (const auto& s : benchSolvers()) {
-      if (!filter.empty() && (c.name + "/" + s).find(filter) == std::string::npos) continue;
+      if (!c.accepts(s) || (!filter.empty() && (c.name + "/" + s).find(filter) == std::string::npos)) continue;
       Runner r = c.make(s);
       std::vector<double> us;
       us.reserve(r.ticks);

@@ -13,9 +13,11 @@
 //     (the simulated plant steps between ticks, untimed);
 //   talos-ik: a fixed-base Talos (example-robot-data), 6 levels of IK.
 //
-// Solvers: native; the cascade with proxqp, eiquadprog, qpoases (hot
-// started); qpoases-cold, the paper's use of qpOASES (a cold start for every
-// level of every tick).
+// Solvers: native; native-damped (λ = 0.01); the cascade with proxqp,
+// eiquadprog, qpoases (hot started); qpoases-cold, the paper's use of qpOASES
+// (a cold start for every level of every tick); tsid (TSID's own weighted
+// formulation of the same Panda tick, bench/tsid-panda.cpp, when built with
+// TSID: panda-id/steady only).
 
 #include <functional>
 #include <memory>
@@ -24,8 +26,11 @@
 
 namespace hqp::bench {
 
-/// Names the cases accept: native, proxqp, eiquadprog, qpoases, qpoases-cold.
+/// Names the cases accept: native, native-damped, eiquadprog, proxqp, qpoases,
+/// qpoases-cold, and tsid when built with TSID.
 std::vector<std::string> benchSolvers();
+/// Whether hqp-bench was built with TSID.
+bool haveTsid();
 
 /// One case, prepared for one solver: prepare() (untimed, may be empty)
 /// sets up the next problem, tick() does one solve (or control tick).
@@ -39,7 +44,12 @@ struct Case {
   std::string name;
   std::function<Runner(const std::string& solver)> make;
   int ticks = 2000;  ///< the ticks its runners are defined for
+  bool tsid = false;  ///< whether it has a TSID version (the others run hqp's solvers only)
+  bool accepts(const std::string& solver) const { return solver != "tsid" || tsid; }
 };
+
+/// The Panda ID tick written with TSID (bench/tsid-panda.cpp; only with TSID).
+Runner tsidPandaRunner(int ticks);
 
 /// Every case; `quick` shortens them (tests).
 std::vector<Case> allCases(bool quick = false);

@@ -17,7 +17,8 @@ std::vector<Result> results;
 
 int main(int argc, char** argv) {
   for (const auto& c : allCases())
-    for (const auto& s : benchSolvers())
+    for (const auto& s : benchSolvers()) {
+      if (!c.accepts(s)) continue;
       benchmark::RegisterBenchmark((c.name + "/" + s).c_str(), [c, s](benchmark::State& state) {
         Runner r = c.make(s);
         std::vector<double> us;
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
         state.counters["p99_us"] = p99;
         results.push_back({c.name, s, med, p99, static_cast<int>(us.size())});
       })->UseManualTime()->Iterations(c.ticks)->Unit(benchmark::kMicrosecond);
+    }
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

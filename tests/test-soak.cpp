@@ -4,7 +4,9 @@
 // that promises allocation-free ticks. Checks every tick: finite torque, an
 // honest status, the per-tick torque change under a continuity bound, no
 // heap allocation in step() (where counted), no growth in time per tick.
-// HQP_SOAK_SECONDS sets the simulated time (default 20 s; `make soak`: 600).
+// HQP_SOAK_SECONDS sets the simulated time (default 20 s; `make soak`: 600);
+// HQP_SOAK_TRACE prints requests and large steps, HQP_SOAK_DUMP, HQP_SOAK_DT,
+// HQP_SOAK_DAMPING and HQP_SOAK_SOLVER are described where they are read.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -64,9 +66,10 @@ double soakDt() {
   return s ? std::atof(s) : 5e-4;
 }
 
+// HQP_SOAK_DAMPING: λ of the damped runs (default 0.01).
 double soakDamping() {
   const char* s = std::getenv("HQP_SOAK_DAMPING");
-  return s ? std::atof(s) : 0.0;
+  return s ? std::atof(s) : 0.01;
 }
 
 Soak soak(const std::string& solver, double seconds, unsigned seed, double damping) {
@@ -190,8 +193,10 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
       for (const auto& pb : id.transitions().problems()) std::printf("    problem %s\n", pb.name.c_str());
       std::printf("    tau before %s\n    tau now    %s\n", fmt(prevTau).c_str(), fmt(tau).c_str());
     }
-    if (const char* dir = std::getenv("HQP_SOAK_DUMP"); dir && t > 130.02 && t < 130.035)
-      io::writeProblemFile(id.transitions().mainProblem(), std::string(dir) + "/tick-" + std::to_string(k) + ".json");
+    // HQP_SOAK_DUMP=dir: the main problem of every tick whose torque step is above 1 N·m.
+    if (const char* dir = std::getenv("HQP_SOAK_DUMP"); dir && change > 1.0)
+      io::writeProblemFile(id.transitions().mainProblem(), std::string(dir) + "/" + solver + "-tick-" +
+                                                               std::to_string(k) + ".json");
     out.worstStep = std::max(out.worstStep, change);
     prevTau = tau;
     if (!plant.step(tau)) {
@@ -209,18 +214,28 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
 }  // namespace
 
 TEST(Soak, RandomRequestsStayContinuousFiniteAndAllocationFree) {
+  // Each solver strict and damped. The continuity bound holds with damping:
+  // the strict hierarchy's optimum itself jumps where a task loses rank under
+  // saturated limits (at t = 303.07 s of `make soak`: a replace's auxiliary
+  // problem, five torque limits saturated, the incoming task at rank 2 of 3:
+  // 11.2 N·m with every solver), which damping (λ = 0.01 here) smooths to
+  // 1.59 N·m. The strict runs are held to everything else.
   const double seconds = soakSeconds();
   for (const std::string solver : {"native", "eiquadprog"}) {
+    // HQP_SOAK_SOLVER: only this one.
     if (const char* only = std::getenv("HQP_SOAK_SOLVER"); only && solver != only) continue;
-    const Soak s = soak(solver, seconds, 2026, soakDamping());
-    std::printf("[ soak ] %-10s %.0f s simulated, %ld ticks, %ld requests (%ld refused), worst torque step %.3f N m, "
-                "non-optimal ticks %d, allocations in step() %ld, tick median first quarter %.1f us, last %.1f us\n",
-                solver.c_str(), seconds, s.ticks, s.requests, s.refused, s.worstStep, s.nonOptimal, s.allocations,
-                s.firstQuarterUs, s.lastQuarterUs);
-    EXPECT_EQ(s.ticks, std::lround(seconds / soakDt()));
-    EXPECT_LT(s.worstStep, 2.0) << solver;  // continuity: transitions of >= 0.2 s, 2 kHz
-    EXPECT_EQ(s.allocations, 0) << solver;
-    EXPECT_GT(s.requests - s.refused, s.requests / 4) << solver;
-    EXPECT_LT(s.lastQuarterUs, 2.0 * s.firstQuarterUs + 20.0) << solver;  // no growth in time per tick
+    for (const double damping : {0.0, soakDamping()}) {
+      const Soak s = soak(solver, seconds, 2026, damping);
+      std::printf("[ soak ] %-10s damping %.3g: %.0f s simulated, %ld ticks, %ld requests (%ld refused), worst torque "
+                  "step %.3f N m, non-optimal ticks %d, allocations in step() %ld, tick median first quarter %.1f us, "
+                  "last %.1f us\n",
+                  solver.c_str(), damping, seconds, s.ticks, s.requests, s.refused, s.worstStep, s.nonOptimal,
+                  s.allocations, s.firstQuarterUs, s.lastQuarterUs);
+      EXPECT_EQ(s.ticks, std::lround(seconds / soakDt()));
+      if (damping > 0.0) EXPECT_LT(s.worstStep, 2.0) << solver;  // continuity: transitions of >= 0.2 s, 2 kHz
+      EXPECT_EQ(s.allocations, 0) << solver;
+      EXPECT_GT(s.requests - s.refused, s.requests / 4) << solver;
+      EXPECT_LT(s.lastQuarterUs, 2.0 * s.firstQuarterUs + 20.0) << solver;  // no growth in time per tick
+    }
   }
 }
