@@ -22,12 +22,12 @@ foreach(t IN LISTS HQP_FUZZ_TARGETS)
       list(APPEND inputs ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t})
     endif()
     add_test(NAME fuzz.replay.${t} COMMAND replay-${t} ${inputs})
-    # All four solvers; in Debug (the sanitizer build) without ProxQP, whose
+    # Every solver (and the native solver's damped mode); in Debug (the sanitizer build) without ProxQP, whose
     # unoptimised templates take minutes on the corpus there.
     if(CMAKE_BUILD_TYPE STREQUAL "Debug")
-      set(solvers "native,qpoases,eiquadprog")
+      set(solvers "native,native-damped,qpoases,eiquadprog")
     else()
-      set(solvers "native,proxqp,qpoases,eiquadprog")
+      set(solvers "native,native-damped,proxqp,qpoases,eiquadprog")
     endif()
     set_tests_properties(fuzz.replay.${t} PROPERTIES ENVIRONMENT "HQP_FUZZ_SOLVERS=${solvers}")
   endif()

@@ -10,9 +10,11 @@
 //    beside 1e3 in one level) the rank decision, and with it what a prefix
 //    reaches, may differ with the active set; the fuzzer found such a case
 //    (native, a rank-4-vs-3 level; kept in fuzz/regressions/solvers/), the
-//    remedy being issue 6's per-level damping with rank hysteresis.
-// HQP_FUZZ_SOLVERS (comma-separated) picks the solvers. The default, for
-// libFuzzer, is native and qpoases: ProxQP's header-only templates, compiled
+//    remedy being damping or rank hysteresis (issue 6).
+// HQP_FUZZ_SOLVERS (comma-separated) picks the solvers ("native-damped": the
+// native solver with damping 0.05; the strict-priority check holds there as
+// the damped semantics defines it). The default, for libFuzzer, is native,
+// native-damped and qpoases: ProxQP's header-only templates, compiled
 // with the fuzzer's instrumentation, take ~3 s per input (0 exec/s), and
 // eiquadprog's active-set loop can cycle forever on degenerate input (the
 // library's limitation: 1 problem in 100 000 of `make stress`). The replay of
@@ -92,10 +94,19 @@ double levelScale(const Level& l, const Eigen::VectorXd& x) {
 std::vector<std::string> solversToFuzz() {
   std::vector<std::string> out;
   const char* env = std::getenv("HQP_FUZZ_SOLVERS");
-  std::stringstream ss(env ? env : "native,qpoases");
+  std::stringstream ss(env ? env : "native,native-damped,qpoases");
   for (std::string name; std::getline(ss, name, ',');)
     if (!name.empty()) out.push_back(name);
   return out;
+}
+
+std::unique_ptr<hqp::HierarchicalSolver> makeFuzzSolver(const std::string& name) {
+  if (name == "native-damped") {
+    hqp::SolverSettings s;
+    s.native.damping = 0.05;
+    return hqp::makeSolver("native", s);
+  }
+  return hqp::makeSolver(name);
 }
 
 bool solved(SolveStatus s) { return s == SolveStatus::Optimal || s == SolveStatus::HardInfeasible; }
@@ -108,7 +119,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const Hierarchy h = problemFrom(in);
   if (const char* dump = std::getenv("HQP_FUZZ_DUMP")) hqp::io::writeProblemFile(h, dump);  // for `hqp solve`
   for (const auto& name : names) {
-    auto solver = hqp::makeSolver(name);
+    auto solver = makeFuzzSolver(name);
     hqp::HierarchySolution sol;
     const SolveStatus st = solver->solve(h, sol);
     if (!solved(st)) continue;  // an honest failure status
@@ -122,7 +133,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (std::size_t k = 0; k + 1 < h.levels.size(); ++k) {
       Hierarchy top(h.n);
       top.levels.assign(h.levels.begin(), h.levels.begin() + static_cast<long>(k) + 1);
-      auto fresh = hqp::makeSolver(name);
+      auto fresh = makeFuzzSolver(name);
       hqp::HierarchySolution part;
       if (fresh->solve(top, part) != st) continue;  // e.g. the prefix hit a limit the whole did not
       const double full = sol.levels[k].residual, alone = part.levels[k].residual;

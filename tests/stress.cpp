@@ -9,13 +9,17 @@
 // counted (and named, for HQP_STRESS_DUMP), and a new child goes on after it.
 // A hang or a crash fails the run like a dishonest status does.
 //
-//   hqp-stress [--problems N] [--solver NAME]... [--seed S] [--timeout SECONDS]
+//   hqp-stress [--problems N] [--solver NAME]... [--seed S] [--timeout SECONDS] [--damping LAMBDA]
+//
+// --damping gives every solver that damping (the native solver's damped mode,
+// the damped cascades).
 #include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <stdexcept>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -50,8 +54,9 @@ test::RandomProblemSettings settingsFor(long p) {
 }
 
 // The child: problems [start, problems) of the seed's sequence, one record each.
-[[noreturn]] void solveRange(const std::string& name, unsigned seed, long start, long problems, int fd) {
-  auto solver = makeSolver(name);
+[[noreturn]] void solveRange(const std::string& name, const SolverSettings& settings, unsigned seed, long start,
+                             long problems, int fd) {
+  auto solver = makeSolver(name, settings);
   std::mt19937 rng(seed);
   for (long p = 0; p < problems; ++p) {
     const Hierarchy h = test::randomProblem(rng, settingsFor(p));
@@ -86,22 +91,31 @@ int main(int argc, char** argv) {
   long problems = 100000;
   unsigned seed = 1;
   double timeout = 20.0;  // ProxQP needs up to 11 s on the worst problems here
+  SolverSettings settings;
   std::vector<std::string> solvers;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--problems") && i + 1 < argc) problems = std::atol(argv[++i]);
     else if (!std::strcmp(argv[i], "--solver") && i + 1 < argc) solvers.push_back(argv[++i]);
     else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) seed = static_cast<unsigned>(std::atol(argv[++i]));
     else if (!std::strcmp(argv[i], "--timeout") && i + 1 < argc) timeout = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--damping") && i + 1 < argc)
+      settings.cascade.damping = settings.native.damping = std::atof(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: hqp-stress [--problems N] [--solver NAME]... [--seed S] [--timeout SECONDS]\n");
+      std::fprintf(stderr, "usage: hqp-stress [--problems N] [--solver NAME]... [--seed S] [--timeout SECONDS] "
+                           "[--damping LAMBDA]\n");
       return 2;
     }
   }
   if (solvers.empty()) solvers = solverNames();
-  for (const auto& name : solvers) makeSolver(name);  // an unknown name fails here, before any child
+  try {
+    for (const auto& name : solvers) makeSolver(name, settings);  // a bad name or setting fails here, before any child
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "hqp-stress: %s\n", e.what());
+    return 2;
+  }
   int failures = 0;
   for (const auto& name : solvers) {
-    long counts[4] = {0, 0, 0, 0}, nonFinite = 0, dishonest = 0, done = 0;
+    long counts[5] = {0, 0, 0, 0, 0}, nonFinite = 0, dishonest = 0, done = 0;
     std::vector<long> hangs, crashes;
     double worstUs = 0.0, totalUs = 0.0;
     int worstN = 0;
@@ -112,7 +126,7 @@ int main(int argc, char** argv) {
       const pid_t child = fork();
       if (child == 0) {
         close(fds[0]);
-        solveRange(name, seed, next, problems, fds[1]);
+        solveRange(name, settings, seed, next, problems, fds[1]);
       }
       close(fds[1]);
       bool ended = false;
@@ -133,7 +147,7 @@ int main(int argc, char** argv) {
           break;
         }
         ++done;
-        ++counts[r.status & 3];
+        ++counts[std::clamp(r.status, 0, 4)];
         nonFinite += r.nonFinite;
         dishonest += r.dishonest;
         totalUs += r.us;
@@ -155,10 +169,10 @@ int main(int argc, char** argv) {
         crashes.push_back(next++);
       }
     }
-    std::printf("%-11s %ld problems: optimal %ld, hard_infeasible %ld, iteration_limit %ld, numerical_failure %ld; "
+    std::printf("%-11s %ld problems: optimal %ld, hard_infeasible %ld, iteration_limit %ld, numerical_failure %ld, time_limit %ld; "
                 "hangs %zu, crashes %zu; non-finite x %ld, 'optimal' with the hard level violated %ld; "
                 "mean %.1f us, worst %.0f us (n = %d)\n",
-                name.c_str(), problems, counts[0], counts[1], counts[2], counts[3], hangs.size(), crashes.size(),
+                name.c_str(), problems, counts[0], counts[1], counts[2], counts[3], counts[4], hangs.size(), crashes.size(),
                 nonFinite, dishonest, done ? totalUs / static_cast<double>(done) : 0.0, worstUs, worstN);
     std::fflush(stdout);
     if (nonFinite || dishonest || !hangs.empty() || !crashes.empty()) ++failures;
