@@ -396,3 +396,45 @@ TEST(NativeDamping, AgreesWithTheDampedCascade) {
     EXPECT_GT(compared, problems * 8 / 10);
   }
 }
+
+// The damped mode's reuse of a shared prefix (a transition's problems): a
+// problem whose first levels equal those of the problem another solver just
+// solved gives, from that solver's state, what a full solve gives.
+TEST(NativeDamping, ReusingASharedPrefixGivesTheFullSolve) {
+  std::mt19937 rng(4242);
+  NativeSettings damped;
+  damped.damping = 0.1;
+  NativeSolver donor(damped), reuser(damped), full(damped);
+  int reused = 0;
+  double worst = 0.0;
+  for (int p = 0; p < count(500); ++p) {
+    test::RandomProblemSettings s;
+    s.infeasibleHard = 0.05;
+    const Hierarchy a = test::randomProblem(rng, s);
+    if (a.levels.size() < 2) continue;
+    // b: a's first levels, then a's lower levels with other targets and rows.
+    Hierarchy b = a;
+    const int shared = 1 + static_cast<int>(rng() % (a.levels.size() - 1));
+    std::uniform_real_distribution<double> U(-1.0, 1.0);
+    for (std::size_t k = shared; k < b.levels.size(); ++k)
+      for (int i = 0; i < b.levels[k].rows(); ++i) {
+        for (int j = 0; j < b.n; ++j) b.levels[k].A(i, j) = U(rng);
+        b.levels[k].lower[i] = 0.5 * U(rng);
+        b.levels[k].upper[i] = b.levels[k].lower[i] + (i % 2 ? 0.0 : 0.5);
+      }
+    ASSERT_NO_THROW(b.validate());
+    HierarchySolution sa, sb, sf;
+    const SolveStatus st = donor.solve(a, sa);
+    if (st != SolveStatus::Optimal && st != SolveStatus::HardInfeasible) continue;
+    const SolveStatus sr = reuser.solveReusing(b, donor, shared, sb);
+    full.reset();
+    EXPECT_EQ(sr, full.solve(b, sf)) << "problem " << p;
+    const double gap = (sb.x - sf.x).norm() / (1.0 + sf.x.norm());
+    worst = std::max(worst, gap);
+    EXPECT_LT(gap, 1e-8) << "problem " << p << " shared " << shared;
+    EXPECT_LE(sb.levelSolves, static_cast<int>(b.levels.size()) - shared);
+    ++reused;
+  }
+  std::printf("damped reuse: %d problems, worst x gap to the full solve %.2e\n", reused, worst);
+  EXPECT_GT(reused, count(500) / 2);
+}

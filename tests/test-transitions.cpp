@@ -486,28 +486,37 @@ TEST(Transitions, SolveCounts) {
 
 // Sharing changes the work, not the answer.
 TEST(Transitions, SharingGivesTheSameCommand) {
-  std::mt19937 rng(43);
-  for (int trial = 0; trial < 6; ++trial) {
-    std::vector<std::unique_ptr<TransitionStack>> stacks;
-    for (bool share : {false, true}) {
-      std::mt19937 r2(100 + trial);
-      auto s = std::make_unique<TransitionStack>(7, factory(), TransitionSettings{false, share});
-      for (int i = 0; i < 5; ++i) {
-        s->addTask("t" + std::to_string(i), 2 + i % 2);
-        randomTask(r2, s->taskRows(i), i + trial);
+  // The cascade (eiquadprog) and the native solver's damped mode reuse the
+  // levels a problem shares with one solved before it in the tick.
+  SolverSettings damped;
+  damped.native.damping = 0.05;
+  for (const auto& make : {factory(), solverFactory("native", damped)}) {
+    long levelSolves[2] = {0, 0};
+    for (int trial = 0; trial < 6; ++trial) {
+      std::vector<std::unique_ptr<TransitionStack>> stacks;
+      for (bool share : {false, true}) {
+        std::mt19937 r2(100 + trial);
+        auto s = std::make_unique<TransitionStack>(7, make, TransitionSettings{false, share});
+        for (int i = 0; i < 5; ++i) {
+          s->addTask("t" + std::to_string(i), 2 + i % 2);
+          randomTask(r2, s->taskRows(i), i + trial);
+        }
+        s->setOrder({{0}, {1}, {2}, {3}});
+        stacks.push_back(std::move(s));
       }
-      s->setOrder({{0}, {1}, {2}, {3}});
-      stacks.push_back(std::move(s));
+      for (auto& s : stacks) {
+        s->insert(4, 2, true, 0.0, 1.0);
+        s->reorder({{0}, {1}, {4}, {3}, {2}}, 0.0, 1.0);
+      }
+      for (double t : {0.0, 0.3, 0.7, 1.0}) {
+        stacks[0]->solve(t);
+        stacks[1]->solve(t);
+        EXPECT_LT((stacks[0]->x() - stacks[1]->x()).norm(), 1e-7 * (1 + stacks[0]->x().norm())) << "t=" << t;
+        levelSolves[0] += stacks[0]->levelSolves();
+        levelSolves[1] += stacks[1]->levelSolves();
+      }
     }
-    for (auto& s : stacks) {
-      s->insert(4, 2, true, 0.0, 1.0);
-      s->reorder({{0}, {1}, {4}, {3}, {2}}, 0.0, 1.0);
-    }
-    for (double t : {0.0, 0.3, 0.7, 1.0}) {
-      stacks[0]->solve(t);
-      stacks[1]->solve(t);
-      EXPECT_LT((stacks[0]->x() - stacks[1]->x()).norm(), 1e-7 * (1 + stacks[0]->x().norm())) << "t=" << t;
-    }
+    EXPECT_LT(levelSolves[1], levelSolves[0]);  // the sharing saves level solves
   }
 }
 

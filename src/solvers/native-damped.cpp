@@ -64,6 +64,9 @@ void NativeSolver::setupDamped() {
   rhs_.setZero(maxRows + n1);
   e_.setZero(n1);
   p_.setZero(n_);
+  ckX_.setZero(n_, L_);
+  ckLevels_ = 0;
+  ckReusable_ = false;
 }
 
 int NativeSolver::dampedNullSpace() {
@@ -240,24 +243,63 @@ void NativeSolver::dampedFreeze(const Hierarchy& h, int k) {
   }
 }
 
-SolveStatus NativeSolver::solveDamped(const Hierarchy& h, HierarchySolution& out,
-                                      std::chrono::steady_clock::time_point start) {
+SolveStatus NativeSolver::solveReusing(const Hierarchy& h, const HierarchicalSolver& donorBase, int shared,
+                                       HierarchySolution& out) {
+  const auto* d = dynamic_cast<const NativeSolver*>(&donorBase);
+  const int L = static_cast<int>(h.levels.size());
+  bool fits = s_.damping > 0.0 && d && d != this && shared > 0 && shared <= L && d->ckReusable_ &&
+              d->ckLevels_ >= shared && d->n_ == h.n && d->s_.damping == s_.damping &&
+              d->s_.rankTolerance == s_.rankTolerance && d->s_.feasibilityTolerance == s_.feasibilityTolerance &&
+              d->s_.rankHysteresis == s_.rankHysteresis;
+  for (int k = 0; fits && k < shared; ++k) fits = d->rows_[k] == h.levels[k].rows();
+  if (!fits) return solve(h, out);
   using Clock = std::chrono::steady_clock;
-  const bool warm = warm_ && s_.warmStart && x_.allFinite();
-  if (!warm) x_.setZero();
-  for (int row = 0; row < M_; ++row) scale_[row] = Ar_.row(row).norm();
-  U_.setIdentity();
+  const Clock::time_point start = s_.timeBudget > 0.0 ? Clock::now() : Clock::time_point{};
+  loadRows(h);
+  out.resize(n_, L_);
+  // The donor's state after its level shared − 1. Later levels only turned its
+  // null-space block and froze directions inside it: columns [0, nF) are as
+  // they were then, and [nF, n) still span that null space.
+  const int rowsAbove = off_[shared];
+  x_ = d->ckX_.col(shared - 1);
+  U_ = d->U_;
   nF_ = 0;
-  nW_ = 0;
-  std::fill(role_.begin(), role_.end(), RoleNone);
+  for (int k = 0; k < L_; ++k) {
+    frozen_[k] = k < shared ? d->frozen_[k] : 0;
+    nF_ += frozen_[k];
+  }
+  std::copy(d->role_.begin(), d->role_.begin() + rowsAbove, role_.begin());
+  std::copy(d->wasFrozen_.begin(), d->wasFrozen_.begin() + rowsAbove, wasFrozen_.begin());
+  cLo_.head(rowsAbove) = d->cLo_.head(rowsAbove);
+  cUp_.head(rowsAbove) = d->cUp_.head(rowsAbove);
+  ckX_.leftCols(shared) = d->ckX_.leftCols(shared);
+  return solveDamped(h, out, start, shared);
+}
+
+SolveStatus NativeSolver::solveDamped(const Hierarchy& h, HierarchySolution& out,
+                                      std::chrono::steady_clock::time_point start, int first) {
+  using Clock = std::chrono::steady_clock;
+  for (int row = 0; row < M_; ++row) scale_[row] = Ar_.row(row).norm();
+  if (first == 0) {
+    const bool warm = warm_ && s_.warmStart && x_.allFinite();
+    if (!warm) x_.setZero();
+    U_.setIdentity();
+    nF_ = 0;
+    std::fill(frozen_.begin(), frozen_.end(), 0);
+  }
+  nW_ = 0;  // a working set is only a start: every level may begin without one
+  std::fill(role_.begin() + off_[first], role_.end(), RoleNone);
   std::fill(status_.begin(), status_.end(), Off);
-  std::fill(frozen_.begin(), frozen_.end(), 0);
+  ckLevels_ = first;
+  ckReusable_ = false;
   const int maxIt = s_.maxIterations > 0 ? s_.maxIterations : 50 + 4 * (M_ + n_);
   SolveStatus status = SolveStatus::Optimal;
-  int it = 0, solved = 0;  // solved: leading levels finished (final, see the file comment)
+  int it = 0, solved = first, levelSolves = 0;  // solved: leading levels finished (final, see the file comment)
   bool stopped = false;
-  for (int k = 0; k < L_ && !stopped; ++k) {
+  for (int k = first; k < L_ && !stopped; ++k) {
     if (nF_ == n_) {  // x is fixed: no level below can change it
+      for (int j = k; j < L_; ++j) ckX_.col(j) = x_;
+      ckLevels_ = L_;
       solved = L_;
       break;
     }
@@ -345,11 +387,16 @@ SolveStatus NativeSolver::solveDamped(const Hierarchy& h, HierarchySolution& out
     }
     if (stopped) break;
     dampedFreeze(h, k);
-    solved = k + 1;
+    if (any) ++levelSolves;
+    ckX_.col(k) = x_;
+    ckLevels_ = solved = k + 1;
   }
   lastIterations_ = it;
   for (int k = 0; k < L_; ++k) rank_[k] = frozen_[k];
-  return finish(h, out, status, solved, it);
+  const SolveStatus st = finish(h, out, status, solved, it);
+  ckReusable_ = st == SolveStatus::Optimal || st == SolveStatus::HardInfeasible;
+  out.levelSolves = levelSolves;
+  return st;
 }
 
 }  // namespace hqp

@@ -435,16 +435,25 @@ bool NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
   return r.norm() <= tol;
 }
 
+bool NativeSolver::fitsShape(const Hierarchy& h) const {
+  bool same = h.n == n_ && static_cast<int>(h.levels.size()) == L_;
+  for (int k = 0; same && k < L_; ++k) same = h.levels[k].rows() == rows_[k];
+  return same;
+}
+
+void NativeSolver::loadRows(const Hierarchy& h) {
+  if (!fitsShape(h)) setup(h);
+  for (int k = 0; k < L_; ++k)
+    if (rows_[k] > 0) Ar_.middleRows(off_[k], rows_[k]) = h.levels[k].A;
+}
+
 SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
   using Clock = std::chrono::steady_clock;
   const Clock::time_point start = s_.timeBudget > 0.0 ? Clock::now() : Clock::time_point{};
-  bool same = h.n == n_ && static_cast<int>(h.levels.size()) == L_;
-  for (int k = 0; same && k < L_; ++k) same = h.levels[k].rows() == rows_[k];
-  if (!same) setup(h);
+  loadRows(h);
   out.resize(n_, L_);
-  for (int k = 0; k < L_; ++k)
-    if (rows_[k] > 0) Ar_.middleRows(off_[k], rows_[k]) = h.levels[k].A;
-  if (s_.damping > 0.0) return solveDamped(h, out, start);
+  if (s_.damping > 0.0) return solveDamped(h, out, start, 0);
+  ckReusable_ = false;
   // Row kinds, scales; the working set kept from the last solve where it still fits.
   const bool warm = warm_ && s_.warmStart && x_.allFinite();
   if (!warm) x_.setZero();

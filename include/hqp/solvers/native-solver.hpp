@@ -47,9 +47,8 @@
 // damped cascade's semantics: see src/solvers/native-damped.cpp.
 //
 // Not yet (see issue 6): rank-1 factorization updates between iterations,
-// reuse of a shared
-// prefix across the auxiliary problems of a transition (solveReusing falls
-// back to a full solve).
+// in the strict mode, reuse of a shared prefix across the auxiliary problems
+// of a transition (solveReusing solves in full there; the damped mode reuses).
 //
 // The dense kernels (Householder QR with column pivoting, reflections) are
 // written on raw storage (src/solvers/householder.hpp): at these sizes
@@ -95,6 +94,13 @@ class NativeSolver final : public HierarchicalSolver {
   std::string name() const override { return "native"; }
   void setup(const Hierarchy& shape) override;
   SolveStatus solve(const Hierarchy& h, HierarchySolution& out) override;
+  /// Damped mode: the first sharedLevels levels are taken from the donor (a
+  /// NativeSolver with the same settings) as its last solve left them (x,
+  /// the frozen rows' basis, the constraint rows), and only the levels below
+  /// are solved. The strict mode solves in full (its working set couples the
+  /// levels: a row of a shared level may be active for a lower level's sake).
+  SolveStatus solveReusing(const Hierarchy& h, const HierarchicalSolver& donor, int sharedLevels,
+                           HierarchySolution& out) override;
   /// The next solve starts cold (empty working set, x = 0).
   void reset();
   const NativeSettings& settings() const { return s_; }
@@ -120,7 +126,11 @@ class NativeSolver final : public HierarchicalSolver {
   // Damped mode (settings().damping > 0), src/solvers/native-damped.cpp.
   enum Role : signed char { RoleNone = 0, RoleOwn, RoleFrozen, RoleConstraint };
   void setupDamped();
-  SolveStatus solveDamped(const Hierarchy& h, HierarchySolution& out, std::chrono::steady_clock::time_point start);
+  // Levels [first, L): the levels above are set up already (solveReusing) when first > 0.
+  SolveStatus solveDamped(const Hierarchy& h, HierarchySolution& out, std::chrono::steady_clock::time_point start,
+                          int first);
+  bool fitsShape(const Hierarchy& h) const;
+  void loadRows(const Hierarchy& h);  // setup() if the shape is new; the rows into Ar_
   int dampedNullSpace();                                   // QR of W in Z -> Y_; returns the freedom left
   void dampedStep(const Hierarchy& h, int k, double lambda, int q);  // -> p_
   bool dampedUpdateOwn(const Hierarchy& h, int k);         // level k's inequality rows in/out of its least squares
@@ -164,6 +174,9 @@ class NativeSolver final : public HierarchicalSolver {
   Eigen::VectorXd cLo_, cUp_;      // per row: a constraint row's bounds
   Eigen::MatrixXd Bt_, Y_, G_;     // Zᵀ C_Wᵀ and its QR; Z Q; the level's stacked least squares and its QR
   Eigen::VectorXd tauW_, rhs_, e_, p_;
+  Eigen::MatrixXd ckX_;            // n x L: x after each level of the last damped solve
+  int ckLevels_ = 0;               // levels of the last damped solve with a checkpoint
+  bool ckReusable_ = false;        // the last solve left a checkpoint a later solve may start from
 };
 
 }  // namespace hqp
