@@ -53,6 +53,8 @@ void NativeSolver::setup(const Hierarchy& shape) {
   basisB_.setup(n_);
   coneE_.setZero(std::max(n_, 1), std::max(M_, 1));
   coneW_.setZero(std::max(n_, 1), std::max(M_, 1));
+  coneBt_.setZero(std::max(n_, 1), std::max(M_, 1));
+  coneV_.setZero(std::max(n_, 1), std::max(n_, 1));
   for (Eigen::VectorXd* v : {&coneQ_, &coneR_, &coneB_}) v->setZero(std::max(n_, 1));
   for (Eigen::VectorXd* v : {&coneMu_, &coneZ_, &coneTau_}) v->setZero(std::max(M_, 1));
   coneIdx_.assign(std::max(M_, 1), 0);
@@ -73,9 +75,6 @@ void NativeSolver::setup(const Hierarchy& shape) {
   warm_ = false;
 }
 
-double NativeSolver::rowValue(int row, const Eigen::VectorXd& x) const {  // Ar_: the rows, copied by solve()
-  return householder::dot(Ar_.data() + static_cast<long>(row) * n_, x.data(), n_);
-}
 
 void NativeSolver::collect(const Hierarchy& h) {
   for (int k = 0; k < L_; ++k) {
@@ -335,24 +334,31 @@ bool NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
   auto tight = [&](int row) {
     return status_[row] != Equal && std::abs(w_[row]) <= s_.feasibilityTolerance * (1.0 + std::abs(target_[row]));
   };
-  // An orthonormal basis of B's rows, the lowest levels first (a full-rank
-  // posture ends it soon): dim P = n − its rank.
-  basisB_.clear();
-  for (int j = k - 1; j >= 0 && basisB_.rank() < n_; --j)
-    for (int i = 0; i < nAct_[j] && basisB_.rank() < n_; ++i) {
+  // V: an orthonormal basis of P from a Householder QR with column pivoting
+  // of Bᵀ (its rank rho, then V = the last n − rho columns of Q).
+  const int ldV = static_cast<int>(coneV_.rows());
+  double* Bt = coneBt_.data();
+  int nb = 0;
+  double biggest = 0.0;
+  for (int j = 0; j < k; ++j)
+    for (int i = 0; i < nAct_[j]; ++i) {
       const int row = act_[off_[j] + i];
-      if (!tight(row)) basisB_.add(Ar_.row(row).transpose(), s_.rankTolerance, 0.0);
+      if (tight(row)) continue;
+      const double* a = Ar_.data() + static_cast<long>(row) * n_;
+      std::copy(a, a + n_, Bt + static_cast<long>(nb) * ldV);
+      biggest = std::max(biggest, scale_[row]);
+      ++nb;
     }
-  const int rho = basisB_.rank();
+  const int rho = nb == 0 ? 0
+                          : householder::qrcp(Bt, ldV, n_, nb, s_.rankTolerance * biggest, conePerm_.data(),
+                                              coneTau_.data());
   if (rho == n_) return true;
-  // V: the basis completed with unit vectors (columns rho..n−1 of the directions).
-  for (int i = 0; i < n_ && basisB_.rank() < n_; ++i) {
-    h_.setZero();
-    h_[i] = 1.0;
-    basisB_.add(h_, 1e-6, 0.0);
-  }
-  const int dim = basisB_.rank() - rho;
-  const auto V = basisB_.directions().middleCols(rho, dim);
+  const int dim = n_ - rho;
+  auto V = coneV_.leftCols(dim);
+  V.setZero();
+  for (int c = 0; c < dim; ++c) V(rho + c, c) = 1.0;
+  for (int j = rho - 1; j >= 0; --j)  // Q = H_0 ⋯ H_{rho−1}: the last reflection first
+    householder::applyLeft(V.data() + j, ldV, n_ - j, dim, Bt + static_cast<long>(j) * ldV + j + 1, coneTau_[j]);
   // q = Vᵀg; G: the tight rows (unit, signed inward) in P's coordinates.
   const double gnorm = grad.norm(), tol = s_.multiplierTolerance * (1.0 + gnorm);
   auto q = coneQ_.head(dim);

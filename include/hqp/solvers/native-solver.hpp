@@ -153,8 +153,9 @@ class NativeSolver final : public HierarchicalSolver {
   Eigen::MatrixXd S_;                // M x n workspace
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ar_;  // M x n: every level's rows, contiguous
   Eigen::VectorXd ax_;               // M: A x at the end
-  OrthogonalBasis basisB_;           // the cone test's rows
+  OrthogonalBasis basisB_;           // determines(): the rank of a level
   Eigen::MatrixXd coneE_, coneW_;    // the cone test: tight rows in P's coordinates (dim x tight), a QR workspace
+  Eigen::MatrixXd coneBt_, coneV_;   // the cone test: B's rows as columns (and their QR), P's basis
   Eigen::VectorXd coneQ_, coneR_, coneB_, coneMu_, coneZ_, coneTau_;
   std::vector<int> coneIdx_, conePerm_;
   std::vector<char> conePassive_;
@@ -178,5 +179,14 @@ class NativeSolver final : public HierarchicalSolver {
   int ckLevels_ = 0;               // levels of the last damped solve with a checkpoint
   bool ckReusable_ = false;        // the last solve left a checkpoint a later solve may start from
 };
+
+// Row `row` of the copied rows (Ar_) times x: inline, it is the inner loop.
+inline double NativeSolver::rowValue(int row, const Eigen::VectorXd& x) const {
+  const double* a = Ar_.data() + static_cast<long>(row) * n_;
+  if (n_ >= 8) return Eigen::Map<const Eigen::VectorXd>(a, n_).dot(x);
+  double s = 0.0;
+  for (int i = 0; i < n_; ++i) s += a[i] * x[i];
+  return s;
+}
 
 }  // namespace hqp
