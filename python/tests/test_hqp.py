@@ -285,6 +285,13 @@ def test_in_memory_scenario_runs_and_bad_ones_name_the_field(tmp_path):
     log, summary = hqp.run_scenario(scenario, out_dir=str(tmp_path / "ok"))
     assert summary["ticks"] == 200 and log["time"].shape == (200,)
     assert summary["min_obstacle_distance_m"] > 0.2 and summary["non_optimal_ticks"] == 0
+    # A damped run: the same task, a different (damped) command; a negative damping is refused.
+    damped_log, damped = hqp.run_scenario(dict(scenario, damping=0.5), out_dir=str(tmp_path / "damped"))
+    assert damped["ticks"] == 200 and damped["non_optimal_ticks"] == 0
+    taus = [k for k in log if k.startswith("tau")]
+    assert taus and max(np.abs(damped_log[k] - log[k]).max() for k in taus) > 1e-3
+    with pytest.raises(hqp.ScenarioError, match="damping: must be finite and >= 0"):
+        hqp.run_scenario(dict(scenario, damping=-1.0), out_dir=str(tmp_path / "neg"))
     scenario["obstacles"][0]["shape"] = "cone"
     with pytest.raises(hqp.ScenarioError, match="obstacles\\[0\\].shape: unknown shape 'cone'"):
         hqp.run_scenario(scenario, out_dir=str(tmp_path / "bad"))

@@ -305,9 +305,13 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   const Eigen::VectorXd q0 = root["initial_q_deg"] ? Eigen::VectorXd(doc.vector(root["initial_q_deg"], "initial_q_deg", robot.nq()) * kDeg)
                                                    : robot.neutral();
   const std::string solver = doc.get<std::string>(root, "solver", defaultSolverName(), "");
+  const double damping = doc.get<double>(root, "damping", 0.0, "");
+  if (!(damping >= 0.0) || !std::isfinite(damping)) doc.fail(root["damping"], "damping", "must be finite and >= 0");
   TransitionStack::SolverFactory factory;
   try {
-    factory = solverFactory(solver);
+    SolverSettings settings;
+    settings.cascade.damping = settings.native.damping = damping;
+    factory = solverFactory(solver, settings);
   } catch (const std::invalid_argument& e) {
     doc.fail(root["solver"], "solver", e.what());
   }
