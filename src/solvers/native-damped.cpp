@@ -61,6 +61,9 @@ void NativeSolver::setupDamped() {
   Y_.setZero(n1, n1);
   G_.setZero(maxRows + n1, n1);
   tauW_.setZero(n1);
+  tauG_.setZero(n1);
+  u_.setZero(n1);
+  Sm_.setZero(2 * n1, n1);
   rhs_.setZero(maxRows + n1);
   e_.setZero(n1);
   p_.setZero(n_);
@@ -114,6 +117,15 @@ void NativeSolver::dampedStep(const Hierarchy& h, int k, double lambda, int q) {
   int m = 0;
   for (int i = 0; i < rows_[k]; ++i) {
     const int row = off_[k] + i;
+    if (role_[row] == RoleOwn && status_[row] != Off) ++m;
+  }
+  if (m < q) {
+    dampedStepFewRows(lv, k, lambda, q);
+    return;
+  }
+  m = 0;
+  for (int i = 0; i < rows_[k]; ++i) {
+    const int row = off_[k] + i;
     if (role_[row] != RoleOwn || status_[row] == Off) continue;
     const double* a = Ar_.data() + static_cast<long>(row) * n_;
     for (int c = 0; c < q; ++c) G[m + static_cast<long>(c) * ldG] = hh::dot(a, Y + static_cast<long>(c) * n_, n_);
@@ -141,6 +153,60 @@ void NativeSolver::dampedStep(const Hierarchy& h, int k, double lambda, int q) {
     const double ec = e_[c];
     const double* y = Y + static_cast<long>(c) * n_;
     for (int i = 0; i < n_; ++i) p_[i] += ec * y[i];
+  }
+}
+
+void NativeSolver::dampedStepFewRows(const Level& lv, int k, double lambda, int q) {
+  // Fewer rows m in the least squares than freedom q (a task below a box):
+  // with f = e + Yᵀx the problem is min ‖G f − b‖² + λ²‖f‖², b = r + G Yᵀx;
+  // Gᵀ = Q₁ R₁ (Householder, q x m) gives f = Q₁ u, u the m x m damped least
+  // squares [R₁ᵀ; λI] u ≈ [b; 0]: O(q m²) instead of the stacked O((m + q) q²).
+  const double* Y = Y_.data() + static_cast<long>(nW_) * n_;
+  const int ldG = static_cast<int>(G_.rows()), ldS = static_cast<int>(Sm_.rows());
+  double* Gt = G_.data();  // q x m: column s = Yᵀ a_s
+  double* c = e_.data();   // Yᵀ x, then e
+  for (int j = 0; j < q; ++j) c[j] = hh::dot(Y + static_cast<long>(j) * n_, x_.data(), n_);
+  int m = 0;
+  for (int i = 0; i < rows_[k]; ++i) {
+    const int row = off_[k] + i;
+    if (role_[row] != RoleOwn || status_[row] == Off) continue;
+    const double* a = Ar_.data() + static_cast<long>(row) * n_;
+    double* col = Gt + static_cast<long>(m) * ldG;
+    for (int j = 0; j < q; ++j) col[j] = hh::dot(a, Y + static_cast<long>(j) * n_, n_);
+    rhs_[m] = dampedTarget(lv, row) - hh::dot(a, x_.data(), n_) + hh::dot(col, c, q);
+    ++m;
+  }
+  for (int j = 0; j < m; ++j) {
+    double* col = Gt + static_cast<long>(j) * ldG;
+    tauG_[j] = hh::make(col + j, q - j);
+    if (j + 1 < m) hh::applyLeft(col + ldG + j, ldG, q - j, m - j - 1, col + j + 1, tauG_[j]);
+  }
+  // [R₁ᵀ; λI] (2m x m) and its QR; R₁(j, i) sits at Gt[j + i ldG], j <= i.
+  double* S = Sm_.data();
+  for (int j = 0; j < m; ++j) {
+    double* col = S + static_cast<long>(j) * ldS;
+    for (int i = 0; i < m; ++i) col[i] = i >= j ? Gt[j + static_cast<long>(i) * ldG] : 0.0;
+    for (int i = 0; i < m; ++i) col[m + i] = i == j ? lambda : 0.0;
+    rhs_[m + j] = 0.0;
+  }
+  for (int j = 0; j < m; ++j) {
+    double* col = S + static_cast<long>(j) * ldS;
+    const double tau = hh::make(col + j, 2 * m - j);
+    if (j + 1 < m) hh::applyLeft(col + ldS + j, ldS, 2 * m - j, m - j - 1, col + j + 1, tau);
+    hh::applyLeft(rhs_.data() + j, 2 * m, 2 * m - j, 1, col + j + 1, tau);
+  }
+  double* v = u_.data();  // u, then Q₁ (u; 0) = f
+  for (int j = m - 1; j >= 0; --j) {
+    double acc = rhs_[j];
+    for (int i = j + 1; i < m; ++i) acc -= S[j + static_cast<long>(i) * ldS] * v[i];
+    v[j] = acc / S[j + static_cast<long>(j) * ldS];
+  }
+  for (int j = m; j < q; ++j) v[j] = 0.0;
+  for (int j = m - 1; j >= 0; --j) hh::applyLeft(v + j, q, q - j, 1, Gt + static_cast<long>(j) * ldG + j + 1, tauG_[j]);
+  for (int j = 0; j < q; ++j) {
+    const double ej = v[j] - c[j];
+    const double* y = Y + static_cast<long>(j) * n_;
+    for (int i = 0; i < n_; ++i) p_[i] += ej * y[i];
   }
 }
 

@@ -133,6 +133,7 @@ class NativeSolver final : public HierarchicalSolver {
   void loadRows(const Hierarchy& h);  // setup() if the shape is new; the rows into Ar_
   int dampedNullSpace();                                   // QR of W in Z -> Y_; returns the freedom left
   void dampedStep(const Hierarchy& h, int k, double lambda, int q);  // -> p_
+  void dampedStepFewRows(const Level& lv, int k, double lambda, int q);  // the same, fewer rows than freedom
   bool dampedUpdateOwn(const Hierarchy& h, int k);         // level k's inequality rows in/out of its least squares
   int dampedRelease(const Hierarchy& h, int k, double lambda);  // W position of a wrong-sign multiplier, or -1
   void dampedFreeze(const Hierarchy& h, int k);            // level k done: fix or bound its rows
@@ -174,7 +175,8 @@ class NativeSolver final : public HierarchicalSolver {
   std::vector<int> frozen_, wList_;  // per level: frozen directions added (its rank); W's rows
   Eigen::VectorXd cLo_, cUp_;      // per row: a constraint row's bounds
   Eigen::MatrixXd Bt_, Y_, G_;     // Zᵀ C_Wᵀ and its QR; Z Q; the level's stacked least squares and its QR
-  Eigen::VectorXd tauW_, rhs_, e_, p_;
+  Eigen::VectorXd tauW_, rhs_, e_, p_, tauG_, u_;
+  Eigen::MatrixXd Sm_;             // 2n x n: the few-rows step's small least squares
   Eigen::MatrixXd ckX_;            // n x L: x after each level of the last damped solve
   int ckLevels_ = 0;               // levels of the last damped solve with a checkpoint
   bool ckReusable_ = false;        // the last solve left a checkpoint a later solve may start from
