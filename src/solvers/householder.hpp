@@ -66,6 +66,16 @@ inline void applyRight(double* W, int ldw, int rows, int cols, const double* ess
   }
 }
 
+/// x[0..n) := R⁻¹ b, R upper triangular (n x n, leading dimension ld): back
+/// substitution; x may be b.
+inline void solveUpper(const double* R, int ld, int n, const double* b, double* x) {
+  for (int j = n - 1; j >= 0; --j) {
+    double v = b[j];
+    for (int i = j + 1; i < n; ++i) v -= R[j + static_cast<long>(i) * ld] * x[i];
+    x[j] = v / R[j + static_cast<long>(j) * ld];
+  }
+}
+
 /// Householder QR with column pivoting of A (rows x cols, lda), in place,
 /// stopping at the first pivot of norm <= tol (<= tolKeep for the first
 /// `keep` pivots: a rank kept with hysteresis): returns that rank. perm gets

@@ -144,11 +144,7 @@ void NativeSolver::dampedStep(const Hierarchy& h, int k, double lambda, int q) {
     if (c + 1 < q) hh::applyLeft(col + ldG + c, ldG, rows - c, q - c - 1, col + c + 1, tau);
     hh::applyLeft(rhs_.data() + c, rows, rows - c, 1, col + c + 1, tau);
   }
-  for (int c = q - 1; c >= 0; --c) {
-    double s = rhs_[c];
-    for (int j = c + 1; j < q; ++j) s -= G[c + static_cast<long>(j) * ldG] * e_[j];
-    e_[c] = s / G[c + static_cast<long>(c) * ldG];
-  }
+  hh::solveUpper(G, ldG, q, rhs_.data(), e_.data());
   for (int c = 0; c < q; ++c) {
     const double ec = e_[c];
     const double* y = Y + static_cast<long>(c) * n_;
@@ -196,11 +192,7 @@ void NativeSolver::dampedStepFewRows(const Level& lv, int k, double lambda, int 
     hh::applyLeft(rhs_.data() + j, 2 * m, 2 * m - j, 1, col + j + 1, tau);
   }
   double* v = u_.data();  // u, then Q₁ (u; 0) = f
-  for (int j = m - 1; j >= 0; --j) {
-    double acc = rhs_[j];
-    for (int i = j + 1; i < m; ++i) acc -= S[j + static_cast<long>(i) * ldS] * v[i];
-    v[j] = acc / S[j + static_cast<long>(j) * ldS];
-  }
+  hh::solveUpper(S, ldS, m, rhs_.data(), v);
   for (int j = m; j < q; ++j) v[j] = 0.0;
   for (int j = m - 1; j >= 0; --j) hh::applyLeft(v + j, q, q - j, 1, Gt + static_cast<long>(j) * ldG + j + 1, tauG_[j]);
   for (int j = 0; j < q; ++j) {
@@ -252,11 +244,8 @@ int NativeSolver::dampedRelease(const Hierarchy& h, int k, double lambda) {
   for (int i = 0; i < nz; ++i) h_[i] = hh::dot(Z + static_cast<long>(i) * n_, g_.data(), n_);
   for (int c = 0; c < nW_; ++c)
     hh::applyLeft(h_.data() + c, nz, nz - c, 1, Bt_.data() + static_cast<long>(c) * ldB + c + 1, tauW_[c]);
-  for (int c = nW_ - 1; c >= 0; --c) {
-    double s = -h_[c];
-    for (int j = c + 1; j < nW_; ++j) s -= Bt_(c, j) * mu_[j];
-    mu_[c] = s / Bt_(c, c);
-  }
+  for (int c = 0; c < nW_; ++c) h_[c] = -h_[c];
+  hh::solveUpper(Bt_.data(), ldB, nW_, h_.data(), mu_.data());
   const double tol = s_.multiplierTolerance * (1.0 + g_.norm());
   int worst = -1;
   double worstBy = tol;

@@ -170,11 +170,7 @@ void NativeSolver::solveEquality() {
         hh::applyLeft(c_.data() + j, a, a - j, 1, sc + j + 1, t);
         if (j + 1 < rho) hh::applyLeft(sc + ldS + j, ldS, a - j, rho - j - 1, sc + j + 1, t);
       }
-      for (int j = rho - 1; j >= 0; --j) {  // R_S y1 = (Qᵀ c)_1: back substitution
-        double v = c_[j];
-        for (int i = j + 1; i < rho; ++i) v -= S[j + static_cast<long>(i) * ldS] * y[i];
-        y[j] = v / S[j + static_cast<long>(j) * ldS];
-      }
+      hh::solveUpper(S, ldS, rho, c_.data(), y);  // R_S y1 = (Qᵀ c)_1
     }
     for (int i = rho; i < r; ++i) y[i] = 0.0;
     for (int j = rho - 1; j >= 0; --j) hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
