@@ -19,7 +19,8 @@
 // working set W holds constraint rows at a bound. An iteration solves
 //   min_e ‖A_S Y e − (t_S − A_S x)‖² + λ² ‖e + Yᵀ x‖²,  Y = null(C_W) within Z,
 // as one stacked least-squares problem (a Householder QR, full rank since
-// λ > 0), steps toward it until a constraint row or an off inequality row of
+// λ > 0; with fewer rows m than freedom q, through a QR of (A_S Y)ᵀ and an
+// m x m damped problem instead), steps toward it until a constraint row or an off inequality row of
 // the level reaches its bound, and drops rows the step took inside. At a full
 // step with no such change, a constraint row leaves W when its multiplier has
 // the wrong sign; none: the level is optimal and freezes. Every iteration
@@ -32,6 +33,15 @@
 // which the soft levels start; its rows then freeze or constrain like any
 // level's. Since every soft level's solution is a point, the last one is
 // also the least-norm point of what all levels leave: no final stage.
+//
+// A level's rank is the number of directions its fixed rows add (with
+// NativeSettings::rankHysteresis on that decision). Iterations are counted
+// over all levels against maxIterations, with the time budget checked after
+// each; an early exit keeps the levels finished (status Optimal) and the
+// point reached, feasible for them. solveReusing starts a problem whose first
+// levels equal a donor's from the donor's state after them (checkpoints of x
+// per level; the basis columns of later levels only refine the donor's null
+// space block), so a transition's shared prefix is solved once per tick.
 
 #include <algorithm>
 #include <chrono>
