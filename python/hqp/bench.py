@@ -62,7 +62,7 @@ def python_ticks(ticks, solver="native"):
 def cpp_ticks(tool):
     out = subprocess.run([tool, "bench", "--filter", "panda-id/steady/native", "--json"], capture_output=True,
                          text=True, check=True).stdout
-    r = json.loads(out[out.index("["):])[0]
+    r = next(x for x in json.loads(out[out.index("["):]) if x["solver"] == "native")  # the filter also matches native-damped
     return r["median_us"], r["p99_us"]
 
 
