@@ -34,7 +34,7 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
   try {
     hqp::SolverSettings settings = hqp::SolverSettings::withMaxIterations(maxIterations);
     settings.native.timeBudget = timeBudget;
-    settings.cascade.damping = settings.native.damping = damping;
+    settings.setDamping(damping);
     solver = hqp::makeSolver(solverName, settings);
   } catch (const std::invalid_argument& e) {
     std::cerr << "hqp solve: --solver: " << e.what() << "\n";

@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) seed = static_cast<unsigned>(std::atol(argv[++i]));
     else if (!std::strcmp(argv[i], "--timeout") && i + 1 < argc) timeout = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--damping") && i + 1 < argc)
-      settings.cascade.damping = settings.native.damping = std::atof(argv[++i]);
+      settings.setDamping(std::atof(argv[++i]));
     else {
       std::fprintf(stderr, "usage: hqp-stress [--problems N] [--solver NAME]... [--seed S] [--timeout SECONDS] "
                            "[--damping LAMBDA]\n");

@@ -86,7 +86,7 @@ TEST(Damping, MatchesTheDampedProjection) {
         {7, {3, 3, 7}, {3, 3, 7}}, {7, {6, 4}, {6, 4}}, {7, {4, 3, 7}, {2, 2, 7}}, {5, {2, 2, 2}, {2, 1, 2}}};
     for (double lambda : {0.1, 0.5}) {
       SolverSettings cs;
-      cs.cascade.damping = cs.native.damping = lambda;
+      cs.setDamping(lambda);
       auto s = makeSolver(backend, cs);
       for (int trial = 0; trial < 3; ++trial)
         for (const auto& c : cases) {
@@ -102,7 +102,7 @@ TEST(Damping, MatchesTheDampedProjection) {
     }
     // Rows [1 0; 1 ε] with ε from 0.02 to −0.02: undamped |x| ~ 0.1/ε; damped bounded, small steps.
     SolverSettings cs;
-    cs.cascade.damping = cs.native.damping = 0.05;
+    cs.setDamping(0.05);
     auto s = makeSolver(backend, cs);
     Hierarchy h(2);
     h.addLevel("task", 2);

@@ -355,7 +355,7 @@ TEST(NativeDamping, AgreesWithTheDampedCascade) {
   for (double lambda : {0.05, 0.3}) {
     std::mt19937 rng(777);
     SolverSettings ss;
-    ss.cascade.damping = ss.native.damping = lambda;
+    ss.setDamping(lambda);
     // A damped level leaves violations of O(λ²/σ²) on strong rows: far below the
     // cascade's default fixing tolerance (1e-6), which would count them satisfied.
     ss.cascade.fixTolerance = 1e-9;

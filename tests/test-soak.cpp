@@ -93,7 +93,7 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
   ee->setReference(start);
   eePos->setReference(start);
   SolverSettings settings;
-  settings.cascade.damping = settings.native.damping = damping;
+  settings.setDamping(damping);
   InverseDynamics id(robot, {{ee}, {posture}}, solverFactory(solver, settings));
   int j = 0;
   std::vector<std::shared_ptr<Task>> byName = {ee, eePos, posture, joints};

@@ -196,7 +196,7 @@ NB_MODULE(_hqp, m) {
         if (!(damping >= 0.0)) throw nb::value_error("damping must be >= 0");
         SolverSettings settings = SolverSettings::withMaxIterations(maxIterations);
         settings.native.timeBudget = timeBudget;
-        settings.cascade.damping = settings.native.damping = damping;
+        settings.setDamping(damping);
         return makeSolver(name, settings);
       },
       "name"_a, "max_iterations"_a = 0, "time_budget"_a = 0.0, "damping"_a = 0.0,

@@ -310,7 +310,7 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   TransitionStack::SolverFactory factory;
   try {
     SolverSettings settings;
-    settings.cascade.damping = settings.native.damping = damping;
+    settings.setDamping(damping);
     factory = solverFactory(solver, settings);
   } catch (const std::invalid_argument& e) {
     doc.fail(root["solver"], "solver", e.what());

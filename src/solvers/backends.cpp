@@ -55,7 +55,7 @@ std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const Solv
   if (settings.cascade.damping != settings.native.damping && (native ? settings.cascade.damping : settings.native.damping) > 0.0)
     throw std::invalid_argument(std::string("a damping is set for the ") + (native ? "cascade" : "native") +
                                 " solvers only, not for '" + std::string(name) +
-                                "' (set SolverSettings::cascade.damping and native.damping alike)");
+                                "' (SolverSettings::setDamping sets both)");
   if (!native && settings.native.timeBudget > 0.0)
     throw std::invalid_argument("a time budget is a setting of the native solver only, not of '" + std::string(name) +
                                 "'");

@@ -35,6 +35,12 @@ struct SolverSettings {
   /// The same bound on working-set changes (native) and backend iterations
   /// per level (cascade); <= 0 keeps each solver's default.
   static SolverSettings withMaxIterations(int n);
+  /// The same damping λ for every kind of solver (NativeSettings::damping,
+  /// CascadeSettings::damping); returns *this.
+  SolverSettings& setDamping(double lambda) {
+    cascade.damping = native.damping = lambda;
+    return *this;
+  }
 };
 
 /// "native": hqp's hierarchical solver; "proxqp" | "eiquadprog" | "qpoases":
