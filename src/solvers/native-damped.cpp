@@ -222,12 +222,9 @@ bool NativeSolver::dampedUpdateOwn(const Hierarchy& h, int k) {
     signed char& st = status_[row];
     if (role_[row] != RoleOwn || st == Equal) continue;
     const double lo = lv.lower[i], up = lv.upper[i], v = rowValue(row, x_);
-    const double tolLo = s_.feasibilityTolerance * (1.0 + std::abs(lo));
-    const double tolUp = s_.feasibilityTolerance * (1.0 + std::abs(up));
-    signed char want = st;
-    if (v < lo - tolLo) want = Lower;
-    else if (v > up + tolUp) want = Upper;
-    else if ((st == Lower && v > lo + tolLo) || (st == Upper && v < up - tolUp)) want = Off;
+    signed char want = violatedSide(lo, up, v);
+    // Within the tolerance of its bound a row keeps its place (in or out).
+    if (want == Off && !((st == Lower && v > lo + feasTol(lo)) || (st == Upper && v < up - feasTol(up)))) want = st;
     if (want != st) {
       st = want;
       changed = true;
@@ -278,9 +275,7 @@ void NativeSolver::dampedFreeze(const Hierarchy& h, int k) {
     const int row = off_[k] + i;
     if (role_[row] != RoleOwn) continue;
     const double lo = lv.lower[i], up = lv.upper[i], v = rowValue(row, x_);
-    const bool violated = status_[row] == Equal ||
-                          (status_[row] == Lower && v < lo - s_.feasibilityTolerance * (1.0 + std::abs(lo))) ||
-                          (status_[row] == Upper && v > up + s_.feasibilityTolerance * (1.0 + std::abs(up)));
+    const bool violated = status_[row] == Equal || (status_[row] != Off && violatedSide(lo, up, v) == status_[row]);
     status_[row] = Off;
     if (!violated) {  // satisfied: keeps its bounds (widened to hold v) for the levels below
       role_[row] = RoleConstraint;

@@ -75,7 +75,6 @@ void NativeSolver::setup(const Hierarchy& shape) {
   warm_ = false;
 }
 
-
 void NativeSolver::collect(const Hierarchy& h) {
   for (int k = 0; k < L_; ++k) {
     const Level& lv = h.levels[k];
@@ -228,7 +227,7 @@ bool NativeSolver::release(const Hierarchy& h) {
       const int row = act_[off_[k] + j];
       w_[row] = target_[row] - rowValue(row, x_);
     }
-  auto tight = [&](int row) { return std::abs(w_[row]) <= s_.feasibilityTolerance * (1.0 + std::abs(target_[row])); };
+  auto tight = [&](int row) { return std::abs(w_[row]) <= feasTol(target_[row]); };
   // verified_: the leading levels this check found optimal (a level where a
   // kept row would have left, doubt_, is not counted).
   doubt_ = L_;
@@ -328,7 +327,7 @@ bool NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
   // combination of the tight rows' (TV)ᵀ, V a basis of P; a nonnegative
   // least-squares problem decides it). Returns whether level k is optimal.
   auto tight = [&](int row) {
-    return status_[row] != Equal && std::abs(w_[row]) <= s_.feasibilityTolerance * (1.0 + std::abs(target_[row]));
+    return status_[row] != Equal && std::abs(w_[row]) <= feasTol(target_[row]);
   };
   // V: an orthonormal basis of P from a Householder QR with column pivoting
   // of Bᵀ (its rank rho, then V = the last n − rho columns of Q).
@@ -483,11 +482,7 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
     if (status_[row] != Off) continue;
     const Level& lv = h.levels[levelOf_[row]];
     const int i = local_[row];
-    const double v = rowValue(row, x_);
-    if (v < lv.lower[i] - s_.feasibilityTolerance * (1.0 + std::abs(lv.lower[i])))
-      status_[row] = Lower;
-    else if (v > lv.upper[i] + s_.feasibilityTolerance * (1.0 + std::abs(lv.upper[i])))
-      status_[row] = Upper;
+    status_[row] = violatedSide(lv.lower[i], lv.upper[i], rowValue(row, x_));
   }
   const int maxIt = s_.maxIterations > 0 ? s_.maxIterations : 50 + 4 * (M_ + n_);
   std::fill(keep_.begin(), keep_.end(), 0);

@@ -55,6 +55,7 @@
 // Eigen's block expressions cost more in dispatch than in arithmetic.
 
 #include <chrono>
+#include <cmath>
 #include <vector>
 
 #include "hqp/solvers/hierarchical-solver.hpp"
@@ -120,6 +121,11 @@ class NativeSolver final : public HierarchicalSolver {
   // Exact optimality test for level k when the rows above are dependent.
   bool coneTest(int k, const Eigen::VectorXd& grad);
   double rowValue(int row, const Eigen::VectorXd& x) const;
+  // The feasibility tolerance at a bound b; the bound v violates beyond it (Lower, Upper) or Off.
+  double feasTol(double b) const { return s_.feasibilityTolerance * (1.0 + std::abs(b)); }
+  Status violatedSide(double lo, double up, double v) const {
+    return v < lo - feasTol(lo) ? Lower : v > up + feasTol(up) ? Upper : Off;
+  }
   // Residuals, ranks, statuses of the result; the hard level's feasibility.
   SolveStatus finish(const Hierarchy& h, HierarchySolution& out, SolveStatus status, int solved, int it);
 
