@@ -339,7 +339,6 @@ SolveStatus NativeSolver::solveReusing(const Hierarchy& h, const HierarchicalSol
 SolveStatus NativeSolver::solveDamped(const Hierarchy& h, HierarchySolution& out,
                                       std::chrono::steady_clock::time_point start, int first) {
   using Clock = std::chrono::steady_clock;
-  for (int row = 0; row < M_; ++row) scale_[row] = Ar_.row(row).norm();
   if (first == 0) {
     const bool warm = warm_ && s_.warmStart && x_.allFinite();
     if (!warm) x_.setZero();

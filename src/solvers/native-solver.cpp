@@ -124,13 +124,17 @@ void NativeSolver::solveEquality() {
     const int a = nAct_[k];
     if (a == 0 || r == 0) continue;
     const double* Z = basis(k);
+    const bool identity = zOf_[k] == 0;  // no level above took freedom: Z = I
     double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;  // r x a: (A_act Z)ᵀ
     double maxNorm = 0.0;
     for (int j = 0; j < a; ++j) {
       const int row = act_[off_[k] + j];
       const double* arow = Ar_.data() + static_cast<long>(row) * n_;
       double* col = Mt + static_cast<long>(j) * ldT;
-      for (int i = 0; i < r; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, arow, n_);
+      if (identity)
+        std::copy(arow, arow + n_, col);
+      else
+        for (int i = 0; i < r; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, arow, n_);
       maxNorm = std::max(maxNorm, scale_[row]);
     }
     const int* perm = &perm_[off_[k]];
@@ -173,10 +177,14 @@ void NativeSolver::solveEquality() {
     }
     for (int i = rho; i < r; ++i) y[i] = 0.0;
     for (int j = rho - 1; j >= 0; --j) hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
-    for (int i = 0; i < r; ++i) {
-      const double* z = Z + static_cast<long>(i) * n_;
-      const double yi = y[i];
-      for (int c = 0; c < n_; ++c) xStar_[c] += yi * z[c];
+    if (identity) {
+      for (int i = 0; i < r; ++i) xStar_[i] += y[i];
+    } else {
+      for (int i = 0; i < r; ++i) {
+        const double* z = Z + static_cast<long>(i) * n_;
+        const double yi = y[i];
+        for (int c = 0; c < n_; ++c) xStar_[c] += yi * z[c];
+      }
     }
     if (rho < r) {  // the basis of what is left: Z Q, columns rho..r−1
       double* W = Z_[k + 1].data();
@@ -206,7 +214,10 @@ void NativeSolver::multipliers(int k, const Eigen::VectorXd& g) {
     if (a == 0 || rho == 0) continue;
     const double* Mt = T_.data() + static_cast<long>(off_[j]) * ldT;
     const double* Z = basis(j);
-    for (int i = 0; i < r; ++i) hv[i] = hh::dot(Z + static_cast<long>(i) * n_, g_.data(), n_);
+    if (zOf_[j] == 0)  // Z = I
+      std::copy(g_.data(), g_.data() + n_, hv);
+    else
+      for (int i = 0; i < r; ++i) hv[i] = hh::dot(Z + static_cast<long>(i) * n_, g_.data(), n_);
     for (int i = 0; i < rho; ++i) hh::applyLeft(hv + i, r, r - i, 1, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
     for (int i = rho - 1; i >= 0; --i) {  // R μ = (Qᵀ Zᵀ g)_1
       double v = hv[i];
@@ -444,8 +455,22 @@ bool NativeSolver::fitsShape(const Hierarchy& h) const {
 
 void NativeSolver::loadRows(const Hierarchy& h) {
   if (!fitsShape(h)) setup(h);
-  for (int k = 0; k < L_; ++k)
-    if (rows_[k] > 0) Ar_.middleRows(off_[k], rows_[k]) = h.levels[k].A;
+  for (int k = 0; k < L_; ++k) {
+    const Eigen::MatrixXd& A = h.levels[k].A;  // column-major: row i is strided
+    const long ld = A.rows();
+    for (int i = 0; i < rows_[k]; ++i) {
+      const int row = off_[k] + i;
+      double* a = Ar_.data() + static_cast<long>(row) * n_;
+      const double* src = A.data() + i;
+      double sq = 0.0;
+      for (int c = 0; c < n_; ++c) {
+        const double v = src[c * ld];
+        a[c] = v;
+        sq += v * v;
+      }
+      scale_[row] = std::sqrt(sq);
+    }
+  }
 }
 
 SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
@@ -462,7 +487,6 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
     const Level& lv = h.levels[k];
     for (int i = 0; i < rows_[k]; ++i) {
       const int row = off_[k] + i;
-      scale_[row] = Ar_.row(row).norm();
       const double lo = lv.lower[i], up = lv.upper[i];
       signed char& st = status_[row];
       switch (rowKind(lo, up)) {

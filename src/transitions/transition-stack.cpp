@@ -771,7 +771,7 @@ SolveStatus TransitionStack::solve(double t) {
     const Slot* donor = nullptr;
     int shared = 0;
     for (const Slot* d : I.solved) {
-      if (!I.settings.shareLevels) break;
+      if (!I.settings.shareLevels || !s.solver->reusesLevels()) break;
       const int k = Impl::sharedPrefix(d->h, s.h);
       if (k > shared) {
         shared = k;

@@ -57,6 +57,7 @@ class CascadeSolver final : public HierarchicalSolver {
   SolveStatus solve(const Hierarchy& h, HierarchySolution& out) override;
   SolveStatus solveReusing(const Hierarchy& h, const HierarchicalSolver& donor, int sharedLevels,
                            HierarchySolution& out) override;
+  bool reusesLevels() const override { return true; }
 
   const CascadeSettings& settings() const { return settings_; }
   /// The backend's traits (from one instance).

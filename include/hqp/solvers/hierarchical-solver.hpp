@@ -50,6 +50,9 @@ class HierarchicalSolver {
     (void)sharedLevels;
     return solve(h, out);
   }
+  /// Whether solveReusing() can reuse anything at all (its caller may then
+  /// skip looking for a shared prefix).
+  virtual bool reusesLevels() const { return false; }
 };
 
 }  // namespace hqp

@@ -102,6 +102,7 @@ class NativeSolver final : public HierarchicalSolver {
   /// levels: a row of a shared level may be active for a lower level's sake).
   SolveStatus solveReusing(const Hierarchy& h, const HierarchicalSolver& donor, int sharedLevels,
                            HierarchySolution& out) override;
+  bool reusesLevels() const override { return s_.damping > 0.0; }
   /// The next solve starts cold (empty working set, x = 0).
   void reset();
   const NativeSettings& settings() const { return s_; }
