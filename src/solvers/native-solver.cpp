@@ -455,22 +455,9 @@ bool NativeSolver::fitsShape(const Hierarchy& h) const {
 
 void NativeSolver::loadRows(const Hierarchy& h) {
   if (!fitsShape(h)) setup(h);
-  for (int k = 0; k < L_; ++k) {
-    const Eigen::MatrixXd& A = h.levels[k].A;  // column-major: row i is strided
-    const long ld = A.rows();
-    for (int i = 0; i < rows_[k]; ++i) {
-      const int row = off_[k] + i;
-      double* a = Ar_.data() + static_cast<long>(row) * n_;
-      const double* src = A.data() + i;
-      double sq = 0.0;
-      for (int c = 0; c < n_; ++c) {
-        const double v = src[c * ld];
-        a[c] = v;
-        sq += v * v;
-      }
-      scale_[row] = std::sqrt(sq);
-    }
-  }
+  for (int k = 0; k < L_; ++k)
+    if (rows_[k] > 0) Ar_.middleRows(off_[k], rows_[k]) = h.levels[k].A;
+  scale_.noalias() = Ar_.rowwise().norm();
 }
 
 SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {

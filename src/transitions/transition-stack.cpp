@@ -377,6 +377,8 @@ struct TransitionStack::Impl {
     return Mode::Blend;
   }
 
+  // The slot's problem from the tasks' rows this tick. Raw loops: ten tasks
+  // of a row or a few cost more in Eigen's block dispatch than in copying.
   void fill(Slot& s) {
     if (hard.rows() > 0) {
       Level& h0 = s.h.levels[0];
@@ -389,32 +391,40 @@ struct TransitionStack::Impl {
         const TaskState& T = tasks[id];
         Level& L = s.h.levels[s.levelOf[id]];
         const int r = s.offsetOf[id], m = T.rows.rows();
-        L.A.middleRows(r, m) = T.rows.A;
-        auto lo = L.lower.segment(r, m);
-        auto up = L.upper.segment(r, m);
+        const long ldL = L.A.rows(), ldT = m;
+        const double* src = T.rows.A.data();
+        double* dst = L.A.data() + r;
+        for (int c = 0; c < n; ++c) std::copy(src + c * ldT, src + c * ldT + m, dst + c * ldL);
+        const double* tlo = T.rows.lower.data();
+        const double* tup = T.rows.upper.data();
+        double* lo = L.lower.data() + r;
+        double* up = L.upper.data() + r;
         switch (modeOf(s, id)) {
           case Mode::Plain:
-            lo = T.rows.lower;
-            up = T.rows.upper;
+            std::copy(tlo, tlo + m, lo);
+            std::copy(tup, tup + m, up);
             break;
           case Mode::Free:
-            lo.setConstant(-kInf);
-            up.setConstant(kInf);
+            std::fill(lo, lo + m, -kInf);
+            std::fill(up, up + m, kInf);
             break;
           case Mode::Scaled: {
             const double b = tasks[s.scaledBy].beta;
             for (int i = 0; i < m; ++i) {
-              lo[i] = std::isinf(T.rows.lower[i]) ? T.rows.lower[i] : b * T.rows.lower[i];
-              up[i] = std::isinf(T.rows.upper[i]) ? T.rows.upper[i] : b * T.rows.upper[i];
+              lo[i] = std::isinf(tlo[i]) ? tlo[i] : b * tlo[i];
+              up[i] = std::isinf(tup[i]) ? tup[i] : b * tup[i];
             }
             break;
           }
-          case Mode::Blend: {
+          case Mode::Blend: {  // β [l, u] + (1 − β) A x_ref
             const double b = T.beta;
+            const double* ref = T.ref.data();
             for (int i = 0; i < m; ++i) {
-              const double a = b < 1.0 ? T.rows.A.row(i).dot(T.ref) : 0.0;
-              lo[i] = std::isinf(T.rows.lower[i]) ? T.rows.lower[i] : b * T.rows.lower[i] + (1.0 - b) * a;
-              up[i] = std::isinf(T.rows.upper[i]) ? T.rows.upper[i] : b * T.rows.upper[i] + (1.0 - b) * a;
+              double a = 0.0;
+              if (b < 1.0)
+                for (int c = 0; c < n; ++c) a += src[i + c * ldT] * ref[c];
+              lo[i] = std::isinf(tlo[i]) ? tlo[i] : b * tlo[i] + (1.0 - b) * a;
+              up[i] = std::isinf(tup[i]) ? tup[i] : b * tup[i] + (1.0 - b) * a;
             }
             break;
           }
