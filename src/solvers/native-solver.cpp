@@ -243,6 +243,10 @@ bool NativeSolver::release(const Hierarchy& h) {
   // kept row would have left, doubt_, is not counted).
   doubt_ = L_;
   // Below a level that fixes x (determined_), nothing can change x: no checks.
+  // fixedAbove: the cone test found x fixed by the non-tight working rows
+  // above some level (equalities and rows held at a slack, which releasing
+  // tight rows leaves as they are): no release helps any level below it.
+  bool fixedAbove = false;
   for (int k = 0; k <= std::min(L_, determined_); ++k) {
     verified_ = std::min(k, doubt_);
     if (k < L_) {  // the level's own rows: over-satisfied ones leave
@@ -274,7 +278,7 @@ bool NativeSolver::release(const Hierarchy& h) {
         return true;
       }
     }
-    if (k == 0) continue;
+    if (k == 0 || fixedAbove) continue;
     // Only tight inequality rows above can be released for level k: none, no multipliers needed.
     bool candidates = false;
     for (int j = 0; j < k && !candidates; ++j)
@@ -319,7 +323,10 @@ bool NativeSolver::release(const Hierarchy& h) {
         rows += nAct_[j];
         rank += rank_[j];
       }
-      if (rows > rank && coneTest(k, grad)) continue;  // level k is optimal: no release helps it
+      if (rows > rank && coneTest(k, grad)) {  // level k is optimal: no release helps it
+        fixedAbove = coneFixed_;
+        continue;
+      }
       recent_[worst] = 1;
       status_[worst] = Off;
       return true;
@@ -358,7 +365,8 @@ bool NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
   const int rho = nb == 0 ? 0
                           : householder::qrcp(Bt, ldV, n_, nb, s_.rankTolerance * biggest, conePerm_.data(),
                                               coneTau_.data());
-  if (rho == n_) return true;
+  coneFixed_ = rho == n_;
+  if (coneFixed_) return true;  // P = {0}: the rows that stay fix x
   const int dim = n_ - rho;
   auto V = coneV_.leftCols(dim);
   V.setZero();

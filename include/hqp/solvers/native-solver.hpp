@@ -167,6 +167,7 @@ class NativeSolver final : public HierarchicalSolver {
   Eigen::VectorXd coneQ_, coneR_, coneB_, coneMu_, coneZ_, coneTau_;
   std::vector<int> coneIdx_, conePerm_;
   std::vector<char> conePassive_;
+  bool coneFixed_ = false;             // the last cone test found P = {0}: x fixed by the rows above
   std::vector<signed char> fullRank_;  // per level: -1 unknown, else whether its rows have rank n
   std::vector<Eigen::MatrixXd> seenA_;  // the rows fullRank_ was decided for
   int determined_ = 0;                 // the first level that fixes x, or L_
