@@ -55,7 +55,7 @@ void NativeSolver::setup(const Hierarchy& shape) {
   coneW_.setZero(std::max(n_, 1), std::max(M_, 1));
   coneBt_.setZero(std::max(n_, 1), std::max(M_, 1));
   coneV_.setZero(std::max(n_, 1), std::max(n_, 1));
-  for (Eigen::VectorXd* v : {&coneQ_, &coneR_, &coneB_}) v->setZero(std::max(n_, 1));
+  for (Eigen::VectorXd* v : {&coneQ_, &coneR_, &coneB_, &coneTauB_}) v->setZero(std::max(n_, 1));
   for (Eigen::VectorXd* v : {&coneMu_, &coneZ_, &coneTau_}) v->setZero(std::max(M_, 1));
   coneIdx_.assign(std::max(M_, 1), 0);
   conePerm_.assign(std::max(M_, 1), 0);
@@ -247,6 +247,7 @@ bool NativeSolver::release(const Hierarchy& h) {
   // above some level (equalities and rows held at a slack, which releasing
   // tight rows leaves as they are): no release helps any level below it.
   bool fixedAbove = false;
+  coneK_ = -1;  // the cone test's basis starts over (at its first use)
   for (int k = 0; k <= std::min(L_, determined_); ++k) {
     verified_ = std::min(k, doubt_);
     if (k < L_) {  // the level's own rows: over-satisfied ones leave
@@ -336,6 +337,39 @@ bool NativeSolver::release(const Hierarchy& h) {
   return false;
 }
 
+void NativeSolver::coneExtend(int k) {
+  // B(k): the non-tight working rows of levels < k, as columns of Bᵀ in a
+  // Householder QR with column pivoting, grown level by level over one
+  // release() pass (the levels above k' < k are a prefix of those above k):
+  // a level's rows get the reflections so far, then a pivoted QR of their
+  // part below the rank reached; dependent ones are dropped. P = null(B) is
+  // spanned by the last n − coneRho_ columns of Q (coneTest forms them).
+  namespace hh = householder;
+  const int ld = static_cast<int>(coneBt_.rows());
+  double* Bt = coneBt_.data();
+  if (coneK_ < 0) {
+    coneK_ = coneRho_ = 0;
+    coneBig_ = 0.0;
+  }
+  for (; coneK_ < k && coneRho_ < n_; ++coneK_) {
+    const int j = coneK_, rho = coneRho_;
+    int nb = 0;
+    for (int i = 0; i < nAct_[j]; ++i) {
+      const int row = act_[off_[j] + i];
+      if (tightInequality(row)) continue;
+      const double* a = Ar_.data() + static_cast<long>(row) * n_;
+      double* col = Bt + static_cast<long>(rho + nb) * ld;
+      std::copy(a, a + n_, col);
+      for (int r = 0; r < rho; ++r) hh::applyLeft(col + r, ld, n_ - r, 1, Bt + static_cast<long>(r) * ld + r + 1, coneTauB_[r]);
+      coneBig_ = std::max(coneBig_, scale_[row]);
+      ++nb;
+    }
+    if (nb == 0) continue;
+    coneRho_ += hh::qrcp(Bt + static_cast<long>(rho) * ld + rho, ld, n_ - rho, nb, s_.rankTolerance * coneBig_,
+                         conePerm_.data(), coneTauB_.data() + rho);
+  }
+}
+
 bool NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
   // The directions that keep every level < k as it is, apart from tight
   // inequality rows moving inward: P = null(B), B the other working rows of
@@ -344,35 +378,18 @@ bool NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
   // moves no tight row outward (Farkas: iff Vᵀg is no nonnegative
   // combination of the tight rows' (TV)ᵀ, V a basis of P; a nonnegative
   // least-squares problem decides it). Returns whether level k is optimal.
-  auto tight = [&](int row) {
-    return status_[row] != Equal && std::abs(w_[row]) <= feasTol(target_[row]);
-  };
-  // V: an orthonormal basis of P from a Householder QR with column pivoting
-  // of Bᵀ (its rank rho, then V = the last n − rho columns of Q).
-  const int ldV = static_cast<int>(coneV_.rows());
-  double* Bt = coneBt_.data();
-  int nb = 0;
-  double biggest = 0.0;
-  for (int j = 0; j < k; ++j)
-    for (int i = 0; i < nAct_[j]; ++i) {
-      const int row = act_[off_[j] + i];
-      if (tight(row)) continue;
-      const double* a = Ar_.data() + static_cast<long>(row) * n_;
-      std::copy(a, a + n_, Bt + static_cast<long>(nb) * ldV);
-      biggest = std::max(biggest, scale_[row]);
-      ++nb;
-    }
-  const int rho = nb == 0 ? 0
-                          : householder::qrcp(Bt, ldV, n_, nb, s_.rankTolerance * biggest, conePerm_.data(),
-                                              coneTau_.data());
-  coneFixed_ = rho == n_;
+  // V: an orthonormal basis of P, from B's QR (grown over this release() pass).
+  coneExtend(k);
+  coneFixed_ = coneRho_ == n_;
   if (coneFixed_) return true;  // P = {0}: the rows that stay fix x
-  const int dim = n_ - rho;
+  const int dim = n_ - coneRho_, rho = coneRho_;
+  const int ldV = static_cast<int>(coneV_.rows()), ldB = static_cast<int>(coneBt_.rows());
   auto V = coneV_.leftCols(dim);
   V.setZero();
   for (int c = 0; c < dim; ++c) V(rho + c, c) = 1.0;
   for (int j = rho - 1; j >= 0; --j)  // Q = H_0 ⋯ H_{rho−1}: the last reflection first
-    householder::applyLeft(V.data() + j, ldV, n_ - j, dim, Bt + static_cast<long>(j) * ldV + j + 1, coneTau_[j]);
+    householder::applyLeft(V.data() + j, ldV, n_ - j, dim, coneBt_.data() + static_cast<long>(j) * ldB + j + 1,
+                           coneTauB_[j]);
   // q = Vᵀg; G: the tight rows (unit, signed inward) in P's coordinates.
   const double gnorm = grad.norm(), tol = s_.multiplierTolerance * (1.0 + gnorm);
   auto q = coneQ_.head(dim);
@@ -381,7 +398,7 @@ bool NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
   for (int j = 0; j < k; ++j)
     for (int i = 0; i < nAct_[j]; ++i) {
       const int row = act_[off_[j] + i];
-      if (!tight(row)) continue;
+      if (!tightInequality(row)) continue;
       const double sgn = (status_[row] == Lower ? 1.0 : -1.0) / std::max(scale_[row], 1e-300);
       coneE_.col(mt).head(dim).noalias() = sgn * V.transpose() * Ar_.row(row).transpose();
       ++mt;

@@ -121,9 +121,12 @@ class NativeSolver final : public HierarchicalSolver {
   bool release(const Hierarchy& h);            // drops one row if the optimum needs it
   // Exact optimality test for level k when the rows above are dependent.
   bool coneTest(int k, const Eigen::VectorXd& grad);
+  void coneExtend(int k);  // the cone test's basis of P up to level k
   double rowValue(int row, const Eigen::VectorXd& x) const;
   // The feasibility tolerance at a bound b; the bound v violates beyond it (Lower, Upper) or Off.
   double feasTol(double b) const { return s_.feasibilityTolerance * (1.0 + std::abs(b)); }
+  // An inequality row of the working set at its bound (release(), from w_).
+  bool tightInequality(int row) const { return status_[row] != Equal && std::abs(w_[row]) <= feasTol(target_[row]); }
   Status violatedSide(double lo, double up, double v) const {
     return v < lo - feasTol(lo) ? Lower : v > up + feasTol(up) ? Upper : Off;
   }
@@ -164,10 +167,12 @@ class NativeSolver final : public HierarchicalSolver {
   OrthogonalBasis basisB_;           // determines(): the rank of a level
   Eigen::MatrixXd coneE_, coneW_;    // the cone test: tight rows in P's coordinates (dim x tight), a QR workspace
   Eigen::MatrixXd coneBt_, coneV_;   // the cone test: B's rows as columns (and their QR), P's basis
-  Eigen::VectorXd coneQ_, coneR_, coneB_, coneMu_, coneZ_, coneTau_;
+  Eigen::VectorXd coneQ_, coneR_, coneB_, coneMu_, coneZ_, coneTau_, coneTauB_;
   std::vector<int> coneIdx_, conePerm_;
   std::vector<char> conePassive_;
   bool coneFixed_ = false;             // the last cone test found P = {0}: x fixed by the rows above
+  int coneK_ = -1, coneRho_ = 0;       // B's QR (coneBt_, coneTau_) covers levels < coneK_ (-1: none yet), rank coneRho_
+  double coneBig_ = 0.0;               // the largest norm of its rows
   std::vector<signed char> fullRank_;  // per level: -1 unknown, else whether its rows have rank n
   std::vector<Eigen::MatrixXd> seenA_;  // the rows fullRank_ was decided for
   int determined_ = 0;                 // the first level that fixes x, or L_
