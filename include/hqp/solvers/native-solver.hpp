@@ -28,7 +28,9 @@
 // problem settles. Optimal: no release. Not: a release by the basic
 // multipliers, the step deciding as before. (Releasing on the basic sign alone
 // cost the random n = 7 benchmark 4 working-set changes per tick and n = 20,
-// 8 levels 10, each blocked again at once; now 0.) Below a level of equality
+// 8 levels 10, each blocked again at once; now 0.) Within one optimality
+// check the QR of those non-tight rows grows level by level, and once they
+// fix x (P = {0}) no level below is checked. Below a level of equality
 // rows with full column rank, x is fixed and no level is checked.
 //
 // Warm start: the next solve starts from the last working set and x (a tick
@@ -46,9 +48,11 @@
 // Damping (NativeSettings::damping) runs a different algorithm with the
 // damped cascade's semantics: see src/solvers/native-damped.cpp.
 //
-// Not yet (see issue 6): rank-1 factorization updates between iterations,
-// in the strict mode, reuse of a shared prefix across the auxiliary problems
-// of a transition (solveReusing solves in full there; the damped mode reuses).
+// Not done: rank-1 factorization updates between iterations (a working-set
+// change refactors the levels; in the damped mode, the level's stacked least
+// squares); in the strict mode, reuse of a shared prefix across the
+// auxiliary problems of a transition (solveReusing solves in full there,
+// reusesLevels() says so; the damped mode reuses).
 //
 // The dense kernels (Householder QR with column pivoting, reflections) are
 // written on raw storage (src/solvers/householder.hpp): at these sizes
