@@ -168,7 +168,9 @@ TEST(NativeSolver, WarmStartMatchesColdOnDriftingProblems) {
     std::printf("damping %.1f: working-set changes per solve: warm %.2f (max %d), cold %.2f\n", damping,
                 static_cast<double>(warmTotal) / (series * 19), maxWarmIterations,
                 static_cast<double>(coldTotal) / (series * 19));
-    if (damping == 0.0) EXPECT_LT(warmTotal, coldTotal);
+    if (damping == 0.0) {
+      EXPECT_LT(warmTotal, coldTotal);
+    }
   }
 }
 

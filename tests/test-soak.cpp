@@ -232,7 +232,9 @@ TEST(Soak, RandomRequestsStayContinuousFiniteAndAllocationFree) {
                   solver.c_str(), damping, seconds, s.ticks, s.requests, s.refused, s.worstStep, s.nonOptimal,
                   s.allocations, s.firstQuarterUs, s.lastQuarterUs);
       EXPECT_EQ(s.ticks, std::lround(seconds / soakDt()));
-      if (damping > 0.0) EXPECT_LT(s.worstStep, 2.0) << solver;  // continuity: transitions of >= 0.2 s, 2 kHz
+      if (damping > 0.0) {
+        EXPECT_LT(s.worstStep, 2.0) << solver;  // continuity: transitions of >= 0.2 s, 2 kHz
+      }
       EXPECT_EQ(s.allocations, 0) << solver;
       EXPECT_GT(s.requests - s.refused, s.requests / 4) << solver;
       EXPECT_LT(s.lastQuarterUs, 2.0 * s.firstQuarterUs + 20.0) << solver;  // no growth in time per tick

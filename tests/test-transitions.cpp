@@ -475,8 +475,9 @@ TEST(Transitions, SolveCounts) {
     std::printf("[ counts ] %-18s hierarchies %d, level QPs %d without sharing, %d with\n", names[kind], plain.hqp,
                 plain.levels, shared.levels);
     EXPECT_LE(shared.levels, plain.levels);
-    if (kind == 0) EXPECT_LT(shared.levels, plain.levels);  // T1 solved once
-    if (kind == 4) EXPECT_LT(shared.levels, plain.levels);
+    if (kind == 0 || kind == 4) {  // kind 0: T1 solved once
+      EXPECT_LT(shared.levels, plain.levels);
+    }
   }
   EXPECT_EQ(count(false, 0).hqp, 2);
   EXPECT_EQ(count(false, 2).hqp, 3);
