@@ -248,6 +248,7 @@ bool NativeSolver::release(const Hierarchy& h) {
   // tight rows leaves as they are): no release helps any level below it.
   bool fixedAbove = false;
   coneK_ = -1;  // the cone test's basis starts over (at its first use)
+  const double xnorm = x_.norm();
   for (int k = 0; k <= std::min(L_, determined_); ++k) {
     verified_ = std::min(k, doubt_);
     if (k < L_) {  // the level's own rows: over-satisfied ones leave
@@ -255,7 +256,10 @@ bool NativeSolver::release(const Hierarchy& h) {
       double most = 0.0;
       for (int j = 0; j < nAct_[k]; ++j) {
         const int row = act_[off_[k] + j];
-        const double tol = s_.multiplierTolerance * 1e-3 * (1.0 + std::abs(target_[row]));
+        // Over-satisfied beyond rounding, which scales with the bound and
+        // with |a||x| (a floor of 1 would keep rows of small norm at a bound
+        // they should leave, and fix their neighbours' slacks for lower levels).
+        const double tol = s_.multiplierTolerance * 1e-5 * (std::abs(target_[row]) + scale_[row] * xnorm);
         const double over = status_[row] == Lower ? -w_[row] : status_[row] == Upper ? w_[row] : 0.0;
         if (over > tol && keep_[row]) doubt_ = std::min(doubt_, k);
         if (over > tol && over > most && !keep_[row]) {

@@ -52,7 +52,13 @@
 // change refactors the levels; in the damped mode, the level's stacked least
 // squares); in the strict mode, reuse of a shared prefix across the
 // auxiliary problems of a transition (solveReusing solves in full there,
-// reusesLevels() says so; the damped mode reuses).
+// reusesLevels() says so; the damped mode reuses); a pivoting rule that
+// leaves degenerate points for sure (when only rows kept against cycling
+// would leave, release() stops and the levels from there are unproven
+// though the status says optimal); rows whose norms differ by many decades
+// (1e9 and more in one problem) can end a level where its tolerances allow,
+// not where the exact optimum is (README: 0.14 % of `make stress` problems
+// worse than both cascades beyond 1e-4).
 //
 // The dense kernels (Householder QR with column pivoting, reflections) are
 // written on raw storage (src/solvers/householder.hpp): at these sizes
@@ -175,7 +181,7 @@ class NativeSolver final : public HierarchicalSolver {
   std::vector<int> coneIdx_, conePerm_;
   std::vector<char> conePassive_;
   bool coneFixed_ = false;             // the last cone test found P = {0}: x fixed by the rows above
-  int coneK_ = -1, coneRho_ = 0;       // B's QR (coneBt_, coneTau_) covers levels < coneK_ (-1: none yet), rank coneRho_
+  int coneK_ = -1, coneRho_ = 0;       // B's QR (coneBt_, coneTauB_) covers levels < coneK_ (-1: none yet), rank coneRho_
   double coneBig_ = 0.0;               // the largest norm of its rows
   std::vector<signed char> fullRank_;  // per level: -1 unknown, else whether its rows have rank n
   std::vector<Eigen::MatrixXd> seenA_;  // the rows fullRank_ was decided for
