@@ -298,6 +298,10 @@ bool NativeSolver::release(const Hierarchy& h) {
       grad.setZero();
       for (int j = 0; j < nAct_[k]; ++j) {
         const int row = act_[off_[k] + j];
+        // A row satisfied to tolerance has no gradient: its slack is rounding
+        // (eps x 1e6 on a bound of 1e6 would ask for releases that block at
+        // once and, kept against cycling, stop the releases lower levels need).
+        if (tight(row)) continue;
         grad.noalias() -= w_[row] * Ar_.row(row).transpose();
       }
     } else {

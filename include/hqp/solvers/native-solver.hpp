@@ -57,7 +57,7 @@
 // would leave, release() stops and the levels from there are unproven
 // though the status says optimal); rows whose norms differ by many decades
 // (1e9 and more in one problem) can end a level where its tolerances allow,
-// not where the exact optimum is (README: 0.14 % of `make stress` problems
+// not where the exact optimum is (README: 0.13 % of `make stress` problems
 // worse than both cascades beyond 1e-4).
 //
 // The dense kernels (Householder QR with column pivoting, reflections) are
