@@ -26,6 +26,7 @@ endif()
 
 hqp_test(test-native test-native.cpp)
 target_link_libraries(test-native PRIVATE hqp_backends hqp_io)
+target_compile_definitions(test-native PRIVATE HQP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 hqp_test(test-robot test-robot.cpp)
 target_link_libraries(test-robot PRIVATE hqp_robot)

@@ -89,6 +89,31 @@ TEST(NativeSolver, AgreesWithTheCascadeOnRandomProblems) {
   EXPECT_LE(borderline, compared / 200 + 1);
 }
 
+// Two `make stress` problems with rows of very different norms in one
+// level, where the native solver's tolerances once ended a level at a point
+// that cost the lower levels (see the README): native must be as good as
+// both cascades, lexicographically (1e-7 of each level's scale).
+//  - a row of norm 1e-6 in an infeasible level, which must leave a bound it
+//    is over-satisfied at by 2e-13 (above its rounding, below 1e-12), or the
+//    slack of its neighbour is fixed for the levels below (level 3: 1.52
+//    instead of 1.37);
+//  - rounding of 2e-10 on a row with a bound of 1e6, which must give no
+//    gradient (it asked for releases that blocked at once and, kept against
+//    cycling, stopped a release level 3 needed: 3993 instead of 0.78).
+TEST(NativeSolver, RowsOfVeryDifferentNormsAgreeWithTheCascades) {
+  for (const char* file : {"native-small-row-at-bound.json", "native-rounding-gradient.json"}) {
+    const Hierarchy h = io::readProblemFile(std::string(HQP_TEST_DATA "/") + file);
+    NativeSolver native;
+    HierarchySolution a;
+    ASSERT_EQ(native.solve(h, a), SolveStatus::Optimal) << file;
+    for (const char* ref : {"eiquadprog", "qpoases"}) {
+      HierarchySolution b;
+      ASSERT_EQ(makeSolver(ref)->solve(h, b), SolveStatus::Optimal) << file << " " << ref;
+      EXPECT_LE(lexCompare(h, a, b, 1e-7), 0) << file << ": native is worse than " << ref;
+    }
+  }
+}
+
 // A warm start from a neighbouring problem gives the cold answer (strict and
 // damped; the strict mode's warm start also saves working-set changes).
 TEST(NativeSolver, WarmStartMatchesColdOnDriftingProblems) {
