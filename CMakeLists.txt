@@ -78,6 +78,7 @@ add_library(hqp::io ALIAS hqp_io)
 get_filename_component(HQP_ERD_PREFIX "${example-robot-data_DIR}/../../.." ABSOLUTE)
 add_library(hqp_robot
   src/robot/robot-model.cpp
+  src/robot/robot-data-dir.cpp
   src/robot/collision.cpp
   src/tasks/task.cpp
   src/tasks/frame-task.cpp
@@ -95,7 +96,9 @@ if(HQP_FUZZ)  # the Pinocchio TUs are robot model code, not what the fuzzers exp
   set_source_files_properties(src/robot/robot-model.cpp src/robot/collision.cpp PROPERTIES
     COMPILE_OPTIONS "-g0;-fno-sanitize=fuzzer-no-link;-fno-sanitize=address,undefined")
 endif()
-target_compile_definitions(hqp_robot PRIVATE
+# The install path only where it is used: a define that differs between
+# checkouts on a Pinocchio unit would make ccache compile it again in every clone.
+set_source_files_properties(src/robot/robot-data-dir.cpp PROPERTIES COMPILE_DEFINITIONS
   HQP_EXAMPLE_ROBOT_DATA_DIR="${HQP_ERD_PREFIX}/share/example-robot-data/robots")
 set_target_properties(hqp_robot PROPERTIES EXPORT_NAME robot OUTPUT_NAME hqp_robot)
 add_library(hqp::robot ALIAS hqp_robot)

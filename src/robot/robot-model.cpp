@@ -19,10 +19,6 @@
 #include <filesystem>
 #include <stdexcept>
 
-#ifndef HQP_EXAMPLE_ROBOT_DATA_DIR
-#define HQP_EXAMPLE_ROBOT_DATA_DIR ""
-#endif
-
 namespace hqp {
 
 RobotData::RobotData(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -31,11 +27,6 @@ RobotData& RobotData::operator=(RobotData&&) noexcept = default;
 RobotData::~RobotData() = default;
 
 RobotModel::RobotModel(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {}
-
-std::string RobotModel::exampleRobotDataDir() {
-  if (const char* env = std::getenv("HQP_ROBOT_DATA_DIR")) return env;
-  return HQP_EXAMPLE_ROBOT_DATA_DIR;
-}
 
 RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::string>& lockedJoints,
                                 const std::string& name) {
