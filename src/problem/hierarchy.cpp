@@ -13,12 +13,6 @@ Level::Level(std::string name_, int rows, int n, bool hard_)
       upper(Eigen::VectorXd::Constant(rows, kInf)),
       hard(hard_) {}
 
-RowKind rowKind(double lower, double upper) {
-  if (lower == upper) return RowKind::Equality;
-  if (std::isinf(lower) && std::isinf(upper)) return RowKind::Free;
-  return RowKind::Inequality;
-}
-
 int Hierarchy::totalRows() const {
   int m = 0;
   for (const auto& l : levels) m += l.rows();

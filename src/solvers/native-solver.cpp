@@ -98,7 +98,8 @@ bool NativeSolver::determines(const Hierarchy& h, int k) {
   for (int i = 0; i < rows_[k]; ++i)
     if (status_[off_[k] + i] != Equal) return false;
   Eigen::MatrixXd& seen = seenA_[k];
-  if (fullRank_[k] >= 0 && seen == lv.A) return fullRank_[k] == 1;
+  if (fullRank_[k] >= 0 && std::equal(seen.data(), seen.data() + seen.size(), lv.A.data()))
+    return fullRank_[k] == 1;
   seen = lv.A;
   basisB_.clear();
   for (int i = 0; i < rows_[k] && basisB_.rank() < n_; ++i) basisB_.add(lv.A.row(i).transpose(), s_.rankTolerance, 0.0);
@@ -488,9 +489,23 @@ bool NativeSolver::fitsShape(const Hierarchy& h) const {
 
 void NativeSolver::loadRows(const Hierarchy& h) {
   if (!fitsShape(h)) setup(h);
-  for (int k = 0; k < L_; ++k)
-    if (rows_[k] > 0) Ar_.middleRows(off_[k], rows_[k]) = h.levels[k].A;
-  scale_.noalias() = Ar_.rowwise().norm();
+  // Column-major levels into row-major Ar_, the row norms on the way (plain
+  // loops: for a few columns Eigen's block assignment costs more in dispatch).
+  for (int k = 0; k < L_; ++k) {
+    const Eigen::MatrixXd& A = h.levels[k].A;
+    const int m = rows_[k];
+    const double* src = A.data();
+    for (int i = 0; i < m; ++i) {
+      double* dst = Ar_.data() + static_cast<long>(off_[k] + i) * n_;
+      double sq = 0.0;
+      for (int c = 0; c < n_; ++c) {
+        const double v = src[i + static_cast<long>(c) * m];
+        dst[c] = v;
+        sq += v * v;
+      }
+      scale_[off_[k] + i] = std::sqrt(sq);
+    }
+  }
 }
 
 SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
@@ -614,11 +629,12 @@ SolveStatus NativeSolver::finish(const Hierarchy& h, HierarchySolution& out, Sol
                          : status == SolveStatus::TimeLimit      ? LevelStatus::TimeLimit
                                                                  : LevelStatus::NumericalFailure;
   if (status == SolveStatus::NumericalFailure) solved = 0;
-  ax_.noalias() = Ar_ * x_;
+  ax_.noalias() = Ar_ * x_;  // Eigen's kernel: fewer instructions than rowValue() row by row
   for (int k = 0; k < L_; ++k) {
     double sq = 0.0;  // r_k(x) = ‖v_k(x)‖ (as hqp::residual)
+    const Level& lv = h.levels[k];
     for (int i = 0; i < rows_[k]; ++i) {
-      const double v = rowViolation(h.levels[k].lower[i], h.levels[k].upper[i], ax_[off_[k] + i]);
+      const double v = rowViolation(lv.lower[i], lv.upper[i], ax_[off_[k] + i]);
       sq += v * v;
     }
     out.levels[k].residual = std::sqrt(sq);

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
@@ -29,7 +30,11 @@ struct Level {
 
 /// How a row's bounds are to be read.
 enum class RowKind { Equality, Inequality, Free };
-RowKind rowKind(double lower, double upper);
+inline RowKind rowKind(double lower, double upper) {  // inline: solvers call it per row and solve
+  if (lower == upper) return RowKind::Equality;
+  if (std::isinf(lower) && std::isinf(upper)) return RowKind::Free;
+  return RowKind::Inequality;
+}
 
 /// An ordered list of levels over n variables. Level 0 may be hard.
 struct Hierarchy {
