@@ -162,6 +162,58 @@ TEST(NativeSolver, WarmStartMatchesColdOnDriftingProblems) {
   }
 }
 
+// A transition's main problem and its old-order auxiliary have the same rows
+// and different bounds: solveSameRows() takes the donor's rows and, when the
+// working sets match, its factorization. Bitwise the result of solve().
+TEST(NativeSolver, SameRowsReuseIsBitwiseTheFullSolve) {
+  std::mt19937 rng(2024);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  int solves = 0, reused = 0;
+  for (int sIdx = 0; sIdx < count(200); ++sIdx) {
+    test::RandomProblemSettings s;
+    s.maxLogScale = 0.0;
+    Hierarchy old = test::randomProblem(rng, s);
+    NativeSolver donor, reuser, plain;
+    // Small offsets keep the working set mostly (reuse), large ones change it.
+    const double offset = sIdx % 3 == 0 ? 0.5 : 1e-3;
+    for (int tick = 0; tick < 20; ++tick) {
+      for (auto& l : old.levels)
+        for (int i = 0; i < l.rows(); ++i) {
+          if (l.hard) continue;
+          const double delta = 0.02 * U(rng);
+          if (std::isfinite(l.lower[i])) l.lower[i] += delta;
+          if (std::isfinite(l.upper[i])) l.upper[i] += delta;
+          l.A.row(i) *= 1.0 + 0.01 * U(rng);
+        }
+      Hierarchy main = old;  // blended bounds: the same rows, bounds moved on the soft levels
+      for (auto& l : main.levels)
+        for (int i = 0; i < l.rows(); ++i) {
+          if (l.hard) continue;
+          const double delta = offset * U(rng);
+          if (std::isfinite(l.lower[i])) l.lower[i] += delta;
+          if (std::isfinite(l.upper[i])) l.upper[i] += delta;
+        }
+      HierarchySolution so, sr, sp;
+      donor.solve(old, so);
+      const SolveStatus st = reuser.solveSameRows(main, donor, sr);
+      EXPECT_EQ(st, plain.solve(main, sp)) << "series " << sIdx << " tick " << tick;
+      ASSERT_EQ(sr.x.size(), sp.x.size());
+      for (int j = 0; j < sp.x.size(); ++j)
+        ASSERT_EQ(sr.x[j], sp.x[j]) << "series " << sIdx << " tick " << tick << " x[" << j << "]";
+      for (std::size_t k = 0; k < main.levels.size(); ++k) {
+        EXPECT_EQ(sr.levels[k].residual, sp.levels[k].residual) << "series " << sIdx << " level " << k;
+        EXPECT_EQ(sr.levels[k].status, sp.levels[k].status) << "series " << sIdx << " level " << k;
+      }
+      EXPECT_EQ(reuser.lastIterations(), plain.lastIterations());
+      ++solves;
+      reused += reuser.lastReusedFactorization();
+    }
+  }
+  std::printf("same rows: %d solves, the donor's factorization taken in %d\n", solves, reused);
+  EXPECT_GT(reused, solves / 3);
+  EXPECT_LT(reused, solves);  // the large offsets change the working set: no reuse there
+}
+
 // An early exit (iteration limit, time budget) keeps the priorities of the
 // levels it calls solved: each level with status Optimal has the residual of
 // the full solve; the others carry the limit's status.

@@ -68,6 +68,8 @@ void NativeSolver::setup(const Hierarchy& shape) {
     if (rows_[k] >= n_) seenA_[k].setZero(rows_[k], n_);
   S_.setZero(std::max(M_, 1), std::max(n_, 1));
   lastRank_.assign(L_, 0);
+  rankHint_.assign(L_, 0);
+  factorsFinal_ = false;
   for (Eigen::VectorXd* v : {&x_, &xStar_, &d_, &g_, &h_}) v->setZero(n_);
   for (Eigen::VectorXd* v : {&target_, &w_, &mu_, &c_, &scale_}) v->setZero(M_);
   work_.setZero(std::max(n_, M_) + 1);
@@ -112,7 +114,7 @@ const double* NativeSolver::basis(int k) const {
   return Z_[b].data() + static_cast<long>(zStart_[b]) * n_;
 }
 
-void NativeSolver::solveEquality() {
+void NativeSolver::solveEquality(bool factored) {
   namespace hh = householder;
   xStar_.setZero();
   const int ldT = static_cast<int>(T_.rows());
@@ -120,32 +122,36 @@ void NativeSolver::solveEquality() {
   int r = n_;
   for (int k = 0; k < L_; ++k) {
     rdim_[k] = r;
-    rank_[k] = 0;
-    zOf_[k + 1] = zOf_[k];
+    if (!factored) {
+      rank_[k] = 0;
+      zOf_[k + 1] = zOf_[k];
+    }
     const int a = nAct_[k];
     if (a == 0 || r == 0) continue;
     const double* Z = basis(k);
     const bool identity = zOf_[k] == 0;  // no level above took freedom: Z = I
     double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;  // r x a: (A_act Z)ᵀ
-    double maxNorm = 0.0;
-    for (int j = 0; j < a; ++j) {
-      const int row = act_[off_[k] + j];
-      const double* arow = Ar_.data() + static_cast<long>(row) * n_;
-      double* col = Mt + static_cast<long>(j) * ldT;
-      if (identity)
-        std::copy(arow, arow + n_, col);
-      else
-        for (int i = 0; i < r; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, arow, n_);
-      maxNorm = std::max(maxNorm, scale_[row]);
-    }
     const int* perm = &perm_[off_[k]];
     const double* tau = &tau_[off_[k]];
-    // Rank with hysteresis: the rank of the last solve stays while its pivots
-    // are above rankTolerance / rankHysteresis; more needs rankTolerance.
-    const double tol = s_.rankTolerance * maxNorm;
-    const int rho = hh::qrcp(Mt, ldT, r, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
-                             tol / std::max(1.0, s_.rankHysteresis));
-    rank_[k] = rho;
+    if (!factored) {
+      double maxNorm = 0.0;
+      for (int j = 0; j < a; ++j) {
+        const int row = act_[off_[k] + j];
+        const double* arow = Ar_.data() + static_cast<long>(row) * n_;
+        double* col = Mt + static_cast<long>(j) * ldT;
+        if (identity)
+          std::copy(arow, arow + n_, col);
+        else
+          for (int i = 0; i < r; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, arow, n_);
+        maxNorm = std::max(maxNorm, scale_[row]);
+      }
+      // Rank with hysteresis: the rank of the last solve stays while its pivots
+      // are above rankTolerance / rankHysteresis; more needs rankTolerance.
+      const double tol = s_.rankTolerance * maxNorm;
+      rank_[k] = hh::qrcp(Mt, ldT, r, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
+                          tol / std::max(1.0, s_.rankHysteresis));
+    }
+    const int rho = rank_[k];
     if (rho == 0) continue;
     auto R = [&](int i, int j) { return Mt[i + static_cast<long>(j) * ldT]; };
     // Right-hand side in pivot order: target − A x of the rows so far.
@@ -187,7 +193,7 @@ void NativeSolver::solveEquality() {
         for (int c = 0; c < n_; ++c) xStar_[c] += yi * z[c];
       }
     }
-    if (rho < r) {  // the basis of what is left: Z Q, columns rho..r−1
+    if (rho < r && !factored) {  // the basis of what is left: Z Q, columns rho..r−1
       double* W = Z_[k + 1].data();
       std::copy(Z, Z + static_cast<long>(r) * n_, W);
       for (int j = 0; j < rho; ++j)
@@ -195,7 +201,7 @@ void NativeSolver::solveEquality() {
                        work_.data());
       zStart_[k + 1] = rho;
     }
-    zOf_[k + 1] = k + 1;
+    if (!factored) zOf_[k + 1] = k + 1;
     r -= rho;
   }
   rdim_[L_] = r;
@@ -508,13 +514,35 @@ void NativeSolver::loadRows(const Hierarchy& h) {
   }
 }
 
-SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
+SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) { return solveStrict(h, out, nullptr); }
+
+SolveStatus NativeSolver::solveSameRows(const Hierarchy& h, const HierarchicalSolver& donorBase, HierarchySolution& out) {
+  const auto* d = dynamic_cast<const NativeSolver*>(&donorBase);
+  const bool fits = s_.damping == 0.0 && d && d != this && d->n_ == h.n && d->rows_.size() == h.levels.size() &&
+                    [&] {
+                      for (std::size_t k = 0; k < h.levels.size(); ++k)
+                        if (d->rows_[k] != h.levels[k].rows()) return false;
+                      return true;
+                    }();
+  return solveStrict(h, out, fits ? d : nullptr);
+}
+
+SolveStatus NativeSolver::solveStrict(const Hierarchy& h, HierarchySolution& out, const NativeSolver* rowsFrom) {
   using Clock = std::chrono::steady_clock;
   const Clock::time_point start = s_.timeBudget > 0.0 ? Clock::now() : Clock::time_point{};
-  loadRows(h);
+  reusedFactors_ = false;
+  if (rowsFrom) {  // the donor's copy of these rows (same shape: no allocation)
+    if (!fitsShape(h)) setup(h);
+    Ar_ = rowsFrom->Ar_;
+    scale_ = rowsFrom->scale_;
+  } else {
+    loadRows(h);
+  }
   out.resize(n_, L_);
+  factorsFinal_ = false;
   if (s_.damping > 0.0) return solveDamped(h, out, start, 0);
   ckReusable_ = false;
+  std::copy(lastRank_.begin(), lastRank_.end(), rankHint_.begin());
   // Row kinds, scales; the working set kept from the last solve where it still fits.
   const bool warm = warm_ && s_.warmStart && x_.allFinite();
   if (!warm) x_.setZero();
@@ -548,9 +576,26 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
   std::fill(recent_.begin(), recent_.end(), 0);
   SolveStatus status = SolveStatus::Optimal;
   int it = 0, solved = 0;  // solved: leading levels found optimal so far (they stay so, see the header)
+  // The donor's factorization is this working set's when both are the same
+  // and it was made with the same rank hints and tolerances.
+  bool factored = rowsFrom && rowsFrom->factorsFinal_ && rowsFrom->status_ == status_ &&
+                  rowsFrom->rankHint_ == lastRank_ && rowsFrom->s_.rankTolerance == s_.rankTolerance &&
+                  rowsFrom->s_.rankHysteresis == s_.rankHysteresis;
+  if (factored) {
+    T_ = rowsFrom->T_;
+    tau_ = rowsFrom->tau_;
+    std::copy(rowsFrom->perm_.begin(), rowsFrom->perm_.end(), perm_.begin());
+    std::copy(rowsFrom->rank_.begin(), rowsFrom->rank_.end(), rank_.begin());
+    std::copy(rowsFrom->zOf_.begin(), rowsFrom->zOf_.end(), zOf_.begin());
+    std::copy(rowsFrom->zStart_.begin(), rowsFrom->zStart_.end(), zStart_.begin());
+    for (int k = 1; k <= L_; ++k)
+      if (zOf_[k] == k) Z_[k] = rowsFrom->Z_[k];
+    reusedFactors_ = true;
+  }
   for (;;) {
     collect(h);
-    solveEquality();
+    solveEquality(factored);
+    factored = false;
     d_ = xStar_ - x_;
     double step = 1.0;
     int block = -1;
@@ -600,7 +645,10 @@ SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
       x_ = xStar_;
       const bool released = release(h);
       solved = std::max(solved, verified_);
-      if (!released) break;
+      if (!released) {
+        factorsFinal_ = true;  // the last factorization is the final working set's
+        break;
+      }
     }
     if (++it >= maxIt) {
       status = SolveStatus::IterationLimit;

@@ -789,7 +789,15 @@ SolveStatus TransitionStack::solve(double t) {
         donor = d;
       }
     }
-    const SolveStatus st = donor ? s.solver->solveReusing(s.h, *donor->solver, shared, s.sol) : s.solver->solve(s.h, s.sol);
+    // Else a problem with the same rows (the same structure: only bounds
+    // differ, as between the main problem and a reorder's old order).
+    const Slot* same = nullptr;
+    if (!donor && s.solver->reusesRows())
+      for (const Slot* d : I.solved)
+        if (d->structure == s.structure) same = d;
+    const SolveStatus st = donor  ? s.solver->solveReusing(s.h, *donor->solver, shared, s.sol)
+                           : same ? s.solver->solveSameRows(s.h, *same->solver, s.sol)
+                                  : s.solver->solve(s.h, s.sol);
     I.solved.push_back(&s);  // capacity reserved: no allocation
     ++hqpSolves_;
     qpSolves_ += s.sol.qpSolves;

@@ -53,6 +53,17 @@ class HierarchicalSolver {
   /// Whether solveReusing() can reuse anything at all (its caller may then
   /// skip looking for a shared prefix).
   virtual bool reusesLevels() const { return false; }
+  /// Solves h, whose rows (every level's A, the same shape) equal those of
+  /// the problem `donor` solved last; only bounds differ (a transition's main
+  /// problem and its old-order auxiliary). A solver may take the donor's copy
+  /// of the rows and, where its working set comes out the same, the donor's
+  /// factorization. The result is the same as solve(h, out)'s.
+  virtual SolveStatus solveSameRows(const Hierarchy& h, const HierarchicalSolver& donor, HierarchySolution& out) {
+    (void)donor;
+    return solve(h, out);
+  }
+  /// Whether solveSameRows() can reuse anything.
+  virtual bool reusesRows() const { return false; }
 };
 
 }  // namespace hqp

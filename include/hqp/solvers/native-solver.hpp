@@ -113,6 +113,15 @@ class NativeSolver final : public HierarchicalSolver {
   SolveStatus solveReusing(const Hierarchy& h, const HierarchicalSolver& donor, int sharedLevels,
                            HierarchySolution& out) override;
   bool reusesLevels() const override { return s_.damping > 0.0; }
+  /// Strict mode: the donor's rows (and norms) are copied instead of
+  /// loaded, and when the first working set equals the one the donor ended
+  /// with (same rank hints, same settings), its factorization is taken and
+  /// only the right-hand sides are solved; bitwise the result of solve().
+  /// The damped mode solves in full.
+  SolveStatus solveSameRows(const Hierarchy& h, const HierarchicalSolver& donor, HierarchySolution& out) override;
+  bool reusesRows() const override { return s_.damping == 0.0; }
+  /// Whether the last solve took a donor's factorization (solveSameRows).
+  bool lastReusedFactorization() const { return reusedFactors_; }
   /// The next solve starts cold (empty working set, x = 0).
   void reset();
   const NativeSettings& settings() const { return s_; }
@@ -123,7 +132,10 @@ class NativeSolver final : public HierarchicalSolver {
   enum Status : signed char { Off = 0, Lower = 1, Upper = 2, Equal = 3 };
 
   void collect(const Hierarchy& h);            // working set -> per-level active lists
-  void solveEquality();                        // the working set's hierarchy -> xStar_, rank_
+  // The working set's hierarchy -> xStar_, rank_; with factored, the
+  // factorization (T_, tau_, perm_, rank_, Z_, zOf_, zStart_) is there already.
+  void solveEquality(bool factored = false);
+  SolveStatus solveStrict(const Hierarchy& h, HierarchySolution& out, const NativeSolver* rowsFrom);
   bool determines(const Hierarchy& h, int k);  // level k alone fixes x (full-rank equalities)
   const double* basis(int k) const;            // Z_{k-1}: n x rdim_[k], column-major
   // Multipliers of the working rows of levels < k for the gradient g (n).
@@ -190,6 +202,10 @@ class NativeSolver final : public HierarchicalSolver {
   Eigen::VectorXd x_, xStar_, d_, target_, w_, mu_, g_, h_, c_, work_, scale_;
   bool warm_ = false;
   int lastIterations_ = 0;
+  // solveSameRows(): the last solve's factorization is that of its final
+  // working set (it ended optimal), and the rank hints it was made with.
+  bool factorsFinal_ = false, reusedFactors_ = false;
+  std::vector<int> rankHint_;
   // Damped mode's state.
   Eigen::MatrixXd U_;              // n x n orthogonal: columns [0, nF_) span the frozen rows, the rest Z
   int nF_ = 0, nW_ = 0;            // frozen directions; constraint rows in the working set
