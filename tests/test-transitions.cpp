@@ -485,6 +485,63 @@ TEST(Transitions, SolveCounts) {
   EXPECT_EQ(count(false, 3).levels, 6);  // the paper's six for a swap of two tasks
 }
 
+// An auxiliary problem whose references sit, in the main problem, below
+// rows that fix x already is skipped: fewer solves, the same command.
+TEST(Transitions, SkippingIdleReferencesGivesTheSameCommand) {
+  SolverSettings damped;
+  damped.native.damping = 0.05;
+  const int n = 6;
+  for (const auto& make : {factory(), solverFactory("native"), solverFactory("native", damped)}) {
+    long solves[2] = {0, 0};
+    for (int scenario = 0; scenario < 5; ++scenario) {
+      std::vector<std::unique_ptr<TransitionStack>> stacks;
+      for (bool skip : {false, true}) {
+        std::mt19937 r2(300 + scenario);
+        TransitionSettings settings;
+        settings.skipIdleReferences = skip;
+        auto s = std::make_unique<TransitionStack>(n, make, settings);
+        // big: n equality rows (fixes x); a + d: n equality rows together.
+        const int big = s->addTask("big", n), a = s->addTask("a", 2), b = s->addTask("b", 3),
+                  c = s->addTask("c", 2), d = s->addTask("d", 4);
+        for (int id : {big, a, b, c, d}) randomTask(r2, s->taskRows(id), id == b ? 1 : 0);
+        switch (scenario) {
+          case 0:  // the old order's rising tasks sit below big: its problem is idle
+            s->setOrder({{big}, {a}, {b}});
+            s->reorder({{a}, {b}, {big}}, 0.0, 1.0);
+            break;
+          case 1:  // a and d fix x together; b rises below them
+            s->setOrder({{a}, {d}, {b}});
+            s->reorder({{b}, {d}, {a}}, 0.0, 1.0);
+            break;
+          case 2:  // c inserted below big: the stack without it gives the same x
+            s->setOrder({{big}, {a}});
+            s->insert(c, 1, true, 0.0, 1.0);
+            break;
+          case 3:  // b removed at the top: its reference matters
+            s->setOrder({{b}, {a}, {d}, {c}});
+            s->remove(b, 0.0, 1.0);
+            break;
+          default:  // c rises below a and b (rank 2 of equalities): its reference matters
+            s->setOrder({{a}, {b}, {c}});
+            s->reorder({{c}, {b}, {a}}, 0.0, 1.0);
+            break;
+        }
+        stacks.push_back(std::move(s));
+      }
+      for (double t : {0.0, 0.2, 0.5, 0.8, 1.0, 1.1}) {
+        for (auto& s : stacks) ASSERT_NE(s->solve(t), SolveStatus::NumericalFailure);
+        EXPECT_LT((stacks[0]->x() - stacks[1]->x()).norm(), 1e-7 * (1 + stacks[0]->x().norm()))
+            << "scenario " << scenario << " t=" << t;
+        solves[0] += stacks[0]->hqpSolves();
+        solves[1] += stacks[1]->hqpSolves();
+        EXPECT_EQ(stacks[1]->problems().size(), static_cast<std::size_t>(stacks[1]->hqpSolves()));
+      }
+    }
+    std::printf("[ skip ] hierarchies solved: %ld without skipping, %ld with\n", solves[0], solves[1]);
+    EXPECT_LT(solves[1], solves[0]);
+  }
+}
+
 // Sharing changes the work, not the answer.
 TEST(Transitions, SharingGivesTheSameCommand) {
   // The cascade (eiquadprog) and the native solver's damped mode reuse the

@@ -246,6 +246,8 @@ NB_MODULE(_hqp, m) {
       .def(nb::init<>())
       .def_rw("paperScaledAuxiliary", &TransitionSettings::paperScaledAuxiliary)
       .def_rw("shareLevels", &TransitionSettings::shareLevels)
+      .def_rw("skipIdleReferences", &TransitionSettings::skipIdleReferences,
+              "skip an auxiliary problem whose references cannot move x this tick (the rows above fix it)")
       .def_rw("rebaseDuration", &TransitionSettings::rebaseDuration,
               "s: how long a state-driven task's rebase takes (a timed transition's takes its own duration)");
   nb::class_<TransitionStack>(m, "TransitionStack",

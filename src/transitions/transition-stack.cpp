@@ -1,5 +1,7 @@
 #include "hqp/transitions/transition-stack.hpp"
 
+#include "hqp/solvers/orthogonal-basis.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -109,6 +111,116 @@ struct TransitionStack::Impl {
   Impl(int n_, SolverFactory f, TransitionSettings s)
       : n(n_), factory(std::move(f)), settings(s), hard("hard", 0, n_, true) {
     main.name = "main";
+    fixBasis.setup(n_);
+  }
+
+  // ---------------------------------------------------------------- idle references
+  // Whether x is fixed in the main problem above `level`, whatever the
+  // levels from there on hold: the equality rows of the levels above have
+  // rank n. (On the minimisers of a level, A x of its equality rows is the
+  // same everywhere: ‖A x − b‖² is strictly convex in A x and the set is
+  // convex. Stacked to rank n, those rows leave one point.) The margin of
+  // 1e-6 per row keeps the decision well above any solver's rank tolerance.
+  // Once per tick, the rank after each level (fixRank); the leading rows
+  // equal to the last tick's (a posture task's) keep their part of the basis.
+  OrthogonalBasis fixBasis;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> fixRows;  // gathered rows
+  std::vector<int> fixEnd, fixRank;  // per level: rows gathered up to its end, the rank there
+  std::vector<int> fixRowRank;       // per gathered row: the basis rank after it (-1: not added)
+  int fixCount = 0;                  // rows gathered in the last profile
+  bool fixKnown = false;             // the profile is this tick's
+  void setupFixed(const Slot& s) {   // at build(main): allocates
+    int rows = hard.rows();
+    for (const auto& lv : s.structure)
+      for (int id : lv) rows += tasks[id].rows.rows();
+    fixRows.setZero(std::max(rows, 1), n);
+    fixRowRank.assign(std::max(rows, 1), -1);
+    // A reorder's end may bring main another level count: room for one per task.
+    fixEnd.assign(tasks.size() + 2, -1);
+    fixRank.assign(tasks.size() + 2, 0);
+    fixCount = 0;
+  }
+  void fixProfile() {
+    int count = 0, k = 0, changed = -1;  // changed: the first row unlike the last tick's
+    auto gather = [&](const Level& lv) {
+      for (int i = 0; i < lv.rows() && count < fixRows.rows(); ++i) {
+        if (!(lv.lower[i] == lv.upper[i] && std::isfinite(lv.lower[i]))) continue;
+        double* dst = fixRows.data() + static_cast<long>(count) * n;
+        for (int c = 0; c < n; ++c) {
+          const double v = lv.A(i, c);
+          if (changed < 0 && !(dst[c] == v)) changed = count;
+          dst[c] = v;
+        }
+        ++count;
+      }
+    };
+    // Rows as last tick's up to where the rank reached n then: every level
+    // from there on has rank n (the rest need not be gathered).
+    auto settled = [&] { return changed < 0 && count > 0 && count <= fixCount && fixRowRank[count - 1] == n; };
+    auto endLevel = [&] {  // the same rows split into other levels: the ranks per level differ, not the basis
+      fixEnd[k++] = count;
+    };
+    bool done = false;
+    if (hard.rows() > 0) {
+      gather(hard);
+      endLevel();
+      done = settled();
+    }
+    for (std::size_t j = 0; j < main.structure.size() && !done; ++j) {
+      for (int id : main.structure[j])
+        if (modeOf(main, id) != Mode::Free) gather(tasks[id].rows);
+      endLevel();
+      done = settled();
+    }
+    if (done) {
+      for (int j = 0; j < k; ++j) fixRank[j] = fixEnd[j] > 0 ? fixRowRank[fixEnd[j] - 1] : 0;
+      for (std::size_t j = k; j < fixRank.size(); ++j) fixRank[j] = n;
+      fixKnown = true;
+      return;  // fixCount stays: the rows gathered last tick beyond these are not compared
+    }
+    if (changed < 0) changed = std::min(count, fixCount);
+    fixCount = count;
+    // Rows before `changed` are the last tick's: the basis after them stands.
+    int row = 0;
+    if (changed > 0 && fixRowRank[changed - 1] >= 0) {
+      row = changed;
+      fixBasis.copyPrefix(fixBasis, fixRowRank[changed - 1]);
+    } else {
+      fixBasis.clear();
+    }
+    for (; row < count; ++row) {
+      if (fixBasis.rank() < n)
+        fixBasis.add(Eigen::Map<const Eigen::VectorXd>(fixRows.data() + static_cast<long>(row) * n, n), 1e-6);
+      fixRowRank[row] = fixBasis.rank();
+    }
+    for (int j = 0; j < k; ++j) fixRank[j] = fixEnd[j] > 0 ? fixRowRank[fixEnd[j] - 1] : 0;
+    fixKnown = true;
+  }
+  bool fixedAbove(int level) {
+    if (level <= 0) return false;
+    if (!fixKnown) fixProfile();
+    return fixRank[level - 1] == n;
+  }
+
+  // Aux slot si's references move nothing this tick: each task it writes is,
+  // in the main problem, below levels that fix x (or at β = 1, where its
+  // reference is not read), and no other auxiliary problem reads it.
+  bool referencesIdle(int si) {
+    const Slot& s = *aux[si];
+    for (int id : s.writes) {
+      const TaskState& T = tasks[id];
+      if (T.beta >= 1.0) continue;
+      const auto levelIn = [id](const Slot& p) {
+        return id < static_cast<int>(p.levelOf.size()) ? p.levelOf[id] : -1;
+      };
+      for (std::size_t o = 0; o < aux.size(); ++o) {
+        const Slot& other = *aux[o];
+        if (static_cast<int>(o) == si || levelIn(other) < 0 || !slotNeeded(other)) continue;
+        if (modeOf(other, id) == Mode::Blend) return false;
+      }
+      if (levelIn(main) >= 0 && !fixedAbove(levelIn(main))) return false;
+    }
+    return true;
   }
 
   TaskState& task(int id) {
@@ -227,6 +339,7 @@ struct TransitionStack::Impl {
   void rebuildAll() {
     pendingMain = -1;  // main is built from the structure (the new order) here
     build(main, structure);
+    setupFixed(main);
     for (auto& m : pool) {
       if (m.retired) continue;
       for (int si : m.slots) {
@@ -806,10 +919,13 @@ SolveStatus TransitionStack::solve(double t) {
   };
   levelSolves_ = 0;
   I.gamma = I.rebasing >= 0 ? I.pool[I.rebasing].rebase.at(t) : 0.0;
+  const bool skipIdle = I.settings.skipIdleReferences && I.rebasing < 0;
+  I.fixKnown = false;
   for (int mi : I.chain)
     for (int si : I.pool[mi].slots) {
       Slot& s = *I.aux[si];
       if (!I.slotNeeded(s)) continue;
+      if (skipIdle && I.referencesIdle(si)) continue;
       solveSlot(s);
       if (Slot* w = I.twinFor(si)) {  // a rebase: the reference moves to the twin's view
         solveSlot(*w);
@@ -914,11 +1030,8 @@ std::vector<TaskProgress> TransitionStack::progress(double t) const {
 
 std::vector<TransitionStack::Problem> TransitionStack::problems() const {
   std::vector<Problem> out{{"main", &impl_->main.h}};
-  for (int mi : impl_->chain)
-    for (int si : impl_->pool[mi].slots) {
-      out.push_back({impl_->aux[si]->name, &impl_->aux[si]->h});
-      if (const Slot* w = impl_->twinFor(si)) out.push_back({w->name, &w->h});
-    }
+  for (const Slot* s : impl_->solved)  // in the order solved; main last
+    if (s != &impl_->main) out.push_back({s->name, &s->h});
   return out;
 }
 

@@ -74,6 +74,14 @@ struct TransitionSettings {
   /// How long a state-driven task's rebase takes (s); a timed transition's
   /// takes its own duration (see "Concurrency" above).
   double rebaseDuration = 0.25;
+  /// Skip an auxiliary problem whose references cannot move the command in
+  /// this tick: every task it gives a reference to sits, in the main
+  /// problem, below levels whose equality rows alone have rank n (with a
+  /// margin of 1e-6 per row over any solver's rank tolerance), so x is fixed
+  /// above it whatever its bounds; no other problem reads those references;
+  /// no rebase runs. Their references keep the last value (they are fresh
+  /// again in the first tick they matter). Off: solve every problem.
+  bool skipIdleReferences = true;
 };
 
 enum class TaskPhase { Absent, Settled, Inserting, Removing, ReplacedOut, ReplacedIn, Falling, Rising, StateDriven };
@@ -146,7 +154,8 @@ class TransitionStack {
   TaskPhase phase(int id) const;
   std::vector<TaskProgress> progress(double t) const;
 
-  /// The problems of the last solve(): "main" first, then the auxiliary ones.
+  /// The problems of the last solve(): "main" first, then the auxiliary ones
+  /// it solved (not those skipped, see skipIdleReferences).
   struct Problem {
     std::string name;
     const Hierarchy* hierarchy;
