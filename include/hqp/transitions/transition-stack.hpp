@@ -15,6 +15,12 @@
 //                             (β 1 → 0) toward the new order; one that only
 //                             gains rises (β 0 → 1) toward the old order
 //
+// Cost: a problem's levels shared with one solved earlier in the tick are
+// reused (shareLevels); a problem with the same rows as one solved earlier
+// takes that one's factorization where it fits (solveSameRows); an auxiliary
+// problem whose references are read only below rows that fix x in the main
+// problem is not solved (skipIdleReferences).
+//
 // Concurrency: running transitions form a chain in the order they started.
 // The auxiliary problems of a transition see the transitions before it as
 // the main problem does (blended, with this tick's references) and those
