@@ -501,6 +501,18 @@ void NativeSolver::loadRows(const Hierarchy& h) {
     const Eigen::MatrixXd& A = h.levels[k].A;
     const int m = rows_[k];
     const double* src = A.data();
+    if (n_ == 7) {  // a 7-joint arm's n unrolled (the same sums, in the same order)
+      for (int i = 0; i < m; ++i) {
+        double* dst = Ar_.data() + static_cast<long>(off_[k] + i) * 7;
+        const double* c = src + i;
+        const double v0 = c[0], v1 = c[m], v2 = c[2 * m], v3 = c[3 * m], v4 = c[4 * m], v5 = c[5 * m],
+                     v6 = c[6 * m];
+        dst[0] = v0, dst[1] = v1, dst[2] = v2, dst[3] = v3, dst[4] = v4, dst[5] = v5, dst[6] = v6;
+        scale_[off_[k] + i] =
+            std::sqrt(v0 * v0 + v1 * v1 + v2 * v2 + v3 * v3 + v4 * v4 + v5 * v5 + v6 * v6);
+      }
+      continue;
+    }
     for (int i = 0; i < m; ++i) {
       double* dst = Ar_.data() + static_cast<long>(off_[k] + i) * n_;
       double sq = 0.0;
@@ -677,7 +689,10 @@ SolveStatus NativeSolver::finish(const Hierarchy& h, HierarchySolution& out, Sol
                          : status == SolveStatus::TimeLimit      ? LevelStatus::TimeLimit
                                                                  : LevelStatus::NumericalFailure;
   if (status == SolveStatus::NumericalFailure) solved = 0;
-  ax_.noalias() = Ar_ * x_;  // Eigen's kernel: fewer instructions than rowValue() row by row
+  if (n_ == 7)  // rowValue() unrolled; otherwise Eigen's kernel costs fewer instructions
+    for (int row = 0; row < M_; ++row) ax_[row] = rowValue(row, x_);
+  else
+    ax_.noalias() = Ar_ * x_;
   for (int k = 0; k < L_; ++k) {
     double sq = 0.0;  // r_k(x) = ‖v_k(x)‖ (as hqp::residual)
     const Level& lv = h.levels[k];

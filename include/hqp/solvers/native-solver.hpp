@@ -222,11 +222,14 @@ class NativeSolver final : public HierarchicalSolver {
 };
 
 // Row `row` of the copied rows (Ar_) times x: inline, it is the inner loop.
+// A 7-joint arm's n unrolled (the same sum, in the same order).
 inline double NativeSolver::rowValue(int row, const Eigen::VectorXd& x) const {
   const double* a = Ar_.data() + static_cast<long>(row) * n_;
+  const double* v = x.data();
+  if (n_ == 7) return a[0] * v[0] + a[1] * v[1] + a[2] * v[2] + a[3] * v[3] + a[4] * v[4] + a[5] * v[5] + a[6] * v[6];
   if (n_ >= 8) return Eigen::Map<const Eigen::VectorXd>(a, n_).dot(x);
   double s = 0.0;
-  for (int i = 0; i < n_; ++i) s += a[i] * x[i];
+  for (int i = 0; i < n_; ++i) s += a[i] * v[i];
   return s;
 }
 
