@@ -493,36 +493,34 @@ bool NativeSolver::fitsShape(const Hierarchy& h) const {
   return same;
 }
 
+namespace {
+// Column-major rows (m x n) into row-major dst, their norms on the way. N > 0:
+// n known at compile time (unrolled; the same sums in the same order).
+template <int N>
+void copyRowsWithNorms(const double* src, int m, int n, double* dst, double* norms) {
+  const int cols = N > 0 ? N : n;
+  for (int i = 0; i < m; ++i) {
+    double sq = 0.0;
+    for (int c = 0; c < cols; ++c) {
+      const double v = src[i + static_cast<long>(c) * m];
+      dst[static_cast<long>(i) * cols + c] = v;
+      sq += v * v;
+    }
+    norms[i] = std::sqrt(sq);
+  }
+}
+}  // namespace
+
 void NativeSolver::loadRows(const Hierarchy& h) {
   if (!fitsShape(h)) setup(h);
-  // Column-major levels into row-major Ar_, the row norms on the way (plain
-  // loops: for a few columns Eigen's block assignment costs more in dispatch).
+  // Plain loops: for a few columns Eigen's block assignment costs more in
+  // dispatch; a 7-joint arm's n unrolled.
   for (int k = 0; k < L_; ++k) {
-    const Eigen::MatrixXd& A = h.levels[k].A;
-    const int m = rows_[k];
-    const double* src = A.data();
-    if (n_ == 7) {  // a 7-joint arm's n unrolled (the same sums, in the same order)
-      for (int i = 0; i < m; ++i) {
-        double* dst = Ar_.data() + static_cast<long>(off_[k] + i) * 7;
-        const double* c = src + i;
-        const double v0 = c[0], v1 = c[m], v2 = c[2 * m], v3 = c[3 * m], v4 = c[4 * m], v5 = c[5 * m],
-                     v6 = c[6 * m];
-        dst[0] = v0, dst[1] = v1, dst[2] = v2, dst[3] = v3, dst[4] = v4, dst[5] = v5, dst[6] = v6;
-        scale_[off_[k] + i] =
-            std::sqrt(v0 * v0 + v1 * v1 + v2 * v2 + v3 * v3 + v4 * v4 + v5 * v5 + v6 * v6);
-      }
-      continue;
-    }
-    for (int i = 0; i < m; ++i) {
-      double* dst = Ar_.data() + static_cast<long>(off_[k] + i) * n_;
-      double sq = 0.0;
-      for (int c = 0; c < n_; ++c) {
-        const double v = src[i + static_cast<long>(c) * m];
-        dst[c] = v;
-        sq += v * v;
-      }
-      scale_[off_[k] + i] = std::sqrt(sq);
-    }
+    double* dst = Ar_.data() + static_cast<long>(off_[k]) * n_;
+    if (n_ == 7)
+      copyRowsWithNorms<7>(h.levels[k].A.data(), rows_[k], n_, dst, &scale_[off_[k]]);
+    else
+      copyRowsWithNorms<0>(h.levels[k].A.data(), rows_[k], n_, dst, &scale_[off_[k]]);
   }
 }
 

@@ -172,26 +172,24 @@ struct TransitionStack::Impl {
       endLevel();
       done = settled();
     }
-    if (done) {
-      for (int j = 0; j < k; ++j) fixRank[j] = fixEnd[j] > 0 ? fixRowRank[fixEnd[j] - 1] : 0;
+    if (done) {  // fixCount stays: the rows gathered last tick beyond these are not compared
       for (std::size_t j = k; j < fixRank.size(); ++j) fixRank[j] = n;
-      fixKnown = true;
-      return;  // fixCount stays: the rows gathered last tick beyond these are not compared
-    }
-    if (changed < 0) changed = std::min(count, fixCount);
-    fixCount = count;
-    // Rows before `changed` are the last tick's: the basis after them stands.
-    int row = 0;
-    if (changed > 0 && fixRowRank[changed - 1] >= 0) {
-      row = changed;
-      fixBasis.copyPrefix(fixBasis, fixRowRank[changed - 1]);
     } else {
-      fixBasis.clear();
-    }
-    for (; row < count; ++row) {
-      if (fixBasis.rank() < n)
-        fixBasis.add(Eigen::Map<const Eigen::VectorXd>(fixRows.data() + static_cast<long>(row) * n, n), 1e-6);
-      fixRowRank[row] = fixBasis.rank();
+      if (changed < 0) changed = std::min(count, fixCount);
+      fixCount = count;
+      // Rows before `changed` are the last tick's: the basis after them stands.
+      int row = 0;
+      if (changed > 0 && fixRowRank[changed - 1] >= 0) {
+        row = changed;
+        fixBasis.copyPrefix(fixBasis, fixRowRank[changed - 1]);
+      } else {
+        fixBasis.clear();
+      }
+      for (; row < count; ++row) {
+        if (fixBasis.rank() < n)
+          fixBasis.add(Eigen::Map<const Eigen::VectorXd>(fixRows.data() + static_cast<long>(row) * n, n), 1e-6);
+        fixRowRank[row] = fixBasis.rank();
+      }
     }
     for (int j = 0; j < k; ++j) fixRank[j] = fixEnd[j] > 0 ? fixRowRank[fixEnd[j] - 1] : 0;
     fixKnown = true;
