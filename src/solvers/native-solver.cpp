@@ -518,9 +518,9 @@ void NativeSolver::loadRows(const Hierarchy& h) {
   for (int k = 0; k < L_; ++k) {
     double* dst = Ar_.data() + static_cast<long>(off_[k]) * n_;
     if (n_ == 7)
-      copyRowsWithNorms<7>(h.levels[k].A.data(), rows_[k], n_, dst, &scale_[off_[k]]);
+      copyRowsWithNorms<7>(h.levels[k].A.data(), rows_[k], n_, dst, scale_.data() + off_[k]);
     else
-      copyRowsWithNorms<0>(h.levels[k].A.data(), rows_[k], n_, dst, &scale_[off_[k]]);
+      copyRowsWithNorms<0>(h.levels[k].A.data(), rows_[k], n_, dst, scale_.data() + off_[k]);
   }
 }
 
