@@ -99,9 +99,14 @@ TEST(NativeSolver, AgreesWithTheCascadeOnRandomProblems) {
 //    instead of 1.37);
 //  - rounding of 2e-10 on a row with a bound of 1e6, which must give no
 //    gradient (it asked for releases that blocked at once and, kept against
-//    cycling, stopped a release level 3 needed: 3993 instead of 0.78).
+//    cycling, stopped a release level 3 needed: 3993 instead of 0.78);
+//  - a conflicting level with a row of norm 1e5 (residual 6e4), where a
+//    row's slack of 3e-7 (within the least squares' rounding) releases it
+//    and the next step blocks on it again at 1.8e-6: without the revisit rule
+//    (a working set seen before keeps the row released there) it cycled to
+//    the iteration limit.
 TEST(NativeSolver, RowsOfVeryDifferentNormsAgreeWithTheCascades) {
-  for (const char* file : {"native-small-row-at-bound.json", "native-rounding-gradient.json"}) {
+  for (const char* file : {"native-small-row-at-bound.json", "native-rounding-gradient.json", "native-cycle.json"}) {
     const Hierarchy h = io::readProblemFile(std::string(HQP_TEST_DATA "/") + file);
     NativeSolver native;
     HierarchySolution a;

@@ -39,6 +39,9 @@ void NativeSolver::setup(const Hierarchy& shape) {
   status_.assign(M_, Off);
   keep_.assign(M_, 0);
   recent_.assign(M_, 0);
+  banned_.assign(M_, 0);
+  visitedKey_.assign(maxIterations(), 0);
+  visitedRow_.assign(maxIterations(), -1);
   act_.assign(M_, 0);
   nAct_.assign(L_, 0);
   perm_.assign(M_, 0);
@@ -50,6 +53,7 @@ void NativeSolver::setup(const Hierarchy& shape) {
   tau_.setZero(std::max(M_, 1));
   Z_.assign(L_ + 1, Eigen::MatrixXd::Zero(n_, n_));
   Z_[0].setIdentity();
+  qTrail_.setZero(std::max(n_, 1), std::max(n_, 1));
   basisB_.setup(n_);
   coneE_.setZero(std::max(n_, 1), std::max(M_, 1));
   coneW_.setZero(std::max(n_, 1), std::max(M_, 1));
@@ -107,6 +111,15 @@ bool NativeSolver::determines(const Hierarchy& h, int k) {
   for (int i = 0; i < rows_[k] && basisB_.rank() < n_; ++i) basisB_.add(lv.A.row(i).transpose(), s_.rankTolerance, 0.0);
   fullRank_[k] = basisB_.rank() == n_ ? 1 : 0;
   return fullRank_[k] == 1;
+}
+
+std::uint64_t NativeSolver::stateKey() const {
+  std::uint64_t key = 1469598103934665603ull;  // FNV-1a over the row states
+  for (int row = 0; row < M_; ++row) {
+    const unsigned v = static_cast<unsigned>(status_[row] + 4) | (keep_[row] ? 16u : 0u) | (recent_[row] ? 32u : 0u);
+    key = (key ^ v) * 1099511628211ull;
+  }
+  return key;
 }
 
 const double* NativeSolver::basis(int k) const {
@@ -193,18 +206,53 @@ void NativeSolver::solveEquality(bool factored) {
         for (int c = 0; c < n_; ++c) xStar_[c] += yi * z[c];
       }
     }
-    if (rho < r && !factored) {  // the basis of what is left: Z Q, columns rho..r−1
-      double* W = Z_[k + 1].data();
-      std::copy(Z, Z + static_cast<long>(r) * n_, W);
-      for (int j = 0; j < rho; ++j)
-        hh::applyRight(W + static_cast<long>(j) * n_, n_, n_, r - j, Mt + static_cast<long>(j) * ldT + j + 1, tau[j],
-                       work_.data());
-      zStart_[k + 1] = rho;
-    }
+    if (rho < r && !factored) nextBasis(k, Z, identity, r, rho);
     if (!factored) zOf_[k + 1] = k + 1;
     r -= rho;
   }
   rdim_[L_] = r;
+}
+
+void NativeSolver::nextBasis(int k, const double* Z, bool identity, int r, int rho) {
+  // The basis of what level k leaves: Z Q(:, rho..r−1), into Z_[k+1]'s
+  // columns rho..r−1. Either Q's q = r − rho trailing columns, formed by the
+  // reflections backwards on (0, I_q) (4 q S flops, S = Σ_{j<rho} (r − j)),
+  // then times Z (2 n r q more, none when Z = I), or Z times every
+  // reflection from the right (4 n S): the cheaper of the two.
+  namespace hh = householder;
+  const int ldT = static_cast<int>(T_.rows());
+  const double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;
+  const double* tau = &tau_[off_[k]];
+  const int q = r - rho;
+  const long S = static_cast<long>(rho) * r - static_cast<long>(rho) * (rho - 1) / 2;
+  double* W = Z_[k + 1].data();
+  zStart_[k + 1] = rho;
+  if (identity || q * (4 * S + 2L * n_ * r) < 4L * n_ * S) {
+    double* Y = identity ? W + static_cast<long>(rho) * n_ : qTrail_.data();  // r x q, leading dimension n
+    for (int c = 0; c < q; ++c) {
+      double* y = Y + static_cast<long>(c) * n_;
+      std::fill(y, y + r, 0.0);
+      y[rho + c] = 1.0;
+    }
+    for (int j = rho - 1; j >= 0; --j)  // rows < j of Y stay 0 until H_j
+      hh::applyLeft(Y + j, n_, r - j, q, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
+    if (identity) return;
+    for (int c = 0; c < q; ++c) {
+      double* w = W + static_cast<long>(rho + c) * n_;
+      const double* y = Y + static_cast<long>(c) * n_;
+      std::fill(w, w + n_, 0.0);
+      for (int i = 0; i < r; ++i) {
+        const double* z = Z + static_cast<long>(i) * n_;
+        const double yi = y[i];
+        for (int l = 0; l < n_; ++l) w[l] += yi * z[l];
+      }
+    }
+    return;
+  }
+  std::copy(Z, Z + static_cast<long>(r) * n_, W);
+  for (int j = 0; j < rho; ++j)
+    hh::applyRight(W + static_cast<long>(j) * n_, n_, n_, r - j, Mt + static_cast<long>(j) * ldT + j + 1, tau[j],
+                   work_.data());
 }
 
 void NativeSolver::multipliers(int k, const Eigen::VectorXd& g) {
@@ -280,13 +328,17 @@ bool NativeSolver::release(const Hierarchy& h) {
         const int i = local_[worst];
         const double v = target_[worst] - w_[worst];
         const double tolOther = s_.feasibilityTolerance;
+        releasedFrom_ = status_[worst];
+        releasedRecent_ = recent_[worst];
         recent_[worst] = 1;
-        if (status_[worst] == Lower && v > lv.upper[i] + tolOther * (1.0 + std::abs(lv.upper[i])))
+        if (status_[worst] == Lower && v > lv.upper[i] + tolOther * (1.0 + std::abs(lv.upper[i]))) {
           status_[worst] = Upper;
-        else if (status_[worst] == Upper && v < lv.lower[i] - tolOther * (1.0 + std::abs(lv.lower[i])))
+        } else if (status_[worst] == Upper && v < lv.lower[i] - tolOther * (1.0 + std::abs(lv.lower[i]))) {
           status_[worst] = Lower;
-        else
+        } else {
           status_[worst] = Off;
+        }
+        releasedRow_ = worst;
         return true;
       }
     }
@@ -343,8 +395,11 @@ bool NativeSolver::release(const Hierarchy& h) {
         fixedAbove = coneFixed_;
         continue;
       }
+      releasedFrom_ = status_[worst];
+      releasedRecent_ = recent_[worst];
       recent_[worst] = 1;
       status_[worst] = Off;
+      releasedRow_ = worst;
       return true;
     }
   }
@@ -581,9 +636,11 @@ SolveStatus NativeSolver::solveStrict(const Hierarchy& h, HierarchySolution& out
     const int i = local_[row];
     status_[row] = violatedSide(lv.lower[i], lv.upper[i], rowValue(row, x_));
   }
-  const int maxIt = s_.maxIterations > 0 ? s_.maxIterations : 50 + 4 * (M_ + n_);
+  const int maxIt = maxIterations();
   std::fill(keep_.begin(), keep_.end(), 0);
   std::fill(recent_.begin(), recent_.end(), 0);
+  std::fill(banned_.begin(), banned_.end(), 0);
+  nVisited_ = 0;
   SolveStatus status = SolveStatus::Optimal;
   int it = 0, solved = 0;  // solved: leading levels found optimal so far (they stay so, see the header)
   // The donor's factorization is this working set's when both are the same
@@ -646,14 +703,42 @@ SolveStatus NativeSolver::solveStrict(const Hierarchy& h, HierarchySolution& out
         // the rest). It stays until x makes real progress.
         if (recent_[block]) keep_[block] = 1;
       } else {
-        std::fill(keep_.begin(), keep_.end(), 0);
+        std::copy(banned_.begin(), banned_.end(), keep_.begin());
         std::fill(recent_.begin(), recent_.end(), 0);
       }
       x_.noalias() += step * d_;
       status_[block] = blockAs;
     } else {
       x_ = xStar_;
+      // The same working set and anti-cycling state as at an earlier release:
+      // what was released there led back here (rounding in a degenerate or
+      // conflicting level). That row stays for the rest of the solve.
+      // (Keys only once a release happened: a steady tick releases nothing.)
+      std::uint64_t key = 0;
+      int seen = -1;
+      if (nVisited_ > 0) {
+        key = stateKey();
+        for (int v = 0; v < nVisited_ && seen < 0; ++v)
+          if (visitedKey_[v] == key) seen = v;
+        if (seen >= 0) {
+          banned_[visitedRow_[seen]] = 1;
+          keep_[visitedRow_[seen]] = 1;
+        }
+      }
+      releasedRow_ = -1;
       const bool released = release(h);
+      if (released && seen < 0 && nVisited_ < static_cast<int>(visitedKey_.size())) {
+        if (nVisited_ == 0) {  // the first: the key of the state before this release
+          const int r = releasedRow_;
+          std::swap(status_[r], releasedFrom_);
+          std::swap(recent_[r], releasedRecent_);
+          key = stateKey();
+          std::swap(status_[r], releasedFrom_);
+          std::swap(recent_[r], releasedRecent_);
+        }
+        visitedKey_[nVisited_] = key;
+        visitedRow_[nVisited_++] = releasedRow_;
+      }
       solved = std::max(solved, verified_);
       if (!released) {
         factorsFinal_ = true;  // the last factorization is the final working set's

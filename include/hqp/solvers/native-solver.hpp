@@ -33,6 +33,15 @@
 // fix x (P = {0}) no level below is checked. Below a level of equality
 // rows with full column rank, x is fixed and no level is checked.
 //
+// Cycling: a row released since x last made real progress that blocks the
+// step (almost) at once stays until x moves (keep_). A working set that
+// comes back (the same row states, kept rows and recent releases as at an
+// earlier release of the same solve: rounding in a conflicting or
+// degenerate level, e.g. a released row's slack of 3e-7 within the least
+// squares' error on rows of norm 1e5) would repeat forever: the row released
+// there is kept for the rest of the solve. (This ended 41 of the 42
+// iteration limits in `make stress`'s first 40 000 problems.)
+//
 // Warm start: the next solve starts from the last working set and x (a tick
 // changes 0-2 rows typically). Bounded: at most maxIterations working-set
 // changes (status IterationLimit), and optionally a time budget (status
@@ -57,7 +66,7 @@
 // would leave, release() stops and the levels from there are unproven
 // though the status says optimal); rows whose norms differ by many decades
 // (1e9 and more in one problem) can end a level where its tolerances allow,
-// not where the exact optimum is (README: 0.13 % of `make stress` problems
+// not where the exact optimum is (README: 0.14 % of `make stress` problems
 // worse than both cascades beyond 1e-4).
 //
 // The dense kernels (Householder QR with column pivoting, reflections) are
@@ -66,6 +75,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "hqp/solvers/hierarchical-solver.hpp"
@@ -138,6 +148,8 @@ class NativeSolver final : public HierarchicalSolver {
   SolveStatus solveStrict(const Hierarchy& h, HierarchySolution& out, const NativeSolver* rowsFrom);
   bool determines(const Hierarchy& h, int k);  // level k alone fixes x (full-rank equalities)
   const double* basis(int k) const;            // Z_{k-1}: n x rdim_[k], column-major
+  // Z_[k+1] from level k's factorization (rank rho of r columns of freedom).
+  void nextBasis(int k, const double* Z, bool identity, int r, int rho);
   // Multipliers of the working rows of levels < k for the gradient g (n).
   void multipliers(int k, const Eigen::VectorXd& g);
   bool release(const Hierarchy& h);            // drops one row if the optimum needs it
@@ -178,11 +190,21 @@ class NativeSolver final : public HierarchicalSolver {
   std::vector<signed char> status_;
   std::vector<char> keep_;    // rows not to release again until x makes progress
   std::vector<char> recent_;  // rows released since x last made progress
+  std::vector<char> banned_;  // rows whose release led back to a working set seen before: kept to the end
+  std::vector<std::uint64_t> visitedKey_;  // stateKey() at each release of this solve
+  std::vector<int> visitedRow_;            // and the row released there (-1: none)
+  int nVisited_ = 0;
+  int releasedRow_ = -1;  // release(): the row it changed, and that row's status and recent_ before
+  signed char releasedFrom_ = 0;
+  char releasedRecent_ = 0;
+  std::uint64_t stateKey() const;  // a hash of status_, keep_, recent_
+  int maxIterations() const { return s_.maxIterations > 0 ? s_.maxIterations : 50 + 4 * (M_ + n_); }
   std::vector<int> act_, nAct_;      // working rows of each level (stacked row ids), counts
   std::vector<int> perm_, rank_, lastRank_, rdim_, zOf_, zStart_;
   Eigen::MatrixXd T_;                // n x M: per level, (A_act Z)ᵀ and its QR in place
   Eigen::VectorXd tau_;              // M Householder coefficients
   std::vector<Eigen::MatrixXd> Z_;   // L_ + 1 bases (n x n, from column zStart_), Z_[0] = I
+  Eigen::MatrixXd qTrail_;           // n x n: Q's trailing columns, for nextBasis()
   Eigen::MatrixXd S_;                // M x n workspace
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ar_;  // M x n: every level's rows, contiguous
   Eigen::VectorXd ax_;               // M: A x at the end
