@@ -170,12 +170,15 @@ Runner pandaRunner(const std::string& solver, bool swap, int ticks) {
   r.tick = [rig, swap, ticks] {
     PandaRig& g = *rig;
     const double t = g.k * 5e-4;
-    if (swap && g.k % ticks == 0) {  // a non-adjacent swap over the next `ticks` ticks, back and forth
+    // The non-adjacent swap and back, each over half the ticks (ending two
+    // ticks before the next starts): both directions cost differently.
+    const int half = std::max(4, ticks / 2);
+    if (swap && g.k % half == 0) {
       StackLevel top(g.limits.begin(), g.limits.end());
       std::vector<StackLevel> order = g.swapped
                                           ? std::vector<StackLevel>{top, {g.posture}, {g.joints}, {g.ee}}
                                           : std::vector<StackLevel>{top, {g.ee}, {g.joints}, {g.posture}};
-      g.id->reorder(order, t, ticks * 5e-4);
+      g.id->reorder(order, t, (half - 2) * 5e-4);
       g.swapped = !g.swapped;
     }
     FrameReference ref = g.start;

@@ -10,7 +10,8 @@
 //   panda-id/steady, panda-id/swap: the whole inverse-dynamics tick of the
 //     Panda (dynamics, 3 tasks, 7 joint-limit tasks, transitions, solve),
 //     steady and during the paper's non-adjacent swap T1≺T3≺T2 → T2≺T3≺T1
-//     (the simulated plant steps between ticks, untimed);
+//     and back, each over half the ticks (the simulated plant steps between
+//     ticks, untimed);
 //   talos-ik: a fixed-base Talos (example-robot-data), 6 levels of IK.
 //
 // Solvers: native; native-damped (λ = 0.01); the cascade with proxqp,

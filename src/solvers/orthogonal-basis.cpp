@@ -23,13 +23,20 @@ bool OrthogonalBasis::add(const Eigen::Ref<const Eigen::VectorXd, 0, Eigen::Inne
   if (!(norm > absTol) || rank_ >= basis_.cols()) return false;
   const double inv = 1.0 / norm;
   for (int i = 0; i < n; ++i) w[i] *= inv;
-  for (int pass = 0; pass < 2; ++pass)
+  // A second pass only where the first cancelled much of w ("twice is
+  // enough": a pass that keeps more than 1/√2 of the norm leaves w
+  // orthogonal to rounding); a rank decision near relTol always has both.
+  double rest = 1.0;
+  for (int pass = 0; pass < 2; ++pass) {
     for (int j = 0; j < rank_; ++j) {
       const double* b = basis_.data() + static_cast<long>(j) * n;
       const double d = householder::dot(b, w, n);
       for (int i = 0; i < n; ++i) w[i] -= d * b[i];
     }
-  const double rest = std::sqrt(householder::dot(w, w, n));
+    const double before = rest;
+    rest = std::sqrt(householder::dot(w, w, n));
+    if (rank_ == 0 || rest > 0.7071 * before) break;
+  }
   if (rest <= relTol) return false;
   double* out = basis_.data() + static_cast<long>(rank_++) * n;
   for (int i = 0; i < n; ++i) out[i] = w[i] / rest;

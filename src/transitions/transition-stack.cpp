@@ -157,43 +157,53 @@ struct TransitionStack::Impl {
     // Rows as last tick's up to where the rank reached n then: every level
     // from there on has rank n (the rest need not be gathered).
     auto settled = [&] { return changed < 0 && count > 0 && count <= fixCount && fixRowRank[count - 1] == n; };
-    auto endLevel = [&] {  // the same rows split into other levels: the ranks per level differ, not the basis
-      fixEnd[k++] = count;
-    };
-    bool done = false;
-    if (hard.rows() > 0) {
-      gather(hard);
-      endLevel();
-      done = settled();
-    }
-    for (std::size_t j = 0; j < main.structure.size() && !done; ++j) {
-      for (int id : main.structure[j])
-        if (modeOf(main, id) != Mode::Free) gather(tasks[id].rows);
-      endLevel();
-      done = settled();
-    }
-    if (done) {  // fixCount stays: the rows gathered last tick beyond these are not compared
-      for (std::size_t j = k; j < fixRank.size(); ++j) fixRank[j] = n;
-    } else {
-      if (changed < 0) changed = std::min(count, fixCount);
-      fixCount = count;
-      // Rows before `changed` are the last tick's: the basis after them stands.
-      int row = 0;
-      if (changed > 0 && fixRowRank[changed - 1] >= 0) {
-        row = changed;
-        fixBasis.copyPrefix(fixBasis, fixRowRank[changed - 1]);
-      } else {
-        fixBasis.clear();
+    // Else, once a row differs, the basis over the rows gathered so far
+    // (from the last tick's over the rows before it), level by level up to
+    // rank n: the rest need not be gathered either.
+    int row = -1;  // rows [0, row) are in the basis; -1: not started
+    auto extend = [&] {
+      if (row < 0) {
+        const int same = std::min(changed < 0 ? count : changed, fixCount);
+        if (same > 0 && fixRowRank[same - 1] >= 0) {
+          row = same;
+          fixBasis.copyPrefix(fixBasis, fixRowRank[same - 1]);
+        } else {
+          row = 0;
+          fixBasis.clear();
+        }
       }
       for (; row < count; ++row) {
         if (fixBasis.rank() < n)
           fixBasis.add(Eigen::Map<const Eigen::VectorXd>(fixRows.data() + static_cast<long>(row) * n, n), 1e-6);
         fixRowRank[row] = fixBasis.rank();
       }
+      return count > 0 && fixRowRank[count - 1] == n;
+    };
+    bool full = false, settledRows = false;  // full: the levels gathered reach rank n
+    auto endLevel = [&] {  // the same rows split into other levels: the ranks per level differ, not the basis
+      fixEnd[k++] = count;
+      if (settled())
+        full = settledRows = true;
+      else if (changed >= 0)
+        full = extend();
+    };
+    if (hard.rows() > 0) {
+      gather(hard);
+      endLevel();
     }
+    for (std::size_t j = 0; j < main.structure.size() && !full; ++j) {
+      for (int id : main.structure[j])
+        if (modeOf(main, id) != Mode::Free) gather(tasks[id].rows);
+      endLevel();
+    }
+    if (!full) extend();
+    if (!settledRows) fixCount = count;  // settled: last tick's rows beyond these are not compared
     for (int j = 0; j < k; ++j) fixRank[j] = fixEnd[j] > 0 ? fixRowRank[fixEnd[j] - 1] : 0;
+    if (full)
+      for (std::size_t j = k; j < fixRank.size(); ++j) fixRank[j] = n;
     fixKnown = true;
   }
+
   bool fixedAbove(int level) {
     if (level <= 0) return false;
     if (!fixKnown) fixProfile();
