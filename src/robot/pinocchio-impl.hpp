@@ -20,9 +20,8 @@ struct RobotModel::Impl {
 };
 
 struct RobotData::Impl {
-  explicit Impl(const pin::Model& m) : data(m), zero(Eigen::VectorXd::Zero(m.nv)) {}
+  explicit Impl(const pin::Model& m) : data(m) {}
   pin::Data data;
-  Eigen::VectorXd zero;
 };
 
 }  // namespace hqp

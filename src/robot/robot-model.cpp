@@ -152,13 +152,20 @@ void RobotModel::update(RobotData& d, const Eigen::Ref<const Eigen::VectorXd>& q
   auto& data = d.impl_->data;
   d.q = q;
   d.v = v;
+  // The world-convention CRBA also leaves the joint placements (oMi) and the
+  // joint Jacobians (data.J); the nonlinear effects, the joint velocities
+  // (data.v) and their accelerations at q̈ = 0 with gravity (a_gf). No
+  // forward kinematics on top (it was 11 % of a Panda tick): the drift at
+  // q̈ = 0 without gravity is a_gf minus gravity's part, which propagates
+  // linearly from a_gf[0] = −g, so it is oMi⁻¹ (−g) at joint i.
   pin::crba(m, data, d.q, pin::Convention::WORLD);
   d.M = data.M;
   d.M.triangularView<Eigen::StrictlyLower>() = d.M.transpose().triangularView<Eigen::StrictlyLower>();
   d.h = pin::nonLinearEffects(m, data, d.q, d.v);
-  // Last, so data.v and data.a hold the velocities and the zero-acceleration drift.
-  pin::forwardKinematics(m, data, d.q, d.v, d.impl_->zero);
-  pin::computeJointJacobians(m, data);
+  const pin::Motion minusG = -m.gravity;
+  data.a[0].setZero();
+  for (pin::JointIndex i = 1; i < static_cast<pin::JointIndex>(m.njoints); ++i)
+    data.a[i] = data.a_gf[i] - data.oMi[i].actInv(minusG);
   pin::updateFramePlacements(m, data);
 }
 

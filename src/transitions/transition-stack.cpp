@@ -515,8 +515,13 @@ struct TransitionStack::Impl {
         const long ldL = L.A.rows(), ldT = m;
         const double* src = T.rows.A.data();
         double* dst = L.A.data() + r;
-        for (int c = 0; c < n; ++c)  // a loop, not std::copy: m is often 1 (a joint-limit row)
-          for (int i = 0; i < m; ++i) dst[i + c * ldL] = src[i + c * ldT];
+        if (m == 1)  // a joint-limit row
+          for (int c = 0; c < n; ++c) dst[c * ldL] = src[c];
+        else if (m == ldL)  // the level's only task: one block
+          std::copy(src, src + static_cast<long>(m) * n, dst);
+        else
+          for (int c = 0; c < n; ++c)
+            for (int i = 0; i < m; ++i) dst[i + c * ldL] = src[i + c * ldT];
         const double* tlo = T.rows.lower.data();
         const double* tup = T.rows.upper.data();
         double* lo = L.lower.data() + r;
