@@ -40,7 +40,10 @@
 // degenerate level, e.g. a released row's slack of 3e-7 within the least
 // squares' error on rows of norm 1e5) would repeat forever: the row released
 // there is kept for the rest of the solve. (This ended 41 of the 42
-// iteration limits in `make stress`'s first 40 000 problems.)
+// iteration limits in `make stress`'s first 40 000 problems; one of them,
+// 6489, then stops short of its last level's optimum, as in the stall
+// below: when every tight row above a level is kept, release() does not
+// even test their multipliers, so doubt_ does not record it.)
 //
 // Warm start: the next solve starts from the last working set and x (a tick
 // changes 0-2 rows typically). Bounded: at most maxIterations working-set
