@@ -1,6 +1,7 @@
 #pragma once
 // An orthonormal basis grown one row at a time (modified Gram-Schmidt, a
-// second pass where the first cancelled more than 1 − 1/√2 of the norm). Used to count the rank a level adds to the levels above it, and to
+// second pass where the first cancelled more than 1 − 1/√2 of the norm).
+// Used to count the rank a level adds to the levels above it, and to
 // pick a linearly independent subset of equality rows. Allocation-free after
 // setup().
 
