@@ -287,6 +287,13 @@ void NativeSolver::multipliers(int k, const Eigen::VectorXd& g) {
   }
 }
 
+void NativeSolver::noteRelease(int row) {
+  releasedRow_ = row;
+  releasedFrom_ = status_[row];
+  releasedRecent_ = recent_[row];
+  recent_[row] = 1;
+}
+
 bool NativeSolver::release(const Hierarchy& h) {
   for (int k = 0; k < L_; ++k)
     for (int j = 0; j < nAct_[k]; ++j) {
@@ -328,17 +335,13 @@ bool NativeSolver::release(const Hierarchy& h) {
         const int i = local_[worst];
         const double v = target_[worst] - w_[worst];
         const double tolOther = s_.feasibilityTolerance;
-        releasedFrom_ = status_[worst];
-        releasedRecent_ = recent_[worst];
-        recent_[worst] = 1;
-        if (status_[worst] == Lower && v > lv.upper[i] + tolOther * (1.0 + std::abs(lv.upper[i]))) {
+        noteRelease(worst);
+        if (status_[worst] == Lower && v > lv.upper[i] + tolOther * (1.0 + std::abs(lv.upper[i])))
           status_[worst] = Upper;
-        } else if (status_[worst] == Upper && v < lv.lower[i] - tolOther * (1.0 + std::abs(lv.lower[i]))) {
+        else if (status_[worst] == Upper && v < lv.lower[i] - tolOther * (1.0 + std::abs(lv.lower[i])))
           status_[worst] = Lower;
-        } else {
+        else
           status_[worst] = Off;
-        }
-        releasedRow_ = worst;
         return true;
       }
     }
@@ -395,11 +398,8 @@ bool NativeSolver::release(const Hierarchy& h) {
         fixedAbove = coneFixed_;
         continue;
       }
-      releasedFrom_ = status_[worst];
-      releasedRecent_ = recent_[worst];
-      recent_[worst] = 1;
+      noteRelease(worst);
       status_[worst] = Off;
-      releasedRow_ = worst;
       return true;
     }
   }

@@ -166,7 +166,7 @@ struct TransitionStack::Impl {
         const int same = std::min(changed < 0 ? count : changed, fixCount);
         if (same > 0 && fixRowRank[same - 1] >= 0) {
           row = same;
-          fixBasis.copyPrefix(fixBasis, fixRowRank[same - 1]);
+          fixBasis.truncate(fixRowRank[same - 1]);
         } else {
           row = 0;
           fixBasis.clear();

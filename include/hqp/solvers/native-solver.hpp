@@ -201,6 +201,7 @@ class NativeSolver final : public HierarchicalSolver {
   signed char releasedFrom_ = 0;
   char releasedRecent_ = 0;
   std::uint64_t stateKey() const;  // a hash of status_, keep_, recent_
+  void noteRelease(int row);       // release() is about to change row: remember it, mark it recent
   int maxIterations() const { return s_.maxIterations > 0 ? s_.maxIterations : 50 + 4 * (M_ + n_); }
   std::vector<int> act_, nAct_;      // working rows of each level (stacked row ids), counts
   std::vector<int> perm_, rank_, lastRank_, rdim_, zOf_, zStart_;

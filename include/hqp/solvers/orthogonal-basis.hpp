@@ -21,6 +21,8 @@ class OrthogonalBasis {
   int rank() const { return rank_; }
   /// Becomes the first `rank` directions of `other` (same dimension).
   void copyPrefix(const OrthogonalBasis& other, int rank);
+  /// Keeps its own first `rank` (<= rank()) directions.
+  void truncate(int rank) { rank_ = rank < rank_ ? rank : rank_; }
   int dim() const { return static_cast<int>(basis_.rows()); }
   /// v minus its projection on the basis (applied twice); returns the norm left.
   double removeProjection(Eigen::VectorXd& v) const;
