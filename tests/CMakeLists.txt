@@ -135,3 +135,6 @@ add_test(NAME cli.reject.bad-scenario COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} 
          -DEXPECT=bad-scenario.yaml:[0-9]+:.*unknown.task -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
 add_test(NAME cli.reject.non-utf8-scenario COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} -DARGS=run\;${BAD}/bad-utf8-scenario.yaml
          -DEXPECT=bad-utf8-scenario.yaml:4:.*not.valid.UTF-8 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+
+hqp_test(test-transition-properties test-transition-properties.cpp)
+target_link_libraries(test-transition-properties PRIVATE hqp_transitions hqp_backends)

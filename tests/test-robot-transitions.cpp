@@ -92,7 +92,9 @@ TEST(PandaTransitions, RequestsNameTheirTasks) {
   EXPECT_THROW(ik.remove(*stranger, 0.0, 1.0), std::invalid_argument);
   ik.reorder({{posture}, {ee}}, 0.0, 1.0);
   EXPECT_EQ(ik.transitions().phase(1), TaskPhase::Rising);
-  EXPECT_EQ(ik.order(), (std::vector<std::vector<std::string>>{{"ee"}, {"posture"}}));
+  EXPECT_EQ(ik.transitions().phase(0), TaskPhase::Settled);  // loses: keeps its bounds
+  // The transition problem takes the new order at once.
+  EXPECT_EQ(ik.order(), (std::vector<std::vector<std::string>>{{"posture"}, {"ee"}}));
   ik.step(ready(), Eigen::VectorXd::Zero(7), 1.0);
   EXPECT_EQ(ik.order(), (std::vector<std::vector<std::string>>{{"posture"}, {"ee"}}));
 }

@@ -10,6 +10,7 @@
 #include "hqp/solvers/backends.hpp"
 #include "hqp/transitions/transition-stack.hpp"
 #include "reference.hpp"
+#include "stack-helpers.hpp"
 
 using namespace hqp;
 using hqp::test::randomMatrix;
@@ -21,37 +22,12 @@ TransitionStack::SolverFactory factory() {
   return [] { return makeSolver("eiquadprog"); };
 }
 
-// A random task of m rows: equality, box or one-sided.
-void randomTask(std::mt19937& rng, Level& rows, int kind) {
-  const int m = rows.rows(), n = static_cast<int>(rows.A.cols());
-  rows.A = randomMatrix(rng, m, n);
-  const Eigen::VectorXd c = randomVector(rng, m);
-  switch (kind % 3) {
-    case 0: rows.lower = rows.upper = c; break;
-    case 1: rows.lower = c.array() - 0.2; rows.upper = c.array() + 0.2; break;
-    default: rows.lower = c; rows.upper.setConstant(kInf); break;
-  }
-}
+void randomTask(std::mt19937& rng, Level& rows, int kind) { hqp::test::randomTaskRows(rng, rows, kind); }
 
 // The plain solution of a structure (an independent solve of the same rows).
 Eigen::VectorXd plainSolution(TransitionStack& s, const std::vector<std::vector<int>>& structure) {
-  Hierarchy h(static_cast<int>(s.hardRows().A.cols()));
-  if (s.hardRows().rows() > 0) h.levels.push_back(s.hardRows());
-  for (const auto& lv : structure) {
-    int m = 0;
-    for (int id : lv) m += s.taskRows(id).rows();
-    Level& L = h.addLevel("l", m);
-    int r = 0;
-    for (int id : lv) {
-      const Level& T = s.taskRows(id);
-      L.A.middleRows(r, T.rows()) = T.A;
-      L.lower.segment(r, T.rows()) = T.lower;
-      L.upper.segment(r, T.rows()) = T.upper;
-      r += T.rows();
-    }
-  }
   HierarchySolution sol;
-  makeSolver("eiquadprog")->solve(h, sol);
+  makeSolver("eiquadprog")->solve(hqp::test::plainProblem(s, structure), sol);
   return sol.x;
 }
 
@@ -253,16 +229,54 @@ TEST(Transitions, RandomReordersHaveExactEndpoints) {
 }
 
 TEST(Transitions, PaperFigure10NonAdjacentReorder) {
-  // T1 ≺ T3 ≺ T2 → T2 ≺ T3 ≺ T1 in one transition: T1 falls, T2 rises, T3
-  // gains over T1 and loses to T2, so it falls.
-  std::mt19937 rng(5);
-  RandomStack r = makeStack(rng, 7, 3, true);
-  const int T1 = r.ids[0], T2 = r.ids[1], T3 = r.ids[2];
-  r.stack->setOrder({{T1}, {T3}, {T2}});
-  r.stack->reorder({{T2}, {T3}, {T1}}, 0.0, 5.0);
-  EXPECT_EQ(r.stack->phase(T1), TaskPhase::Falling);
-  EXPECT_EQ(r.stack->phase(T2), TaskPhase::Rising);
-  EXPECT_EQ(r.stack->phase(T3), TaskPhase::Falling);
+  // T1 ≺ T3 ≺ T2 → T2 ≺ T3 ≺ T1 in one transition. Default rule: T2 and T3
+  // gain (over T1, and T2 over T3), so they rise; T1 keeps its bounds. The
+  // paper's: T1 falls, T2 rises, T3 gains over T1 and loses to T2: it falls.
+  for (ReorderRule rule : {ReorderRule::RiseFromOld, ReorderRule::Paper}) {
+    std::mt19937 rng(5);
+    TransitionSettings settings;
+    settings.reorderRule = rule;
+    settings.skipIdleReferences = false;  // count every problem
+    TransitionStack s(7, factory(), settings);
+    const int T1 = s.addTask("T1", 2), T2 = s.addTask("T2", 2), T3 = s.addTask("T3", 2);
+    for (int id : {T1, T2, T3}) randomTask(rng, s.taskRows(id), 0);
+    s.setOrder({{T1}, {T3}, {T2}});
+    const Eigen::VectorXd x0 = plainSolution(s, {{T1}, {T3}, {T2}}), x1 = plainSolution(s, {{T2}, {T3}, {T1}});
+    s.reorder({{T2}, {T3}, {T1}}, 0.0, 5.0);
+    const bool paper = rule == ReorderRule::Paper;
+    EXPECT_EQ(s.phase(T1), paper ? TaskPhase::Falling : TaskPhase::Settled);
+    EXPECT_EQ(s.phase(T2), TaskPhase::Rising);
+    EXPECT_EQ(s.phase(T3), paper ? TaskPhase::Falling : TaskPhase::Rising);
+    s.solve(0.0);
+    EXPECT_LT((s.x() - x0).norm(), tol(x0)) << toString(rule);
+    s.solve(2.5);
+    EXPECT_EQ(s.hqpSolves(), paper ? 3 : 2);
+    s.solve(5.0);
+    EXPECT_LT((s.x() - x1).norm(), tol(x1)) << toString(rule);
+  }
+}
+
+TEST(Transitions, ThePapersReorderRuleIsRefusedForASharedLevel) {
+  std::mt19937 rng(6);
+  TransitionSettings settings;
+  settings.reorderRule = ReorderRule::Paper;
+  TransitionStack s(5, factory(), settings);
+  const int a = s.addTask("a", 1), b = s.addTask("b", 1), c = s.addTask("c", 1);
+  for (int id : {a, b, c}) randomTask(rng, s.taskRows(id), 0);
+  s.setOrder({{a}, {b}, {c}});
+  try {
+    s.reorder({{c}, {a, b}}, 0.0, 1.0);
+    ADD_FAILURE() << "a merge accepted by the paper's rule";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("level 1 of the new order holds 2 tasks"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(s.order(), (std::vector<std::vector<int>>{{a}, {b}, {c}}));
+  EXPECT_FALSE(s.busy());
+  s.reorder({{c}, {b}, {a}}, 0.0, 1.0);  // one task per level: accepted
+  EXPECT_TRUE(s.busy());
+  EXPECT_EQ(reorderRuleFromName("paper"), ReorderRule::Paper);
+  EXPECT_EQ(reorderRuleFromName(toString(ReorderRule::RiseFromOld)), ReorderRule::RiseFromOld);
+  EXPECT_THROW(reorderRuleFromName("fall"), std::invalid_argument);
 }
 
 namespace {
@@ -436,9 +450,11 @@ TEST(Transitions, SolveCounts) {
   struct Count {
     int hqp, levels;
   };
-  auto count = [](bool share, int kind) {
+  auto count = [](bool share, int kind, ReorderRule rule = ReorderRule::RiseFromOld) {
     std::mt19937 rng(41);
-    TransitionStack s(6, factory(), TransitionSettings{false, share});
+    TransitionSettings settings{false, share};
+    settings.reorderRule = rule;
+    TransitionStack s(6, factory(), settings);
     std::vector<int> ids;
     for (int i = 0; i < 3; ++i) {
       ids.push_back(s.addTask("t" + std::to_string(i), 2));
@@ -481,8 +497,10 @@ TEST(Transitions, SolveCounts) {
   }
   EXPECT_EQ(count(false, 0).hqp, 2);
   EXPECT_EQ(count(false, 2).hqp, 3);
-  EXPECT_EQ(count(false, 3).hqp, 3);
-  EXPECT_EQ(count(false, 3).levels, 6);  // the paper's six for a swap of two tasks
+  EXPECT_EQ(count(false, 3).hqp, 2);  // the old order's problem and the main one
+  EXPECT_EQ(count(false, 3).levels, 4);
+  EXPECT_EQ(count(false, 3, ReorderRule::Paper).hqp, 3);
+  EXPECT_EQ(count(false, 3, ReorderRule::Paper).levels, 6);  // the paper's six for a swap of two tasks
 }
 
 // An auxiliary problem whose references sit, in the main problem, below
@@ -612,7 +630,7 @@ TEST(Transitions, BadRequestsAreRefusedClearly) {
   EXPECT_THROW(s.reorder({{r.ids[0]}}, 0, 1), std::invalid_argument);  // different tasks
   EXPECT_THROW(s.setBeta(r.ids[0], 0.5), std::logic_error);  // not state-driven
   s.reorder({{r.ids[1]}, {r.ids[0]}}, 0, 1);
-  EXPECT_THROW(s.remove(r.ids[0], 0, 1), std::logic_error);  // falling
+  EXPECT_THROW(s.remove(r.ids[1], 0, 1), std::logic_error);  // rising
   EXPECT_THROW(s.insert(r.ids[2], 0, true, 0, 1), std::logic_error);  // reorder running
 }
 
@@ -767,7 +785,9 @@ TEST(Transitions, TheCommandSolvesTheMainProblemWhenAReorderEnds) {
   EXPECT_FALSE(r.stack->busy());
   EXPECT_LT(worst, 1e-6);
   // The rows are constant: x moves only by the blends, ~3.5e-4 per tick here
-  // (the handover gave 9.4e-2 in the tick the reorder left, and back).
+  // (the handover gave 9.4e-2 in the tick the reorder left, and back); the
+  // last tick moves by what the end of the removal's cubic profile leaves
+  // (~2e-6 here).
   EXPECT_LT(worstStep, 2e-3);
-  EXPECT_LT(stepAtEnd, 1e-6);
+  EXPECT_LT(stepAtEnd, 1e-5);
 }

@@ -242,8 +242,13 @@ NB_MODULE(_hqp, m) {
       .def_ro("beta", &TaskProgress::beta)
       .def_ro("phase", &TaskProgress::phase)
       .def_ro("remaining", &TaskProgress::remaining);
+  nb::enum_<ReorderRule>(m, "ReorderRule", "How a reorder blends (see TransitionStack).")
+      .value("RiseFromOld", ReorderRule::RiseFromOld,
+             "the new order at once; the tasks that gain rise from the old order's solution (exact for any reorder)")
+      .value("Paper", ReorderRule::Paper, "the paper's eq. 17-18: one task per level only");
   nb::class_<TransitionSettings>(m, "TransitionSettings")
       .def(nb::init<>())
+      .def_rw("reorderRule", &TransitionSettings::reorderRule)
       .def_rw("paperScaledAuxiliary", &TransitionSettings::paperScaledAuxiliary)
       .def_rw("shareLevels", &TransitionSettings::shareLevels)
       .def_rw("skipIdleReferences", &TransitionSettings::skipIdleReferences,

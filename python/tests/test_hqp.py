@@ -83,7 +83,30 @@ def test_transition_endpoints_are_exact():
     assert s.order() == [[ids[2]], [ids[0]], [ids[1]]]
     s.reorder([[ids[1]], [ids[0]], [ids[2]]], 1.0, 0.5)
     phases = {p.name: p.phase for p in s.progress(1.0)}
-    assert phases["t1"] == hqp.TaskPhase.Rising and phases["t2"] == hqp.TaskPhase.Falling
+    # The default rule: the tasks that gain rise from the old order, the others keep their bounds.
+    assert phases["t1"] == hqp.TaskPhase.Rising and phases["t0"] == hqp.TaskPhase.Rising
+    assert phases["t2"] == hqp.TaskPhase.Settled
+    assert s.order() == [[ids[1]], [ids[0]], [ids[2]]]
+    x_old = s.x.copy()
+    s.solve(1.0)
+    assert np.linalg.norm(s.x - x_old) < 1e-5 * (1 + np.linalg.norm(x_old))
+    s.solve(1.5)
+    x2 = plain(s, [[ids[1]], [ids[0]], [ids[2]]], n)
+    assert np.linalg.norm(s.x - x2) < 1e-5 * (1 + np.linalg.norm(x2))
+
+
+def test_the_papers_reorder_rule_is_an_option():
+    settings = hqp.TransitionSettings()
+    assert settings.reorderRule == hqp.ReorderRule.RiseFromOld
+    settings.reorderRule = hqp.ReorderRule.Paper
+    s = hqp.TransitionStack(4, settings=settings)
+    a, b, c = (s.addTask(name, 1) for name in "abc")
+    s.setOrder([[a], [b], [c]])
+    with pytest.raises(ValueError, match="one task per level"):
+        s.reorder([[c], [a, b]], 0.0, 1.0)
+    s.reorder([[c], [b], [a]], 0.0, 1.0)
+    phases = {p.name: p.phase for p in s.progress(0.0)}
+    assert phases == {"a": hqp.TaskPhase.Falling, "b": hqp.TaskPhase.Falling, "c": hqp.TaskPhase.Rising}
 
 
 def test_inverse_dynamics_torque_reproduces_acceleration():

@@ -357,6 +357,13 @@ SolveStatus CascadeSolver::run(const Hierarchy& h, HierarchySolution& out, int s
       out.status = toSolveStatus(fs);
   }
   for (int k = 0; k < L; ++k) out.levels[k].residual = residual(h.levels[k], out.x);
+  // The answer is checked, not trusted: a backend's tolerance is relative to
+  // its objective, so on a level with a large residual it may give up some
+  // of the hard level; that is not an optimal answer.
+  if (out.status == SolveStatus::Optimal && hard_ && rows_[0] > 0 && hardResidualTooLarge(out.x)) {
+    out.status = SolveStatus::NumericalFailure;
+    out.levels[0].status = LevelStatus::NumericalFailure;
+  }
   computeRanks(h, out);
   return out.status;
 }

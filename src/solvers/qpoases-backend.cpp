@@ -43,6 +43,13 @@ class QpoasesBackend final : public QpBackend {
     qpOASES::returnValue rv;
     if (started_ && settings_.warmStart) {
       rv = qp_->hotstart(H_.data(), qp.g.data(), C_.data(), nullptr, nullptr, l_.data(), u_.data(), nwsr);
+      if (rv != qpOASES::SUCCESSFUL_RETURN && rv != qpOASES::RET_MAX_NWSR_REACHED) {
+        // A failed hot start (a degenerate working set carried over) is
+        // retried from scratch before anything is reported.
+        fresh();
+        nwsr = settings_.maxIterations;
+        rv = qp_->init(H_.data(), qp.g.data(), C_.data(), nullptr, nullptr, l_.data(), u_.data(), nwsr);
+      }
     } else {
       // A fresh problem for every cold start: SQProblem::reset() followed by
       // init() fails on this qpOASES build (RET_INIT_FAILED_HOTSTART).

@@ -24,6 +24,14 @@ const char* toString(TaskPhase p) {
   return "unknown";
 }
 
+const char* toString(ReorderRule r) { return r == ReorderRule::Paper ? "paper" : "rise_from_old"; }
+
+ReorderRule reorderRuleFromName(const std::string& name) {
+  if (name == "rise_from_old") return ReorderRule::RiseFromOld;
+  if (name == "paper") return ReorderRule::Paper;
+  throw std::invalid_argument("unknown reorder rule '" + name + "' (rise_from_old, paper)");
+}
+
 namespace {
 
 using Structure = std::vector<std::vector<int>>;
@@ -46,8 +54,12 @@ struct TaskState {
   bool afterPlain = true;     // how it will look after its end (fixed when a rebase starts)
 };
 
+// What an auxiliary problem is for.
+enum class Role { Main, Without, ReplaceRef, ReorderOld, ReorderNew, Twin, Spare };
+
 struct Slot {
   std::string name;
+  Role role = Role::Main;
   Structure structure;
   Hierarchy h;
   std::vector<int> levelOf, offsetOf;  // per task id, -1 if not in this problem
@@ -58,7 +70,7 @@ struct Slot {
   std::vector<int> forcedPlain;  // treated as plain (or scaled by scaledBy's β)
   int scaledBy = -1;
   std::vector<int> writes;  // tasks whose reference this problem gives
-  int twinOf = -1;   // a reorder's twin: the aux slot it mirrors
+  int twinOf = -1;   // a reorder's twin: the aux slot it mirrors (in the new order)
   int afterOf = -1;  // a twin or spare sees this member's tasks as after its end
   std::unique_ptr<Slot> spare;  // the same problem for a rebase of a later transition
 };
@@ -67,6 +79,11 @@ struct Member {
   enum Kind { Insert, Remove, Replace, Reorder, State } kind = Insert;
   std::vector<int> tasks;
   Structure after;         // reorder: the structure at its end
+  // A reorder by ReorderRule::RiseFromOld: the main problem takes `after`
+  // at once, `before` is the old order (its auxiliary problem's, and that of
+  // the transitions before it in the chain, until it leaves or rebases).
+  bool newRule = false;
+  Structure before;
   std::vector<int> slots;  // indices into aux
   bool inChain = false;
   bool retired = false;
@@ -275,10 +292,11 @@ struct TransitionStack::Impl {
     chain.push_back(mi);  // capacity reserved in rebuildAll(): no allocation in a tick
   }
 
-  Slot& addAux(const std::string& name, const Structure& st, int member, int excluded, std::vector<int> forcedPlain,
-               std::vector<int> writes) {
+  Slot& addAux(const std::string& name, Role role, const Structure& st, int member, int excluded,
+               std::vector<int> forcedPlain, std::vector<int> writes) {
     auto s = std::make_unique<Slot>();
     s->name = name;
+    s->role = role;
     s->member = member;
     s->excluded = excluded;
     s->forcedPlain = std::move(forcedPlain);
@@ -294,6 +312,7 @@ struct TransitionStack::Impl {
   std::unique_ptr<Slot> spareOf(const Slot& o, const Structure* st = nullptr) {
     auto w = std::make_unique<Slot>();
     w->name = "rebase:" + o.name;
+    w->role = Role::Spare;
     w->member = o.member;
     w->excluded = o.excluded;
     w->forcedPlain = o.forcedPlain;
@@ -311,6 +330,8 @@ struct TransitionStack::Impl {
       const std::vector<int> slots = pool[mi].slots;
       for (int si : slots) {
         auto w = spareOf(*aux[si], &pool[b].after);
+        w->name = "new-order:" + aux[si]->name;
+        w->role = Role::Twin;
         w->twinOf = si;
         w->afterOf = b;
         w->spare = spareOf(*w);
@@ -320,14 +341,55 @@ struct TransitionStack::Impl {
     }
   }
 
-  // Slot si's problem as the rebasing transition will leave it, or nullptr.
-  // Only the transitions before it in the chain see it in their before-mode.
-  Slot* twinFor(int si) const {
-    if (rebasing < 0 || pool[aux[si]->member].pos >= pool[rebasing].pos) return nullptr;
-    if (pool[rebasing].kind != Member::Reorder) return aux[si]->spare.get();
-    for (int tw : pool[rebasing].twins)
+  // Slot si's twin for reorder r (its problem in r's new order), or nullptr.
+  Slot* twinOf(int si, int r) const {
+    for (int tw : pool[r].twins)
       if (aux[tw]->twinOf == si) return aux[tw].get();
     return nullptr;
+  }
+
+  // The live reorder by ReorderRule::RiseFromOld (-1: none; one at a time).
+  int liveNewRuleReorder() const {
+    for (std::size_t mi = 0; mi < pool.size(); ++mi)
+      if (!pool[mi].retired && pool[mi].kind == Member::Reorder && pool[mi].newRule) return static_cast<int>(mi);
+    return -1;
+  }
+
+  int chainIndex(int mi) const {
+    const auto it = std::find(chain.begin(), chain.end(), mi);
+    return it == chain.end() ? -1 : static_cast<int>(it - chain.begin());
+  }
+
+  // The problem slot si solves this tick: a transition after a live
+  // RiseFromOld reorder in the chain sees it blended, so in the new order
+  // (the slot's twin); the others see it as before it started.
+  Slot& primary(int si, int reorder) {
+    Slot& s = *aux[si];
+    if (reorder < 0 || s.member == reorder || pool[s.member].pos < pool[reorder].pos) return s;
+    Slot* tw = twinOf(si, reorder);
+    return tw ? *tw : s;
+  }
+
+  // Slot si's problem as the rebasing transition will leave it, or nullptr.
+  // Only the transitions before it in the chain see it in their before-mode.
+  Slot* rebaseView(int si, Slot& primary) const {
+    if (rebasing < 0 || pool[aux[si]->member].pos >= pool[rebasing].pos) return nullptr;
+    if (pool[rebasing].kind != Member::Reorder) return primary.spare.get();
+    return twinOf(si, rebasing);
+  }
+
+  // The structure slot s is built in: the structure of the problems at its
+  // place in the chain (see primary()).
+  const Structure& structureFor(const Slot& s) const {
+    const Member& m = pool[s.member];
+    if (m.kind == Member::Reorder && s.role == Role::ReorderNew) return m.after;
+    const int r = liveNewRuleReorder();
+    if (r >= 0) {
+      if (s.member == r) return pool[r].before;
+      const int ci = chainIndex(s.member), cr = chainIndex(r);
+      if (ci >= 0 && (cr < 0 || ci < cr)) return pool[r].before;
+    }
+    return structure;
   }
 
   // Starts member b's rebase at t: its γ rises over its own duration (a
@@ -340,8 +402,8 @@ struct TransitionStack::Impl {
     rebasing = b;
     for (int id : B.tasks) tasks[id].afterPlain = B.kind == Member::Reorder || tasks[id].beta >= 1.0;
     if (B.kind != Member::Reorder)
-      for (int mi : chain)
-        for (int si : pool[mi].slots) aux[si]->spare->afterOf = b;
+      for (auto& s : aux)  // the slots' and the twins' spares
+        if (s->spare) s->spare->afterOf = b;
   }
 
   void rebuildAll() {
@@ -351,7 +413,7 @@ struct TransitionStack::Impl {
     for (auto& m : pool) {
       if (m.retired) continue;
       for (int si : m.slots) {
-        const Structure& st = m.kind == Member::Reorder && aux[si]->name == "reorder:new" ? m.after : structure;
+        const Structure st = structureFor(*aux[si]);
         build(*aux[si], st);
         build(*aux[si]->spare, st);
       }
@@ -362,6 +424,18 @@ struct TransitionStack::Impl {
     }
     chain.reserve(pool.size() + tasks.size());
     solved.reserve(aux.size() + 2 * pool.size() + 2);
+  }
+
+  // The structure without the tasks no longer in the stack and empty levels.
+  Structure present(const Structure& st) const {
+    Structure out;
+    for (const auto& lv : st) {
+      std::vector<int> keep;
+      for (int id : lv)
+        if (tasks[id].inStructure) keep.push_back(id);
+      if (!keep.empty()) out.push_back(keep);
+    }
+    return out;
   }
 
   // Drops dormant tasks, empty levels and retired transitions (at a request).
@@ -381,9 +455,10 @@ struct TransitionStack::Impl {
       if (!keep.empty()) st.push_back(keep);
     }
     structure = st;
-    for (auto& m : pool)
-      for (auto& lv : m.after)
-        lv.erase(std::remove_if(lv.begin(), lv.end(), [&](int id) { return !tasks[id].inStructure; }), lv.end());
+    for (auto& m : pool) {
+      m.after = present(m.after);
+      m.before = present(m.before);
+    }
     // Compact the pool and the slots (twins follow the slots they mirror).
     std::vector<Member> keptPool;
     std::vector<std::unique_ptr<Slot>> keptAux;
@@ -412,9 +487,8 @@ struct TransitionStack::Impl {
       }
       m.twins = twins;
     }
-    for (auto& m : keptPool)  // a running rebase keeps its view
-      for (int si : m.slots)
-        if (int& a = keptAux[si]->spare->afterOf; a >= 0) a = remap[a];
+    for (auto& s : keptAux)  // a running rebase keeps its view (the slots' and the twins' spares)
+      if (int& a = s->spare->afterOf; a >= 0) a = remap[a];
     pool = std::move(keptPool);
     aux = std::move(keptAux);
     rebasing = rebasing >= 0 ? remap[rebasing] : -1;
@@ -451,7 +525,7 @@ struct TransitionStack::Impl {
     T.before = before;
     const int mi = newMember(kind, {id});
     rebuildAll();
-    addAux("without:" + T.name, structure, mi, id, {}, {id});
+    addAux("without:" + T.name, Role::Without, structure, mi, id, {}, {id});
     joinChain(mi);
   }
 
@@ -481,7 +555,9 @@ struct TransitionStack::Impl {
     const TaskState& T = tasks[id];
     if (T.dormant) return Mode::Free;
     const int mi = T.member;
-    if (s.afterOf >= 0 && mi == s.afterOf)  // a twin or spare: as after that transition's end
+    // A twin or spare: as after that transition's end, for a transition
+    // before it in the chain (a twin solved for one after it sees it blended).
+    if (s.afterOf >= 0 && mi == s.afterOf && pool[s.member].pos < pool[mi].pos)
       return T.afterPlain ? Mode::Plain : Mode::Free;
     if (mi < 0 || !pool[mi].inChain) {  // not in transition
       if (T.phase == TaskPhase::Settled) return Mode::Plain;
@@ -579,7 +655,10 @@ struct TransitionStack::Impl {
   // earlier ones already see it as it will be after (its before-mode).
   bool canLeave(const Member& m, bool front, bool alone) const {
     if (alone) return true;
-    if (m.kind == Member::Reorder || m.kind == Member::Replace) return false;
+    if (m.kind == Member::Replace) return false;
+    // A RiseFromOld reorder at its end is the new order, plain, for those
+    // after it; those before it see the old order until it rebases.
+    if (m.kind == Member::Reorder && (!m.newRule || !front)) return false;
     for (int id : m.tasks) {
       const TaskState& T = tasks[id];
       const bool one = T.beta >= 1.0;
@@ -628,8 +707,8 @@ struct TransitionStack::Impl {
       // auxiliary problem's answer, with the transitions still in the chain
       // seen as before they started).
       for (int si : m.slots)
-        if (aux[si]->name == "reorder:new") pendingMain = si;
-      structure.swap(m.after);  // the new order, allocated at the request (a copy here could allocate)
+        if (aux[si]->role == Role::ReorderNew) pendingMain = si;
+      if (!m.newRule) structure.swap(m.after);  // the new order, allocated at the request (a copy could allocate)
     }
     if (m.kind != Member::State) m.retired = true;
   }
@@ -768,7 +847,8 @@ void TransitionStack::replace(int oldId, int newId, double t, double duration, P
   I.noReorderRunning("replace");
   I.purge();
   const int k = Impl::levelIndex(I.structure, oldId);
-  I.structure.insert(I.structure.begin() + k + 1, std::vector<int>{newId});
+  if (I.structure[k].size() > 1) I.structure[k].push_back(newId);  // ends sharing the level-mates' level
+  else I.structure.insert(I.structure.begin() + k + 1, std::vector<int>{newId});
   N.inStructure = true;
   N.dormant = false;
   O.phase = TaskPhase::ReplacedOut;
@@ -782,8 +862,8 @@ void TransitionStack::replace(int oldId, int newId, double t, double duration, P
   N.before = Mode::Free;
   const int mi = I.newMember(Member::Replace, {oldId, newId});
   I.rebuildAll();
-  Slot& a = I.addAux("replace-ref:" + O.name, I.structure, mi, oldId, {newId}, {oldId});
-  Slot& b = I.addAux("replace-ref:" + N.name, I.structure, mi, newId, {oldId}, {newId});
+  Slot& a = I.addAux("replace-ref:" + O.name, Role::ReplaceRef, I.structure, mi, oldId, {newId}, {oldId});
+  Slot& b = I.addAux("replace-ref:" + N.name, Role::ReplaceRef, I.structure, mi, newId, {oldId}, {newId});
   if (I.settings.paperScaledAuxiliary) {
     a.scaledBy = newId;
     b.scaledBy = oldId;
@@ -803,6 +883,16 @@ void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, dou
     b.insert(lv.begin(), lv.end());
   }
   if (a != b) throw std::invalid_argument("reorder: the new order must hold exactly the tasks of order(), once each");
+  const bool paper = I.settings.reorderRule == ReorderRule::Paper;
+  if (paper)
+    for (const Structure* st : {&old, &newOrder})
+      for (std::size_t k = 0; k < st->size(); ++k)
+        if ((*st)[k].size() > 1)
+          throw std::invalid_argument(std::string("reorder: the paper's rule (ReorderRule::Paper) is exact with one "
+                                                  "task per level only; level ") +
+                                      std::to_string(k) + " of the " + (st == &old ? "current" : "new") +
+                                      " order holds " + std::to_string((*st)[k].size()) +
+                                      " tasks (ReorderRule::RiseFromOld is exact for every reorder)");
   std::vector<int> fallers, risers;
   for (const int x : a) {
     bool loses = false, gains = false;
@@ -819,7 +909,8 @@ void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, dou
     if (T.phase != TaskPhase::Settled)
       throw std::logic_error("reorder: task '" + T.name + "' changes rank but is in a transition (" +
                              toString(T.phase) + ")");
-    (loses ? fallers : risers).push_back(x);
+    if (paper) (loses ? fallers : risers).push_back(x);
+    else if (gains) risers.push_back(x);
   }
   I.purge();
   if (fallers.empty() && risers.empty()) {  // the same ranks: nothing moves
@@ -846,10 +937,19 @@ void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, dou
     I.tasks[x].before = Mode::Plain;  // before: the old order, plain
   }
   const int mi = I.newMember(Member::Reorder, group);
-  I.pool[mi].after = newOrder;
-  I.rebuildAll();
-  I.addAux("reorder:old", I.structure, mi, -1, group, risers);
-  I.addAux("reorder:new", newOrder, mi, -1, group, fallers);
+  Member& R = I.pool[mi];
+  R.after = newOrder;
+  if (paper) {
+    I.rebuildAll();
+    I.addAux("reorder:old", Role::ReorderOld, I.structure, mi, -1, group, risers);
+    I.addAux("reorder:new", Role::ReorderNew, newOrder, mi, -1, group, fallers);
+  } else {  // the new order at once; the risers' references: the old order
+    R.newRule = true;
+    R.before = I.structure;
+    I.structure = newOrder;
+    I.rebuildAll();
+    I.addAux("reorder:old", Role::ReorderOld, R.before, mi, -1, risers, risers);
+  }
   I.addTwins(mi);  // every other slot: they take the new order at its end
   I.joinChain(mi);
 }
@@ -867,7 +967,7 @@ void TransitionStack::insertStateDriven(int id, int level, bool newLevel, double
   T.beta = 0.0;  // enters as absent; initialBeta is applied by the first tick's setBeta
   const int mi = I.newMember(Member::State, {id});
   I.rebuildAll();
-  I.addAux("without:" + T.name, I.structure, mi, id, {}, {id});
+  I.addAux("without:" + T.name, Role::Without, I.structure, mi, id, {}, {id});
   T.beta = std::clamp(initialBeta, 0.0, 1.0);
   if (T.beta > 0.0 && T.beta < 1.0) {
     T.before = Mode::Free;
@@ -934,13 +1034,14 @@ SolveStatus TransitionStack::solve(double t) {
   I.gamma = I.rebasing >= 0 ? I.pool[I.rebasing].rebase.at(t) : 0.0;
   const bool skipIdle = I.settings.skipIdleReferences && I.rebasing < 0;
   I.fixKnown = false;
+  const int newRuleReorder = I.liveNewRuleReorder();
   for (int mi : I.chain)
     for (int si : I.pool[mi].slots) {
-      Slot& s = *I.aux[si];
-      if (!I.slotNeeded(s)) continue;
+      if (!I.slotNeeded(*I.aux[si])) continue;
       if (skipIdle && I.referencesIdle(si)) continue;
+      Slot& s = I.primary(si, newRuleReorder);
       solveSlot(s);
-      if (Slot* w = I.twinFor(si)) {  // a rebase: the reference moves to the twin's view
+      if (Slot* w = I.rebaseView(si, s)) {  // a rebase: the reference moves to the view after it
         solveSlot(*w);
         for (int id : s.writes) I.tasks[id].ref = (1.0 - I.gamma) * s.sol.x + I.gamma * w->sol.x;
       } else {

@@ -19,7 +19,10 @@
 //
 // Tolerance: residuals agree with the exact definition to ~1e-7 (relative to
 // the data's scale) for well-conditioned problems; the eps regularisation
-// (default 1e-10) perturbs intermediate levels by O(eps). Checked in
+// (default 1e-10) perturbs intermediate levels by O(eps). The answer is
+// checked: a hard level violated beyond hardTolerance at the returned x (a
+// backend trading it for a large lower-level residual) gives
+// NumericalFailure, not Optimal. Checked in
 // tests/test-cascade.cpp against closed-form and brute-force references.
 
 #include <functional>
@@ -34,7 +37,7 @@ namespace hqp {
 
 struct CascadeSettings {
   QpSettings qp;                     ///< passed to every backend instance
-  double regularization = 1e-9;     ///< eps on ||x||^2 in the level QPs
+  double regularization = 1e-10;     ///< eps on ||x||^2 in the level QPs
   /// λ > 0: every soft level's QP minimises ||w||^2 + λ^2 ||x||^2 instead
   /// (damped least squares: a near-singular task direction of singular value
   /// σ gets σ/(σ² + λ²) of its target, not 1/σ); its rows are then fixed at

@@ -10,10 +10,23 @@
 // Which x_ref each task blends toward (computed in the same tick):
 //   insert / remove T       : the stack without T
 //   replace T_k by T'       : T_k toward the stack with T' in T_k's place,
-//                             T' toward the stack with T_k (T' just below T_k)
-//   reorder                 : a task that loses priority to any other falls
-//                             (β 1 → 0) toward the new order; one that only
-//                             gains rises (β 0 → 1) toward the old order
+//                             T' toward the stack with T_k. T' sits just
+//                             below T_k in a level of its own when T_k is
+//                             alone in its level, in T_k's level otherwise,
+//                             and ends in T_k's place either way
+//   reorder (default rule)  : the problem takes the new order at once; a
+//                             task that gains over any other (from below it
+//                             to its level or above, or from its level to
+//                             above) rises (β 0 → 1) toward the old order's
+//                             solution; every other task keeps its bounds.
+//                             Exact for any permutation, levels split and
+//                             merged included; one auxiliary problem
+//   reorder (ReorderRule::Paper, eq. 17-18): the old order kept until the
+//                             end; a task that loses priority falls (β 1 → 0)
+//                             toward the new order, one that only gains rises
+//                             toward the old. Exact with one task per level
+//                             only, so refused for a shared level; two
+//                             auxiliary problems
 //
 // Cost: a problem's levels shared with one solved earlier in the tick are
 // reused (shareLevels); a problem with the same rows as one solved earlier
@@ -69,6 +82,15 @@
 
 namespace hqp {
 
+/// How a reorder blends (see the table above).
+enum class ReorderRule {
+  RiseFromOld,  ///< new order at once, the tasks that gain rise from the old order's solution
+  Paper,        ///< the paper's eq. 17-18: one task per level only
+};
+const char* toString(ReorderRule r);
+/// "rise_from_old" | "paper"; throws std::invalid_argument naming both.
+ReorderRule reorderRuleFromName(const std::string& name);
+
 struct TransitionSettings {
   /// Replace only: scale the other task's bounds by its β inside the
   /// auxiliary problems (the paper's eq. 14-15). Default off: plain bounds;
@@ -88,6 +110,8 @@ struct TransitionSettings {
   /// no rebase runs. Their references keep the last value (they are fresh
   /// again in the first tick they matter). Off: solve every problem.
   bool skipIdleReferences = true;
+  /// How a reorder blends.
+  ReorderRule reorderRule = ReorderRule::RiseFromOld;
 };
 
 enum class TaskPhase { Absent, Settled, Inserting, Removing, ReplacedOut, ReplacedIn, Falling, Rising, StateDriven };
