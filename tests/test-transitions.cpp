@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <numeric>
 
 #include "hqp/io/problem-file.hpp"
@@ -613,6 +614,90 @@ TEST(Transitions, ReversalContinuesFromTheCurrentBeta) {
   r.stack->solve(1.6);
   EXPECT_EQ(r.stack->phase(r.ids[1]), TaskPhase::Absent);
   EXPECT_EQ(r.stack->order().size(), 1u);
+}
+
+// Bad rows at a tick: a clear exception naming the task and the field, and
+// the stack exactly as it was (compared bitwise with a twin that never saw
+// the bad tick), mid-transition.
+TEST(Transitions, BadRowsAreRefusedAndChangeNothing) {
+  struct Case {
+    const char* what;
+    const char* expect;
+    std::function<void(Level&)> spoil;
+  };
+  const double nan = std::nan("");
+  const std::vector<Case> cases = {
+      {"NaN in A", "task 't1': A[0][1] is not finite", [&](Level& L) { L.A(0, 1) = nan; }},
+      {"Inf in A", "task 't1': A[1][0] is not finite", [](Level& L) { L.A(1, 0) = kInf; }},
+      {"NaN lower", "task 't1': bound of row 1 is NaN", [&](Level& L) { L.lower[1] = nan; }},
+      {"NaN upper", "task 't1': bound of row 0 is NaN", [&](Level& L) { L.upper[0] = nan; }},
+      {"lower > upper", "task 't1': lower[0] = 2 > upper[0] = 1", [](Level& L) { L.lower[0] = 2; L.upper[0] = 1; }},
+      {"lower +inf", "task 't1': lower[1] is +inf", [](Level& L) { L.lower[1] = kInf; L.upper[1] = kInf; }},
+      {"upper -inf", "task 't1': upper[0] is -inf", [](Level& L) { L.lower[0] = -kInf; L.upper[0] = -kInf; }},
+      {"rows", "task 't1': A has 3 rows, expected 2", [](Level& L) { L.A.setOnes(3, L.A.cols()); }},
+      {"columns", "task 't1': A has 4 columns, expected n = 5", [](Level& L) { L.A.setOnes(L.A.rows(), 4); }},
+      {"bounds size", "task 't1': A has 2 rows but lower has 3", [](Level& L) { L.lower.setZero(3); }},
+  };
+  auto make = [] {
+    std::mt19937 rng(62);
+    auto s = std::make_unique<TransitionStack>(5, factory());
+    for (int i = 0; i < 3; ++i) randomTask(rng, s->taskRows(s->addTask("t" + std::to_string(i), 2)), i);
+    s->setHardRows(5, "box");
+    s->hardRows().A.setIdentity();
+    s->hardRows().lower.setConstant(-1.0);
+    s->hardRows().upper.setConstant(1.0);
+    s->setOrder({{0}, {1}, {2}});
+    s->solve(0.0);
+    s->reorder({{2}, {0}, {1}}, 0.0, 1.0);
+    s->solve(0.2);
+    return s;
+  };
+  for (const Case& c : cases) {
+    auto a = make(), b = make();
+    const Level good = a->taskRows(1);
+    c.spoil(a->taskRows(1));
+    try {
+      a->solve(0.4);
+      ADD_FAILURE() << c.what << ": accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(c.expect), std::string::npos) << c.what << ": " << e.what();
+    }
+    a->taskRows(1) = good;
+    for (double t : {0.4, 0.6, 1.2}) {
+      ASSERT_EQ(a->solve(t), b->solve(t)) << c.what;
+      for (int i = 0; i < 5; ++i) EXPECT_EQ(a->x()[i], b->x()[i]) << c.what << " t = " << t;
+      EXPECT_EQ(a->beta(2), b->beta(2));
+    }
+  }
+  // The hard rows, the time, the row counts.
+  auto a = make(), b = make();
+  a->hardRows().lower[3] = std::nan("");
+  EXPECT_THROW(a->solve(0.4), std::invalid_argument);
+  a->hardRows().lower[3] = -1.0;
+  a->hardRows().upper[2] = -2.0;
+  try {
+    a->solve(0.4);
+    ADD_FAILURE() << "hard lower > upper accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("hard rows 'box': lower[2] = -1 > upper[2] = -2"), std::string::npos)
+        << e.what();
+  }
+  a->hardRows().upper[2] = 1.0;
+  EXPECT_THROW(a->solve(std::nan("")), std::invalid_argument);
+  EXPECT_THROW(a->solve(kInf), std::invalid_argument);
+  EXPECT_THROW(a->setHardRows(-1), std::invalid_argument);
+  EXPECT_EQ(a->hardRows().rows(), 5);
+  EXPECT_THROW(a->insert(0, 0, true, std::nan(""), 1.0), std::invalid_argument);
+  EXPECT_THROW(a->addTask("neg", -1), std::invalid_argument);
+  EXPECT_EQ(a->solve(0.4), b->solve(0.4));
+  EXPECT_EQ(a->x(), b->x());
+  // A removed task's rows are no longer read.
+  a->solve(1.5);
+  a->remove(1, 1.5, 0.0);
+  a->solve(1.5);
+  a->taskRows(1).A(0, 0) = std::nan("");
+  EXPECT_EQ(a->solve(1.6), SolveStatus::Optimal);
+  EXPECT_TRUE(a->x().allFinite());
 }
 
 TEST(Transitions, BadRequestsAreRefusedClearly) {

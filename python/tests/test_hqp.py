@@ -1,6 +1,7 @@
 """The key C++ properties checked again through the Python module."""
 import gc
 import os
+import re
 import subprocess
 import sys
 
@@ -93,6 +94,55 @@ def test_transition_endpoints_are_exact():
     s.solve(1.5)
     x2 = plain(s, [[ids[1]], [ids[0]], [ids[2]]], n)
     assert np.linalg.norm(s.x - x2) < 1e-5 * (1 + np.linalg.norm(x2))
+
+
+def _stack_mid_reorder():
+    rng = np.random.default_rng(8)
+    s = hqp.TransitionStack(5)
+    for i in range(3):
+        L = s.taskRows(s.addTask(f"t{i}", 2))
+        L.A = rng.normal(size=(2, 5))
+        c = rng.normal(size=2)
+        L.lower, L.upper = c - 0.1, c + 0.1
+    s.setOrder([[0], [1], [2]])
+    s.solve(0.0)
+    s.reorder([[2], [0], [1]], 0.0, 1.0)
+    s.solve(0.2)
+    return s
+
+
+@pytest.mark.parametrize(
+    "spoil, message",
+    [
+        (lambda L: setattr(L, "A", np.full((2, 5), np.nan)), "task 't1': A[0][0] is not finite"),
+        (lambda L: setattr(L, "lower", np.array([np.nan, 0.0])), "task 't1': bound of row 0 is NaN"),
+        (lambda L: (setattr(L, "lower", np.array([2.0, 0.0])), setattr(L, "upper", np.array([1.0, 1.0]))),
+         "task 't1': lower[0] = 2 > upper[0] = 1"),
+        (lambda L: setattr(L, "upper", np.array([-np.inf, 1.0])), "task 't1': upper[0] is -inf"),
+    ],
+)
+def test_bad_rows_raise_and_leave_the_stack_as_it_was(spoil, message):
+    a, b = _stack_mid_reorder(), _stack_mid_reorder()
+    L = a.taskRows(1)
+    good = (L.A.copy(), L.lower.copy(), L.upper.copy())
+    spoil(L)
+    with pytest.raises(ValueError, match=re.escape(message)):
+        a.solve(0.4)
+    L.A, L.lower, L.upper = good
+    for t in (0.4, 0.7, 1.2):
+        assert a.solve(t) == b.solve(t)
+        assert np.array_equal(a.x, b.x)
+
+
+def test_bad_times_and_row_counts_raise():
+    s = _stack_mid_reorder()
+    x = s.x.copy()
+    with pytest.raises(ValueError, match="t is not finite"):
+        s.solve(float("nan"))
+    with pytest.raises(ValueError, match="rows must be >= 0"):
+        s.setHardRows(-1)
+    assert s.hardRows().rows() == 0
+    assert np.array_equal(s.x, x)
 
 
 def test_the_papers_reorder_rule_is_an_option():

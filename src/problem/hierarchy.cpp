@@ -32,39 +32,36 @@ namespace {
 }
 }  // namespace
 
+std::string rowsDefect(const Level& l, int n, int rows) {
+  // Scanned first; the message (which allocates) is built only for a defect.
+  auto say = [](auto... parts) {
+    std::ostringstream os;
+    (os << ... << parts);
+    return os.str();
+  };
+  if (rows >= 0 && l.A.rows() != rows) return say("A has ", l.A.rows(), " rows, expected ", rows);
+  if (l.A.cols() != n) return say("A has ", l.A.cols(), " columns, expected n = ", n);
+  if (l.lower.size() != l.A.rows() || l.upper.size() != l.A.rows())
+    return say("A has ", l.A.rows(), " rows but lower has ", l.lower.size(), " and upper has ", l.upper.size(),
+               " entries");
+  for (Eigen::Index i = 0; i < l.A.rows(); ++i) {
+    for (Eigen::Index j = 0; j < l.A.cols(); ++j)
+      if (!std::isfinite(l.A(i, j))) return say("A[", i, "][", j, "] is not finite (", l.A(i, j), ")");
+    const double lo = l.lower[i], up = l.upper[i];
+    if (std::isnan(lo) || std::isnan(up)) return say("bound of row ", i, " is NaN");
+    if (lo == kInf) return say("lower[", i, "] is +inf");
+    if (up == -kInf) return say("upper[", i, "] is -inf");
+    if (lo > up) return say("lower[", i, "] = ", lo, " > upper[", i, "] = ", up);
+  }
+  return {};
+}
+
 void Hierarchy::validate() const {
   if (n < 0) throw std::invalid_argument("hierarchy: n must be >= 0, got " + std::to_string(n));
   for (std::size_t k = 0; k < levels.size(); ++k) {
     const Level& l = levels[k];
     if (l.hard && k != 0) fail(k, l, "only the first level may be hard");
-    if (l.A.cols() != n) {
-      std::ostringstream os;
-      os << "A has " << l.A.cols() << " columns, expected n = " << n;
-      fail(k, l, os.str());
-    }
-    if (l.lower.size() != l.A.rows() || l.upper.size() != l.A.rows()) {
-      std::ostringstream os;
-      os << "A has " << l.A.rows() << " rows but lower has " << l.lower.size()
-         << " and upper has " << l.upper.size() << " entries";
-      fail(k, l, os.str());
-    }
-    for (Eigen::Index i = 0; i < l.A.rows(); ++i) {
-      for (Eigen::Index j = 0; j < l.A.cols(); ++j)
-        if (!std::isfinite(l.A(i, j))) {
-          std::ostringstream os;
-          os << "A[" << i << "][" << j << "] is not finite (" << l.A(i, j) << ")";
-          fail(k, l, os.str());
-        }
-      const double lo = l.lower[i], up = l.upper[i];
-      if (std::isnan(lo) || std::isnan(up)) fail(k, l, "bound of row " + std::to_string(i) + " is NaN");
-      if (lo == kInf) fail(k, l, "lower[" + std::to_string(i) + "] is +inf");
-      if (up == -kInf) fail(k, l, "upper[" + std::to_string(i) + "] is -inf");
-      if (lo > up) {
-        std::ostringstream os;
-        os << "lower[" << i << "] = " << lo << " > upper[" << i << "] = " << up;
-        fail(k, l, os.str());
-      }
-    }
+    if (const std::string d = rowsDefect(l, n); !d.empty()) fail(k, l, d);
   }
 }
 

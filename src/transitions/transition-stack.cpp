@@ -41,6 +41,7 @@ enum class Mode { Plain, Free, Blend, Scaled };
 struct TaskState {
   std::string name;
   Level rows;
+  int rowCount = 0;  // as registered: the caller rewrites `rows`, not its shape
   TaskPhase phase = TaskPhase::Absent;
   double beta = 0.0;
   bool inStructure = false;
@@ -103,6 +104,7 @@ struct TransitionStack::Impl {
   TransitionSettings settings;
   std::vector<TaskState> tasks;
   Level hard;
+  int hardRowCount = 0;
   Structure structure;  // of the main problem, dormant tasks included
   Slot main;
   int pendingMain = -1;  // an aux slot whose problem becomes main at the next solve() (a reorder's end)
@@ -551,6 +553,20 @@ struct TransitionStack::Impl {
   }
 
   // ---------------------------------------------------------------- rows (allocation-free)
+  // The rows of this tick: the hard rows and every task in the stack (a
+  // removed one is left out of every problem). Throws std::invalid_argument
+  // naming the task and the field; allocates only then.
+  void checkInputs(double t) const {
+    if (!std::isfinite(t)) throw std::invalid_argument("TransitionStack::solve: t is not finite");
+    if (hard.rows() > 0 || hardRowCount > 0)
+      if (std::string d = rowsDefect(hard, n, hardRowCount); !d.empty())
+        throw std::invalid_argument("hard rows '" + hard.name + "': " + d);
+    for (const TaskState& T : tasks)
+      if (T.inStructure && !T.dormant)
+        if (std::string d = rowsDefect(T.rows, n, T.rowCount); !d.empty())
+          throw std::invalid_argument("task '" + T.name + "': " + d);
+  }
+
   Mode modeOf(const Slot& s, int id) const {
     const TaskState& T = tasks[id];
     if (T.dormant) return Mode::Free;
@@ -587,10 +603,17 @@ struct TransitionStack::Impl {
       for (int id : lv) {
         const TaskState& T = tasks[id];
         Level& L = s.h.levels[s.levelOf[id]];
-        const int r = s.offsetOf[id], m = T.rows.rows();
+        const int r = s.offsetOf[id], m = T.rowCount;
         const long ldL = L.A.rows(), ldT = m;
         const double* src = T.rows.A.data();
         double* dst = L.A.data() + r;
+        if (T.dormant) {  // removed: free zero rows (the caller may no longer write them)
+          for (int c = 0; c < n; ++c)
+            for (int i = 0; i < m; ++i) dst[i + c * ldL] = 0.0;
+          std::fill(L.lower.data() + r, L.lower.data() + r + m, -kInf);
+          std::fill(L.upper.data() + r, L.upper.data() + r + m, kInf);
+          continue;
+        }
         if (m == 1)  // a joint-limit row
           for (int c = 0; c < n; ++c) dst[c * ldL] = src[c];
         else if (m == ldL)  // the level's only task: one block
@@ -729,6 +752,7 @@ int TransitionStack::addTask(const std::string& name, int rows) {
   TaskState T;
   T.name = name;
   T.rows = Level(name, rows, impl_->n);
+  T.rowCount = rows;
   T.ref.setZero(impl_->n);
   impl_->tasks.push_back(std::move(T));
   return static_cast<int>(impl_->tasks.size()) - 1;
@@ -746,7 +770,9 @@ const std::string& TransitionStack::taskName(int id) const { return impl_->task(
 Level& TransitionStack::taskRows(int id) { return impl_->task(id).rows; }
 
 void TransitionStack::setHardRows(int rows, const std::string& name) {
+  if (rows < 0) throw std::invalid_argument("setHardRows '" + name + "': rows must be >= 0, got " + std::to_string(rows));
   impl_->hard = Level(name, rows, impl_->n, true);
+  impl_->hardRowCount = rows;
   impl_->rebuildAll();
 }
 
@@ -784,7 +810,8 @@ void TransitionStack::setOrder(const std::vector<std::vector<int>>& levels) {
 std::vector<std::vector<int>> TransitionStack::order() const { return impl_->visibleOrder(); }
 
 namespace {
-void checkDuration(const std::string& what, double d) {
+void checkDuration(const std::string& what, double t, double d) {
+  if (!std::isfinite(t)) throw std::invalid_argument(what + ": t must be finite");
   if (!(d >= 0) || !std::isfinite(d)) throw std::invalid_argument(what + ": duration must be finite and >= 0");
 }
 }  // namespace
@@ -792,7 +819,7 @@ void checkDuration(const std::string& what, double d) {
 void TransitionStack::insert(int id, int level, bool newLevel, double t, double duration, Profile p) {
   Impl& I = *impl_;
   TaskState& T = I.task(id);
-  checkDuration("insert '" + T.name + "'", duration);
+  checkDuration("insert '" + T.name + "'", t, duration);
   if (T.phase == TaskPhase::Removing && T.member >= 0) {  // reverse from the current β
     T.phase = TaskPhase::Inserting;
     T.act = {t, duration, T.beta, 1.0, p};
@@ -807,7 +834,7 @@ void TransitionStack::insert(int id, int level, bool newLevel, double t, double 
 void TransitionStack::remove(int id, double t, double duration, Profile p) {
   Impl& I = *impl_;
   TaskState& T = I.task(id);
-  checkDuration("remove '" + T.name + "'", duration);
+  checkDuration("remove '" + T.name + "'", t, duration);
   if (!T.inStructure || T.dormant) throw std::logic_error("remove: task '" + T.name + "' is not in the stack");
   if (T.phase == TaskPhase::Inserting || (T.stateDriven && T.member >= 0 && I.pool[T.member].inChain)) {
     T.phase = TaskPhase::Removing;  // reverse (or end a state-driven task) from the current β
@@ -843,7 +870,7 @@ void TransitionStack::replace(int oldId, int newId, double t, double duration, P
   if (O.phase != TaskPhase::Settled || O.dormant)
     throw std::logic_error("replace: task '" + O.name + "' is not settled in the stack");
   if (N.inStructure && !N.dormant) throw std::logic_error("replace: task '" + N.name + "' is already in the stack");
-  checkDuration("replace", duration);
+  checkDuration("replace", t, duration);
   I.noReorderRunning("replace");
   I.purge();
   const int k = Impl::levelIndex(I.structure, oldId);
@@ -874,7 +901,7 @@ void TransitionStack::replace(int oldId, int newId, double t, double duration, P
 void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, double t, double duration, Profile p) {
   Impl& I = *impl_;
   I.noReorderRunning("reorder");
-  checkDuration("reorder", duration);
+  checkDuration("reorder", t, duration);
   const Structure old = I.visibleOrder();  // the structure purge() leaves, checked before it runs
   std::multiset<int> a, b;
   for (const auto& lv : old) a.insert(lv.begin(), lv.end());
@@ -991,6 +1018,7 @@ void TransitionStack::setBeta(int id, double beta) {
 
 SolveStatus TransitionStack::solve(double t) {
   Impl& I = *impl_;
+  I.checkInputs(t);  // before anything changes
   if (I.pendingMain >= 0) {  // a reorder ended in the last tick: main takes the new order now
     Impl::swapProblem(I.main, *I.aux[I.pendingMain]);
     I.pendingMain = -1;

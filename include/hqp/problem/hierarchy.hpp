@@ -56,6 +56,12 @@ struct Hierarchy {
   void validate() const;
 };
 
+/// What is wrong with a block of rows, or "" (allocation-free then): A not
+/// `rows` x n (rows < 0: any count), bounds of another size, an entry of A
+/// not finite, a NaN bound, lower = +inf, upper = -inf, or lower > upper.
+/// The message names the field and the entry, e.g. "lower[2] = 3 > upper[2] = 1".
+std::string rowsDefect(const Level& level, int n, int rows = -1);
+
 /// How far a row value a lies outside [lower, upper]: max(0, lower - a, a - upper).
 inline double rowViolation(double lower, double upper, double a) { return std::max({0.0, lower - a, a - upper}); }
 

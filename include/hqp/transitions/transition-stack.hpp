@@ -140,7 +140,7 @@ class TransitionStack {
   const std::string& taskName(int id) const;
   /// The task's rows, rewritten by the caller before every solve().
   Level& taskRows(int id);
-  /// Rows of the hard level shared by every problem (0 rows: none).
+  /// Rows of the hard level shared by every problem (0 rows: none; < 0 throws).
   void setHardRows(int rows, const std::string& name = "hard");
   Level& hardRows();
   /// The structure, at once: levels of task ids, highest priority first.
@@ -165,6 +165,10 @@ class TransitionStack {
 
   // ---- the tick (allocation-free) -------------------------------------------
   /// Updates every β at time t, solves the auxiliary problems, then the main.
+  /// First checks t and the rows (hard rows and every task in the stack: the
+  /// registered shape, finite A, no NaN bound, lower <= upper, lower < +inf,
+  /// upper > -inf): std::invalid_argument naming the task and the field, and
+  /// nothing changed. A removed task's rows are not read.
   SolveStatus solve(double t);
   const Eigen::VectorXd& x() const;
   const HierarchySolution& solution() const;
