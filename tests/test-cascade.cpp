@@ -5,6 +5,8 @@
 
 #include "hqp/io/problem-file.hpp"
 #include "hqp/solvers/backends.hpp"
+#include "lex-compare.hpp"
+#include "random-problems.hpp"
 #include "reference.hpp"
 
 using namespace hqp;
@@ -281,6 +283,47 @@ TEST(BackendsAgree, RandomMixedHierarchies) {
       for (std::size_t k = 0; k < h.levels.size(); ++k)
         EXPECT_NEAR(sols[i].levels[k].residual, sols[0].levels[k].residual, 1e-5);
     }
+  }
+}
+
+// Every backend, one solver object solving each random problem three times
+// in a row (a warm-started object, as in a controller) and a fresh one:
+// each answer that says `optimal` is lexicographically as good as the
+// native solver's and, where the levels agree, the same least-norm point;
+// any other answer says it is not optimal. Moderate scales (the extreme ones
+// are `make stress`'s).
+TEST(BackendsAreHonest, OptimalMeansTheLexicographicOptimum) {
+  for (const std::string name : {"eiquadprog", "proxqp", "qpoases"}) {
+    std::mt19937 rng(77);
+    test::RandomProblemSettings settings;
+    settings.maxLogScale = 1.0;
+    int answers = 0, notOptimal = 0, better = 0;
+    const double tol = name == "proxqp" ? 1e-4 : 1e-5;
+    for (int p = 0; p < 300; ++p) {
+      const Hierarchy h = test::randomProblem(rng, settings);
+      HierarchySolution ref;
+      if (makeSolver("native")->solve(h, ref) != SolveStatus::Optimal) continue;
+      auto reused = makeSolver(name);
+      for (int rep = 0; rep < 4; ++rep) {
+        HierarchySolution a;
+        auto fresh = rep < 3 ? nullptr : makeSolver(name);
+        const SolveStatus st = (fresh ? *fresh : *reused).solve(h, a);
+        ++answers;
+        if (st != SolveStatus::Optimal) {
+          ++notOptimal;
+          continue;
+        }
+        const int lex = test::lexCompare(h, a, ref, tol);
+        EXPECT_LE(lex, 0) << name << " problem " << p << " solve " << rep << ": worse than native, said optimal";
+        if (lex == 0)
+          EXPECT_LT((a.x - ref.x).norm(), 1e3 * tol * (1.0 + ref.x.norm()))
+              << name << " problem " << p << " solve " << rep << ": another point, said optimal";
+        better += lex < 0;
+      }
+    }
+    std::printf("[ honest ] %-10s %d answers: %d not optimal, %d better than native\n", name.c_str(), answers,
+                notOptimal, better);
+    EXPECT_LE(notOptimal, answers / 5) << name;
   }
 }
 

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <numeric>
@@ -79,13 +80,25 @@ Reference reference(TransitionStack& s, const Structure& st) {
   return r;
 }
 
-// x and every level's residual within 1e-5 relative of the reference.
-::testing::AssertionResult matches(const Eigen::VectorXd& x, const Reference& ref) {
-  const double dx = (x - ref.sol.x).norm(), tx = 1e-5 * (1.0 + ref.sol.x.norm());
+// What each solver is held to when it says `optimal` (README, "Solvers"):
+// x and every level's residual within `tolerance` relative of the reference;
+// the share of ticks it may report as not optimal.
+struct Claim {
+  double tolerance;
+  double notOptimalShare;
+};
+Claim claimOf(const std::string& solver) {
+  if (solver == "native") return {1e-5, 0.0};
+  if (solver == "proxqp") return {1e-4, 0.2};
+  return {1e-5, 0.05};  // eiquadprog, qpoases
+}
+
+::testing::AssertionResult matches(const Eigen::VectorXd& x, const Reference& ref, double tolerance = 1e-5) {
+  const double dx = (x - ref.sol.x).norm(), tx = tolerance * (1.0 + ref.sol.x.norm());
   if (dx > tx) return ::testing::AssertionFailure() << "|x - x_ref| = " << dx << " > " << tx;
   for (std::size_t k = 0; k < ref.h.levels.size(); ++k) {
     const double r = residual(ref.h.levels[k], x), r0 = ref.sol.levels[k].residual;
-    if (std::abs(r - r0) > 1e-5 * (1.0 + r0))
+    if (std::abs(r - r0) > tolerance * (1.0 + r0))
       return ::testing::AssertionFailure() << "level " << k << " residual " << r << ", reference " << r0;
   }
   return ::testing::AssertionSuccess();
@@ -173,8 +186,28 @@ double maxStep(Trial& tr, bool reorder, double dt) {
 
 struct Tally {
   int checked = 0, splits = 0, merges = 0, nonAdjacent = 0, hard = 0;
-  int notOptimal = 0;  // ticks the solver reported as not optimal (then not compared)
+  int ticks = 0, notOptimal = 0;  // ticks compared; those the solver reported as not optimal (not compared)
+  double slowest = 0.0;           // s, the longest tick
 };
+
+// One tick at t compared with the plain stack `ref`, when the solver claims optimal.
+void checkTick(TransitionStack& s, double t, const Reference& ref, const std::string& solver, const char* when,
+               int trial, Tally& tally) {
+  const auto start = std::chrono::steady_clock::now();
+  const SolveStatus status = s.solve(t);
+  tally.slowest = std::max(tally.slowest, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  ++tally.ticks;
+  if (status != SolveStatus::Optimal) {
+    ++tally.notOptimal;
+    return;
+  }
+  EXPECT_TRUE(matches(s.x(), ref, claimOf(solver).tolerance)) << solver << " " << when << ", trial " << trial;
+}
+
+void expectClaimHeld(const std::string& solver, const Tally& t) {
+  if (solver == "native") EXPECT_EQ(t.notOptimal, 0);
+  EXPECT_LE(t.notOptimal, claimOf(solver).notOptimalShare * t.ticks) << solver << ": ticks not optimal";
+}
 
 void runReorders(const std::string& solver, int trials, unsigned seed, Tally& tally) {
   std::mt19937 rng(seed);
@@ -185,15 +218,11 @@ void runReorders(const std::string& solver, int trials, unsigned seed, Tally& ta
     const Reference x0 = reference(s, tr.before), x1 = reference(s, tr.after);
     if (!x0.ok || !x1.ok) continue;
     s.reorder(tr.after, 0.0, 1.0, Profile::Quintic);
-    if (s.solve(0.0) == SolveStatus::Optimal) EXPECT_TRUE(matches(s.x(), x0)) << solver << " start, trial " << i;
-    else ++tally.notOptimal;
+    checkTick(s, 0.0, x0, solver, "start", i, tally);
     s.solve(0.5);
-    if (s.solve(1.0) == SolveStatus::Optimal) EXPECT_TRUE(matches(s.x(), x1)) << solver << " end, trial " << i;
-    else ++tally.notOptimal;
+    checkTick(s, 1.0, x1, solver, "end", i, tally);
     EXPECT_EQ(sorted(s.order()), sorted(tr.after)) << solver << " trial " << i;
-    if (s.solve(1.001) == SolveStatus::Optimal)
-      EXPECT_TRUE(matches(s.x(), x1)) << solver << " after the end, trial " << i;
-    else ++tally.notOptimal;
+    checkTick(s, 1.001, x1, solver, "after the end", i, tally);
     EXPECT_LE(s.hqpSolves(), 1);
     ++tally.checked;
     tally.hard += i % 2 == 1;
@@ -226,17 +255,19 @@ TEST_P(TransitionProperties, ReordersWithSharedLevelsHaveExactEndpoints) {
   EXPECT_GE(t.merges, count(60));
   EXPECT_GE(t.nonAdjacent, count(60));
   EXPECT_GE(t.hard, count(80));
-  if (GetParam() == "native") EXPECT_EQ(t.notOptimal, 0);
-  EXPECT_LE(t.notOptimal, 3 * t.checked / 10) << "ticks not optimal";
-  std::printf("%s: %d reorders (%d split, %d merge, %d non-adjacent, %d with a hard level), %d ticks not optimal\n",
-              GetParam().c_str(), t.checked, t.splits, t.merges, t.nonAdjacent, t.hard, t.notOptimal);
+  expectClaimHeld(GetParam(), t);
+  std::printf("%s: %d reorders (%d split, %d merge, %d non-adjacent, %d with a hard level), %d of %d ticks not "
+              "optimal, slowest tick %.3g s\n",
+              GetParam().c_str(), t.checked, t.splits, t.merges, t.nonAdjacent, t.hard, t.notOptimal, t.ticks,
+              t.slowest);
 }
 
 TEST_P(TransitionProperties, ReplacesInSharedLevelsEndInTheReplacedPlace) {
   std::mt19937 rng(202);
-  int checked = 0, notOptimal = 0;
+  const std::string solver = GetParam();
+  Tally t;
   for (int i = 0; i < count(60); ++i) {
-    Trial tr = replaceTrial(rng, GetParam(), i);
+    Trial tr = replaceTrial(rng, solver, i);
     TransitionStack& s = *tr.stack;
     Structure after;
     const int old = replaced(tr, after);
@@ -244,25 +275,25 @@ TEST_P(TransitionProperties, ReplacesInSharedLevelsEndInTheReplacedPlace) {
     const Reference x0 = reference(s, tr.before), x1 = reference(s, after);
     if (!x0.ok || !x1.ok) continue;
     s.replace(old, tr.spare, 0.0, 1.0);
-    if (s.solve(0.0) == SolveStatus::Optimal) EXPECT_TRUE(matches(s.x(), x0)) << "start, trial " << i;
-    else ++notOptimal;
+    checkTick(s, 0.0, x0, solver, "start", i, t);
     s.solve(0.5);
-    if (s.solve(1.0) == SolveStatus::Optimal) EXPECT_TRUE(matches(s.x(), x1)) << "end, trial " << i;
-    else ++notOptimal;
+    checkTick(s, 1.0, x1, solver, "end", i, t);
     EXPECT_EQ(sorted(s.order()), sorted(after)) << "trial " << i;
-    if (s.solve(1.001) == SolveStatus::Optimal) EXPECT_TRUE(matches(s.x(), x1)) << "after the end, trial " << i;
-    else ++notOptimal;
-    ++checked;
+    checkTick(s, 1.001, x1, solver, "after the end", i, t);
+    ++t.checked;
   }
-  EXPECT_GE(checked, count(50));
-  if (GetParam() == "native") EXPECT_EQ(notOptimal, 0);
-  EXPECT_LE(notOptimal, 3 * checked / 10) << "ticks not optimal";
+  EXPECT_GE(t.checked, count(50));
+  expectClaimHeld(solver, t);
+  std::printf("%s: %d replaces, %d of %d ticks not optimal, slowest tick %.3g s\n", solver.c_str(), t.checked,
+              t.notOptimal, t.ticks, t.slowest);
 }
 
 // The largest step per tick halves with the tick (ratio <= 0.75) for
 // reorders and replaces with shared levels: no jump at the start, the end or
 // the switch of structure.
-TEST_P(TransitionProperties, ContinuityHalvesWithTheTick) {
+class TransitionContinuity : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(TransitionContinuity, HalvesWithTheTick) {
   std::mt19937 rng(303);
   for (int i = 0; i < count(30); ++i) {
     for (bool reorder : {true, false}) {
@@ -276,5 +307,9 @@ TEST_P(TransitionProperties, ContinuityHalvesWithTheTick) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Solvers, TransitionProperties, ::testing::Values("native", "eiquadprog"),
+INSTANTIATE_TEST_SUITE_P(Solvers, TransitionProperties, ::testing::Values("native", "eiquadprog", "proxqp", "qpoases"),
+                         [](const auto& info) { return info.param; });
+// Continuity is the transitions' property; two solvers of different kinds
+// suffice (the cascades' continuity on the Panda: tests/test-robot-transitions.cpp).
+INSTANTIATE_TEST_SUITE_P(Solvers, TransitionContinuity, ::testing::Values("native", "eiquadprog"),
                          [](const auto& info) { return info.param; });

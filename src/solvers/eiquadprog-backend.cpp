@@ -31,7 +31,7 @@ class EiquadprogBackend final : public QpBackend {
 
   void setup(int vars, int cons, const QpSettings& s) override {
     solver_.reset(vars, 0, 2 * cons);
-    solver_.setMaxIter(s.maxIterations);
+    solver_.setMaxIter(s.maxIterations > 0 ? s.maxIterations : 10000);
     CE_.setZero(0, vars);
     ce0_.setZero(0);
     CI_.setZero(2 * cons, vars);

@@ -39,7 +39,7 @@ class QpoasesBackend final : public QpBackend {
     C_ = qp.C;
     l_ = qp.l.cwiseMax(-qpOASES::INFTY);
     u_ = qp.u.cwiseMin(qpOASES::INFTY);
-    qpOASES::int_t nwsr = settings_.maxIterations;
+    qpOASES::int_t nwsr = maxWorkingSetChanges();
     qpOASES::returnValue rv;
     if (started_ && settings_.warmStart) {
       rv = qp_->hotstart(H_.data(), qp.g.data(), C_.data(), nullptr, nullptr, l_.data(), u_.data(), nwsr);
@@ -47,7 +47,7 @@ class QpoasesBackend final : public QpBackend {
         // A failed hot start (a degenerate working set carried over) is
         // retried from scratch before anything is reported.
         fresh();
-        nwsr = settings_.maxIterations;
+        nwsr = maxWorkingSetChanges();
         rv = qp_->init(H_.data(), qp.g.data(), C_.data(), nullptr, nullptr, l_.data(), u_.data(), nwsr);
       }
     } else {
@@ -87,6 +87,8 @@ class QpoasesBackend final : public QpBackend {
     opt.terminationTolerance = std::max(settings_.tolerance, 1e-12);
     qp_->setOptions(opt);
   }
+
+  qpOASES::int_t maxWorkingSetChanges() const { return settings_.maxIterations > 0 ? settings_.maxIterations : 10000; }
 
   QpSettings settings_;
   int vars_ = 0, cons_ = 0;

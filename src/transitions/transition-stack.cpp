@@ -1059,6 +1059,13 @@ SolveStatus TransitionStack::solve(double t) {
     return st;
   };
   levelSolves_ = 0;
+  // A reference from a failed auxiliary solve makes the command inexact:
+  // the tick's status says so even when the main problem solves.
+  SolveStatus auxStatus = SolveStatus::Optimal;
+  auto noteAux = [&](SolveStatus st) {
+    if (auxStatus == SolveStatus::Optimal && st != SolveStatus::Optimal && st != SolveStatus::HardInfeasible)
+      auxStatus = st;
+  };
   I.gamma = I.rebasing >= 0 ? I.pool[I.rebasing].rebase.at(t) : 0.0;
   const bool skipIdle = I.settings.skipIdleReferences && I.rebasing < 0;
   I.fixKnown = false;
@@ -1068,15 +1075,16 @@ SolveStatus TransitionStack::solve(double t) {
       if (!I.slotNeeded(*I.aux[si])) continue;
       if (skipIdle && I.referencesIdle(si)) continue;
       Slot& s = I.primary(si, newRuleReorder);
-      solveSlot(s);
+      noteAux(solveSlot(s));
       if (Slot* w = I.rebaseView(si, s)) {  // a rebase: the reference moves to the view after it
-        solveSlot(*w);
+        noteAux(solveSlot(*w));
         for (int id : s.writes) I.tasks[id].ref = (1.0 - I.gamma) * s.sol.x + I.gamma * w->sol.x;
       } else {
         for (int id : s.writes) I.tasks[id].ref = s.sol.x;
       }
     }
-  const SolveStatus status = solveSlot(I.main);
+  SolveStatus status = solveSlot(I.main);
+  if (status == SolveStatus::Optimal) status = auxStatus;
 
   // Transitions that have reached their end leave the chain where that is
   // exact (see the header): from the front when they end at β = 1, from the

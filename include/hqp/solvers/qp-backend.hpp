@@ -27,7 +27,10 @@ struct DenseQp {
 
 struct QpSettings {
   double tolerance = 1e-9;   ///< primal/dual feasibility tolerance passed to the backend
-  int maxIterations = 10000;  ///< backend iteration bound (active-set changes or ALM iterations)
+  /// Backend iteration bound: working-set changes (eiquadprog, qpOASES) or
+  /// outer ALM iterations, each of at most 200 inner ones (ProxQP). <= 0:
+  /// the backend's default, 10 000 changes or 300 outer iterations.
+  int maxIterations = 0;
   bool warmStart = true;      ///< start from the previous solve of this instance where supported
 };
 

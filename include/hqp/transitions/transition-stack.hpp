@@ -168,7 +168,9 @@ class TransitionStack {
   /// First checks t and the rows (hard rows and every task in the stack: the
   /// registered shape, finite A, no NaN bound, lower <= upper, lower < +inf,
   /// upper > -inf): std::invalid_argument naming the task and the field, and
-  /// nothing changed. A removed task's rows are not read.
+  /// nothing changed. A removed task's rows are not read. Returns the main
+  /// problem's status, or, when that is Optimal, the first failure of an
+  /// auxiliary problem (its reference, and so the command, is then not exact).
   SolveStatus solve(double t);
   const Eigen::VectorXd& x() const;
   const HierarchySolution& solution() const;
