@@ -44,6 +44,27 @@ std::string rowsDefect(const Level& l, int n, int rows) {
   if (l.lower.size() != l.A.rows() || l.upper.size() != l.A.rows())
     return say("A has ", l.A.rows(), " rows but lower has ", l.lower.size(), " and upper has ", l.upper.size(),
                " entries");
+  // The common case in one plain pass (a controller checks every tick):
+  // v * 0 is 0 for a finite v and NaN otherwise; four sums keep it cheap.
+  {
+    const double* a = l.A.data();
+    const long size = static_cast<long>(l.A.size());
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    long k = 0;
+    for (; k + 4 <= size; k += 4) {
+      s0 += a[k] * 0.0;
+      s1 += a[k + 1] * 0.0;
+      s2 += a[k + 2] * 0.0;
+      s3 += a[k + 3] * 0.0;
+    }
+    for (; k < size; ++k) s0 += a[k] * 0.0;
+    bool ok = s0 + s1 + s2 + s3 == 0.0;
+    for (Eigen::Index i = 0; ok && i < l.A.rows(); ++i) {
+      const double lo = l.lower[i], up = l.upper[i];
+      ok = lo <= up && lo < kInf && up > -kInf;  // false for a NaN too
+    }
+    if (ok) return {};
+  }
   for (Eigen::Index i = 0; i < l.A.rows(); ++i) {
     for (Eigen::Index j = 0; j < l.A.cols(); ++j)
       if (!std::isfinite(l.A(i, j))) return say("A[", i, "][", j, "] is not finite (", l.A(i, j), ")");
