@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -48,6 +49,21 @@ std::string fmt(const Eigen::VectorXd& v) {
   return s;
 }
 
+// A refusal's reason without the task names in it ('...').
+std::string withoutNames(const std::string& what) {
+  std::string out;
+  bool quoted = false;
+  for (char c : what) {
+    if (c == '\'') {
+      if (!quoted) out += "'*'";
+      quoted = !quoted;
+    } else if (!quoted) {
+      out += c;
+    }
+  }
+  return out;
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0.0 : v[v.size() / 2];
@@ -55,6 +71,10 @@ double median(std::vector<double> v) {
 
 struct Soak {
   long ticks = 0, requests = 0, refused = 0, allocations = 0;
+  long queued = 0;            // requests that waited before they started
+  long startTicks = 0, startAllocations = 0;  // ticks that started a queued request, their allocations
+  std::map<std::string, int> refusedBy;  // reason (task names left out) -> count
+  std::vector<std::string> dropped;
   double worstStep = 0.0, firstQuarterUs = 0.0, lastQuarterUs = 0.0;
   int nonOptimal = 0;
 };
@@ -137,6 +157,7 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
       const auto& task = pool[static_cast<std::size_t>(3 * U(rng)) % pool.size()];
       const auto& other = pool[static_cast<std::size_t>(3 * U(rng)) % pool.size()];
       ++out.requests;
+      const int waitingBefore = id.transitions().queuedRequests();
       try {
         const auto order = id.order();
         const int levels = static_cast<int>(order.size());
@@ -160,8 +181,10 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
           id.reorder(next, t, duration);
         }
         if (trace) std::printf("t=%.4f request %d %s %s ok\n", t, what, task->name().c_str(), other->name().c_str());
+        out.queued += id.transitions().queuedRequests() > waitingBefore;
       } catch (const std::logic_error& e) {  // and invalid_argument: a clear refusal
-        ++out.refused;                        // (task in transition, a reorder running, not present, ...)
+        ++out.refused;                        // (not present, already present, ...)
+        ++out.refusedBy[withoutNames(e.what())];
         if (trace) std::printf("t=%.4f request %d refused: %s\n", t, what, e.what());
       }
     }
@@ -173,7 +196,12 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
     us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
 #ifdef HQP_COUNT_ALLOCATIONS
     const long allocated = static_cast<long>(diagnostics::stopCountingAllocations());
-    out.allocations += allocated;
+    if (id.transitions().tookUpQueue()) {  // a request started in it: allocates, as requests do
+      ++out.startTicks;
+      out.startAllocations += allocated;
+    } else {
+      out.allocations += allocated;
+    }
     if (allocated && trace) std::printf("t=%.4f %ld allocations in step()\n", t, allocated);
 #endif
     if (st != SolveStatus::Optimal) ++out.nonOptimal;
@@ -205,6 +233,7 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
     }
   }
   out.ticks = static_cast<long>(us.size());
+  out.dropped = id.transitions().droppedRequests();
   const std::size_t q = us.size() / 4;
   out.firstQuarterUs = median(std::vector<double>(us.begin(), us.begin() + q));
   out.lastQuarterUs = median(std::vector<double>(us.end() - q, us.end()));
@@ -235,6 +264,16 @@ TEST(Soak, RandomRequestsStayContinuousFiniteAndAllocationFree) {
       if (damping > 0.0) {
         EXPECT_LT(s.worstStep, 2.0) << solver;  // continuity: transitions of >= 0.2 s, 2 kHz
       }
+      std::printf("[ soak ]   %ld requests waited (queued); %ld ticks started one (%ld allocations there); %zu "
+                  "dropped at their turn\n",
+                  s.queued, s.startTicks, s.startAllocations, s.dropped.size());
+      for (const auto& [reason, n] : s.refusedBy) {
+        std::printf("[ soak ]   refused %4d x %s\n", n, reason.c_str());
+        // Never refused only because something else is running: those wait.
+        EXPECT_EQ(reason.find("running"), std::string::npos) << reason;
+        EXPECT_EQ(reason.find("in a transition"), std::string::npos) << reason;
+      }
+      for (const auto& d : s.dropped) std::printf("[ soak ]   dropped: %s\n", d.c_str());
       EXPECT_EQ(s.allocations, 0) << solver;
       EXPECT_GT(s.requests - s.refused, s.requests / 4) << solver;
       EXPECT_LT(s.lastQuarterUs, 2.0 * s.firstQuarterUs + 20.0) << solver;  // no growth in time per tick

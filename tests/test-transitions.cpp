@@ -714,9 +714,26 @@ TEST(Transitions, BadRequestsAreRefusedClearly) {
   EXPECT_THROW(s.remove(r.ids[2], 0, 1), std::logic_error);  // not in the stack
   EXPECT_THROW(s.reorder({{r.ids[0]}}, 0, 1), std::invalid_argument);  // different tasks
   EXPECT_THROW(s.setBeta(r.ids[0], 0.5), std::logic_error);  // not state-driven
+  EXPECT_THROW(s.replace(r.ids[0], r.ids[0], 0, 1), std::invalid_argument);  // itself
   s.reorder({{r.ids[1]}, {r.ids[0]}}, 0, 1);
-  EXPECT_THROW(s.remove(r.ids[1], 0, 1), std::logic_error);  // rising
-  EXPECT_THROW(s.insert(r.ids[2], 0, true, 0, 1), std::logic_error);  // reorder running
+  // Valid, but not now: queued, started in order once they can.
+  s.remove(r.ids[1], 0, 1);            // rising: waits for the reorder's end
+  s.insert(r.ids[2], 0, true, 0, 0.5);  // behind it
+  EXPECT_EQ(s.queuedRequests(), 2);
+  const auto waiting = s.progress(0.0);
+  EXPECT_EQ(waiting[r.ids[1]].queued, 1);
+  EXPECT_EQ(waiting[r.ids[2]].queued, 1);
+  EXPECT_THROW(s.replace(r.ids[0], r.ids[0], 0, 1), std::invalid_argument);  // still refused at once
+  double started = -1.0;
+  for (double t = 0.0; t < 4.0 && started < 0; t += 1e-3) {
+    s.solve(t);
+    if (s.tookUpQueue()) started = t;
+  }
+  EXPECT_GE(started, 1.0);  // not before the reorder's end
+  EXPECT_EQ(s.queuedRequests(), 0);
+  EXPECT_EQ(s.phase(r.ids[1]), TaskPhase::Removing);
+  EXPECT_EQ(s.phase(r.ids[2]), TaskPhase::Inserting);
+  EXPECT_TRUE(s.droppedRequests().empty());
 }
 
 TEST(Transitions, ZeroDurationIsAnImmediateSwitch) {
@@ -801,18 +818,25 @@ TEST(Transitions, ARefusedRequestChangesNothing) {
       if (std::abs(t - 0.1) < 5e-4) r->stack->insert(r->ids[3], 1, true, t, 0.3);
     }
     if (std::abs(t - 0.5) < 5e-4) {
+      // Queued behind the running removal, then no longer valid when their
+      // turn comes (the reorder names the removed task; no level 99): dropped.
       const auto order = two.stack->order();
       std::vector<std::vector<int>> reversed(order.rbegin(), order.rend());
-      EXPECT_ANY_THROW(two.stack->reorder(reversed, t, 0.3));
-      EXPECT_ANY_THROW(two.stack->insert(two.ids[4], 99, true, t, 0.3));  // no such level
-      EXPECT_ANY_THROW(two.stack->replace(two.ids[1], two.ids[1], t, 0.3));
-      refused += 3;
+      two.stack->reorder(reversed, t, 0.3);
+      two.stack->insert(two.ids[4], 99, true, t, 0.3);
+      EXPECT_EQ(two.stack->queuedRequests(), 2);
+      EXPECT_ANY_THROW(two.stack->replace(two.ids[1], two.ids[1], t, 0.3));  // never valid: at once
+      refused += 1;
     }
     one.stack->solve(t);
     two.stack->solve(t);
     ASSERT_LT((one.stack->x() - two.stack->x()).norm(), 1e-12) << "t = " << t;
   }
-  EXPECT_EQ(refused, 3);
+  EXPECT_EQ(refused, 1);
+  ASSERT_EQ(two.stack->droppedRequests().size(), 2u);
+  EXPECT_NE(two.stack->droppedRequests()[0].find("reorder"), std::string::npos);
+  EXPECT_NE(two.stack->droppedRequests()[1].find("level 99 out of range"), std::string::npos);
+  EXPECT_EQ(two.stack->queuedRequests(), 0);
   EXPECT_FALSE(two.stack->busy());
   EXPECT_EQ(two.stack->inexactExits(), 0);
 }

@@ -536,6 +536,8 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   RunSummary sum;
   sum.scenario = scenarioName;
   std::size_t allocs = 0, next = 0;
+  std::size_t requestAllocs = 0;  // in ticks that started a queued request (requests allocate)
+  long waited = 0;                // requests that had to wait
   double minDistance = std::numeric_limits<double>::infinity();
   for (long k = 0; k < ticks; ++k) {
     const double t = k * dt;
@@ -551,6 +553,7 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
       }
     while (next < requests.size() && requests[next].tick == k) {
       const Request& r = requests[next++];
+      const int queuedBefore = stack.queuedRequests();
       try {
         if (r.type == "reorder") {
           std::vector<StackLevel> order;
@@ -576,12 +579,18 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
       } catch (const std::exception& ex) {
         throw ScenarioError(path + ": transition at " + std::to_string(r.at) + " s (" + r.type + "): " + ex.what());
       }
+      if (stack.queuedRequests() > queuedBefore) {
+        ++waited;
+        if (opt.progress)
+          std::printf("  %s t = %5.2f s  %s waits (%d queued)\n", scenarioName.c_str(), t, r.type.c_str(),
+                      stack.queuedRequests());
+      }
     }
     if (opt.allocations) opt.allocations->start();
     const auto t0 = std::chrono::steady_clock::now();
     const SolveStatus st = id.step(plant.q(), plant.v(), t);
     const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-    if (opt.allocations) allocs += opt.allocations->stop();
+    if (opt.allocations) (stack.tookUpQueue() ? requestAllocs : allocs) += opt.allocations->stop();
     times.push_back(us);
     solves.push_back(stack.qpSolves());
     if (st != SolveStatus::Optimal) ++sum.nonOptimalTicks;
@@ -659,6 +668,9 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   js["solves_per_tick"] = {{"median", percentile(solves, 0.5)}, {"max", percentile(solves, 1.0)}};
   js["heap_allocations_per_tick"] = opt.allocations ? nlohmann::json(sum.heapAllocationsPerTick) : nlohmann::json(nullptr);
   js["non_optimal_ticks"] = sum.nonOptimalTicks;
+  js["requests_waited"] = waited;  // queued: a request that could not start at once starts later, in order
+  js["requests_dropped"] = stack.droppedRequests();
+  js["request_start_allocations"] = opt.allocations ? nlohmann::json(requestAllocs) : nlohmann::json(nullptr);
   // (a name from the file name may not be UTF-8: replaced, not thrown)
   std::ofstream(opt.outDir + "/summary.json") << js.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   return sum;

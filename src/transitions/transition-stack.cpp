@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <set>
 #include <stdexcept>
 
@@ -35,6 +36,12 @@ ReorderRule reorderRuleFromName(const std::string& name) {
 namespace {
 
 using Structure = std::vector<std::vector<int>>;
+
+// A valid request that cannot start in the current state (a reorder
+// running, a task it names in a transition): it is queued, not refused.
+struct NotNow : std::logic_error {
+  using std::logic_error::logic_error;
+};
 
 enum class Mode { Plain, Free, Blend, Scaled };
 
@@ -98,7 +105,29 @@ struct Member {
 
 }  // namespace
 
+// A request as made, kept while it waits.
+struct TransitionStack::Request {
+  enum Kind { Insert, Remove, Replace, Reorder, StateDriven } kind = Insert;
+  int id = -1, other = -1, level = 0;
+  bool newLevel = true;
+  Structure order;
+  double t = 0.0, duration = 0.0, initialBeta = 0.0;
+  Profile profile = Profile::Cubic;
+  std::vector<int> names() const {
+    if (kind == Replace) return {id, other};
+    if (kind != Reorder) return {id};
+    std::vector<int> all;
+    for (const auto& lv : order) all.insert(all.end(), lv.begin(), lv.end());
+    return all;
+  }
+};
+
 struct TransitionStack::Impl {
+  std::deque<Request> queue;             // requests waiting to start, in order
+  std::vector<std::string> dropped;      // queued requests that could no longer start, and why
+  bool queueTaken = false;               // the last solve() took up the queue (started, dropped, re-checked)
+  long version = 0;                      // counts changes of the chain and the structure
+  long checkedAt = -1;                   // the version at which the queue's head last had to wait
   int n;
   SolverFactory factory;
   TransitionSettings settings;
@@ -290,6 +319,7 @@ struct TransitionStack::Impl {
   }
 
   void joinChain(int mi) {
+    ++version;
     pool[mi].inChain = true;
     chain.push_back(mi);  // capacity reserved in rebuildAll(): no allocation in a tick
   }
@@ -549,7 +579,7 @@ struct TransitionStack::Impl {
   void noReorderRunning(const char* what) const {
     for (const auto& m : pool)
       if (!m.retired && m.kind == Member::Reorder)
-        throw std::logic_error(std::string(what) + ": a reorder is running; structural requests wait for its end");
+        throw NotNow(std::string(what) + ": a reorder is running; structural requests wait for its end");
   }
 
   // ---------------------------------------------------------------- rows (allocation-free)
@@ -702,6 +732,7 @@ struct TransitionStack::Impl {
 
   // A transition leaves the chain: its tasks settle, leave or go idle.
   void leave(int mi) {
+    ++version;
     Member& m = pool[mi];
     m.inChain = false;
     for (int id : m.tasks) {
@@ -800,6 +831,8 @@ void TransitionStack::setOrder(const std::vector<std::vector<int>>& levels) {
     I.tasks[id].beta = 1.0;
   }
   I.structure = levels;
+  I.queue.clear();
+  ++I.version;
   I.aux.clear();
   I.pool.clear();
   I.chain.clear();
@@ -816,7 +849,148 @@ void checkDuration(const std::string& what, double t, double d) {
 }
 }  // namespace
 
+// ---------------------------------------------------------------- requests and the queue
 void TransitionStack::insert(int id, int level, bool newLevel, double t, double duration, Profile p) {
+  Request r;
+  r.kind = Request::Insert;
+  r.id = id;
+  r.level = level;
+  r.newLevel = newLevel;
+  r.t = t;
+  r.duration = duration;
+  r.profile = p;
+  submit(r);
+}
+
+void TransitionStack::remove(int id, double t, double duration, Profile p) {
+  Request r;
+  r.kind = Request::Remove;
+  r.id = id;
+  r.t = t;
+  r.duration = duration;
+  r.profile = p;
+  submit(r);
+}
+
+void TransitionStack::replace(int oldId, int newId, double t, double duration, Profile p) {
+  Request r;
+  r.kind = Request::Replace;
+  r.id = oldId;
+  r.other = newId;
+  r.t = t;
+  r.duration = duration;
+  r.profile = p;
+  submit(r);
+}
+
+void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, double t, double duration, Profile p) {
+  Request r;
+  r.kind = Request::Reorder;
+  r.order = newOrder;
+  r.t = t;
+  r.duration = duration;
+  r.profile = p;
+  submit(r);
+}
+
+void TransitionStack::insertStateDriven(int id, int level, bool newLevel, double initialBeta) {
+  Request r;
+  r.kind = Request::StateDriven;
+  r.id = id;
+  r.level = level;
+  r.newLevel = newLevel;
+  r.initialBeta = initialBeta;
+  submit(r);
+}
+
+// Checked at once as far as the current state allows: what can never be
+// valid throws; what is valid but cannot start yet (or waits behind an
+// earlier request) is queued.
+void TransitionStack::submit(const Request& r) {
+  Impl& I = *impl_;
+  if (!std::isfinite(r.t)) throw std::invalid_argument(describe(r) + ": t must be finite");
+  if (!(r.duration >= 0) || !std::isfinite(r.duration))
+    throw std::invalid_argument(describe(r) + ": duration must be finite and >= 0");
+  for (int id : r.names()) I.task(id);
+  if (r.kind == Request::Replace && r.id == r.other)
+    throw std::invalid_argument("replace: a task cannot replace itself");
+  if (r.kind == Request::Reorder) {  // its shape; whether it is a permutation depends on the stack at its start
+    std::set<int> seen;
+    for (const auto& lv : r.order) {
+      if (lv.empty()) throw std::invalid_argument("reorder: empty level");
+      for (int id : lv)
+        if (!seen.insert(id).second) throw std::invalid_argument("reorder: task '" + taskName(id) + "' appears twice");
+    }
+  }
+  if (I.queue.empty()) {
+    try {
+      start(r, r.t, false);
+      ++I.version;
+      return;
+    } catch (const NotNow&) {
+      I.checkedAt = I.version;
+    }
+  }
+  I.queue.push_back(r);
+}
+
+void TransitionStack::start(const Request& r, double t, bool queued) {
+  Impl& I = *impl_;
+  if (queued)  // a queued request waits for the tasks it names to be out of transition (no reversal)
+    for (int id : r.names()) {
+      const TaskState& T = I.tasks[id];
+      if (T.timed || T.phase == TaskPhase::Inserting || T.phase == TaskPhase::Removing ||
+          T.phase == TaskPhase::ReplacedIn || T.phase == TaskPhase::ReplacedOut || T.phase == TaskPhase::Rising ||
+          T.phase == TaskPhase::Falling)
+        throw NotNow("a task it names is in a transition");
+    }
+  switch (r.kind) {
+    case Request::Insert: startInsert(r.id, r.level, r.newLevel, t, r.duration, r.profile); break;
+    case Request::Remove: startRemove(r.id, t, r.duration, r.profile); break;
+    case Request::Replace: startReplace(r.id, r.other, t, r.duration, r.profile); break;
+    case Request::Reorder: startReorder(r.order, t, r.duration, r.profile); break;
+    case Request::StateDriven: startStateDriven(r.id, r.level, r.newLevel, r.initialBeta); break;
+  }
+}
+
+// In a tick: the queued requests that can start now, in order, at t. The
+// head is tried again only once the chain or the structure changed since it
+// last had to wait (trying allocates: the refusal is an exception).
+void TransitionStack::startQueued(double t) {
+  Impl& I = *impl_;
+  while (!I.queue.empty() && I.version != I.checkedAt) {
+    I.queueTaken = true;
+    const Request& r = I.queue.front();
+    try {
+      start(r, t, true);
+      ++I.version;
+    } catch (const NotNow&) {
+      I.checkedAt = I.version;
+      return;
+    } catch (const std::exception& e) {  // no longer valid (a task it names is gone, ...): recorded
+      I.dropped.push_back(describe(r) + ": " + e.what());
+    }
+    I.queue.pop_front();
+  }
+}
+
+int TransitionStack::queuedRequests() const { return static_cast<int>(impl_->queue.size()); }
+bool TransitionStack::tookUpQueue() const { return impl_->queueTaken; }
+const std::vector<std::string>& TransitionStack::droppedRequests() const { return impl_->dropped; }
+
+std::string TransitionStack::describe(const Request& r) const {
+  auto name = [&](int id) { return id >= 0 && id < taskCount() ? "'" + taskName(id) + "'" : "#" + std::to_string(id); };
+  switch (r.kind) {
+    case Request::Insert: return "insert " + name(r.id);
+    case Request::Remove: return "remove " + name(r.id);
+    case Request::Replace: return "replace " + name(r.id) + " by " + name(r.other);
+    case Request::Reorder: return "reorder";
+    case Request::StateDriven: return "insertStateDriven " + name(r.id);
+  }
+  return "request";
+}
+
+void TransitionStack::startInsert(int id, int level, bool newLevel, double t, double duration, Profile p) {
   Impl& I = *impl_;
   TaskState& T = I.task(id);
   checkDuration("insert '" + T.name + "'", t, duration);
@@ -831,7 +1005,7 @@ void TransitionStack::insert(int id, int level, bool newLevel, double t, double 
   I.startAlone(id, Member::Insert, TaskPhase::Inserting, 0.0, 1.0, Mode::Free, t, duration, p);
 }
 
-void TransitionStack::remove(int id, double t, double duration, Profile p) {
+void TransitionStack::startRemove(int id, double t, double duration, Profile p) {
   Impl& I = *impl_;
   TaskState& T = I.task(id);
   checkDuration("remove '" + T.name + "'", t, duration);
@@ -853,7 +1027,7 @@ void TransitionStack::remove(int id, double t, double duration, Profile p) {
     return;
   }
   if (T.phase != TaskPhase::Settled && !T.stateDriven)
-    throw std::logic_error("remove: task '" + T.name + "' is in a transition (" + toString(T.phase) + ")");
+    throw NotNow("remove: task '" + T.name + "' is in a transition (" + toString(T.phase) + ")");
   if (T.stateDriven) {  // idle at 1: fade out like a settled task
     I.pool[T.member].retired = true;
     T.stateDriven = false;
@@ -862,13 +1036,14 @@ void TransitionStack::remove(int id, double t, double duration, Profile p) {
   I.startAlone(id, Member::Remove, TaskPhase::Removing, 1.0, 0.0, Mode::Plain, t, duration, p);
 }
 
-void TransitionStack::replace(int oldId, int newId, double t, double duration, Profile p) {
+void TransitionStack::startReplace(int oldId, int newId, double t, double duration, Profile p) {
   Impl& I = *impl_;
   TaskState& O = I.task(oldId);
   TaskState& N = I.task(newId);
   if (oldId == newId) throw std::invalid_argument("replace: a task cannot replace itself");
-  if (O.phase != TaskPhase::Settled || O.dormant)
-    throw std::logic_error("replace: task '" + O.name + "' is not settled in the stack");
+  if (!O.inStructure || O.dormant) throw std::logic_error("replace: task '" + O.name + "' is not in the stack");
+  if (O.phase != TaskPhase::Settled)
+    throw NotNow("replace: task '" + O.name + "' is in a transition (" + toString(O.phase) + ")");
   if (N.inStructure && !N.dormant) throw std::logic_error("replace: task '" + N.name + "' is already in the stack");
   checkDuration("replace", t, duration);
   I.noReorderRunning("replace");
@@ -898,7 +1073,8 @@ void TransitionStack::replace(int oldId, int newId, double t, double duration, P
   I.joinChain(mi);
 }
 
-void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, double t, double duration, Profile p) {
+void TransitionStack::startReorder(const std::vector<std::vector<int>>& newOrder, double t, double duration,
+                                   Profile p) {
   Impl& I = *impl_;
   I.noReorderRunning("reorder");
   checkDuration("reorder", t, duration);
@@ -934,7 +1110,7 @@ void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, dou
     if (!loses && !gains) continue;
     const TaskState& T = I.tasks[x];
     if (T.phase != TaskPhase::Settled)
-      throw std::logic_error("reorder: task '" + T.name + "' changes rank but is in a transition (" +
+      throw NotNow("reorder: task '" + T.name + "' changes rank but is in a transition (" +
                              toString(T.phase) + ")");
     if (paper) (loses ? fallers : risers).push_back(x);
     else if (gains) risers.push_back(x);
@@ -981,7 +1157,7 @@ void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, dou
   I.joinChain(mi);
 }
 
-void TransitionStack::insertStateDriven(int id, int level, bool newLevel, double initialBeta) {
+void TransitionStack::startStateDriven(int id, int level, bool newLevel, double initialBeta) {
   Impl& I = *impl_;
   TaskState& T = I.task(id);
   if (T.inStructure && !T.dormant)
@@ -1023,6 +1199,8 @@ SolveStatus TransitionStack::solve(double t) {
     Impl::swapProblem(I.main, *I.aux[I.pendingMain]);
     I.pendingMain = -1;
   }
+  I.queueTaken = false;
+  if (!I.queue.empty()) startQueued(t);  // allocates only when it takes the queue up
   hqpSolves_ = qpSolves_ = 0;
   for (auto& T : I.tasks)
     if (T.timed) T.beta = T.act.at(t);
@@ -1172,8 +1350,13 @@ std::vector<TaskProgress> TransitionStack::progress(double t) const {
   const Structure st = impl_->visibleOrder();
   for (std::size_t i = 0; i < impl_->tasks.size(); ++i) {
     const TaskState& T = impl_->tasks[i];
+    int queued = 0;
+    for (const Request& r : impl_->queue) {
+      const std::vector<int> ids = r.names();
+      queued += std::count(ids.begin(), ids.end(), static_cast<int>(i)) > 0;
+    }
     out.push_back({T.name, Impl::levelIndex(st, static_cast<int>(i)), T.beta, T.phase,
-                   T.timed ? T.act.remaining(t) : 0.0});
+                   T.timed ? T.act.remaining(t) : 0.0, queued});
   }
   return out;
 }

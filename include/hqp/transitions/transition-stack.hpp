@@ -65,9 +65,9 @@
 //
 // Requests on a task already in transition: insert() of a task being
 // removed, or remove() of a task being inserted (or state-driven), reverses
-// it from its current β; any other request on a transitioning task throws
-// std::logic_error. Structural requests (insert, replace, a new
-// state-driven task) wait for a running reorder to end. A removed task
+// it from its current β; any other request on a transitioning task waits
+// (queued, see the requests below), and so do structural requests (insert,
+// replace, reorder, a new state-driven task) while a reorder runs. A removed task
 // stays in the problems as free rows ("dormant") until the next structural
 // request, so ending a transition allocates nothing.
 
@@ -123,6 +123,7 @@ struct TaskProgress {
   double beta = 0.0;     ///< 0 .. 1
   TaskPhase phase = TaskPhase::Absent;
   double remaining = 0;  ///< s left in its transition, 0 if none
+  int queued = 0;        ///< queued requests that name it
 };
 
 class TransitionStack {
@@ -149,6 +150,19 @@ class TransitionStack {
   std::vector<std::vector<int>> order() const;
 
   // ---- requests (allocate: the problems' shapes are rebuilt) ----------------
+  // A request is checked at once against the current state: one that can
+  // never be valid there throws (std::invalid_argument: unknown task, level
+  // out of range, not a permutation, a bad duration or t; std::logic_error:
+  // a task already in / not in the stack). One that is valid but cannot
+  // start yet (a reorder running; a task it names in a transition, other
+  // than a reversal) is queued, and so is every request made while others
+  // wait: queued requests start in order, in the first solve() whose state
+  // lets them, at that tick's t and with their own duration (their end is
+  // that start plus the duration). A queued request waits for the tasks it
+  // names to leave their transitions (a queued remove of a task being
+  // inserted lets the insertion finish). Levels are indices of order() at
+  // its start. One that is no longer valid when its turn comes (its task
+  // removed meanwhile) is dropped and listed in droppedRequests().
   /// Inserts `id` at level `level` of order(): as a new level there
   /// (newLevel) or joining that level. β: 0 → 1 over [t, t + duration].
   void insert(int id, int level, bool newLevel, double t, double duration, Profile p = Profile::Cubic);
@@ -182,6 +196,14 @@ class TransitionStack {
   int hqpSolves() const { return hqpSolves_; }
   int qpSolves() const { return qpSolves_; }
   int levelSolves() const { return levelSolves_; }
+  /// Requests waiting to start.
+  int queuedRequests() const;
+  /// The last solve() took up the queue: it started or dropped a queued
+  /// request, or checked the head again after the chain changed. Such a tick
+  /// may allocate, as a request does; every other tick allocates nothing.
+  bool tookUpQueue() const;
+  /// Queued requests that could no longer start, with the reason, in order.
+  const std::vector<std::string>& droppedRequests() const;
   /// Transitions that had to leave the chain inexactly so far (see above).
   int inexactExits() const { return inexactExits_; }
   /// Some timed transition is running.
@@ -199,6 +221,16 @@ class TransitionStack {
   std::vector<Problem> problems() const;
 
  private:
+  struct Request;
+  void submit(const Request& r);
+  void start(const Request& r, double t, bool queued);
+  void startQueued(double t);
+  std::string describe(const Request& r) const;
+  void startInsert(int id, int level, bool newLevel, double t, double duration, Profile p);
+  void startRemove(int id, double t, double duration, Profile p);
+  void startReplace(int oldId, int newId, double t, double duration, Profile p);
+  void startReorder(const std::vector<std::vector<int>>& newOrder, double t, double duration, Profile p);
+  void startStateDriven(int id, int level, bool newLevel, double initialBeta);
   struct Impl;
   std::unique_ptr<Impl> impl_;
   int hqpSolves_ = 0, qpSolves_ = 0, levelSolves_ = 0, inexactExits_ = 0;
