@@ -113,6 +113,15 @@ struct TransitionStack::Request {
   Structure order;
   double t = 0.0, duration = 0.0, initialBeta = 0.0;
   Profile profile = Profile::Cubic;
+  static Request timed(Kind kind, int id, double t, double duration, Profile p) {
+    Request r;
+    r.kind = kind;
+    r.id = id;
+    r.t = t;
+    r.duration = duration;
+    r.profile = p;
+    return r;
+  }
   std::vector<int> names() const {
     if (kind == Replace) return {id, other};
     if (kind != Reorder) return {id};
@@ -851,52 +860,30 @@ void checkDuration(const std::string& what, double t, double d) {
 
 // ---------------------------------------------------------------- requests and the queue
 void TransitionStack::insert(int id, int level, bool newLevel, double t, double duration, Profile p) {
-  Request r;
-  r.kind = Request::Insert;
-  r.id = id;
+  Request r = Request::timed(Request::Insert, id, t, duration, p);
   r.level = level;
   r.newLevel = newLevel;
-  r.t = t;
-  r.duration = duration;
-  r.profile = p;
   submit(r);
 }
 
 void TransitionStack::remove(int id, double t, double duration, Profile p) {
-  Request r;
-  r.kind = Request::Remove;
-  r.id = id;
-  r.t = t;
-  r.duration = duration;
-  r.profile = p;
-  submit(r);
+  submit(Request::timed(Request::Remove, id, t, duration, p));
 }
 
 void TransitionStack::replace(int oldId, int newId, double t, double duration, Profile p) {
-  Request r;
-  r.kind = Request::Replace;
-  r.id = oldId;
+  Request r = Request::timed(Request::Replace, oldId, t, duration, p);
   r.other = newId;
-  r.t = t;
-  r.duration = duration;
-  r.profile = p;
   submit(r);
 }
 
 void TransitionStack::reorder(const std::vector<std::vector<int>>& newOrder, double t, double duration, Profile p) {
-  Request r;
-  r.kind = Request::Reorder;
+  Request r = Request::timed(Request::Reorder, -1, t, duration, p);
   r.order = newOrder;
-  r.t = t;
-  r.duration = duration;
-  r.profile = p;
   submit(r);
 }
 
 void TransitionStack::insertStateDriven(int id, int level, bool newLevel, double initialBeta) {
-  Request r;
-  r.kind = Request::StateDriven;
-  r.id = id;
+  Request r = Request::timed(Request::StateDriven, id, 0.0, 0.0, Profile::Cubic);
   r.level = level;
   r.newLevel = newLevel;
   r.initialBeta = initialBeta;
