@@ -643,6 +643,7 @@ SolveStatus NativeSolver::solveStrict(const Hierarchy& h, HierarchySolution& out
   nVisited_ = 0;
   SolveStatus status = SolveStatus::Optimal;
   int it = 0, solved = 0;  // solved: leading levels found optimal so far (they stay so, see the header)
+  int resets = 0;          // times the anti-cycling memory was cleared at an unproven stop
   // The donor's factorization is this working set's when both are the same
   // and it was made with the same rank hints and tolerances.
   bool factored = rowsFrom && rowsFrom->factorsFinal_ && rowsFrom->status_ == status_ &&
@@ -740,6 +741,18 @@ SolveStatus NativeSolver::solveStrict(const Hierarchy& h, HierarchySolution& out
         visitedRow_[nVisited_++] = releasedRow_;
       }
       solved = std::max(solved, verified_);
+      if (!released && resets < 2 && (doubt_ < L_ || std::find(keep_.begin(), keep_.end(), 1) != keep_.end())) {
+        // Stopped with rows kept against cycling (that would leave, or whose
+        // multipliers were not even tested): the levels from there are
+        // unproven. Forget the anti-cycling memory and look again (at most
+        // twice a solve; maxIterations bounds the rest).
+        ++resets;
+        std::fill(keep_.begin(), keep_.end(), 0);
+        std::fill(recent_.begin(), recent_.end(), 0);
+        std::fill(banned_.begin(), banned_.end(), 0);
+        nVisited_ = 0;
+        continue;
+      }
       if (!released) {
         factorsFinal_ = true;  // the last factorization is the final working set's
         break;
