@@ -66,8 +66,9 @@
 // auxiliary problems of a transition (solveReusing solves in full there,
 // reusesLevels() says so; the damped mode reuses); a pivoting rule that
 // leaves degenerate points for sure (when only rows kept against cycling
-// would leave, release() stops and the levels from there are unproven
-// though the status says optimal); rows whose norms differ by many decades
+// would leave, the solve forgets them and looks again, twice at most; after
+// that the levels from there are unproven though the status says optimal);
+// rows whose norms differ by many decades
 // (1e9 and more in one problem) can end a level where its tolerances allow,
 // not where the exact optimum is (README: 0.14 % of `make stress` problems
 // worse than both cascades beyond 1e-4).
