@@ -6,7 +6,8 @@
 //  - "optimal" with a hard level: the hard rows hold;
 //  - strict priority: level k's residual is no worse than what the same
 //    solver reaches on levels 0..k alone (lower levels never cost a higher
-//    one). Not asserted the other way: on ill-conditioned levels (rows 1e-3
+//    one), to 1e-6 of the level's scale (1e-4 where the hard level cannot
+//    hold and x grows to the size its conflicting rows ask for). Not asserted the other way: on ill-conditioned levels (rows 1e-3
 //    beside 1e3 in one level) the rank decision, and with it what a prefix
 //    reaches, may differ with the active set; the fuzzer found such a case
 //    (native, a rank-4-vs-3 level; kept in fuzz/regressions/solvers/), the
@@ -137,7 +138,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       hqp::HierarchySolution part;
       if (fresh->solve(top, part) != st) continue;  // e.g. the prefix hit a limit the whole did not
       const double full = sol.levels[k].residual, alone = part.levels[k].residual;
-      const double tol = 1e-6 * std::max(levelScale(h.levels[k], sol.x), levelScale(h.levels[k], part.x));
+      // Where the hard level cannot hold, x reaches |A|^-1 |b| of its
+      // conflicting rows (1e5 and more here) and a level is only as exact as
+      // the solvers' tolerances at that scale (README, "Solvers": 1e-4).
+      const double rel = st == SolveStatus::HardInfeasible ? 1e-4 : 1e-6;
+      const double tol = rel * std::max(levelScale(h.levels[k], sol.x), levelScale(h.levels[k], part.x));
       if (full > alone + tol)
         bug(name, "level " + std::to_string(k) + " residual " + std::to_string(full) + " with the lower levels, " +
                       std::to_string(alone) + " without them",
