@@ -736,6 +736,22 @@ TEST(Transitions, BadRequestsAreRefusedClearly) {
   EXPECT_TRUE(s.droppedRequests().empty());
 }
 
+// A state-driven task cannot change rank in a reorder (its β is the
+// caller's): refused at once, so no request waits for it forever.
+TEST(Transitions, AReorderThatMovesAStateDrivenTaskIsRefused) {
+  std::mt19937 rng(63);
+  RandomStack r = makeStack(rng, 5, 3, false);
+  TransitionStack& s = *r.stack;
+  const int limit = r.ids[0], a = r.ids[1], b = r.ids[2];
+  s.setOrder({{a}, {b}});
+  s.insertStateDriven(limit, 0, true, 0.5);
+  s.solve(0.0);
+  EXPECT_THROW(s.reorder({{a}, {limit}, {b}}, 0.0, 1.0), std::invalid_argument);
+  EXPECT_EQ(s.queuedRequests(), 0);
+  s.reorder({{limit}, {b}, {a}}, 0.0, 1.0);  // it keeps its rank: fine
+  EXPECT_TRUE(s.busy());
+}
+
 TEST(Transitions, ZeroDurationIsAnImmediateSwitch) {
   std::mt19937 rng(71);
   RandomStack r = makeStack(rng, 5, 2, false);

@@ -1096,6 +1096,8 @@ void TransitionStack::startReorder(const std::vector<std::vector<int>>& newOrder
     }
     if (!loses && !gains) continue;
     const TaskState& T = I.tasks[x];
+    if (T.stateDriven)  // its β is the caller's: it cannot also rise with the reorder's
+      throw std::invalid_argument("reorder: task '" + T.name + "' is state-driven and cannot change rank");
     if (T.phase != TaskPhase::Settled)
       throw NotNow("reorder: task '" + T.name + "' changes rank but is in a transition (" +
                              toString(T.phase) + ")");

@@ -169,7 +169,8 @@ class TransitionStack {
   void remove(int id, double t, double duration, Profile p = Profile::Cubic);
   /// Replaces `oldId` by `newId` (placed just below it, then in its place).
   void replace(int oldId, int newId, double t, double duration, Profile p = Profile::Cubic);
-  /// Moves to `newOrder`: the same tasks as order(), any permutation.
+  /// Moves to `newOrder`: the same tasks as order(), any permutation; a
+  /// state-driven task keeps its rank (std::invalid_argument otherwise).
   void reorder(const std::vector<std::vector<int>>& newOrder, double t, double duration,
                Profile p = Profile::Cubic);
   /// Puts `id` in the stack at `level` with β set by the caller through
