@@ -241,7 +241,8 @@ NB_MODULE(_hqp, m) {
       .def_ro("level", &TaskProgress::level)
       .def_ro("beta", &TaskProgress::beta)
       .def_ro("phase", &TaskProgress::phase)
-      .def_ro("remaining", &TaskProgress::remaining);
+      .def_ro("remaining", &TaskProgress::remaining)
+      .def_ro("queued", &TaskProgress::queued, "queued requests that name the task");
   nb::enum_<ReorderRule>(m, "ReorderRule", "How a reorder blends (see TransitionStack).")
       .value("RiseFromOld", ReorderRule::RiseFromOld,
              "the new order at once; the tasks that gain rise from the old order's solution (exact for any reorder)")
@@ -287,6 +288,11 @@ NB_MODULE(_hqp, m) {
       .def("qpSolves", &TransitionStack::qpSolves)
       .def("levelSolves", &TransitionStack::levelSolves)
       .def("inexactExits", &TransitionStack::inexactExits)
+      .def("queuedRequests", &TransitionStack::queuedRequests, "requests waiting to start")
+      .def("tookUpQueue", &TransitionStack::tookUpQueue,
+           "the last solve() started, dropped or re-checked a queued request (that tick may allocate)")
+      .def("droppedRequests", &TransitionStack::droppedRequests,
+           "queued requests that could no longer start at their turn, with the reason")
       .def("busy", &TransitionStack::busy)
       .def("beta", &TransitionStack::beta, "id"_a)
       .def("phase", &TransitionStack::phase, "id"_a)

@@ -145,6 +145,23 @@ def test_bad_times_and_row_counts_raise():
     assert np.array_equal(s.x, x)
 
 
+def test_requests_that_cannot_start_yet_wait():
+    s = _stack_mid_reorder()  # a reorder runs from 0 to 1 s
+    s.remove(2, 0.2, 0.5)  # the rising task: waits for the reorder's end
+    assert s.queuedRequests() == 1
+    assert {p.name: p.queued for p in s.progress(0.2)}["t2"] == 1
+    started = None
+    t = 0.2
+    while started is None and t < 3.0:
+        t += 1e-3
+        s.solve(t)
+        if s.tookUpQueue():
+            started = t
+    assert started is not None and started >= 1.0
+    assert s.queuedRequests() == 0 and s.droppedRequests() == []
+    assert s.phase(2) == hqp.TaskPhase.Removing
+
+
 def test_the_papers_reorder_rule_is_an_option():
     settings = hqp.TransitionSettings()
     assert settings.reorderRule == hqp.ReorderRule.RiseFromOld
