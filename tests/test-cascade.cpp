@@ -323,7 +323,9 @@ TEST(BackendsAreHonest, OptimalMeansTheLexicographicOptimum) {
     }
     std::printf("[ honest ] %-10s %d answers: %d not optimal, %d better than native\n", name.c_str(), answers,
                 notOptimal, better);
-    EXPECT_LE(notOptimal, answers / 5) << name;
+    // Honest failures are allowed, not many: a reused qpOASES object used to
+    // fail one hot start in three (it is retried cold now).
+    EXPECT_LE(notOptimal, name == "proxqp" ? answers / 10 : answers / 50) << name;
   }
 }
 
