@@ -3,11 +3,12 @@
 //   hqp demo [--out DIR] [--ticks N] [--solver NAME]
 #include <CLI/CLI.hpp>
 #include <chrono>
-#include <cstdlib>
-#include <filesystem>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
+#include <new>
 #include <nlohmann/json.hpp>
 
 #include "bench-cases.hpp"
@@ -115,6 +116,15 @@ int runRun(const std::string& scenario, const std::string& out, bool noTransitio
   } catch (const hqp::ScenarioError& e) {
     std::cerr << "hqp run: " << e.what() << "\n";
     return 2;
+  } catch (const std::filesystem::filesystem_error& e) {  // --out cannot be written
+    std::cerr << "hqp run: " << path << ": output directory '" << out << "': " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {  // a value the file passed the parser with
+    std::cerr << "hqp run: " << path << ": " << e.what() << "\n";
+    return 2;
+  } catch (const std::ios_base::failure& e) {  // a directory or an unreadable file
+    std::cerr << "hqp run: " << path << ": cannot read it: " << e.what() << "\n";
+    return 2;
   }
   std::fflush(stdout);
   if (plots) {  // drawn by the Python package when it is there
@@ -181,13 +191,25 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
-  if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, damping, asJson);
-  if (*demo) return hqp::apps::runDemo(demoOpt);
-  if (*run) return runRun(scenario, runOut, noTransition, noAvoidance, !noPlots, runDuration);
-  if (*bench) {
-    const auto results = hqp::bench::runAll(benchQuick, benchFilter);
-    std::printf("%s\n", benchJson ? hqp::bench::json(results).c_str() : hqp::bench::table(results).c_str());
-    return 0;
+  // No exception leaves the tool: bad input exits 2, a run that fails 3.
+  try {
+    if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, damping, asJson);
+    if (*demo) return hqp::apps::runDemo(demoOpt);
+    if (*run) return runRun(scenario, runOut, noTransition, noAvoidance, !noPlots, runDuration);
+    if (*bench) {
+      const auto results = hqp::bench::runAll(benchQuick, benchFilter);
+      std::printf("%s\n", benchJson ? hqp::bench::json(results).c_str() : hqp::bench::table(results).c_str());
+      return 0;
+    }
+  } catch (const std::bad_alloc&) {
+    std::cerr << "hqp: out of memory (a run or problem larger than this machine holds)\n";
+    return 3;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "hqp: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "hqp: " << e.what() << "\n";
+    return 3;
   }
   return 2;
 }

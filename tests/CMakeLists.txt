@@ -131,6 +131,24 @@ foreach(sc joint_limit:2.5 singularity:6.5 obstacle:4 swap:7)
   set_tests_properties(${setups} PROPERTIES FIXTURES_SETUP runs.${name})
   set_tests_properties(run.${name}.check PROPERTIES FIXTURES_REQUIRED runs.${name})
 endforeach()
+# Values the parser passes but the run refuses, and files or output
+# directories that cannot be used: a message naming the file, exit 2, no abort.
+set(BADS ${CMAKE_CURRENT_SOURCE_DIR}/bad-scenarios)
+foreach(case bad-rate-inf:Plant:.dt.must.be bad-empty-level:stack.level.2.has.no.task
+             bad-task-twice:task.'ee'.appears.twice)
+  string(REPLACE ":" ";" parts ${case})
+  list(GET parts 0 file)
+  list(GET parts 1 regex)
+  add_test(NAME cli.reject.${file} COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN}
+           -DARGS=run\;${BADS}/${file}.yaml\;--no-plots\;--out\;${CMAKE_CURRENT_BINARY_DIR}/bad-out
+           -DEXPECT=${file}.yaml:.*${regex} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+endforeach()
+add_test(NAME cli.reject.scenario-is-a-directory COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN}
+         -DARGS=run\;${BADS}\;--no-plots\;--out\;${CMAKE_CURRENT_BINARY_DIR}/bad-out
+         -DEXPECT=cannot.read.it -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+add_test(NAME cli.reject.out-not-creatable COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN}
+         -DARGS=run\;${PROJECT_SOURCE_DIR}/scenarios/joint_limit.yaml\;--no-plots\;--duration\;0.01\;--out\;${BADS}/bad-rate-inf.yaml/out
+         -DEXPECT=output.directory -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
 add_test(NAME cli.reject.bad-scenario COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} -DARGS=run\;${BAD}/bad-scenario.yaml
          -DEXPECT=bad-scenario.yaml:[0-9]+:.*unknown.task -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
 add_test(NAME cli.reject.non-utf8-scenario COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN} -DARGS=run\;${BAD}/bad-utf8-scenario.yaml
