@@ -145,7 +145,7 @@ foreach(case bad-rate-inf:Plant:.dt.must.be bad-empty-level:stack.level.2.has.no
 endforeach()
 add_test(NAME cli.reject.scenario-is-a-directory COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN}
          -DARGS=run\;${BADS}\;--no-plots\;--out\;${CMAKE_CURRENT_BINARY_DIR}/bad-out
-         -DEXPECT=cannot.read.it -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+         -DEXPECT=is.a.directory -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
 add_test(NAME cli.reject.out-not-creatable COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN}
          -DARGS=run\;${PROJECT_SOURCE_DIR}/scenarios/joint_limit.yaml\;--no-plots\;--duration\;0.01\;--out\;${BADS}/bad-rate-inf.yaml/out
          -DEXPECT=output.directory -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)

@@ -278,6 +278,8 @@ namespace {
 RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   Doc doc{path};
   YAML::Node root;
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw ScenarioError(path + ": is a directory, not a scenario file");
   try {
     root = YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {
