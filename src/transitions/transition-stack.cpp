@@ -851,12 +851,6 @@ void TransitionStack::setOrder(const std::vector<std::vector<int>>& levels) {
 
 std::vector<std::vector<int>> TransitionStack::order() const { return impl_->visibleOrder(); }
 
-namespace {
-void checkDuration(const std::string& what, double t, double d) {
-  if (!std::isfinite(t)) throw std::invalid_argument(what + ": t must be finite");
-  if (!(d >= 0) || !std::isfinite(d)) throw std::invalid_argument(what + ": duration must be finite and >= 0");
-}
-}  // namespace
 
 // ---------------------------------------------------------------- requests and the queue
 void TransitionStack::insert(int id, int level, bool newLevel, double t, double duration, Profile p) {
@@ -980,7 +974,6 @@ std::string TransitionStack::describe(const Request& r) const {
 void TransitionStack::startInsert(int id, int level, bool newLevel, double t, double duration, Profile p) {
   Impl& I = *impl_;
   TaskState& T = I.task(id);
-  checkDuration("insert '" + T.name + "'", t, duration);
   if (T.phase == TaskPhase::Removing && T.member >= 0) {  // reverse from the current β
     T.phase = TaskPhase::Inserting;
     T.act = {t, duration, T.beta, 1.0, p};
@@ -995,7 +988,6 @@ void TransitionStack::startInsert(int id, int level, bool newLevel, double t, do
 void TransitionStack::startRemove(int id, double t, double duration, Profile p) {
   Impl& I = *impl_;
   TaskState& T = I.task(id);
-  checkDuration("remove '" + T.name + "'", t, duration);
   if (!T.inStructure || T.dormant) throw std::logic_error("remove: task '" + T.name + "' is not in the stack");
   if (T.phase == TaskPhase::Inserting || (T.stateDriven && T.member >= 0 && I.pool[T.member].inChain)) {
     T.phase = TaskPhase::Removing;  // reverse (or end a state-driven task) from the current β
@@ -1032,7 +1024,6 @@ void TransitionStack::startReplace(int oldId, int newId, double t, double durati
   if (O.phase != TaskPhase::Settled)
     throw NotNow("replace: task '" + O.name + "' is in a transition (" + toString(O.phase) + ")");
   if (N.inStructure && !N.dormant) throw std::logic_error("replace: task '" + N.name + "' is already in the stack");
-  checkDuration("replace", t, duration);
   I.noReorderRunning("replace");
   I.purge();
   const int k = Impl::levelIndex(I.structure, oldId);
@@ -1064,7 +1055,6 @@ void TransitionStack::startReorder(const std::vector<std::vector<int>>& newOrder
                                    Profile p) {
   Impl& I = *impl_;
   I.noReorderRunning("reorder");
-  checkDuration("reorder", t, duration);
   const Structure old = I.visibleOrder();  // the structure purge() leaves, checked before it runs
   std::multiset<int> a, b;
   for (const auto& lv : old) a.insert(lv.begin(), lv.end());
