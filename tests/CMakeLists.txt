@@ -156,3 +156,10 @@ add_test(NAME cli.reject.non-utf8-scenario COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_
 
 hqp_test(test-transition-properties test-transition-properties.cpp)
 target_link_libraries(test-transition-properties PRIVATE hqp_transitions hqp_backends)
+
+hqp_test(test-transition-finish test-transition-finish.cpp)
+target_link_libraries(test-transition-finish PRIVATE hqp_transitions hqp_backends)
+if(HQP_ALLOCATION_TESTS)
+  target_link_libraries(test-transition-finish PRIVATE hqp_alloc_counter)
+  target_compile_definitions(test-transition-finish PRIVATE HQP_COUNT_ALLOCATIONS)
+endif()

@@ -215,7 +215,7 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
         for (const auto& n : lv) std::printf(" %s", n.c_str());
         std::printf(" ]");
       }
-      std::printf(" inexact exits %d\n", id.transitions().inexactExits());
+      std::printf("\n");
       for (const auto& pr : id.transitions().progress(t))
         if (pr.level >= 0) std::printf("    %s level %d beta %.6f %s\n", pr.name.c_str(), pr.level, pr.beta, toString(pr.phase));
       for (const auto& pb : id.transitions().problems()) std::printf("    problem %s\n", pb.name.c_str());

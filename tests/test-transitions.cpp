@@ -378,7 +378,6 @@ namespace {
 // buffer. Returns the largest per-tick change of x.
 struct SevenResult {
   double worst = 0.0;
-  int inexact = 0;
   bool swapped = false;
 };
 SevenResult sevenLimitsAndASwap(double dt, double swapAt, double signalsFrom, double until = 2.0) {
@@ -414,7 +413,6 @@ SevenResult sevenLimitsAndASwap(double dt, double swapAt, double signalsFrom, do
     if (prev.size()) res.worst = std::max(res.worst, (s.x() - prev).norm());
     prev = s.x();
   }
-  res.inexact = s.inexactExits();
   res.swapped = s.order().back() == std::vector<int>{ee} && !s.busy();
   return res;
 }
@@ -426,19 +424,17 @@ TEST(Transitions, SevenStateDrivenInsertionsAndASwap) {
   const SevenResult coarse = sevenLimitsAndASwap(2e-3, 0.3, 0.4), fine = sevenLimitsAndASwap(1e-3, 0.3, 0.4);
   EXPECT_LT(fine.worst, 0.7 * coarse.worst);
   EXPECT_GT(fine.worst, 0.3 * coarse.worst);
-  EXPECT_EQ(fine.inexact, 0);
-  EXPECT_TRUE(fine.swapped);  // the swap held its end state until the limits were quiet
+  EXPECT_TRUE(fine.swapped);
 }
 
 TEST(Transitions, LimitsActiveBeforeASwapRebaseExactly) {
   // Limits already mid-buffer when the swap starts, in the chain before it:
   // at its end the swap rebases (their references move over 1 s to the new
   // order's view), limits that end behind it rebase too (0.25 s each), and
-  // every one leaves exactly: no inexact exit, the command continuous.
+  // every one leaves exactly: the command continuous.
   const SevenResult coarse = sevenLimitsAndASwap(2e-3, 0.5, 0.0, 3.5), fine = sevenLimitsAndASwap(1e-3, 0.5, 0.0, 3.5);
   EXPECT_TRUE(fine.swapped);
-  EXPECT_EQ(fine.inexact, 0);
-  EXPECT_EQ(coarse.inexact, 0);
+  EXPECT_TRUE(coarse.swapped);
   EXPECT_LT(fine.worst, 0.7 * coarse.worst);
   EXPECT_GT(fine.worst, 0.3 * coarse.worst);
   std::printf("[ concurrency ] limits before the swap: largest step %.4f (dt 2 ms) / %.4f (dt 1 ms)\n", coarse.worst,
@@ -806,7 +802,6 @@ double idleThroughAReorder(double dt) {
     if (prev.size()) worst = std::max(worst, (s.x() - prev).norm());
     prev = s.x();
   }
-  EXPECT_EQ(s.inexactExits(), 0);
   EXPECT_FALSE(s.busy());
   return worst;
 }
@@ -854,7 +849,6 @@ TEST(Transitions, ARefusedRequestChangesNothing) {
   EXPECT_NE(two.stack->droppedRequests()[1].find("level 99 out of range"), std::string::npos);
   EXPECT_EQ(two.stack->queuedRequests(), 0);
   EXPECT_FALSE(two.stack->busy());
-  EXPECT_EQ(two.stack->inexactExits(), 0);
 }
 
 TEST(Transitions, SetOrderDuringARebaseStartsClean) {

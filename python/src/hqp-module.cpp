@@ -287,7 +287,6 @@ NB_MODULE(_hqp, m) {
       .def("hqpSolves", &TransitionStack::hqpSolves)
       .def("qpSolves", &TransitionStack::qpSolves)
       .def("levelSolves", &TransitionStack::levelSolves)
-      .def("inexactExits", &TransitionStack::inexactExits)
       .def("queuedRequests", &TransitionStack::queuedRequests, "requests waiting to start")
       .def("tookUpQueue", &TransitionStack::tookUpQueue,
            "the last solve() started, dropped or re-checked a queued request (that tick may allocate)")

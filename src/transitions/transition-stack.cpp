@@ -57,6 +57,9 @@ struct TaskState {
   bool stateDriven = false;
   TimedActivation act;
   Eigen::VectorXd ref;
+  // While a rebase runs: the reference as the views after it give it (every
+  // task seen as after the rebasing transition's end), read by those views.
+  Eigen::VectorXd refAfter;
   int member = -1;   // pool index of the transition that drives it (-1: none)
   Mode before = Mode::Plain;  // how it looked before its transition started
   bool afterPlain = true;     // how it will look after its end (fixed when a rebase starts)
@@ -100,7 +103,11 @@ struct Member {
   // and seeing it as after its end: for its rebase, and they become those
   // slots at its end. (Other transitions rebase on the slots' spares.)
   std::vector<int> twins;
+  // A reorder by ReorderRule::Paper: the main problem in the new order,
+  // seeing it as after its end (the main problem from its end on).
+  std::unique_ptr<Slot> mainTwin;
   TimedActivation rebase;  // γ while its rebase runs (0 -> 1, or back to 0)
+  double joinGamma = 0.0;  // γ of the rebase running when it joined the chain behind it (0: none)
 };
 
 }  // namespace
@@ -145,13 +152,19 @@ struct TransitionStack::Impl {
   int hardRowCount = 0;
   Structure structure;  // of the main problem, dormant tasks included
   Slot main;
-  int pendingMain = -1;  // an aux slot whose problem becomes main at the next solve() (a reorder's end)
+  // The main problem seeing the rebasing transition as after its end (its
+  // tasks that end at β = 0 then blend toward its answer): see solve().
+  Slot mainSpare;
+  Slot* pendingMain = nullptr;  // its problem becomes main at the next solve() (a paper reorder's end)
   std::vector<std::unique_ptr<Slot>> aux;
   std::vector<Member> pool;
   std::vector<int> chain;  // pool indices in the order they started
   std::vector<const Slot*> solved;  // problems solved so far in this tick
   int rebasing = -1;   // the member whose rebase runs (-1: none)
   double gamma = 0.0;  // its γ this tick
+  // The rebasing transition has tasks that end at β = 0 (pinned to their
+  // reference): the transitions after it and the main problem move too.
+  bool laterViews = false;
 
   // Number of leading levels with identical rows and bounds.
   static int sharedPrefix(const Hierarchy& a, const Hierarchy& b) {
@@ -330,6 +343,7 @@ struct TransitionStack::Impl {
   void joinChain(int mi) {
     ++version;
     pool[mi].inChain = true;
+    pool[mi].joinGamma = rebasing >= 0 && laterViews ? -1.0 : 0.0;  // -1: set to this tick's γ in solve()
     chain.push_back(mi);  // capacity reserved in rebuildAll(): no allocation in a tick
   }
 
@@ -344,6 +358,7 @@ struct TransitionStack::Impl {
     s->writes = std::move(writes);
     build(*s, st);
     s->spare = spareOf(*s);
+    if (rebasing >= 0 && pool[rebasing].kind != Member::Reorder) s->spare->afterOf = rebasing;  // a rebase runs
     aux.push_back(std::move(s));
     pool[member].slots.push_back(static_cast<int>(aux.size()) - 1);
     return *aux.back();
@@ -411,12 +426,32 @@ struct TransitionStack::Impl {
     return tw ? *tw : s;
   }
 
-  // Slot si's problem as the rebasing transition will leave it, or nullptr.
-  // Only the transitions before it in the chain see it in their before-mode.
+  // Slot si's problem as the rebasing transition will leave it, or nullptr:
+  // for the transitions before it in the chain (they see it in its
+  // before-mode), and with laterViews for those after it (they see its tasks
+  // that end at β = 0 pinned to their references).
   Slot* rebaseView(int si, Slot& primary) const {
-    if (rebasing < 0 || pool[aux[si]->member].pos >= pool[rebasing].pos) return nullptr;
+    if (rebasing < 0) return nullptr;
+    const int pos = pool[aux[si]->member].pos, rb = pool[rebasing].pos;
+    if (pos == rb || (pos > rb && !laterViews)) return nullptr;
     if (pool[rebasing].kind != Member::Reorder) return primary.spare.get();
     return twinOf(si, rebasing);
+  }
+
+  // How far member mi's references have moved to its rebase view: γ for
+  // those that were in the chain when the rebase started; for one that joined
+  // behind it since, from 0 at its join to 1 with γ (its join stays exact).
+  double viewWeight(int mi) const {
+    const double g0 = pool[mi].joinGamma;
+    if (g0 == 0.0) return gamma;
+    if (g0 < 0.0) return 0.0;
+    return g0 >= 1.0 ? 1.0 : std::clamp((gamma - g0) / (1.0 - g0), 0.0, 1.0);
+  }
+
+  // The main problem seeing the rebasing transition as after its end.
+  Slot& mainView() {
+    Member& B = pool[rebasing];
+    return B.mainTwin ? *B.mainTwin : mainSpare;
   }
 
   // The structure slot s is built in: the structure of the problems at its
@@ -441,16 +476,46 @@ struct TransitionStack::Impl {
     B.rebase = {t, T.timed ? T.act.duration : settings.rebaseDuration, 0.0, 1.0,
                 T.timed ? T.act.profile : Profile::Cubic};
     rebasing = b;
-    for (int id : B.tasks) tasks[id].afterPlain = B.kind == Member::Reorder || tasks[id].beta >= 1.0;
-    if (B.kind != Member::Reorder)
+    laterViews = false;
+    for (int id : B.tasks) {
+      tasks[id].afterPlain = B.kind == Member::Reorder || tasks[id].beta >= 1.0;
+      laterViews = laterViews || tasks[id].beta < 1.0;
+    }
+    for (int mi : chain) pool[mi].joinGamma = 0.0;
+    if (B.kind != Member::Reorder) {
       for (auto& s : aux)  // the slots' and the twins' spares
         if (s->spare) s->spare->afterOf = b;
+      mainSpare.afterOf = b;
+    }
+  }
+
+  // The transition to rebase next, among those at their end: a timed one
+  // first, the one that reached its end first; else the first state-driven
+  // one in the chain. -1: none at its end.
+  int nextRebase(double t) const {
+    int best = -1, state = -1;
+    double bestEnd = 0.0;
+    for (int mi : chain) {
+      const Member& m = pool[mi];
+      if (!atEnd(m, t)) continue;
+      if (m.kind == Member::State) {
+        if (state < 0) state = mi;
+        continue;
+      }
+      const TimedActivation& a = tasks[m.tasks.front()].act;
+      if (best < 0 || a.start + a.duration < bestEnd) {
+        best = mi;
+        bestEnd = a.start + a.duration;
+      }
+    }
+    return best >= 0 ? best : state;
   }
 
   void rebuildAll() {
-    pendingMain = -1;  // main is built from the structure (the new order) here
+    pendingMain = nullptr;  // main is built from the structure (the new order) here
     build(main, structure);
     setupFixed(main);
+    buildMainView(mainSpare, structure);
     for (auto& m : pool) {
       if (m.retired) continue;
       for (int si : m.slots) {
@@ -462,9 +527,19 @@ struct TransitionStack::Impl {
         build(*aux[tw], m.after);
         build(*aux[tw]->spare, m.after);
       }
+      if (m.mainTwin) buildMainView(*m.mainTwin, m.after);
     }
     chain.reserve(pool.size() + tasks.size());
-    solved.reserve(aux.size() + 2 * pool.size() + 2);
+    solved.reserve(aux.size() + 2 * pool.size() + 4);
+  }
+
+  // A copy of the main problem (in `st`) that sees the rebasing transition,
+  // or the reorder it belongs to, as after its end.
+  void buildMainView(Slot& s, const Structure& st) {
+    s.role = &s == &mainSpare ? Role::Spare : Role::Twin;
+    s.name = &s == &mainSpare ? "rebase:main" : "new-order:main";
+    s.member = -1;
+    build(s, st);
   }
 
   // The structure without the tasks no longer in the stack and empty levels.
@@ -481,7 +556,7 @@ struct TransitionStack::Impl {
 
   // Drops dormant tasks, empty levels and retired transitions (at a request).
   void purge() {
-    pendingMain = -1;  // the slot may go; main is rebuilt from the structure after every purge
+    pendingMain = nullptr;  // the slot may go; main is rebuilt from the structure after every purge
     Structure st;
     for (auto& lv : structure) {
       std::vector<int> keep;
@@ -530,6 +605,9 @@ struct TransitionStack::Impl {
     }
     for (auto& s : keptAux)  // a running rebase keeps its view (the slots' and the twins' spares)
       if (int& a = s->spare->afterOf; a >= 0) a = remap[a];
+    if (mainSpare.afterOf >= 0) mainSpare.afterOf = remap[mainSpare.afterOf];
+    for (std::size_t i = 0; i < keptPool.size(); ++i)
+      if (keptPool[i].mainTwin) keptPool[i].mainTwin->afterOf = static_cast<int>(i);
     pool = std::move(keptPool);
     aux = std::move(keptAux);
     rebasing = rebasing >= 0 ? remap[rebasing] : -1;
@@ -610,9 +688,12 @@ struct TransitionStack::Impl {
     const TaskState& T = tasks[id];
     if (T.dormant) return Mode::Free;
     const int mi = T.member;
-    // A twin or spare: as after that transition's end, for a transition
-    // before it in the chain (a twin solved for one after it sees it blended).
-    if (s.afterOf >= 0 && mi == s.afterOf && pool[s.member].pos < pool[mi].pos)
+    // A spare, or a view of the main problem: as after that transition's
+    // end. A twin: the same for a transition before the reorder in the chain
+    // and after a paper reorder (a twin of a transition after a RiseFromOld
+    // reorder is its problem, seeing the reorder blended).
+    if (s.afterOf >= 0 && mi == s.afterOf &&
+        (s.role == Role::Spare || s.member < 0 || pool[s.member].pos < pool[mi].pos || !pool[mi].newRule))
       return T.afterPlain ? Mode::Plain : Mode::Free;
     if (mi < 0 || !pool[mi].inChain) {  // not in transition
       if (T.phase == TaskPhase::Settled) return Mode::Plain;
@@ -631,7 +712,7 @@ struct TransitionStack::Impl {
 
   // The slot's problem from the tasks' rows this tick. Raw loops: ten tasks
   // of a row or a few cost more in Eigen's block dispatch than in copying.
-  void fill(Slot& s) {
+  void fill(Slot& s, bool afterRefs = false) {
     if (hard.rows() > 0) {
       Level& h0 = s.h.levels[0];
       h0.A = hard.A;
@@ -683,7 +764,7 @@ struct TransitionStack::Impl {
           }
           case Mode::Blend: {  // β [l, u] + (1 − β) A x_ref
             const double b = T.beta;
-            const double* ref = T.ref.data();
+            const double* ref = afterRefs ? T.refAfter.data() : T.ref.data();
             for (int i = 0; i < m; ++i) {
               double a = 0.0;
               if (b < 1.0)
@@ -765,12 +846,10 @@ struct TransitionStack::Impl {
         std::swap(aux[w.twinOf]->spare, w.spare);
         w.twinOf = -1;  // spent
       }
-      // reorder:new already has the final shape: it becomes main at the start
-      // of the next tick (now would hand this tick's command over to that
-      // auxiliary problem's answer, with the transitions still in the chain
-      // seen as before they started).
-      for (int si : m.slots)
-        if (aux[si]->role == Role::ReorderNew) pendingMain = si;
+      // The main problem in the new order becomes main at the start of the
+      // next tick (now would hand this tick's command over to an unsolved
+      // problem).
+      if (m.mainTwin) pendingMain = m.mainTwin.get();
       if (!m.newRule) structure.swap(m.after);  // the new order, allocated at the request (a copy could allocate)
     }
     if (m.kind != Member::State) m.retired = true;
@@ -794,6 +873,7 @@ int TransitionStack::addTask(const std::string& name, int rows) {
   T.rows = Level(name, rows, impl_->n);
   T.rowCount = rows;
   T.ref.setZero(impl_->n);
+  T.refAfter.setZero(impl_->n);
   impl_->tasks.push_back(std::move(T));
   return static_cast<int>(impl_->tasks.size()) - 1;
 }
@@ -1007,6 +1087,9 @@ void TransitionStack::startRemove(int id, double t, double duration, Profile p) 
   }
   if (T.phase != TaskPhase::Settled && !T.stateDriven)
     throw NotNow("remove: task '" + T.name + "' is in a transition (" + toString(T.phase) + ")");
+  for (const auto& m : I.pool)  // its problems would stay in the old order (they have no twins)
+    if (!m.retired && m.kind == Member::Reorder && !m.newRule)
+      throw NotNow("remove: a reorder by the paper's rule is running; a removal waits for its end");
   if (T.stateDriven) {  // idle at 1: fade out like a settled task
     I.pool[T.member].retired = true;
     T.stateDriven = false;
@@ -1133,6 +1216,11 @@ void TransitionStack::startReorder(const std::vector<std::vector<int>>& newOrder
     I.addAux("reorder:old", Role::ReorderOld, R.before, mi, -1, risers, risers);
   }
   I.addTwins(mi);  // every other slot: they take the new order at its end
+  if (paper) {
+    I.pool[mi].mainTwin = std::make_unique<Slot>();
+    I.pool[mi].mainTwin->afterOf = mi;
+    I.buildMainView(*I.pool[mi].mainTwin, I.pool[mi].after);
+  }
   I.joinChain(mi);
 }
 
@@ -1174,9 +1262,9 @@ void TransitionStack::setBeta(int id, double beta) {
 SolveStatus TransitionStack::solve(double t) {
   Impl& I = *impl_;
   I.checkInputs(t);  // before anything changes
-  if (I.pendingMain >= 0) {  // a reorder ended in the last tick: main takes the new order now
-    Impl::swapProblem(I.main, *I.aux[I.pendingMain]);
-    I.pendingMain = -1;
+  if (I.pendingMain) {  // a reorder ended in the last tick: main takes the new order now
+    Impl::swapProblem(I.main, *I.pendingMain);
+    I.pendingMain = nullptr;
   }
   I.queueTaken = false;
   if (!I.queue.empty()) startQueued(t);  // allocates only when it takes the queue up
@@ -1188,8 +1276,8 @@ SolveStatus TransitionStack::solve(double t) {
   // it. Levels identical to those of a problem solved earlier in the tick
   // (the shared prefix above the first level that differs) are not solved again.
   I.solved.clear();
-  auto solveSlot = [&](Slot& s) {
-    I.fill(s);
+  auto solveSlot = [&](Slot& s, bool afterRefs = false) {
+    I.fill(s, afterRefs);
     const Slot* donor = nullptr;
     int shared = 0;
     for (const Slot* d : I.solved) {
@@ -1226,20 +1314,60 @@ SolveStatus TransitionStack::solve(double t) {
   I.gamma = I.rebasing >= 0 ? I.pool[I.rebasing].rebase.at(t) : 0.0;
   const bool skipIdle = I.settings.skipIdleReferences && I.rebasing < 0;
   I.fixKnown = false;
+  // While a rebase runs, two views: as now (before) and as after the
+  // rebasing transition's end (after: its tasks at their end values, every
+  // reference from the after views). Each reference blends from the first to
+  // the second with γ (viewWeight()). With laterViews, the transitions after
+  // it see its tasks that end at β = 0 pinned to a reference that itself
+  // moves, with γ, to the answer of the main problem's after view: their
+  // before views are solved once that is known (the second pass).
+  const bool laterViews = I.rebasing >= 0 && I.laterViews;
+  const int rebasePos = I.rebasing >= 0 ? I.pool[I.rebasing].pos : -1;
+  if (laterViews)  // transitions that joined since the last tick: their views start from 0 now
+    for (int mi : I.chain)
+      if (I.pool[mi].joinGamma < 0.0) I.pool[mi].joinGamma = std::max(I.gamma, 1e-12);
   const int newRuleReorder = I.liveNewRuleReorder();
-  for (int mi : I.chain)
+  for (int mi : I.chain) {
+    const bool later = laterViews && I.pool[mi].pos > rebasePos;
     for (int si : I.pool[mi].slots) {
       if (!I.slotNeeded(*I.aux[si])) continue;
       if (skipIdle && I.referencesIdle(si)) continue;
       Slot& s = I.primary(si, newRuleReorder);
+      Slot* w = I.rebaseView(si, s);
+      if (later) {  // its after view now, its before view in the second pass
+        noteAux(solveSlot(*w, true));
+        for (int id : s.writes) I.tasks[id].refAfter = w->sol.x;
+        continue;
+      }
       noteAux(solveSlot(s));
-      if (Slot* w = I.rebaseView(si, s)) {  // a rebase: the reference moves to the view after it
-        noteAux(solveSlot(*w));
-        for (int id : s.writes) I.tasks[id].ref = (1.0 - I.gamma) * s.sol.x + I.gamma * w->sol.x;
+      if (w) {  // a rebase: the reference moves to the view after it
+        noteAux(solveSlot(*w, true));
+        const double g = I.viewWeight(mi);
+        for (int id : s.writes) {
+          I.tasks[id].ref = (1.0 - g) * s.sol.x + g * w->sol.x;
+          I.tasks[id].refAfter = w->sol.x;
+        }
       } else {
-        for (int id : s.writes) I.tasks[id].ref = s.sol.x;
+        for (int id : s.writes) I.tasks[id].ref = I.tasks[id].refAfter = s.sol.x;
       }
     }
+  }
+  if (laterViews) {
+    Slot& v = I.mainView();
+    noteAux(solveSlot(v, true));
+    for (int id : I.pool[I.rebasing].tasks)
+      if (I.tasks[id].beta < 1.0) I.tasks[id].ref = (1.0 - I.gamma) * I.tasks[id].ref + I.gamma * v.sol.x;
+    for (int mi : I.chain) {
+      if (I.pool[mi].pos <= rebasePos) continue;
+      const double g = I.viewWeight(mi);
+      for (int si : I.pool[mi].slots) {
+        if (!I.slotNeeded(*I.aux[si])) continue;
+        Slot& s = I.primary(si, newRuleReorder);
+        noteAux(solveSlot(s));
+        for (int id : s.writes) I.tasks[id].ref = (1.0 - g) * s.sol.x + g * I.tasks[id].refAfter;
+      }
+    }
+  }
   SolveStatus status = solveSlot(I.main);
   if (status == SolveStatus::Optimal) status = auxStatus;
 
@@ -1264,10 +1392,11 @@ SolveStatus TransitionStack::solve(double t) {
       I.chain.pop_back();
       changed = true;
     }
-    // The back of the chain at its end, held by transitions before it: it
-    // rebases (their references move, along γ over its own duration, to how
-    // they will see it after its end), then leaves from the back exactly. If
-    // it leaves its end meanwhile (a reversal, a state-driven β), γ goes back.
+    // A transition at its end that cannot leave so (held by others in the
+    // chain, before or after it) rebases: the references that see it move,
+    // along γ over its own duration, to how they will see it after its end;
+    // then it leaves exactly, wherever it is. If it leaves its end meanwhile
+    // (a reversal, a state-driven β), γ goes back.
     if (!changed && I.rebasing >= 0) {
       const int b = I.rebasing;
       Member& B = I.pool[b];
@@ -1278,33 +1407,22 @@ SolveStatus TransitionStack::solve(double t) {
         B.rebase = {t, B.rebase.duration, I.gamma, 0.0, B.rebase.profile};
       } else if (!up && B.rebase.finished(t)) {
         I.rebasing = -1;
-      } else if (up && B.rebase.finished(t) && I.chain.back() == b) {
+      } else if (up && B.rebase.finished(t)) {
         I.leave(b);
-        I.chain.pop_back();
+        I.chain.erase(I.chain.begin() + I.chainIndex(b));
         I.rebasing = -1;
         changed = true;
         continue;
       }
     }
-    if (!changed && I.rebasing < 0 && I.chain.size() > 1 && I.atEnd(I.pool[I.chain.back()], t)) {
-      I.startRebase(I.chain.back(), t);
-      if (I.pool[I.rebasing].rebase.duration <= 0.0) {  // abrupt, as it was asked: leaves on the next pass
-        changed = true;
-        continue;
-      }
-    }
-    // A finished rebase held by a transition behind it that can neither leave
-    // nor rebase (one rebase at a time) would wait forever: the fallback below.
-    const bool heldRebase = I.rebasing >= 0 && !I.chain.empty() && I.pool[I.rebasing].rebase.to > 0.5 &&
-                            I.pool[I.rebasing].rebase.finished(t) && I.chain.back() != I.rebasing;
-    if (!changed && (I.rebasing < 0 || heldRebase) && !I.chain.empty()) {
-      bool allAtEnd = true;
-      for (int mi : I.chain) allAtEnd = allAtEnd && I.atEnd(I.pool[mi], t);
-      if (allAtEnd) {  // every one holds its end, none may leave exactly nor rebase: the last one goes
-        I.leave(I.chain.back());
-        I.chain.pop_back();
-        ++inexactExits_;
-        changed = true;
+    if (!changed && I.rebasing < 0 && I.chain.size() > 1) {
+      const int b = I.nextRebase(t);
+      if (b >= 0) {
+        I.startRebase(b, t);
+        if (I.pool[b].rebase.duration <= 0.0) {  // abrupt, as it was asked: leaves on the next pass
+          changed = true;
+          continue;
+        }
       }
     }
   }

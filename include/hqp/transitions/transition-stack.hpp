@@ -42,21 +42,28 @@
 // transition at its end leaves the chain where that changes nothing: from
 // the front when it ends at β = 1; from the back when it ends as the
 // earlier ones already see it (an insertion that ends at 0 again, a removal
-// that ends at 1 again); at any place once it is alone. Otherwise, once it is
-// at the back and at its end, it rebases: the references of the transitions
-// before it move continuously (γ from 0 to 1 over its own duration; a
-// state-driven task's over settings.rebaseDuration) from their problems that
-// see it as before it started to the same problems seeing it as after its
+// that ends at 1 again); at any place once it is alone. Otherwise it
+// rebases, wherever it is in the chain: every reference that sees it moves
+// continuously (γ from 0 to 1 over its own duration; a state-driven task's
+// over settings.rebaseDuration) to the same problem seeing it as after its
 // end (for a reorder: in the new order; those problems are built at the
-// request, and at its end they replace the old ones, so every transition
-// keeps solving in the current order), then it leaves exactly. If it leaves
+// request, and at its end they replace the old ones). The transitions before
+// it see it in its before-mode until then; those after it, and the main
+// problem, see its tasks that end at β = 0 pinned to their references: those
+// move with γ to the answer of the main problem without them. A transition
+// that joins during a rebase starts its share of that move at 0 (its start
+// stays exact) and ends it with γ. At γ = 1 it leaves exactly. If it leaves
 // its end during the rebase (a reversal, a state-driven β moving again), γ
-// returns to 0 the same way. One rebase runs at a time; a transition held
-// behind a finished rebase holds its end state, which may cost its
-// auxiliary solve but moves nothing. If every transition in the chain holds
-// its end, none may leave and none may rebase, the last one leaves anyway:
-// the inexact case (counted by inexactExits()); it needs transitions joining
-// behind a rebase that has finished and is itself held.
+// returns to 0 the same way. One rebase runs at a time: the timed transition
+// that reached its end first goes next, then a state-driven one.
+//
+// Finish bound: a timed transition that starts at t with duration d (a
+// queued request: when it leaves the queue) has left the chain, its tasks
+// settled or absent, by
+//   t + 2 d + 2 settings.rebaseDuration + Σ d_i,
+// the sum over the timed transitions that reached their end before it and
+// were still in the chain then (their rebases go first), whatever
+// state-driven tasks do meanwhile. A reversal starts it again.
 // State-driven tasks (setBeta) join the chain when β leaves 0 or 1.
 //
 // Endpoints: a transition running alone starts at the old stack's solution
@@ -205,8 +212,6 @@ class TransitionStack {
   bool tookUpQueue() const;
   /// Queued requests that could no longer start, with the reason, in order.
   const std::vector<std::string>& droppedRequests() const;
-  /// Transitions that had to leave the chain inexactly so far (see above).
-  int inexactExits() const { return inexactExits_; }
   /// Some timed transition is running.
   bool busy() const;
   double beta(int id) const;
@@ -234,7 +239,7 @@ class TransitionStack {
   void startStateDriven(int id, int level, bool newLevel, double initialBeta);
   struct Impl;
   std::unique_ptr<Impl> impl_;
-  int hqpSolves_ = 0, qpSolves_ = 0, levelSolves_ = 0, inexactExits_ = 0;
+  int hqpSolves_ = 0, qpSolves_ = 0, levelSolves_ = 0;
 };
 
 }  // namespace hqp
