@@ -90,7 +90,8 @@ add_library(hqp_robot
   src/sim/plant.cpp
   src/formulations/formulation.cpp
   src/formulations/inverse-kinematics.cpp
-  src/formulations/inverse-dynamics.cpp)
+  src/formulations/inverse-dynamics.cpp
+  src/formulations/joint-bounds.cpp)
 target_link_libraries(hqp_robot PUBLIC hqp_core hqp_transitions hqp_backends PRIVATE hqp_io pinocchio::pinocchio)
 if(HQP_FUZZ)  # the Pinocchio TUs are robot model code, not what the fuzzers explore: build them plain and fast
   set_source_files_properties(src/robot/robot-model.cpp src/robot/collision.cpp PROPERTIES

@@ -90,9 +90,10 @@ std::string findScenario(const std::string& arg) {
   return arg;  // the runner reports that it cannot open it
 }
 
-int runRun(const std::string& scenario, const std::string& out, bool noTransition, bool noAvoidance, bool plots,
-           double duration) {
+int runRun(const std::string& scenario, const std::string& out, bool noTransition, bool noAvoidance,
+           bool noJointBounds, bool plots, double duration) {
   hqp::RunOptions opt;
+  opt.noJointBounds = noJointBounds;
   opt.outDir = out;
   opt.duration = duration;
   opt.noTransition = noTransition;
@@ -103,8 +104,8 @@ int runRun(const std::string& scenario, const std::string& out, bool noTransitio
 #endif
   const std::string path = findScenario(scenario);
   try {
-    std::printf("hqp run %s%s%s -> %s\n", path.c_str(), noTransition ? " (no transition)" : "",
-                noAvoidance ? " (no obstacle avoidance)" : "", out.c_str());
+    std::printf("hqp run %s%s%s%s -> %s\n", path.c_str(), noTransition ? " (no transition)" : "",
+                noAvoidance ? " (no obstacle avoidance)" : "", noJointBounds ? " (no joint bounds)" : "", out.c_str());
     const hqp::RunSummary s = hqp::runScenario(path, opt);
     std::printf("%s: %ld ticks, max torque step %.4f N m, max |tau| %.2f N m, solve median %.1f us p99 %.1f us, "
                 "%.3f allocations per tick, %d non-optimal ticks\n",
@@ -169,11 +170,12 @@ int main(int argc, char** argv) {
 
   auto* run = app.add_subcommand("run", "Run a scenario file: log.csv, summary.json and plots in --out");
   std::string scenario, runOut = "out/run";
-  bool noTransition = false, noAvoidance = false, noPlots = false;
+  bool noTransition = false, noAvoidance = false, noJointBounds = false, noPlots = false;
   run->add_option("SCENARIO", scenario, "scenario file, or a name from scenarios/")->required();
   run->add_option("--out", runOut, "output directory")->capture_default_str();
   run->add_flag("--no-transition", noTransition, "the same changes, abruptly");
   run->add_flag("--no-avoidance", noAvoidance, "obstacles only watched: no avoidance task");
+  run->add_flag("--no-joint-bounds", noJointBounds, "the URDF's joint position and velocity bounds off");
   run->add_flag("--no-plots", noPlots, "skip the PNG plots");
   double runDuration = 0.0;
   run->add_option("--duration", runDuration, "simulate only this long (s; 0: the scenario's duration)");
@@ -195,7 +197,7 @@ int main(int argc, char** argv) {
   try {
     if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, damping, asJson);
     if (*demo) return hqp::apps::runDemo(demoOpt);
-    if (*run) return runRun(scenario, runOut, noTransition, noAvoidance, !noPlots, runDuration);
+    if (*run) return runRun(scenario, runOut, noTransition, noAvoidance, noJointBounds, !noPlots, runDuration);
     if (*bench) {
       const auto results = hqp::bench::runAll(benchQuick, benchFilter);
       std::printf("%s\n", benchJson ? hqp::bench::json(results).c_str() : hqp::bench::table(results).c_str());

@@ -27,3 +27,9 @@ tasks:
     kp: 25
     kd: 10
 stack: [[ee], [posture]]
+# The joint velocity bounds are off here: with two of them active near the
+# stretched arm, the end-effector task is singular in the joints left free
+# (rank 5) and the command chatters (11 N m steps at 5.2 s); the split above
+# sees the whole arm's manipulability only. Without them the arm reaches
+# 1.8x the URDF velocity limit. The position bounds stay on.
+joint_bounds: {velocity: false}

@@ -134,7 +134,7 @@ endforeach()
 # Values the parser passes but the run refuses, and files or output
 # directories that cannot be used: a message naming the file, exit 2, no abort.
 set(BADS ${CMAKE_CURRENT_SOURCE_DIR}/bad-scenarios)
-foreach(case bad-rate-inf:Plant:.dt.must.be bad-empty-level:stack.level.2.has.no.task
+foreach(case bad-rate-inf:rate_hz:.must.be.finite bad-empty-level:stack.level.2.has.no.task
              bad-task-twice:task.'ee'.appears.twice)
   string(REPLACE ":" ";" parts ${case})
   list(GET parts 0 file)
@@ -163,3 +163,6 @@ if(HQP_ALLOCATION_TESTS)
   target_link_libraries(test-transition-finish PRIVATE hqp_alloc_counter)
   target_compile_definitions(test-transition-finish PRIVATE HQP_COUNT_ALLOCATIONS)
 endif()
+
+hqp_test(test-joint-bounds test-joint-bounds.cpp)
+target_link_libraries(test-joint-bounds PRIVATE hqp_robot)

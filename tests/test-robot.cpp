@@ -184,7 +184,9 @@ TEST(Formulations, InverseDynamicsTorqueReproducesAccelerationThroughAba) {
   for (const std::string solver : {"proxqp", "eiquadprog", "qpoases"}) {
     auto ee = std::make_shared<FrameTask>("ee", r, "panda_hand_tcp");
     auto posture = std::make_shared<JointTask>("posture", r);
-    InverseDynamics id(r, {{ee}, {posture}}, solverFactory(solver));
+    IdSettings plain;  // no joint bounds: the top task can always hold
+    plain.jointBounds.position = plain.jointBounds.velocity = false;
+    InverseDynamics id(r, {{ee}, {posture}}, solverFactory(solver), plain);
     RobotData sim = r.createData();
     for (int trial = 0; trial < 5; ++trial) {
       const Eigen::VectorXd q = randomConfiguration(rng, r), v = 0.3 * randomVelocity(rng, r.nv());
@@ -218,7 +220,8 @@ TEST(Formulations, InverseDynamicsRespectsTorqueLimits) {
   ee->setReference(ref);
   ASSERT_EQ(id.step(q, v, 0.0), SolveStatus::Optimal);
   EXPECT_LE((id.torque().array().abs() - r.effortLimit().array()).maxCoeff(), 1e-6);
-  EXPECT_GT(id.solution().levels[1].residual, 1.0);  // the task gives way, the limits hold
+  EXPECT_EQ(id.problem().levels[1].name, "joint_bounds");
+  EXPECT_GT(id.solution().levels[2].residual, 1.0);  // the task gives way, the limits hold
 }
 
 TEST(Formulations, InverseKinematicsTracksAndHoldsVelocityLimits) {

@@ -1,10 +1,10 @@
-// A 3-level inverse-dynamics controller on the Panda (the README's example):
-// torque limits (hard) ≺ joint bounds ≺ end-effector 6-D ≺ posture,
-// simulated for one second at 2 kHz.
+// An inverse-dynamics controller on the Panda (the README's example):
+// torque limits (hard) ≺ the URDF's joint position and velocity bounds (the
+// formulation's own level) ≺ end-effector 6-D ≺ posture, simulated for one
+// second at 2 kHz.
 #include <hqp/formulations/inverse-dynamics.hpp>
 #include <hqp/solvers/backends.hpp>
 #include <hqp/tasks/frame-task.hpp>
-#include <hqp/tasks/joint-bounds-task.hpp>
 #include <hqp/tasks/joint-task.hpp>
 #include <cstdio>
 #include <iostream>
@@ -13,13 +13,13 @@ int main() {
   using namespace hqp;
   const RobotModel robot = RobotModel::load("panda");  // or RobotModel::fromUrdf("my.urdf")
 
-  auto bounds = std::make_shared<JointBoundsTask>("bounds", robot, /*horizon s*/ 0.05);
   auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp");
   ee->setGains(/*kp*/ 400.0, /*kd*/ 40.0);
   auto posture = std::make_shared<JointTask>("posture", robot);
 
-  InverseDynamics controller(robot, {{bounds}, {ee}, {posture}},
-                             solverFactory("eiquadprog"));
+  IdSettings settings;
+  settings.period = 0.0005;  // the control period the joint bounds hold over
+  InverseDynamics controller(robot, {{ee}, {posture}}, solverFactory("eiquadprog"), settings);
 
   Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7), a(7);
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;

@@ -445,16 +445,37 @@ NB_MODULE(_hqp, m) {
       .def("time", &Plant::time);
 
   // ------------------------------------------------------------ formulations
-  nb::class_<IkSettings>(m, "IkSettings").def(nb::init<>()).def_rw("velocityLimits", &IkSettings::velocityLimits);
+  nb::class_<JointBoundSettings>(m, "JointBoundSettings",
+                                 "The URDF position and velocity limits as the level below the hard level.")
+      .def(nb::init<>())
+      .def_rw("position", &JointBoundSettings::position)
+      .def_rw("velocity", &JointBoundSettings::velocity)
+      .def_rw("brakingShare", &JointBoundSettings::brakingShare)
+      .def_rw("minBraking", &JointBoundSettings::minBraking)
+      .def_rw("velocityHorizon", &JointBoundSettings::velocityHorizon)
+      .def_rw("returnSpeed", &JointBoundSettings::returnSpeed);
+  nb::class_<JointBounds>(m, "JointBounds")
+      .def("rows", &JointBounds::rows)
+      .def("withoutPositionBound", &JointBounds::withoutPositionBound)
+      .def("withoutVelocityBound", &JointBounds::withoutVelocityBound);
+  nb::class_<IkSettings>(m, "IkSettings")
+      .def(nb::init<>())
+      .def_rw("jointBounds", &IkSettings::jointBounds)
+      .def_rw("period", &IkSettings::period);
   nb::class_<IdSettings>(m, "IdSettings")
       .def(nb::init<>())
       .def_rw("torqueLimits", &IdSettings::torqueLimits)
-      .def_rw("accelerationLimit", &IdSettings::accelerationLimit);
+      .def_rw("accelerationLimit", &IdSettings::accelerationLimit)
+      .def_rw("jointBounds", &IdSettings::jointBounds)
+      .def_rw("period", &IdSettings::period);
   nb::class_<Formulation>(m, "Formulation")
       .def("robot", &Formulation::robot, nb::rv_policy::reference_internal)
       .def("problem", &Formulation::problem, nb::rv_policy::reference_internal)
       .def("solution", &Formulation::solution, nb::rv_policy::reference_internal)
       .def("transitions", &Formulation::transitions, nb::rv_policy::reference_internal)
+      .def("jointBounds", &Formulation::jointBounds, nb::rv_policy::reference_internal)
+      .def("resetJointBounds", &Formulation::resetJointBounds)
+      .def("period", &Formulation::period)
       .def("addTask", &Formulation::addTask, "task"_a)
       .def("insert", &Formulation::insert, "task"_a, "level"_a, "newLevel"_a, "t"_a, "duration"_a,
            "profile"_a = Profile::Cubic)
@@ -466,9 +487,10 @@ NB_MODULE(_hqp, m) {
       .def("setBeta", &Formulation::setBeta, "task"_a, "beta"_a)
       .def("order", &Formulation::order)
       .def("dumpProblems", &Formulation::dumpProblems, "dir"_a);
-  bindFormulation<InverseKinematics, IkSettings>(m, "InverseKinematics", "x = dq; hard level: velocity limits.")
+  bindFormulation<InverseKinematics, IkSettings>(m, "InverseKinematics", "x = dq; first level: joint bounds.")
       .def_prop_ro("velocity", [](const InverseKinematics& f) { return Vec(f.velocity()); }, "(nv) rad/s (a copy)");
-  bindFormulation<InverseDynamics, IdSettings>(m, "InverseDynamics", "x = ddq, tau = M ddq + h; hard level: torque limits.")
+  bindFormulation<InverseDynamics, IdSettings>(m, "InverseDynamics",
+                                               "x = ddq, tau = M ddq + h; hard level: torque limits; then joint bounds.")
       .def_prop_ro("acceleration", [](const InverseDynamics& f) { return Vec(f.acceleration()); }, "(nv) rad/s^2 (a copy)")
       .def_prop_ro("torque", [](const InverseDynamics& f) { return Vec(f.torque()); }, "(nv) N m (a copy)");
 }

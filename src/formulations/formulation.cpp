@@ -1,5 +1,6 @@
 #include "hqp/formulations/formulation.hpp"
 
+#include <cmath>
 #include <filesystem>
 #include <stdexcept>
 
@@ -8,13 +9,26 @@
 
 namespace hqp {
 
+namespace {
+double checkedPeriod(double period) {
+  if (!(period > 0.0) || !std::isfinite(period))
+    throw std::invalid_argument("the control period must be finite and > 0 s, got " + std::to_string(period));
+  return period;
+}
+}  // namespace
+
 Formulation::Formulation(RobotModel robot, const std::vector<StackLevel>& levels,
-                         TransitionStack::SolverFactory factory, Order order, int hardRows, const std::string& hardName)
+                         TransitionStack::SolverFactory factory, Order order, int hardRows, const std::string& hardName,
+                         const JointBoundSettings& bounds, double period)
     : robot_(std::move(robot)),
       data_(robot_.createData()),
       order_(order),
+      bounds_(robot_, bounds, order),
+      period_(checkedPeriod(period)),
       stack_(robot_.nv(), factory ? std::move(factory) : solverFactory(defaultSolverName())) {
   stack_.setHardRows(hardRows, hardName);
+  stack_.setTopRows(bounds_.rows(), "joint_bounds");
+  bounds_.setRows(stack_.topRows(), 0);
   std::vector<std::vector<int>> ids;
   for (std::size_t k = 0; k < levels.size(); ++k) {
     if (levels[k].empty()) throw std::invalid_argument("stack level " + std::to_string(k + 1) + " has no task");
@@ -117,6 +131,7 @@ SolveStatus Formulation::assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd
   if (!q.allFinite() || !v.allFinite()) throw std::invalid_argument("step: q or v is not finite");
   robot_.update(data_, q, v);
   fillHard(stack_.hardRows());
+  bounds_.fill(robot_, data_, period_, stack_.topRows(), 0);
   for (std::size_t id = 0; id < tasks_.size(); ++id) {
     if (stack_.phase(static_cast<int>(id)) == TaskPhase::Absent) continue;
     Task& task = *tasks_[id];

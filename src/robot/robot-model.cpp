@@ -65,7 +65,7 @@ RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::
   return RobotModel(std::move(impl));
 }
 
-std::vector<std::string> RobotModel::knownRobots() { return {"panda", "ur5"}; }
+std::vector<std::string> RobotModel::knownRobots() { return {"panda", "ur5", "kinova"}; }
 
 RobotModel RobotModel::load(const std::string& nameOrPath) {
   const std::string dir = exampleRobotDataDir();
@@ -73,8 +73,10 @@ RobotModel RobotModel::load(const std::string& nameOrPath) {
     return fromUrdf(dir + "/panda_description/urdf/panda.urdf", {"panda_finger_joint1", "panda_finger_joint2"},
                     "panda", dir + "/panda_description/urdf/panda_collision.urdf");
   if (nameOrPath == "ur5") return fromUrdf(dir + "/ur_description/urdf/ur5_robot.urdf", {}, "ur5");
+  if (nameOrPath == "kinova")  // Kinova Jaco j2s6s200: 6 DoF, joints 1, 4 and 6 continuous
+    return fromUrdf(dir + "/kinova_description/robots/kinova.urdf", {}, "kinova");
   if (nameOrPath.find('/') == std::string::npos && nameOrPath.find(".urdf") == std::string::npos)
-    throw std::invalid_argument("unknown robot '" + nameOrPath + "' (known: panda, ur5; or give a path to a URDF file)");
+    throw std::invalid_argument("unknown robot '" + nameOrPath + "' (known: panda, ur5, kinova; or give a path to a URDF file)");
   return fromUrdf(nameOrPath);
 }
 
@@ -113,6 +115,14 @@ std::vector<std::string> RobotModel::jointNames() const {
   for (pin::JointIndex j = 1; j < static_cast<pin::JointIndex>(m.njoints); ++j)
     if (m.nvs[j] > 0) names.push_back(m.names[j]);
   return names;
+}
+
+std::vector<JointInfo> RobotModel::joints() const {
+  std::vector<JointInfo> out;
+  const auto& m = impl_->model;
+  for (pin::JointIndex j = 1; j < static_cast<pin::JointIndex>(m.njoints); ++j)
+    if (m.nvs[j] > 0) out.push_back({m.names[j], m.idx_qs[j], m.nqs[j], m.idx_vs[j], m.nvs[j]});
+  return out;
 }
 
 namespace {

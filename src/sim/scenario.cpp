@@ -300,7 +300,7 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   }();
   const int nv = robot.nv();
   const double rate = doc.get<double>(root, "rate_hz", 2000.0, "");
-  if (!(rate > 0)) doc.fail(root["rate_hz"], "rate_hz", "must be > 0");
+  if (!(rate > 0) || !std::isfinite(rate)) doc.fail(root["rate_hz"], "rate_hz", "must be finite and > 0");
   const double dt = 1.0 / rate;
   const double duration = doc.number(doc.req(root, "duration", ""), "duration");
   if (!(duration > 0)) doc.fail(root["duration"], "duration", "must be > 0");
@@ -420,7 +420,29 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
     }
     levels.push_back(lv);
   }
-  InverseDynamics id(robot, levels, factory);
+  // The URDF's joint position and velocity limits as the level below the
+  // torque limits (JointBounds), unless the scenario turns them off.
+  IdSettings ids;
+  ids.period = dt;
+  if (const YAML::Node jb = root["joint_bounds"]) {
+    if (!jb.IsMap()) doc.fail(jb, "joint_bounds", "expected a mapping");
+    JointBoundSettings& b = ids.jointBounds;
+    const bool enabled = doc.get<bool>(jb, "enabled", true, "joint_bounds");
+    b.position = enabled && doc.get<bool>(jb, "position", true, "joint_bounds");
+    b.velocity = enabled && doc.get<bool>(jb, "velocity", true, "joint_bounds");
+    b.brakingShare = doc.get<double>(jb, "braking_share", b.brakingShare, "joint_bounds");
+    b.minBraking = doc.get<double>(jb, "min_braking", b.minBraking, "joint_bounds");
+    b.velocityHorizon = doc.get<double>(jb, "velocity_horizon", b.velocityHorizon, "joint_bounds");
+    b.returnSpeed = doc.get<double>(jb, "return_speed", b.returnSpeed, "joint_bounds");
+  }
+  if (opt.noJointBounds) ids.jointBounds.position = ids.jointBounds.velocity = false;
+  InverseDynamics id = [&] {
+    try {
+      return InverseDynamics(robot, levels, factory, ids);
+    } catch (const std::invalid_argument& e) {
+      doc.fail(root["joint_bounds"] ? root["joint_bounds"] : root, "joint_bounds", e.what());
+    }
+  }();
   for (const auto& [part, level] : singularParts) id.insertStateDriven(part, level, false);
   // The avoidance tasks (joint limits, obstacles) share one level at the top.
   std::vector<std::shared_ptr<Task>> top;
@@ -654,6 +676,10 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
     for (const auto& l : limits) lim[l->jointIndex()] = {l->lowerLimit() / kDeg, l->upperLimit() / kDeg};
     js["joint_limits_deg"] = lim;
     js["joint_limit_tasks"] = !limits.empty();
+    js["joint_bounds"] = {{"position", ids.jointBounds.position},
+                          {"velocity", ids.jointBounds.velocity},
+                          {"joints_without_position_bound", id.jointBounds().withoutPositionBound()},
+                          {"joints_without_velocity_bound", id.jointBounds().withoutVelocityBound()}};
   }
   if (obstacles.list.empty()) {
     js["min_obstacle_distance_m"] = nullptr;

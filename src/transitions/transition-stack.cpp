@@ -150,6 +150,8 @@ struct TransitionStack::Impl {
   std::vector<TaskState> tasks;
   Level hard;
   int hardRowCount = 0;
+  Level top;  // the level right below the hard rows, above every task
+  int topRowCount = 0;
   Structure structure;  // of the main problem, dormant tasks included
   Slot main;
   // The main problem seeing the rebasing transition as after its end (its
@@ -179,7 +181,7 @@ struct TransitionStack::Impl {
   }
 
   Impl(int n_, SolverFactory f, TransitionSettings s)
-      : n(n_), factory(std::move(f)), settings(s), hard("hard", 0, n_, true) {
+      : n(n_), factory(std::move(f)), settings(s), hard("hard", 0, n_, true), top("top", 0, n_) {
     main.name = "main";
     fixBasis.setup(n_);
   }
@@ -200,14 +202,14 @@ struct TransitionStack::Impl {
   int fixCount = 0;                  // rows gathered in the last profile
   bool fixKnown = false;             // the profile is this tick's
   void setupFixed(const Slot& s) {   // at build(main): allocates
-    int rows = hard.rows();
+    int rows = hard.rows() + top.rows();
     for (const auto& lv : s.structure)
       for (int id : lv) rows += tasks[id].rows.rows();
     fixRows.setZero(std::max(rows, 1), n);
     fixRowRank.assign(std::max(rows, 1), -1);
     // A reorder's end may bring main another level count: room for one per task.
-    fixEnd.assign(tasks.size() + 2, -1);
-    fixRank.assign(tasks.size() + 2, 0);
+    fixEnd.assign(tasks.size() + 3, -1);
+    fixRank.assign(tasks.size() + 3, 0);
     fixCount = 0;
   }
   void fixProfile() {
@@ -257,10 +259,11 @@ struct TransitionStack::Impl {
       else if (changed >= 0)
         full = extend();
     };
-    if (hard.rows() > 0) {
-      gather(hard);
-      endLevel();
-    }
+    for (const Level* fixed : {&hard, &top})
+      if (fixed->rows() > 0) {
+        gather(*fixed);
+        endLevel();
+      }
     for (std::size_t j = 0; j < main.structure.size() && !full; ++j) {
       for (int id : main.structure[j])
         if (modeOf(main, id) != Mode::Free) gather(tasks[id].rows);
@@ -312,6 +315,7 @@ struct TransitionStack::Impl {
     s.structure = st;
     s.h = Hierarchy(n);
     if (hard.rows() > 0) s.h.levels.push_back(hard);
+    if (top.rows() > 0) s.h.levels.push_back(top);
     s.levelOf.assign(tasks.size(), -1);
     s.offsetOf.assign(tasks.size(), -1);
     for (const auto& lv : st) {
@@ -678,6 +682,9 @@ struct TransitionStack::Impl {
     if (hard.rows() > 0 || hardRowCount > 0)
       if (std::string d = rowsDefect(hard, n, hardRowCount); !d.empty())
         throw std::invalid_argument("hard rows '" + hard.name + "': " + d);
+    if (top.rows() > 0 || topRowCount > 0)
+      if (std::string d = rowsDefect(top, n, topRowCount); !d.empty())
+        throw std::invalid_argument("top rows '" + top.name + "': " + d);
     for (const TaskState& T : tasks)
       if (T.inStructure && !T.dormant)
         if (std::string d = rowsDefect(T.rows, n, T.rowCount); !d.empty())
@@ -713,12 +720,14 @@ struct TransitionStack::Impl {
   // The slot's problem from the tasks' rows this tick. Raw loops: ten tasks
   // of a row or a few cost more in Eigen's block dispatch than in copying.
   void fill(Slot& s, bool afterRefs = false) {
-    if (hard.rows() > 0) {
-      Level& h0 = s.h.levels[0];
-      h0.A = hard.A;
-      h0.lower = hard.lower;
-      h0.upper = hard.upper;
-    }
+    int fixed = 0;
+    for (const Level* src : {&hard, &top})
+      if (src->rows() > 0) {
+        Level& L = s.h.levels[fixed++];
+        L.A = src->A;
+        L.lower = src->lower;
+        L.upper = src->upper;
+      }
     for (const auto& lv : s.structure)
       for (int id : lv) {
         const TaskState& T = tasks[id];
@@ -897,6 +906,15 @@ void TransitionStack::setHardRows(int rows, const std::string& name) {
 }
 
 Level& TransitionStack::hardRows() { return impl_->hard; }
+
+void TransitionStack::setTopRows(int rows, const std::string& name) {
+  if (rows < 0) throw std::invalid_argument("setTopRows '" + name + "': rows must be >= 0, got " + std::to_string(rows));
+  impl_->top = Level(name, rows, impl_->n);
+  impl_->topRowCount = rows;
+  impl_->rebuildAll();
+}
+
+Level& TransitionStack::topRows() { return impl_->top; }
 
 void TransitionStack::setOrder(const std::vector<std::vector<int>>& levels) {
   Impl& I = *impl_;

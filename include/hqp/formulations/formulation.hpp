@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "hqp/formulations/joint-bounds.hpp"
 #include "hqp/robot/robot-model.hpp"
 #include "hqp/tasks/task.hpp"
 #include "hqp/transitions/transition-stack.hpp"
@@ -36,6 +37,13 @@ class Formulation {
   const HierarchySolution& solution() const { return stack_.solution(); }
   /// The transition machinery: β, phases, problems of the last step, counts.
   const TransitionStack& transitions() const { return stack_; }
+  /// The joint position and velocity bounds (the level right below the hard
+  /// level; rows() == 0 when both are off).
+  const JointBounds& jointBounds() const { return bounds_; }
+  /// Forgets the limits relaxed for a state beyond them (a new start).
+  void resetJointBounds() { bounds_.reset(); }
+  /// The control period the bounds hold over (s).
+  double period() const { return period_; }
 
   // ---- changes while running (allocate) -----------------------------------
   /// Makes a task known without putting it in the stack (done implicitly by
@@ -62,8 +70,10 @@ class Formulation {
   std::vector<std::string> dumpProblems(const std::string& dir) const;
 
  protected:
+  /// Throws std::invalid_argument for a period that is not finite and > 0.
   Formulation(RobotModel robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory factory,
-              Order order, int hardRows, const std::string& hardName);
+              Order order, int hardRows, const std::string& hardName, const JointBoundSettings& bounds,
+              double period);
   /// Updates the robot, fills every task's rows, solves. Allocation-free.
   SolveStatus assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
                                double t);
@@ -74,6 +84,8 @@ class Formulation {
   RobotModel robot_;
   RobotData data_;
   Order order_;
+  JointBounds bounds_;
+  double period_;
   TransitionStack stack_;
   std::vector<std::shared_ptr<Task>> tasks_;  // by stack id
 };

@@ -1,7 +1,9 @@
 #pragma once
 // Inverse dynamics: x = q̈, τ = M(q) q̈ + h(q, q̇). A task row reads
 // J q̈ ∈ [lower - J̇q̇, upper - J̇q̇]. The hard level holds the torque limits
-// τ_min - h <= M q̈ <= τ_max - h and, when given, joint acceleration bounds.
+// τ_min - h <= M q̈ <= τ_max - h and, when given, joint acceleration bounds;
+// the level below it the joint position and velocity bounds (JointBounds,
+// viable under the torque limits), above every task.
 
 #include "hqp/formulations/formulation.hpp"
 
@@ -10,6 +12,8 @@ namespace hqp {
 struct IdSettings {
   bool torqueLimits = true;           ///< |τ| <= the URDF effort limits
   Eigen::VectorXd accelerationLimit;  ///< (nv) rad/s^2, |q̈| <= it; empty = none
+  JointBoundSettings jointBounds;     ///< the URDF position and velocity limits (both on by default)
+  double period = 1e-3;               ///< s: the control period, over which the bounds hold
 };
 
 class InverseDynamics final : public Formulation {

@@ -1,13 +1,16 @@
 #pragma once
-// Inverse kinematics: x = q̇. A task row reads J q̇ ∈ [lower, upper]; the hard
-// level holds the joint velocity limits (when enabled).
+// Inverse kinematics: x = q̇. A task row reads J q̇ ∈ [lower, upper]. No hard
+// level; the first level holds the joint position and velocity bounds
+// (JointBounds: q̇ within the velocity limits, and no joint past its position
+// limits after a period), above every task.
 
 #include "hqp/formulations/formulation.hpp"
 
 namespace hqp {
 
 struct IkSettings {
-  bool velocityLimits = true;  ///< |q̇| <= the URDF velocity limits, as the hard level
+  JointBoundSettings jointBounds;  ///< the URDF position and velocity limits (both on by default)
+  double period = 1e-3;            ///< s: the control period, over which the bounds hold
 };
 
 class InverseKinematics final : public Formulation {
@@ -21,7 +24,7 @@ class InverseKinematics final : public Formulation {
   const Eigen::VectorXd& velocity() const { return stack_.x(); }  ///< (nv) rad/s
 
  private:
-  void fillHard(Level& hard) override;
+  void fillHard(Level&) override {}
   IkSettings settings_;
 };
 

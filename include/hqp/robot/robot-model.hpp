@@ -26,6 +26,14 @@ struct FramePose {
 
 class RobotModel;
 
+/// A joint that moves: its name and where its coordinates sit in q and v.
+struct JointInfo {
+  std::string name;
+  int idxQ = 0, nq = 1, idxV = 0, nv = 1;
+  /// A revolute joint without limits (URDF "continuous"): q holds (cos θ, sin θ).
+  bool continuous() const { return nq == 2 && nv == 1; }
+};
+
 /// Mutable workspace of a RobotModel (Pinocchio data, M, h). Create with
 /// RobotModel::createData(); every call on it after that is allocation-free.
 class RobotData {
@@ -84,6 +92,8 @@ class RobotModel {
   const std::string& frameName(int id) const;
   /// Names of the joints that move (one entry per joint with nv > 0).
   std::vector<std::string> jointNames() const;
+  /// The joints that move, in the order of v.
+  std::vector<JointInfo> joints() const;
   /// Index in q / v of a 1-dof joint. Throws std::invalid_argument for an
   /// unknown joint or one with more than one degree of freedom.
   int jointIndexQ(const std::string& joint) const;

@@ -32,6 +32,9 @@ struct RunOptions {
   bool noTransition = false;
   /// Obstacles are only watched (their distance logged), no avoidance task.
   bool noAvoidance = false;
+  /// The URDF's joint position and velocity bounds off (joint_bounds in the
+  /// scenario: on by default); summary.json says which bounds held.
+  bool noJointBounds = false;
   bool progress = true;  ///< a line on stdout every simulated second
   double duration = 0.0;  ///< > 0: simulate only this long (s), e.g. short test runs
   AllocationProbe* allocations = nullptr;

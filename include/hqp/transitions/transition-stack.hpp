@@ -151,6 +151,11 @@ class TransitionStack {
   /// Rows of the hard level shared by every problem (0 rows: none; < 0 throws).
   void setHardRows(int rows, const std::string& name = "hard");
   Level& hardRows();
+  /// Rows of a level right below the hard rows and above every task, shared
+  /// by every problem (0 rows: none; < 0 throws): held as well as the hard
+  /// rows allow, before any task (e.g. joint position and velocity bounds).
+  void setTopRows(int rows, const std::string& name = "top");
+  Level& topRows();
   /// The structure, at once: levels of task ids, highest priority first.
   void setOrder(const std::vector<std::vector<int>>& levels);
   /// The structure the main problem uses (dormant tasks left out).
