@@ -52,6 +52,8 @@ def main():
     for r in wrows:
         for j, e in enumerate(effort):
             worst_tau = max(worst_tau, abs(float(r[f"tau{j + 1}"])) / e)
+            if limits[j] is None:  # a continuous joint
+                continue
             q = math.degrees(float(r[f"q{j + 1}"]))
             worst_q = max(worst_q, limits[j][0] - q, q - limits[j][1])
     check(worst_tau <= 1.0 + 1e-9, f"|tau| within the torque limits (largest |tau_j| / limit_j = {worst_tau:.3f})")

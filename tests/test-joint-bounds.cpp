@@ -105,7 +105,9 @@ Outcome simulate(int robotIndex, unsigned seed, bool beyond, bool boundsOn, doub
   const double kp = 200.0 + 1800.0 * u(rng);
   posture->setGains(kp, 2.0 * std::sqrt(kp));
   Eigen::VectorXd target(posture->dim());
-  for (int i = 0; i < target.size(); ++i) target[i] = q0[posture->indicesQ()[i]] + (2.0 * u(rng) - 1.0) * 120.0 * kDeg;
+  Eigen::VectorXd angles(r.nv());
+  r.anglesOf(q0, angles);
+  for (int i = 0; i < target.size(); ++i) target[i] = angles[posture->indicesV()[i]] + (2.0 * u(rng) - 1.0) * 120.0 * kDeg;
   posture->setReference(target);
   std::vector<StackLevel> levels;
   std::shared_ptr<FrameTask> ee;

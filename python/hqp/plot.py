@@ -51,9 +51,13 @@ def plot_run(run_dir, other=None, no_avoidance=None):
     name = summary["scenario"]
     written = []
 
+    # The URDF's joint names label the curves (q1.. in the log are these joints).
+    names = summary.get("joint_names") or []
+    label = lambda k, prefix: names[int(k[len(prefix):]) - 1] if int(k[len(prefix):]) <= len(names) else k
+
     fig, ax = plt.subplots(figsize=(9, 4))
     for k in joint_columns(log, "tau"):
-        ax.plot(t, log[k], label=k)
+        ax.plot(t, log[k], label=label(k, "tau"))
     ax.set(xlabel="time [s]", ylabel="torque [N m]", title=f"{name}: joint torques")
     ax.legend(ncol=7, fontsize=7)
     written.append(save(fig, run_dir, "torque.png"))
@@ -62,8 +66,8 @@ def plot_run(run_dir, other=None, no_avoidance=None):
     if olog is not None:
         fig, ax = plt.subplots(figsize=(9, 4))
         key = largest_jump_joint(olog)
-        ax.plot(olog["time"], olog[key], label=f"{key} without transition", color="tab:red")
-        ax.plot(t, log[key], label=f"{key} with transition", color="tab:blue")
+        ax.plot(olog["time"], olog[key], label=f"{label(key, 'tau')} without transition", color="tab:red")
+        ax.plot(t, log[key], label=f"{label(key, 'tau')} with transition", color="tab:blue")
         ax.set(xlabel="time [s]", ylabel="torque [N m]", title=f"{name}: the joint with the largest torque jump")
         ax.legend()
         written.append(save(fig, run_dir, "torque_compare.png"))
@@ -72,11 +76,14 @@ def plot_run(run_dir, other=None, no_avoidance=None):
     limits = summary.get("joint_limits_deg") or []
     for j, k in enumerate(joint_columns(log, "q")):
         q = np.degrees(log[k])
-        line, = ax.plot(t, q, label=k)
+        line, = ax.plot(t, q, label=label(k, "q"))
+        if j < len(limits) and limits[j] is None:  # a continuous joint: no limits
+            continue
         if olog is not None and j < len(limits) and summary.get("joint_limit_tasks"):
             lo, hi = limits[j]
             if min(q.min() - lo, hi - q.max()) < 10.0:  # a joint that came near a limit: show it both ways
-                ax.plot(olog["time"], np.degrees(olog[k]), "--", color=line.get_color(), label=f"{k} without transition")
+                ax.plot(olog["time"], np.degrees(olog[k]), "--", color=line.get_color(),
+                        label=f"{label(k, 'q')} without transition")
         if j < len(limits):
             for lim in limits[j]:
                 if q.min() - 10.0 < lim < q.max() + 10.0:

@@ -59,6 +59,7 @@ RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::
     }
     impl->model = pin::buildReducedModel(full, ids, qref);
   }
+  impl->neutral = pin::neutral(impl->model);
   impl->name = name.empty() ? impl->model.name : name;
   impl->urdf = path;
   impl->collisionUrdf = collisionUrdf;
@@ -89,7 +90,15 @@ const Eigen::VectorXd& RobotModel::positionLower() const { return impl_->model.l
 const Eigen::VectorXd& RobotModel::positionUpper() const { return impl_->model.upperPositionLimit; }
 const Eigen::VectorXd& RobotModel::velocityLimit() const { return impl_->model.velocityLimit; }
 const Eigen::VectorXd& RobotModel::effortLimit() const { return impl_->model.effortLimit; }
-Eigen::VectorXd RobotModel::neutral() const { return pin::neutral(impl_->model); }
+Eigen::VectorXd RobotModel::neutral() const { return impl_->neutral; }
+
+void RobotModel::anglesOf(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> out) const {
+  pin::difference(impl_->model, impl_->neutral, q, out);
+}
+
+void RobotModel::fromAngles(const Eigen::Ref<const Eigen::VectorXd>& angles, Eigen::Ref<Eigen::VectorXd> q) const {
+  pin::integrate(impl_->model, impl_->neutral, angles, q);
+}
 
 bool RobotModel::hasFrame(const std::string& frame) const { return impl_->model.existFrame(frame); }
 
@@ -133,7 +142,7 @@ pin::JointIndex oneDofJoint(const pin::Model& m, const std::string& robot, const
     throw std::invalid_argument("unknown joint '" + joint + "' in robot '" + robot + "' (joints: " + all + ")");
   }
   const auto id = m.getJointId(joint);
-  if (m.nvs[id] != 1 || m.nqs[id] != 1)
+  if (m.nvs[id] != 1)
     throw std::invalid_argument("joint '" + joint + "' has " + std::to_string(m.nvs[id]) +
                                 " degrees of freedom; only 1-dof joints can be selected");
   return id;

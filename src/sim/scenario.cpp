@@ -30,7 +30,8 @@ namespace hqp {
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
 
 // ------------------------------------------------------------ YAML access with line numbers
 struct Doc {
@@ -304,8 +305,18 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   const double dt = 1.0 / rate;
   const double duration = doc.number(doc.req(root, "duration", ""), "duration");
   if (!(duration > 0)) doc.fail(root["duration"], "duration", "must be > 0");
-  const Eigen::VectorXd q0 = root["initial_q_deg"] ? Eigen::VectorXd(doc.vector(root["initial_q_deg"], "initial_q_deg", robot.nq()) * kDeg)
-                                                   : robot.neutral();
+  // Joint angles in degrees, one per 1-dof joint (a continuous joint's too:
+  // q holds its (cos, sin)); q0 from them.
+  const std::vector<JointInfo> jointInfo = robot.joints();
+  for (const JointInfo& j : jointInfo)
+    if (j.nv != 1)
+      doc.fail(root["robot"], "robot", "joint '" + j.name + "' has " + std::to_string(j.nv) +
+                                           " degrees of freedom; `hqp run` takes robots with 1-dof joints only");
+  Eigen::VectorXd angles0 = Eigen::VectorXd::Zero(nv), q0 = robot.neutral();
+  if (root["initial_q_deg"]) {
+    angles0 = doc.vector(root["initial_q_deg"], "initial_q_deg (degrees, one per joint)", nv) * kDeg;
+    robot.fromAngles(angles0, q0);
+  }
   const std::string solver = doc.get<std::string>(root, "solver", defaultSolverName(), "");
   const double damping = doc.get<double>(root, "damping", 0.0, "");
   if (!(damping >= 0.0) || !std::isfinite(damping)) doc.fail(root["damping"], "damping", "must be finite and >= 0");
@@ -377,7 +388,7 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
         auto jt = std::make_shared<JointTask>(e.name, robot, joints);
         jt->setGains(kp, kd);
         Eigen::VectorXd ref(jt->dim());
-        for (int k = 0; k < jt->dim(); ++k) ref[k] = q0[jt->indicesQ()[k]];
+        for (int k = 0; k < jt->dim(); ++k) ref[k] = angles0[jt->indicesV()[k]];
         if (const YAML::Node off = t["offset_deg"]) ref += doc.vector(off, where + ".offset_deg", jt->dim()) * kDeg;
         jt->setReference(ref);
         e.task = jt;
@@ -451,26 +462,46 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
     top.push_back(task);
   };
 
-  // Joint-limit avoidance: a state-driven task per joint, on one level at the top.
+  // Joint-limit avoidance: a state-driven task per joint, on one level at the
+  // top; joints without position limits (continuous ones) are skipped.
   std::vector<std::shared_ptr<JointLimitTask>> limits;
+  std::vector<std::string> limitsSkipped;
   if (const YAML::Node jl = root["joint_limits"]) {
     JointLimitSettings s;
     s.buffer = doc.get<double>(jl, "buffer_deg", 5.0, "joint_limits") * kDeg;
     s.kp = doc.get<double>(jl, "kp", s.kp, "joint_limits");
     s.kv = doc.get<double>(jl, "kv", s.kv, "joint_limits");
     s.abrupt = opt.noTransition;
-    const auto names = robot.jointNames();
-    for (std::size_t j = 0; j < names.size(); ++j) {
+    const YAML::Node ov = jl["limits_deg"];
+    if (ov && !ov.IsMap()) doc.fail(ov, "joint_limits.limits_deg", "expected a mapping of joint names to [lower, upper]");
+    const std::vector<JointInfo> joints = robot.joints();
+    if (ov)
+      for (const auto& kv : ov) {
+        const std::string name = doc.as<std::string>(kv.first, "joint_limits.limits_deg");
+        const auto it = std::find_if(joints.begin(), joints.end(), [&](const JointInfo& j) { return j.name == name; });
+        if (it == joints.end()) {
+          std::string all;
+          for (const auto& j : joints) all += (all.empty() ? "" : ", ") + j.name;
+          doc.fail(kv.first, "joint_limits.limits_deg", "unknown joint '" + name + "' (joints: " + all + ")");
+        }
+      }
+    for (const JointInfo& j : joints) {
       double lo = JointLimitTask::kInfinity, up = JointLimitTask::kInfinity;
-      if (const YAML::Node ov = jl["limits_deg"]; ov && ov[names[j]]) {
-        const Eigen::VectorXd b = doc.vector(ov[names[j]], "joint_limits.limits_deg." + names[j], 2);
+      const bool given = ov && ov[j.name];
+      if (given) {
+        const Eigen::VectorXd b = doc.vector(ov[j.name], "joint_limits.limits_deg." + j.name, 2);
         lo = b[0] * kDeg;
         up = b[1] * kDeg;
       }
+      if (j.nv != 1 || (!given && (j.continuous() || !std::isfinite(robot.positionLower()[j.idxQ]) ||
+                                    !std::isfinite(robot.positionUpper()[j.idxQ])))) {
+        limitsSkipped.push_back(j.name);
+        continue;
+      }
       try {
-        limits.push_back(std::make_shared<JointLimitTask>("limit_" + names[j], robot, names[j], s, lo, up));
+        limits.push_back(std::make_shared<JointLimitTask>("limit_" + j.name, robot, j.name, s, lo, up));
       } catch (const std::invalid_argument& ex) {
-        doc.fail(jl, "joint_limits", ex.what());
+        doc.fail(given ? ov[j.name] : jl, given ? "joint_limits.limits_deg." + j.name : "joint_limits", ex.what());
       }
       addTop(limits.back());
     }
@@ -556,7 +587,7 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   times.reserve(ticks);
   solves.reserve(ticks);
   std::vector<double> errSq(tasks.size(), 0.0);
-  Eigen::VectorXd peak = Eigen::VectorXd::Zero(nv), prevTau = Eigen::VectorXd::Zero(nv);
+  Eigen::VectorXd peak = Eigen::VectorXd::Zero(nv), prevTau = Eigen::VectorXd::Zero(nv), angles = angles0, raw(nv);
   RunSummary sum;
   sum.scenario = scenarioName;
   std::size_t allocs = 0, next = 0;
@@ -622,9 +653,12 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
     if (k > 0) sum.maxTorqueStep = std::max(sum.maxTorqueStep, (tau - prevTau).cwiseAbs().maxCoeff());
     prevTau = tau;
     sum.maxAbsTorque = std::max(sum.maxAbsTorque, tau.cwiseAbs().maxCoeff());
-    peak = peak.cwiseMax(plant.q().head(nv).cwiseAbs() / kDeg);
+    robot.anglesOf(plant.q(), raw);  // continuous joints: unwrapped from the start angle, no 360° jumps
+    for (int j = 0; j < nv; ++j)
+      angles[j] = jointInfo[j].continuous() ? angles[j] + std::remainder(raw[j] - angles[j], 2.0 * kPi) : raw[j];
+    peak = peak.cwiseMax(angles.cwiseAbs() / kDeg);
     csv << t;
-    for (int j = 0; j < nv; ++j) csv << ',' << plant.q()[j];
+    for (int j = 0; j < nv; ++j) csv << ',' << angles[j];
     for (int j = 0; j < nv; ++j) csv << ',' << plant.v()[j];
     for (int j = 0; j < nv; ++j) csv << ',' << tau[j];
     for (int i = 0; i < stack.taskCount(); ++i) csv << ',' << stack.beta(i);
@@ -670,12 +704,21 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   js["max_abs_torque"] = sum.maxAbsTorque;
   js["peak_joint_deg"] = std::vector<double>(peak.data(), peak.data() + nv);
   {
+    std::vector<std::string> names;  // the log's q1..qn, dq1.., tau1.. are these joints, in this order
+    for (const JointInfo& j : jointInfo) names.push_back(j.name);
+    js["joint_names"] = names;
+  }
+  {
     // The limits the run kept: the joint-limit tasks' (narrowed) ones, else the URDF's.
     nlohmann::json lim = nlohmann::json::array();
-    for (int j = 0; j < nv; ++j) lim.push_back({robot.positionLower()[j] / kDeg, robot.positionUpper()[j] / kDeg});
+    for (const JointInfo& j : jointInfo)
+      lim.push_back(j.continuous() ? nlohmann::json(nullptr)
+                                   : nlohmann::json({robot.positionLower()[j.idxQ] / kDeg,
+                                                     robot.positionUpper()[j.idxQ] / kDeg}));
     for (const auto& l : limits) lim[l->jointIndex()] = {l->lowerLimit() / kDeg, l->upperLimit() / kDeg};
     js["joint_limits_deg"] = lim;
     js["joint_limit_tasks"] = !limits.empty();
+    js["joint_limit_tasks_skipped"] = limitsSkipped;  // joints without position limits
     js["joint_bounds"] = {{"position", ids.jointBounds.position},
                           {"velocity", ids.jointBounds.velocity},
                           {"joints_without_position_bound", id.jointBounds().withoutPositionBound()},

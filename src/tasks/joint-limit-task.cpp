@@ -17,6 +17,9 @@ JointLimitTask::JointLimitTask(std::string name, const RobotModel& robot, const 
       taumax_(robot.effortLimit()[iv_]),
       s_(settings) {
   const std::string who = "JointLimitTask '" + this->name() + "' (" + joint + "): ";
+  for (const JointInfo& j : robot.joints())
+    if (j.name == joint && j.continuous())
+      throw std::invalid_argument(who + "a continuous joint has no position limits");
   if (!(qmin_ < qmax_)) throw std::invalid_argument(who + "lower limit must be below the upper one");
   if (!(s_.buffer > 0) || 2 * s_.buffer > qmax_ - qmin_)
     throw std::invalid_argument(who + "buffer must be > 0 and at most half the joint's range");

@@ -8,27 +8,36 @@ namespace hqp {
 
 namespace {
 std::vector<std::string> allJoints(const RobotModel& robot) {
-  if (robot.nq() != robot.nv())
-    throw std::invalid_argument("JointTask over all joints needs nq == nv; robot '" + robot.name() + "' has nq = " +
-                                std::to_string(robot.nq()) + ", nv = " + std::to_string(robot.nv()));
+  for (const JointInfo& j : robot.joints())
+    if (j.nv != 1)
+      throw std::invalid_argument("JointTask over all joints needs 1-dof joints; joint '" + j.name + "' of robot '" +
+                                  robot.name() + "' has " + std::to_string(j.nv));
   return robot.jointNames();
+}
+
+double angleOf(const Eigen::VectorXd& q, int iq, bool continuous) {
+  return continuous ? std::atan2(q[iq + 1], q[iq]) : q[iq];
 }
 }  // namespace
 
 JointTask::JointTask(std::string name, const RobotModel& robot, const std::vector<std::string>& joints)
     : Task(std::move(name), static_cast<int>(joints.empty() ? allJoints(robot).size() : joints.size()), robot.nv()) {
   const std::vector<std::string> sel = joints.empty() ? allJoints(robot) : joints;
+  const std::vector<JointInfo> info = robot.joints();
   for (const auto& j : sel) {
     const int iv = robot.jointIndexV(j);
     if (std::find(iv_.begin(), iv_.end(), iv) != iv_.end())
       throw std::invalid_argument("JointTask '" + this->name() + "': joint '" + j + "' selected twice");
     iq_.push_back(robot.jointIndexQ(j));
     iv_.push_back(iv);
+    continuous_.push_back(std::any_of(info.begin(), info.end(),
+                                      [&](const JointInfo& ji) { return ji.name == j && ji.continuous(); }));
   }
   const int m = dim();
   for (int i = 0; i < m; ++i) rows_.J(i, iv_[i]) = 1.0;
   qref_.setZero(m);
-  for (int i = 0; i < m; ++i) qref_[i] = robot.neutral()[iq_[i]];
+  const Eigen::VectorXd q0 = robot.neutral();
+  for (int i = 0; i < m; ++i) qref_[i] = angleOf(q0, iq_[i], continuous_[i]);
   vref_.setZero(m);
   aref_.setZero(m);
 }
@@ -59,7 +68,8 @@ void JointTask::setReference(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
 void JointTask::compute(const RobotModel&, const RobotData& d, double, Order order) {
   const int m = dim();
   for (int i = 0; i < m; ++i) {
-    const double e = qref_[i] - d.q[iq_[i]];
+    double e = qref_[i] - angleOf(d.q, iq_[i], continuous_[i]);
+    if (continuous_[i]) e = std::remainder(e, 2.0 * 3.14159265358979323846);  // the short way round
     error_[i] = e;
     rows_.lower[i] = order == Order::Velocity ? vref_[i] + kp_ * e
                                               : aref_[i] + kd_ * (vref_[i] - d.v[iv_[i]]) + kp_ * e;

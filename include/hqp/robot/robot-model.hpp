@@ -85,6 +85,11 @@ class RobotModel {
   const Eigen::VectorXd& velocityLimit() const;  ///< (nv) rad/s or m/s
   const Eigen::VectorXd& effortLimit() const;    ///< (nv) N m or N
   Eigen::VectorXd neutral() const;               ///< (nq)
+  /// The joint coordinates of q (nv): for a 1-dof joint its angle (rad) or
+  /// position (m), a continuous one's in (−π, π]; q ⊖ neutral() in general.
+  void anglesOf(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> out) const;
+  /// The inverse: neutral() ⊕ angles (nq), e.g. (cos θ, sin θ) for a continuous joint.
+  void fromAngles(const Eigen::Ref<const Eigen::VectorXd>& angles, Eigen::Ref<Eigen::VectorXd> q) const;
 
   bool hasFrame(const std::string& frame) const;
   /// Throws std::invalid_argument naming the frame and listing some that exist.
@@ -94,8 +99,9 @@ class RobotModel {
   std::vector<std::string> jointNames() const;
   /// The joints that move, in the order of v.
   std::vector<JointInfo> joints() const;
-  /// Index in q / v of a 1-dof joint. Throws std::invalid_argument for an
-  /// unknown joint or one with more than one degree of freedom.
+  /// Index in q / v of a 1-dof joint (in q, of cos θ for a continuous one).
+  /// Throws std::invalid_argument for an unknown joint or one with more than
+  /// one degree of freedom.
   int jointIndexQ(const std::string& joint) const;
   int jointIndexV(const std::string& joint) const;
 

@@ -1,5 +1,7 @@
 #pragma once
 // A joint-space task on selected 1-dof joints (all of them: a posture task).
+// References are joint angles (rad) or positions (m); a continuous joint's
+// error is the angle difference wrapped to (−π, π].
 //
 //   e = q_ref - q_sel
 //   IK: S q̇ = v_ref + Kp e
@@ -13,7 +15,7 @@ namespace hqp {
 
 class JointTask final : public Task {
  public:
-  /// `joints` empty: every joint (the robot must have nq == nv). Throws
+  /// `joints` empty: every joint (every one must have 1 dof). Throws
   /// std::invalid_argument for unknown or multi-dof joints, or duplicates.
   JointTask(std::string name, const RobotModel& robot, const std::vector<std::string>& joints = {});
 
@@ -27,6 +29,7 @@ class JointTask final : public Task {
 
  private:
   std::vector<int> iq_, iv_;
+  std::vector<char> continuous_;  // per selected joint: q holds (cos θ, sin θ)
   Eigen::VectorXd qref_, vref_, aref_;
   double kp_ = 100.0, kd_ = 20.0;
 };
