@@ -14,7 +14,7 @@ CMAKE      := cmake
 export CCACHE_BASEDIR   := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps apt-deps fuzz-deps bench-deps configure build test test-sanitize fuzz demo bench stress soak clean
+.PHONY: all deps apt-deps fuzz-deps bench-deps configure build test test-sanitize fuzz demo bench stress scenarios-stress soak clean
 
 all: build
 
@@ -79,6 +79,13 @@ bench-deps: $(BENCH_STAMP)
 STRESS_PROBLEMS ?= 100000
 stress: build
 	$(BUILD_DIR)/bin/hqp-stress --problems $(STRESS_PROBLEMS)
+
+# 200 random scenarios through the runner (tests/scenario-stress.cpp; make
+# test runs 20): every request done, limits and speeds held, no allocation,
+# and the torque-step distribution (SCENARIOS to change the count).
+SCENARIOS ?= 200
+scenarios-stress: build
+	$(BUILD_DIR)/bin/hqp-scenario-stress --scenarios $(SCENARIOS) --quiet
 
 # Ten simulated minutes of the Panda at 2 kHz under random transition
 # requests, per solver (tests/test-soak.cpp; make test runs 20 s of it).

@@ -14,6 +14,13 @@ target_compile_definitions(test-cascade PRIVATE HQP_TEST_DATA="${CMAKE_CURRENT_S
 add_executable(hqp-stress stress.cpp)  # `make stress`, not a ctest
 target_link_libraries(hqp-stress PRIVATE hqp_backends hqp_io)
 
+# Random scenarios through the runner (`make scenarios-stress`: 200; make test: 20).
+if(HQP_ALLOCATION_TESTS)
+  add_executable(hqp-scenario-stress scenario-stress.cpp)
+  target_link_libraries(hqp-scenario-stress PRIVATE hqp_scenario hqp_robot hqp_alloc_counter nlohmann_json::nlohmann_json)
+  add_test(NAME scenarios.stress COMMAND hqp-scenario-stress --scenarios 20 --seed 7 --quiet)
+endif()
+
 hqp_test(test-impossible test-impossible.cpp)
 target_link_libraries(test-impossible PRIVATE hqp_robot)
 

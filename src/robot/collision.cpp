@@ -3,6 +3,7 @@
 // Pinocchio, kept apart from robot-model.cpp so neither grows too slow.
 #include "hqp/robot/collision.hpp"
 
+#include <coal/BVH/BVH_model.h>
 #include <coal/collision_data.h>
 #include <coal/distance.h>
 #include <coal/shape/geometric_shapes.h>
@@ -137,9 +138,24 @@ CollisionModel::CollisionModel(const RobotModel& robot, const std::vector<std::s
     if (std::find(impl_->allLinks.begin(), impl_->allLinks.end(), l) == impl_->allLinks.end())
       throw std::invalid_argument("link '" + l + "' of robot '" + robot.name() +
                                   "' has no collision geometry (links with some: " + list() + ")");
-  for (const auto& g : all.geometryObjects) {
+  for (pin::GeometryObject g : all.geometryObjects) {
     const std::string& link = model.frames[g.parentFrame].name;
     if (!links.empty() && std::find(links.begin(), links.end(), link) == links.end()) continue;
+    // A mesh is watched through its convex hull (it contains the mesh, so
+    // distances are never larger): GJK on it is allocation-free and fast,
+    // a BVH traversal is neither.
+    if (auto* mesh = dynamic_cast<coal::BVHModelBase*>(g.geometry.get())) {
+      try {
+        mesh->buildConvexHull(false);
+      } catch (const std::exception& e) {
+        throw std::invalid_argument("the collision mesh of link '" + link + "' of robot '" + robot.name() +
+                                    "' has no convex hull: " + e.what());
+      }
+      if (!mesh->convex)
+        throw std::invalid_argument("the collision mesh of link '" + link + "' of robot '" + robot.name() +
+                                    "' has no convex hull");
+      g.geometry = mesh->convex;
+    }
     impl_->geom.addGeometryObject(g);
     impl_->frames.push_back(static_cast<int>(g.parentFrame));
     impl_->linkNames.push_back(link);

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -593,6 +594,8 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   std::size_t allocs = 0, next = 0;
   std::size_t requestAllocs = 0;  // in ticks that started a queued request (requests allocate)
   long waited = 0;                // requests that had to wait
+  std::deque<double> queuedAt;    // when each waiting request was queued (they start in order)
+  std::vector<double> waits;      // s, how long each request that waited did
   double minDistance = std::numeric_limits<double>::infinity();
   for (long k = 0; k < ticks; ++k) {
     const double t = k * dt;
@@ -636,6 +639,7 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
       }
       if (stack.queuedRequests() > queuedBefore) {
         ++waited;
+        queuedAt.push_back(t);
         if (opt.progress)
           std::printf("  %s t = %5.2f s  %s waits (%d queued)\n", scenarioName.c_str(), t, r.type.c_str(),
                       stack.queuedRequests());
@@ -646,6 +650,10 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
     const SolveStatus st = id.step(plant.q(), plant.v(), t);
     const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     if (opt.allocations) (stack.tookUpQueue() ? requestAllocs : allocs) += opt.allocations->stop();
+    while (static_cast<int>(queuedAt.size()) > stack.queuedRequests()) {  // started (or dropped) this tick
+      waits.push_back(t - queuedAt.front());
+      queuedAt.pop_front();
+    }
     times.push_back(us);
     solves.push_back(stack.qpSolves());
     if (st != SolveStatus::Optimal) ++sum.nonOptimalTicks;
@@ -741,6 +749,9 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   js["non_optimal_ticks"] = sum.nonOptimalTicks;
   js["requests_waited"] = waited;  // queued: a request that could not start at once starts later, in order
   js["requests_dropped"] = stack.droppedRequests();
+  js["request_waits_s"] = waits;  // of those that waited, until they started
+  js["requests_queued_at_end"] = stack.queuedRequests();
+  js["transitions_running_at_end"] = stack.busy();
   js["request_start_allocations"] = opt.allocations ? nlohmann::json(requestAllocs) : nlohmann::json(nullptr);
   // (a name from the file name may not be UTF-8: replaced, not thrown)
   std::ofstream(opt.outDir + "/summary.json") << js.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";

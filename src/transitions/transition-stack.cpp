@@ -1078,6 +1078,8 @@ void TransitionStack::startInsert(int id, int level, bool newLevel, double t, do
     I.pool[T.member].kind = Member::Insert;
     return;
   }
+  if (T.phase == TaskPhase::ReplacedOut)  // out of the stack at the replace's end: then it can come in
+    throw NotNow("insert: task '" + T.name + "' is being replaced");
   if (T.inStructure && !T.dormant) throw std::logic_error("insert: task '" + T.name + "' is already in the stack");
   I.place(id, level, newLevel, "insert");
   I.startAlone(id, Member::Insert, TaskPhase::Inserting, 0.0, 1.0, Mode::Free, t, duration, p);
@@ -1124,6 +1126,8 @@ void TransitionStack::startReplace(int oldId, int newId, double t, double durati
   if (!O.inStructure || O.dormant) throw std::logic_error("replace: task '" + O.name + "' is not in the stack");
   if (O.phase != TaskPhase::Settled)
     throw NotNow("replace: task '" + O.name + "' is in a transition (" + toString(O.phase) + ")");
+  if (N.phase == TaskPhase::ReplacedOut || N.phase == TaskPhase::Removing)  // out at that transition's end
+    throw NotNow("replace: task '" + N.name + "' is leaving the stack (" + toString(N.phase) + ")");
   if (N.inStructure && !N.dormant) throw std::logic_error("replace: task '" + N.name + "' is already in the stack");
   I.noReorderRunning("replace");
   I.purge();
@@ -1163,7 +1167,13 @@ void TransitionStack::startReorder(const std::vector<std::vector<int>>& newOrder
     if (lv.empty()) throw std::invalid_argument("reorder: empty level");
     b.insert(lv.begin(), lv.end());
   }
-  if (a != b) throw std::invalid_argument("reorder: the new order must hold exactly the tasks of order(), once each");
+  if (a != b) {
+    std::multiset<int> staying;  // without the tasks leaving the stack: the order once they are gone
+    for (int x : a)
+      if (I.tasks[x].phase != TaskPhase::Removing && I.tasks[x].phase != TaskPhase::ReplacedOut) staying.insert(x);
+    if (staying == b) throw NotNow("reorder: tasks it leaves out are leaving the stack");
+    throw std::invalid_argument("reorder: the new order must hold exactly the tasks of order(), once each");
+  }
   const bool paper = I.settings.reorderRule == ReorderRule::Paper;
   if (paper)
     for (const Structure* st : {&old, &newOrder})
