@@ -10,7 +10,8 @@
 // 1.05 x its URDF limit. Reported: the distribution of the worst torque step
 // at 2R / at R, limit excess, speed ratio, requests queued and their waits.
 //
-//   hqp-scenario-stress [--scenarios N] [--seed S] [--keep DIR] [--quiet]
+//   hqp-scenario-stress [--scenarios N] [--seed S] [--keep DIR] [--quiet] [--damping L]
+// (--damping: every scenario with damping L, the strict hierarchy otherwise)
 // exit 0 when every check holds.
 #include <algorithm>
 #include <cmath>
@@ -24,6 +25,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "hqp/diagnostics/alloc-counter.hpp"
 #include "hqp/robot/robot-model.hpp"
@@ -73,7 +76,7 @@ std::string levels(const std::vector<std::vector<std::string>>& st) {
 }
 
 // A random scenario and the number of requests in it.
-std::string drawScenario(std::mt19937& rng, int index, double rate, int& requests) {
+std::string drawScenario(std::mt19937& rng, int index, double rate, double damping, int& requests) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const RobotInfo& info = robots()[index % 3];
   const hqp::RobotModel& robot = [&]() -> const hqp::RobotModel& {
@@ -84,6 +87,7 @@ std::string drawScenario(std::mt19937& rng, int index, double rate, int& request
   }();
   std::ostringstream y;
   y << "name: stress" << index << "\nrobot: " << info.name << "\nrate_hz: " << rate << "\n";
+  if (damping > 0.0) y << "damping: " << damping << "\n";
   std::vector<double> q0;
   for (const hqp::JointInfo& j : robot.joints()) {
     if (j.continuous()) {
@@ -223,7 +227,12 @@ Metrics runOne(const std::string& yaml, const std::string& dir, bool counted) {
     return m;
   }
   nlohmann::json s;
-  std::ifstream(dir + "/summary.json") >> s;
+  try {
+    std::ifstream(dir + "/summary.json") >> s;
+  } catch (const std::exception& e) {
+    fail(std::string("summary.json: ") + e.what());
+    return m;
+  }
   m.torqueStep = s["max_torque_step"];
   m.queued = s["requests_waited"];
   for (double w : s["request_waits_s"]) m.waits.push_back(w);
@@ -277,18 +286,22 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   std::string keep;
   bool quiet = false;
+  double damping = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--scenarios" && i + 1 < argc) count = std::atoi(argv[++i]);
     else if (a == "--seed" && i + 1 < argc) seed = static_cast<unsigned>(std::atoi(argv[++i]));
     else if (a == "--keep" && i + 1 < argc) keep = argv[++i];
     else if (a == "--quiet") quiet = true;
+    else if (a == "--damping" && i + 1 < argc) damping = std::atof(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--scenarios N] [--seed S] [--keep DIR] [--quiet]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--scenarios N] [--seed S] [--keep DIR] [--quiet] [--damping L]\n", argv[0]);
       return 2;
     }
   }
-  const std::string root = keep.empty() ? (std::filesystem::temp_directory_path() / "hqp-scenario-stress").string() : keep;
+  const std::string root = keep.empty() ? (std::filesystem::temp_directory_path() /
+                                           ("hqp-scenario-stress-" + std::to_string(::getpid()))).string()
+                                        : keep;
   std::mt19937 rng(seed);
   int failures = 0;
   long requests = 0, queued = 0;
@@ -298,9 +311,9 @@ int main(int argc, char** argv) {
     int n = 0;
     std::mt19937 draw(rng());
     std::mt19937 again = draw;
-    const std::string coarse = drawScenario(draw, i, rate, n);
+    const std::string coarse = drawScenario(draw, i, rate, damping, n);
     int n2 = 0;
-    const std::string fine = drawScenario(again, i, 2 * rate, n2);
+    const std::string fine = drawScenario(again, i, 2 * rate, damping, n2);
     const std::string dir = root + "/" + std::to_string(i);
     const Metrics a = runOne(coarse, dir + "/1000", true), b = runOne(fine, dir + "/2000", true);
     requests += n;

@@ -453,6 +453,8 @@ NB_MODULE(_hqp, m) {
       .def_rw("brakingShare", &JointBoundSettings::brakingShare)
       .def_rw("minBraking", &JointBoundSettings::minBraking)
       .def_rw("velocityHorizon", &JointBoundSettings::velocityHorizon)
+      .def_rw("positionHorizon", &JointBoundSettings::positionHorizon)
+      .def_rw("positionMargin", &JointBoundSettings::positionMargin)
       .def_rw("returnSpeed", &JointBoundSettings::returnSpeed);
   nb::class_<JointBounds>(m, "JointBounds")
       .def("rows", &JointBounds::rows)

@@ -49,6 +49,12 @@ JointBounds::JointBounds(const RobotModel& robot, const JointBoundSettings& s, O
   if (!(s.velocityHorizon >= 0.0) || !std::isfinite(s.velocityHorizon))
     throw std::invalid_argument("JointBoundSettings.velocityHorizon must be finite and >= 0, got " +
                                 std::to_string(s.velocityHorizon));
+  if (!(s.positionHorizon >= 0.0) || !std::isfinite(s.positionHorizon))
+    throw std::invalid_argument("JointBoundSettings.positionHorizon must be finite and >= 0, got " +
+                                std::to_string(s.positionHorizon));
+  if (!(s.positionMargin >= 0.0) || !std::isfinite(s.positionMargin))
+    throw std::invalid_argument("JointBoundSettings.positionMargin must be finite and >= 0, got " +
+                                std::to_string(s.positionMargin));
   if (!(s.returnSpeed >= 0.0) || !std::isfinite(s.returnSpeed))
     throw std::invalid_argument("JointBoundSettings.returnSpeed must be finite and >= 0, got " +
                                 std::to_string(s.returnSpeed));
@@ -60,8 +66,9 @@ JointBounds::JointBounds(const RobotModel& robot, const JointBoundSettings& s, O
     r.v = j.idxV;
     const double lo = robot.positionLower()[j.idxQ], up = robot.positionUpper()[j.idxQ];
     r.position = s.position && j.nq == 1 && std::isfinite(lo) && std::isfinite(up) && lo < up;
-    r.lower = lo;
-    r.upper = up;
+    const double margin = std::min(s.positionMargin, 0.25 * (up - lo));  // aimed at, inside the URDF's
+    r.lower = lo + margin;
+    r.upper = up - margin;
     const double vmax = robot.velocityLimit()[j.idxV];
     r.vmax = s.velocity && std::isfinite(vmax) && vmax > 0.0 ? vmax : 0.0;
     if (!r.position) noPosition_.push_back(j.name);
@@ -108,8 +115,9 @@ void JointBounds::fill(const RobotModel& robot, const RobotData& d, double dt, L
         const auto counted = [&](double a) {
           return std::clamp(settings_.brakingShare * a, settings_.minBraking, std::max(kMaxBraking, settings_.minBraking));
         };
-        up = std::min(up, viableUpper(roomUp, v, counted(brakeDown), dt));
-        lo = std::max(lo, -viableUpper(roomDown, -v, counted(brakeUp), dt));
+        const double T = std::max(dt, settings_.positionHorizon);
+        up = std::min(up, viableUpper(roomUp, v, counted(brakeDown), T));
+        lo = std::max(lo, -viableUpper(roomDown, -v, counted(brakeUp), T));
       }
     }
     if (lo > up) lo = up = 0.5 * (lo + up);

@@ -445,6 +445,8 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
     b.brakingShare = doc.get<double>(jb, "braking_share", b.brakingShare, "joint_bounds");
     b.minBraking = doc.get<double>(jb, "min_braking", b.minBraking, "joint_bounds");
     b.velocityHorizon = doc.get<double>(jb, "velocity_horizon", b.velocityHorizon, "joint_bounds");
+    b.positionHorizon = doc.get<double>(jb, "position_horizon", b.positionHorizon, "joint_bounds");
+    b.positionMargin = doc.get<double>(jb, "position_margin_deg", b.positionMargin / kDeg, "joint_bounds") * kDeg;
     b.returnSpeed = doc.get<double>(jb, "return_speed", b.returnSpeed, "joint_bounds");
   }
   if (opt.noJointBounds) ids.jointBounds.position = ids.jointBounds.velocity = false;

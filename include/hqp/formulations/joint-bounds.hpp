@@ -9,9 +9,12 @@
 //             velocityHorizon): the velocity approaches its limit over T
 //             and never passes it (a one-tick bound, T = dt, makes the
 //             command chatter where the bound meets the torque limits)
-//   position  after the tick (q' = q + q̇ dt + q̈ dt²/2, q̇' = q̇ + q̈ dt) the
-//             joint can still stop before its limit braking at a_b:
-//             q̇'² <= 2 a_b (q_max − q'), mirrored at q_min (viability).
+//   position  after a step of T = max(dt, positionHorizon) (q' = q + q̇ T +
+//             q̈ T²/2, q̇' = q̇ + q̈ T) the joint can still stop before
+//             q_max − positionMargin braking at a_b: q̇'² <= 2 a_b (q_max −
+//             positionMargin − q'), mirrored at q_min (viability). T > dt
+//             makes the bound close in smoothly (a one-tick one chatters at
+//             the limit); the margin takes the overshoot that costs.
 //             a_b is brakingShare of the deceleration of that joint alone
 //             (the others held) that the torque limits allow at this state,
 //             min_i (τ_max,i ∓ h_i) / |M_ij|, at least minBraking.
@@ -41,6 +44,8 @@ struct JointBoundSettings {
   double brakingShare = 0.5;   ///< (0, 1]: share of the torque-limited deceleration counted on (ID)
   double minBraking = 1.0;     ///< rad/s² (m/s²) > 0: the deceleration counted on at least (ID)
   double velocityHorizon = 0.05;  ///< s >= 0: how long the velocity takes to approach its limit (ID)
+  double positionHorizon = 0.02;  ///< s >= 0: the step the position bound looks ahead over (ID)
+  double positionMargin = 0.005;  ///< rad (m) >= 0: the position bound aims this far inside the limit (ID)
   double returnSpeed = 0.2;    ///< rad/s (m/s) >= 0: how fast a relaxed limit closes in again
 };
 

@@ -167,7 +167,9 @@ class TransitionStack {
   // out of range, not a permutation, a bad duration or t; std::logic_error:
   // a task already in / not in the stack). One that is valid but cannot
   // start yet (a reorder running; a task it names in a transition, other
-  // than a reversal) is queued, and so is every request made while others
+  // than a reversal; valid once tasks leaving the stack are gone: an insert
+  // of a task being replaced, a replace by a task being removed, a reorder
+  // that leaves out tasks leaving) is queued, and so is every request made while others
   // wait: queued requests start in order, in the first solve() whose state
   // lets them, at that tick's t and with their own duration (their end is
   // that start plus the duration). A queued request waits for the tasks it
