@@ -141,8 +141,8 @@ endforeach()
 # Values the parser passes but the run refuses, and files or output
 # directories that cannot be used: a message naming the file, exit 2, no abort.
 set(BADS ${CMAKE_CURRENT_SOURCE_DIR}/bad-scenarios)
-foreach(case bad-rate-inf:rate_hz:.must.be.finite bad-empty-level:stack.level.2.has.no.task
-             bad-task-twice:task.'ee'.appears.twice)
+foreach(case bad-rate-inf:7:.rate_hz:.is.not.finite bad-empty-level:23:.stack.1.:.a.level.needs.at.least.one.task
+             bad-task-twice:23:.stack.1.:.task.'ee'.appears.twice.in.the.stack)
   string(REPLACE ":" ";" parts ${case})
   list(GET parts 0 file)
   list(GET parts 1 regex)
@@ -150,6 +150,37 @@ foreach(case bad-rate-inf:rate_hz:.must.be.finite bad-empty-level:stack.level.2.
            -DARGS=run\;${BADS}/${file}.yaml\;--no-plots\;--out\;${CMAKE_CURRENT_BINARY_DIR}/bad-out
            -DEXPECT=${file}.yaml:.*${regex} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
 endforeach()
+# Checked when loaded, before the first tick: file, line, field and cause.
+foreach(case
+    "bad-duration-huge:4: duration: duration x rate_hz = 2000000000000000 ticks; `hqp run` runs at most 2000000"
+    "bad-rate-huge:4: duration: duration x rate_hz = 4000000000 ticks"
+    "bad-at-after-end:12: transitions.0..at: must be within .0, 4.000000. s, the run's duration"
+    "bad-at-negative:12: transitions.0..at: must be within"
+    "bad-key-misspelt:11: transition: unknown key .did you mean 'transitions'.."
+    "bad-limit-unknown-joint:11: joint_limits.limits_deg: unknown joint 'panda_joint9' .joints: panda_joint1,"
+    "bad-motion-start-nan:7: tasks.0..motion.start: is not finite"
+    "bad-reorder-leaves-out:12: transitions.0..order: must hold exactly the tasks of the stack, once each; the stack then holds ..ee., .posture.."
+    "bad-duration-nan:12: transitions.0..duration: is not finite"
+    "bad-duration-negative:12: transitions.0..duration: must be >= 0"
+    "bad-insert-level:12: transitions.0..level: level 7 out of range .0, 2."
+    "bad-replace-gone:13: transitions.1..task: task 'posture' is not in the stack; the stack then holds ..ee.."
+    "bad-key-for-type:12: transitions.0..level: unknown key; known here: at, type, duration, profile, task"
+    "bad-nesting:11: nested deeper than 64 levels of brackets")
+  string(FIND "${case}" ":" colon)
+  string(SUBSTRING "${case}" 0 ${colon} file)
+  string(SUBSTRING "${case}" ${colon} -1 regex)
+  string(REPLACE " " "." regex "${regex}")
+  add_test(NAME cli.reject.${file} COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN}
+           -DARGS=run\;${BADS}/${file}.yaml\;--no-plots\;--out\;${CMAKE_CURRENT_BINARY_DIR}/bad-out
+           -DEXPECT=${file}.yaml${regex} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
+endforeach()
+# A file over the size limit (written here: 2 MiB of comments) is refused before parsing.
+string(REPEAT "# padding padding padding padding padding padding padding padding\n" 33000 padding)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad-huge.yaml "${padding}")
+add_test(NAME cli.reject.bad-huge COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN}
+         -DARGS=run\;${CMAKE_CURRENT_BINARY_DIR}/bad-huge.yaml\;--no-plots\;--out\;${CMAKE_CURRENT_BINARY_DIR}/bad-out
+         -DEXPECT=bad-huge.yaml:.[0-9]+.bytes..scenario.files.are.limited.to.1048576.bytes
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)
 add_test(NAME cli.reject.scenario-is-a-directory COMMAND ${CMAKE_COMMAND} -DCMD=${HQP_BIN}
          -DARGS=run\;${BADS}\;--no-plots\;--out\;${CMAKE_CURRENT_BINARY_DIR}/bad-out
          -DEXPECT=is.a.directory -P ${CMAKE_CURRENT_SOURCE_DIR}/expect-failure.cmake)

@@ -14,6 +14,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
 #include <type_traits>
 #include <vector>
 
@@ -32,6 +33,11 @@ namespace hqp {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+// What a file may ask for: ticks (each a line of log.csv, some hundred
+// bytes), the file's size and its bracket nesting (refused before parsing).
+constexpr long kMaxTicks = 2'000'000;
+constexpr std::uintmax_t kMaxFileBytes = 1 << 20;
+constexpr int kMaxNesting = 64;
 constexpr double kDeg = kPi / 180.0;
 
 // ------------------------------------------------------------ YAML access with line numbers
@@ -83,6 +89,49 @@ struct Doc {
     const double v = as<double>(n, field);
     if (!std::isfinite(v)) fail(n, field, "is not finite");
     return v;
+  }
+  /// An optional finite number.
+  double num(const YAML::Node& parent, const std::string& key, double def, const std::string& where) const {
+    if (!parent.IsMap()) fail(parent, where.empty() ? key : where, "expected a mapping");
+    const YAML::Node n = parent[key];
+    return n ? number(n, where.empty() ? key : where + "." + key) : def;
+  }
+  /// Refuses a key of `node` (a mapping) that is not in `known`, naming the
+  /// closest known one.
+  void only(const YAML::Node& node, const std::string& where, std::initializer_list<const char*> known) const {
+    if (!node.IsMap()) fail(node, where.empty() ? "the scenario" : where, "expected a mapping");
+    for (const auto& kv : node) {
+      const std::string key = as<std::string>(kv.first, where.empty() ? "key" : where);
+      if (std::any_of(known.begin(), known.end(), [&](const char* k) { return key == k; })) continue;
+      std::string best, all;
+      std::size_t bestD = std::string::npos;
+      for (const char* k : known) {
+        all += (all.empty() ? "" : ", ") + std::string(k);
+        const std::size_t d = editDistance(key, k);
+        if (d < bestD) {
+          bestD = d;
+          best = k;
+        }
+      }
+      const std::string field = where.empty() ? key : where + "." + key;
+      fail(kv.first, field,
+           "unknown key" + (bestD <= std::max<std::size_t>(2, key.size() / 3) ? " (did you mean '" + best + "'?)" : "") +
+               "; known here: " + all);
+    }
+  }
+  static std::size_t editDistance(const std::string& a, const std::string& b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+      std::size_t diag = row[0];
+      row[0] = i;
+      for (std::size_t j = 1; j <= b.size(); ++j) {
+        const std::size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+        diag = up;
+      }
+    }
+    return row[b.size()];
   }
   Eigen::VectorXd vector(const YAML::Node& n, const std::string& field, int size) const {
     if (!n.IsSequence()) fail(n, field, "expected a list of numbers");
@@ -195,6 +244,10 @@ Obstacles loadObstacles(const Doc& doc, const YAML::Node& root, const RobotModel
     for (const auto& other : out.list)
       if (other->name() == name) doc.fail(o, where + ".name", "obstacle '" + name + "' defined twice");
     const std::string type = doc.as<std::string>(doc.req(o, "shape", where), where + ".shape");
+    if (type == "sphere") doc.only(o, where, {"name", "shape", "radius_m", "position_m", "rpy_deg", "velocity_mps", "move"});
+    else if (type == "capsule")
+      doc.only(o, where, {"name", "shape", "radius_m", "length_m", "position_m", "rpy_deg", "velocity_mps", "move"});
+    else if (type == "box") doc.only(o, where, {"name", "shape", "size_m", "position_m", "rpy_deg", "velocity_mps", "move"});
     auto num = [&](const char* key) { return doc.number(doc.req(o, key, where), where + "." + key); };
     try {
       Obstacle ob = type == "sphere"    ? Obstacle::sphere(name, num("radius_m"))
@@ -214,8 +267,9 @@ Obstacles loadObstacles(const Doc& doc, const YAML::Node& root, const RobotModel
       if (const YAML::Node v = o["velocity_mps"]) ob.setVelocity(doc.vector(v, where + ".velocity_mps", 3));
       if (const YAML::Node mv = o["move"]) {
         const std::string mw = where + ".move";
-        ob.setMove(doc.vector(doc.req(mv, "offset_m", mw), mw + ".offset_m", 3), doc.get<double>(mv, "start", 0.0, mw),
-                   doc.get<double>(mv, "duration", 1.0, mw), mv["profile"] ? doc.profile(mv, mw) : Profile::Quintic);
+        doc.only(mv, mw, {"offset_m", "start", "duration", "profile"});
+        ob.setMove(doc.vector(doc.req(mv, "offset_m", mw), mw + ".offset_m", 3), doc.num(mv, "start", 0.0, mw),
+                   doc.num(mv, "duration", 1.0, mw), mv["profile"] ? doc.profile(mv, mw) : Profile::Quintic);
       }
       out.list.push_back(std::make_shared<Obstacle>(std::move(ob)));
     } catch (const std::invalid_argument& ex) {
@@ -226,15 +280,15 @@ Obstacles loadObstacles(const Doc& doc, const YAML::Node& root, const RobotModel
   ObstacleSettings& s = out.settings;
   bool enabled = true;
   if (oa) {
-    if (!oa.IsMap()) doc.fail(oa, "obstacle_avoidance", "expected a mapping");
+    doc.only(oa, "obstacle_avoidance", {"links", "d_ref_m", "buffer_m", "kp", "kv", "profile", "enabled"});
     if (const YAML::Node l = oa["links"]) {
       if (!l.IsSequence()) doc.fail(l, "obstacle_avoidance.links", "expected a list of link names");
       for (std::size_t k = 0; k < l.size(); ++k) links.push_back(doc.as<std::string>(l[k], "obstacle_avoidance.links"));
     }
-    s.dRef = doc.get<double>(oa, "d_ref_m", s.dRef, "obstacle_avoidance");
-    s.buffer = doc.get<double>(oa, "buffer_m", s.buffer, "obstacle_avoidance");
-    s.kp = doc.get<double>(oa, "kp", s.kp, "obstacle_avoidance");
-    s.kv = doc.get<double>(oa, "kv", s.kv, "obstacle_avoidance");
+    s.dRef = doc.num(oa, "d_ref_m", s.dRef, "obstacle_avoidance");
+    s.buffer = doc.num(oa, "buffer_m", s.buffer, "obstacle_avoidance");
+    s.kp = doc.num(oa, "kp", s.kp, "obstacle_avoidance");
+    s.kv = doc.num(oa, "kv", s.kv, "obstacle_avoidance");
     s.profile = doc.profile(oa, "obstacle_avoidance");
     enabled = doc.get<bool>(oa, "enabled", true, "obstacle_avoidance");
   }
@@ -282,14 +336,47 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   YAML::Node root;
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw ScenarioError(path + ": is a directory, not a scenario file");
+  // Size and nesting first: a huge or deeply nested file is refused at once.
+  std::string text;
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw ScenarioError(path + ": cannot open file");
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    if (!ec && size > kMaxFileBytes)
+      throw ScenarioError(path + ": " + std::to_string(size) + " bytes; scenario files are limited to " +
+                          std::to_string(kMaxFileBytes) + " bytes");
+    std::ostringstream all;
+    all << in.rdbuf();
+    text = all.str();
+    if (text.size() > kMaxFileBytes)
+      throw ScenarioError(path + ": scenario files are limited to " + std::to_string(kMaxFileBytes) + " bytes");
+    int depth = 0, line = 1;
+    char quote = 0;
+    for (const char c : text) {
+      if (c == '\n') ++line;
+      if (quote) {
+        if (c == quote) quote = 0;
+        continue;
+      }
+      if (c == '"' || c == '\'') quote = c;
+      else if (c == '[' || c == '{') {
+        if (++depth > kMaxNesting)
+          throw ScenarioError(path + ":" + std::to_string(line) + ": nested deeper than " + std::to_string(kMaxNesting) +
+                              " levels of brackets");
+      } else if ((c == ']' || c == '}') && depth > 0) {
+        --depth;
+      }
+    }
+  }
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ScenarioError(path + ": cannot open file");
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ScenarioError(path + ":" + std::to_string(e.mark.line + 1) + ": malformed YAML: " + e.msg);
   }
   if (!root.IsMap()) throw ScenarioError(path + ": expected a mapping at the top level");
+  doc.only(root, "", {"name", "robot", "rate_hz", "duration", "initial_q_deg", "solver", "damping", "formulation",
+                      "tasks", "stack", "joint_limits", "joint_bounds", "obstacles", "obstacle_avoidance",
+                      "transitions"});
 
   const std::string scenarioName = doc.get<std::string>(root, "name", std::filesystem::path(path).stem().string(), "");
   const std::string robotName = doc.as<std::string>(doc.req(root, "robot", ""), "robot");
@@ -301,7 +388,7 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
     }
   }();
   const int nv = robot.nv();
-  const double rate = doc.get<double>(root, "rate_hz", 2000.0, "");
+  const double rate = doc.num(root, "rate_hz", 2000.0, "");
   if (!(rate > 0) || !std::isfinite(rate)) doc.fail(root["rate_hz"], "rate_hz", "must be finite and > 0");
   const double dt = 1.0 / rate;
   const double duration = doc.number(doc.req(root, "duration", ""), "duration");
@@ -318,8 +405,12 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
     angles0 = doc.vector(root["initial_q_deg"], "initial_q_deg (degrees, one per joint)", nv) * kDeg;
     robot.fromAngles(angles0, q0);
   }
+  if (duration * rate > static_cast<double>(kMaxTicks))
+    doc.fail(root["duration"], "duration", "duration x rate_hz = " + std::to_string(std::llround(duration * rate)) +
+                                               " ticks; `hqp run` runs at most " + std::to_string(kMaxTicks) +
+                                               " (its log would not fit)");
   const std::string solver = doc.get<std::string>(root, "solver", defaultSolverName(), "");
-  const double damping = doc.get<double>(root, "damping", 0.0, "");
+  const double damping = doc.num(root, "damping", 0.0, "");
   if (!(damping >= 0.0) || !std::isfinite(damping)) doc.fail(root["damping"], "damping", "must be finite and >= 0");
   TransitionStack::SolverFactory factory;
   try {
@@ -350,7 +441,9 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
     for (const auto& other : tasks)
       if (other.name == e.name) doc.fail(t["name"], where + ".name", "task '" + e.name + "' defined twice");
     const std::string type = doc.as<std::string>(doc.req(t, "type", where), where + ".type");
-    const double kp = doc.get<double>(t, "kp", 100.0, where), kd = doc.get<double>(t, "kd", 20.0, where);
+    if (type == "frame") doc.only(t, where, {"name", "type", "frame", "mode", "kp", "kd", "motion", "singularity"});
+    else if (type == "joints") doc.only(t, where, {"name", "type", "joints", "kp", "kd", "offset_deg", "singularity"});
+    const double kp = doc.num(t, "kp", 100.0, where), kd = doc.num(t, "kd", 20.0, where);
     try {
       if (type == "frame") {
         const std::string mode = doc.get<std::string>(t, "mode", "full", where);
@@ -365,27 +458,30 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
         if (const YAML::Node mv = t["motion"]) {
           Motion mo;
           const std::string mw = where + ".motion";
+          doc.only(mv, mw, {"offset_m", "ellipse_m", "cycles", "start", "duration", "profile"});
           if (const YAML::Node el = mv["ellipse_m"]) {
             const Eigen::VectorXd ab = doc.vector(el, mw + ".ellipse_m", 2);
             mo.ellipse = true;
             mo.a = ab[0];
             mo.b = ab[1];
-            mo.cycles = doc.get<double>(mv, "cycles", 1.0, mw);
+            mo.cycles = doc.num(mv, "cycles", 1.0, mw);
             if (!(mo.cycles > 0)) doc.fail(mv, mw + ".cycles", "must be > 0");
             if (mv["offset_m"]) doc.fail(mv, mw, "give either offset_m or ellipse_m, not both");
           } else {
             mo.offset = doc.vector(doc.req(mv, "offset_m", mw), mw + ".offset_m", 3);
           }
-          mo.start = doc.get<double>(mv, "start", 0.0, where + ".motion");
-          mo.duration = doc.get<double>(mv, "duration", 1.0, where + ".motion");
+          mo.start = doc.num(mv, "start", 0.0, where + ".motion");
+          mo.duration = doc.num(mv, "duration", 1.0, where + ".motion");
           if (!(mo.duration > 0)) doc.fail(mv, where + ".motion.duration", "must be > 0");
           mo.profile = mv["profile"] ? doc.profile(mv, where + ".motion") : Profile::Quintic;
           e.motion = mo;
         }
       } else if (type == "joints") {
         std::vector<std::string> joints;
-        if (const YAML::Node j = t["joints"])
+        if (const YAML::Node j = t["joints"]) {
+          if (!j.IsSequence()) doc.fail(j, where + ".joints", "expected a list of joint names");
           for (std::size_t k = 0; k < j.size(); ++k) joints.push_back(doc.as<std::string>(j[k], where + ".joints"));
+        }
         auto jt = std::make_shared<JointTask>(e.name, robot, joints);
         jt->setGains(kp, kd);
         Eigen::VectorXd ref(jt->dim());
@@ -399,9 +495,10 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
       e.parts = {e.task};
       if (const YAML::Node sg = t["singularity"]) {
         // Paper eq. 20-22: the task's singular direction, removed as the manipulability falls.
+        doc.only(sg, where + ".singularity", {"w_off", "w_on", "profile"});
         SingularitySettings ss;
-        ss.wOff = doc.get<double>(sg, "w_off", ss.wOff, where + ".singularity");
-        ss.wOn = doc.get<double>(sg, "w_on", ss.wOn, where + ".singularity");
+        ss.wOff = doc.num(sg, "w_off", ss.wOff, where + ".singularity");
+        ss.wOn = doc.num(sg, "w_on", ss.wOn, where + ".singularity");
         ss.profile = doc.profile(sg, where + ".singularity");
         ss.abrupt = opt.noTransition;
         e.split = std::make_shared<SingularitySplit>(e.task, ss);
@@ -418,6 +515,7 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   // ---------------------------------------------------------------- the stack
   std::vector<StackLevel> levels;
   std::vector<std::pair<std::shared_ptr<Task>, int>> singularParts;  // and their level
+  std::vector<std::vector<std::string>> planStack;  // the stack by task name, for the request plan
   const YAML::Node snode = doc.req(root, "stack", "");
   if (!snode.IsSequence()) doc.fail(snode, "stack", "expected a list of levels (lists of task names)");
   for (std::size_t k = 0; k < snode.size(); ++k) {
@@ -425,8 +523,15 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
     const YAML::Node l = snode[k];
     const std::string where = "stack[" + std::to_string(k) + "]";
     if (!l.IsSequence()) doc.fail(l, where, "expected a list of task names");
+    if (l.size() == 0) doc.fail(l, where, "a level needs at least one task");
     for (std::size_t j = 0; j < l.size(); ++j) {
-      const TaskEntry& e = findTask(doc.as<std::string>(l[j], where), l[j], where);
+      const std::string name = doc.as<std::string>(l[j], where);
+      for (const auto& other : planStack)
+        if (std::find(other.begin(), other.end(), name) != other.end())
+          doc.fail(l[j], where, "task '" + name + "' appears twice in the stack");
+      if (j == 0) planStack.emplace_back();
+      planStack.back().push_back(name);
+      const TaskEntry& e = findTask(name, l[j], where);
       lv.push_back(e.parts.front());
       if (e.singular) singularParts.emplace_back(e.singular, static_cast<int>(k));
     }
@@ -437,26 +542,26 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   IdSettings ids;
   ids.period = dt;
   if (const YAML::Node jb = root["joint_bounds"]) {
-    if (!jb.IsMap()) doc.fail(jb, "joint_bounds", "expected a mapping");
+    doc.only(jb, "joint_bounds", {"enabled", "position", "velocity", "braking_share", "min_braking",
+                                  "velocity_horizon", "position_horizon", "position_margin_deg", "return_speed"});
     JointBoundSettings& b = ids.jointBounds;
     const bool enabled = doc.get<bool>(jb, "enabled", true, "joint_bounds");
     b.position = enabled && doc.get<bool>(jb, "position", true, "joint_bounds");
     b.velocity = enabled && doc.get<bool>(jb, "velocity", true, "joint_bounds");
-    b.brakingShare = doc.get<double>(jb, "braking_share", b.brakingShare, "joint_bounds");
-    b.minBraking = doc.get<double>(jb, "min_braking", b.minBraking, "joint_bounds");
-    b.velocityHorizon = doc.get<double>(jb, "velocity_horizon", b.velocityHorizon, "joint_bounds");
-    b.positionHorizon = doc.get<double>(jb, "position_horizon", b.positionHorizon, "joint_bounds");
-    b.positionMargin = doc.get<double>(jb, "position_margin_deg", b.positionMargin / kDeg, "joint_bounds") * kDeg;
-    b.returnSpeed = doc.get<double>(jb, "return_speed", b.returnSpeed, "joint_bounds");
+    b.brakingShare = doc.num(jb, "braking_share", b.brakingShare, "joint_bounds");
+    b.minBraking = doc.num(jb, "min_braking", b.minBraking, "joint_bounds");
+    b.velocityHorizon = doc.num(jb, "velocity_horizon", b.velocityHorizon, "joint_bounds");
+    b.positionHorizon = doc.num(jb, "position_horizon", b.positionHorizon, "joint_bounds");
+    b.positionMargin = doc.num(jb, "position_margin_deg", b.positionMargin / kDeg, "joint_bounds") * kDeg;
+    b.returnSpeed = doc.num(jb, "return_speed", b.returnSpeed, "joint_bounds");
+    try {
+      JointBounds(robot, b, Order::Acceleration);
+    } catch (const std::invalid_argument& e) {
+      doc.fail(jb, "joint_bounds", e.what());
+    }
   }
   if (opt.noJointBounds) ids.jointBounds.position = ids.jointBounds.velocity = false;
-  InverseDynamics id = [&] {
-    try {
-      return InverseDynamics(robot, levels, factory, ids);
-    } catch (const std::invalid_argument& e) {
-      doc.fail(root["joint_bounds"] ? root["joint_bounds"] : root, "joint_bounds", e.what());
-    }
-  }();
+  InverseDynamics id(robot, levels, factory, ids);
   for (const auto& [part, level] : singularParts) id.insertStateDriven(part, level, false);
   // The avoidance tasks (joint limits, obstacles) share one level at the top.
   std::vector<std::shared_ptr<Task>> top;
@@ -470,10 +575,11 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   std::vector<std::shared_ptr<JointLimitTask>> limits;
   std::vector<std::string> limitsSkipped;
   if (const YAML::Node jl = root["joint_limits"]) {
+    doc.only(jl, "joint_limits", {"buffer_deg", "kp", "kv", "limits_deg"});
     JointLimitSettings s;
-    s.buffer = doc.get<double>(jl, "buffer_deg", 5.0, "joint_limits") * kDeg;
-    s.kp = doc.get<double>(jl, "kp", s.kp, "joint_limits");
-    s.kv = doc.get<double>(jl, "kv", s.kv, "joint_limits");
+    s.buffer = doc.num(jl, "buffer_deg", 5.0, "joint_limits") * kDeg;
+    s.kp = doc.num(jl, "kp", s.kp, "joint_limits");
+    s.kv = doc.num(jl, "kv", s.kv, "joint_limits");
     s.abrupt = opt.noTransition;
     const YAML::Node ov = jl["limits_deg"];
     if (ov && !ov.IsMap()) doc.fail(ov, "joint_limits.limits_deg", "expected a mapping of joint names to [lower, upper]");
@@ -515,20 +621,36 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
   for (const auto& task : obstacles.tasks) addTop(task);
 
   // ---------------------------------------------------------------- timed requests
+  // Each request checked where it stands, then the plan replayed in order
+  // (queued requests start in order): the stack each one will see.
   std::vector<Request> requests;
+  std::vector<YAML::Node> requestNodes;
   if (const YAML::Node rn = root["transitions"]) {
+    if (!rn.IsSequence()) doc.fail(rn, "transitions", "expected a list of requests");
     for (std::size_t i = 0; i < rn.size(); ++i) {
       const YAML::Node r = rn[i];
       const std::string where = "transitions[" + std::to_string(i) + "]";
       Request q;
-      q.at = doc.number(doc.req(r, "at", where), where + ".at");
-      q.duration = opt.noTransition ? 0.0 : doc.get<double>(r, "duration", 1.0, where);
-      q.profile = doc.profile(r, where);
       q.type = doc.as<std::string>(doc.req(r, "type", where), where + ".type");
+      if (q.type == "reorder") doc.only(r, where, {"at", "type", "duration", "profile", "order"});
+      else if (q.type == "insert") doc.only(r, where, {"at", "type", "duration", "profile", "task", "level", "new_level"});
+      else if (q.type == "remove") doc.only(r, where, {"at", "type", "duration", "profile", "task"});
+      else if (q.type == "replace") doc.only(r, where, {"at", "type", "duration", "profile", "task", "with"});
+      else doc.fail(r["type"], where + ".type", "unknown request '" + q.type + "' (insert, remove, replace, reorder)");
+      q.at = doc.number(doc.req(r, "at", where), where + ".at");
+      if (q.at < 0.0 || q.at >= duration)
+        doc.fail(r["at"], where + ".at", "must be within [0, " + std::to_string(duration) + ") s, the run's duration");
+      const double d = doc.num(r, "duration", 1.0, where);
+      if (d < 0.0) doc.fail(r["duration"], where + ".duration", "must be >= 0");
+      q.duration = opt.noTransition ? 0.0 : d;
+      q.profile = doc.profile(r, where);
       q.tick = std::lround(q.at * rate);
       if (q.type == "reorder") {
         const YAML::Node o = doc.req(r, "order", where);
+        if (!o.IsSequence()) doc.fail(o, where + ".order", "expected a list of levels (lists of task names)");
         for (std::size_t k = 0; k < o.size(); ++k) {
+          if (!o[k].IsSequence() || o[k].size() == 0)
+            doc.fail(o[k], where + ".order[" + std::to_string(k) + "]", "expected a non-empty list of task names");
           std::vector<std::string> lv;
           for (std::size_t j = 0; j < o[k].size(); ++j) {
             const std::string name = doc.as<std::string>(o[k][j], where + ".order");
@@ -537,7 +659,7 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
           }
           q.order.push_back(lv);
         }
-      } else if (q.type == "insert" || q.type == "remove" || q.type == "replace") {
+      } else {
         q.task = doc.as<std::string>(doc.req(r, "task", where), where + ".task");
         if (findTask(q.task, r["task"], where + ".task").singular)
           doc.fail(r["task"], where + ".task", "a split task (singularity) can be reordered, not " + q.type + "d");
@@ -548,13 +670,74 @@ RunSummary runChecked(const std::string& path, const RunOptions& opt) {
           if (findTask(q.other, r["with"], where + ".with").singular)
             doc.fail(r["with"], where + ".with", "a split task (singularity) cannot replace another");
         }
-      } else {
-        doc.fail(r["type"], where + ".type", "unknown request '" + q.type + "' (insert, remove, replace, reorder)");
       }
       requests.push_back(q);
+      requestNodes.push_back(r);
     }
   }
-  std::sort(requests.begin(), requests.end(), [](const Request& a, const Request& b) { return a.tick < b.tick; });
+  std::vector<std::size_t> planOrder(requests.size());
+  for (std::size_t i = 0; i < planOrder.size(); ++i) planOrder[i] = i;
+  std::stable_sort(planOrder.begin(), planOrder.end(),
+                   [&](std::size_t a, std::size_t b) { return requests[a].tick < requests[b].tick; });
+  {
+    auto holds = [&](const std::string& name) {
+      for (const auto& lv : planStack)
+        if (std::find(lv.begin(), lv.end(), name) != lv.end()) return true;
+      return false;
+    };
+    auto shown = [&] {
+      std::string out = "[";
+      for (std::size_t k = 0; k < planStack.size(); ++k) {
+        out += k ? ", [" : "[";
+        for (std::size_t j = 0; j < planStack[k].size(); ++j) out += (j ? ", " : "") + planStack[k][j];
+        out += "]";
+      }
+      return out + "]";
+    };
+    for (std::size_t i : planOrder) {
+      const Request& q = requests[i];
+      const YAML::Node& r = requestNodes[i];
+      const std::string where = "transitions[" + std::to_string(i) + "]";
+      const std::string then = "; the stack then holds " + shown();
+      if (q.type == "insert") {
+        if (holds(q.task)) doc.fail(r["task"], where + ".task", "task '" + q.task + "' is already in the stack" + then);
+        const int top = static_cast<int>(planStack.size()) - (q.newLevel ? 0 : 1);
+        if (q.level < 0 || q.level > top)
+          doc.fail(r["level"] ? r["level"] : r, where + ".level",
+                   "level " + std::to_string(q.level) + " out of range [0, " + std::to_string(top) + "]" + then);
+        if (q.newLevel) planStack.insert(planStack.begin() + q.level, std::vector<std::string>{q.task});
+        else planStack[q.level].push_back(q.task);
+      } else if (q.type == "remove" || q.type == "replace") {
+        if (!holds(q.task)) doc.fail(r["task"], where + ".task", "task '" + q.task + "' is not in the stack" + then);
+        if (q.type == "replace" && holds(q.other))
+          doc.fail(r["with"], where + ".with", "task '" + q.other + "' is already in the stack" + then);
+        for (auto it = planStack.begin(); it != planStack.end(); ++it) {
+          auto pos = std::find(it->begin(), it->end(), q.task);
+          if (pos == it->end()) continue;
+          if (q.type == "replace") {
+            *pos = q.other;
+          } else {
+            it->erase(pos);
+            if (it->empty()) planStack.erase(it);
+          }
+          break;
+        }
+        if (planStack.empty()) doc.fail(r, where, "removes the last task of the stack");
+      } else {
+        std::vector<std::string> have, want;
+        for (const auto& lv : planStack) have.insert(have.end(), lv.begin(), lv.end());
+        for (const auto& lv : q.order) want.insert(want.end(), lv.begin(), lv.end());
+        std::sort(have.begin(), have.end());
+        std::sort(want.begin(), want.end());
+        if (have != want)
+          doc.fail(r["order"], where + ".order", "must hold exactly the tasks of the stack, once each" + then);
+        planStack = q.order;
+      }
+    }
+  }
+  std::vector<Request> sorted;
+  for (std::size_t i : planOrder) sorted.push_back(requests[i]);
+  requests = sorted;
 
   // ---------------------------------------------------------------- run
   Plant plant(robot, q0, Eigen::VectorXd::Zero(nv), PlantSettings{dt});
