@@ -2,6 +2,7 @@
 with continuous task transitions. The names mirror the C++ library's."""
 
 import json as _json
+import math as _math
 import os as _os
 import tempfile as _tempfile
 
@@ -9,10 +10,28 @@ from ._hqp import *  # noqa: F401,F403
 from ._hqp import __doc__  # noqa: F401
 from ._hqp import RunOptions as _RunOptions
 from ._hqp import runScenario as _runScenario
+from ._hqp import runScenarioText as _runScenarioText
+
+
+def _yaml_number(x):
+    # JSON has no NaN or infinities; YAML spells them .nan, .inf (then refused, named).
+    if isinstance(x, float) and not _math.isfinite(x):
+        return ".nan" if _math.isnan(x) else (".inf" if x > 0 else "-.inf")
+    return None
+
+
+def _to_text(value):
+    # JSON text (JSON is YAML), with YAML's spellings of non-finite numbers.
+    if isinstance(value, dict):
+        return "{" + ", ".join(_json.dumps(str(k)) + ": " + _to_text(v) for k, v in value.items()) + "}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_to_text(v) for v in value) + "]"
+    special = _yaml_number(value)
+    return special if special is not None else _json.dumps(value)
 
 
 def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False, duration=0.0, progress=False,
-                 plots=False):
+                 plots=False, no_joint_bounds=False):
     """Runs a scenario and returns (log, summary).
 
     scenario: a path to a scenario file (YAML, see the README), or a dict
@@ -21,25 +40,25 @@ def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False
     simulates only that long (s). log maps every log.csv column (time, q1..,
     dq1.., tau1.., beta_<task>, err_<task>, ...) to a numpy array; summary is
     summary.json as a dict. plots=True also writes the PNGs (hqp.plot).
-    Raises hqp.ScenarioError (a ValueError) naming the line and field of a
-    bad file.
+    no_joint_bounds turns the URDF's joint bounds off. A dict is checked as
+    a file is (no temporary file is written). Raises hqp.ScenarioError (a
+    ValueError) naming the line and field of a bad file, or the field of a
+    bad dict.
     """
     if out_dir is None:
         out_dir = _tempfile.mkdtemp(prefix="hqp-run-")
     _os.makedirs(out_dir, exist_ok=True)
-    if isinstance(scenario, dict):
-        path = _os.path.join(out_dir, "scenario.yaml")
-        with open(path, "w") as f:
-            _json.dump(scenario, f, indent=1)  # JSON is YAML
-    else:
-        path = _os.fspath(scenario)
     opt = _RunOptions()
     opt.outDir = out_dir
     opt.noTransition = no_transition
     opt.noAvoidance = no_avoidance
+    opt.noJointBounds = no_joint_bounds
     opt.duration = duration
     opt.progress = progress
-    _runScenario(path, opt)
+    if isinstance(scenario, dict):
+        _runScenarioText(_to_text(scenario), "<scenario dict>", opt)
+    else:
+        _runScenario(_os.fspath(scenario), opt)
     from . import plot as _plot
 
     if plots:

@@ -124,6 +124,7 @@ void bindAvoidance(nb::module_& m) {
       .def_rw("outDir", &RunOptions::outDir)
       .def_rw("noTransition", &RunOptions::noTransition)
       .def_rw("noAvoidance", &RunOptions::noAvoidance)
+      .def_rw("noJointBounds", &RunOptions::noJointBounds)
       .def_rw("progress", &RunOptions::progress)
       .def_rw("duration", &RunOptions::duration, "> 0: simulate only this long (s)");
   nb::class_<RunSummary>(m, "RunSummary")
@@ -138,6 +139,8 @@ void bindAvoidance(nb::module_& m) {
   m.def("runScenario", &runScenario, "path"_a, "options"_a, nb::call_guard<nb::gil_scoped_release>(),
         "Runs a scenario file; writes log.csv and summary.json into options.outDir (no plots: see "
         "hqp.run_scenario). Heap allocations are not counted from Python (summary says null).");
+  m.def("runScenarioText", &runScenarioText, "text"_a, "label"_a, "options"_a, nb::call_guard<nb::gil_scoped_release>(),
+        "The same for a scenario given as text (YAML or JSON); label names it in messages.");
 }
 
 }  // namespace hqp::python

@@ -382,6 +382,16 @@ def test_in_memory_scenario_runs_and_bad_ones_name_the_field(tmp_path):
     assert taus and max(np.abs(damped_log[k] - log[k]).max() for k in taus) > 1e-3
     with pytest.raises(hqp.ScenarioError, match="damping: must be finite and >= 0"):
         hqp.run_scenario(dict(scenario, damping=-1.0), out_dir=str(tmp_path / "neg"))
+    assert not (tmp_path / "ok" / "scenario.yaml").exists()  # a dict is read directly, not through a file
+    # Checked as a file is: non-finite numbers, misspelt keys, the request plan.
+    bad = dict(scenario, tasks=[dict(scenario["tasks"][0], kp=float("nan")), scenario["tasks"][1]])
+    with pytest.raises(hqp.ScenarioError, match="tasks\\[0\\].kp: is not finite"):
+        hqp.run_scenario(bad, out_dir=str(tmp_path / "nan"))
+    with pytest.raises(hqp.ScenarioError, match="transition: unknown key \\(did you mean 'transitions'\\?\\)"):
+        hqp.run_scenario(dict(scenario, transition=[]), out_dir=str(tmp_path / "key"))
+    plan = dict(scenario, transitions=[{"at": 0.1, "type": "reorder", "order": [["posture"]]}])
+    with pytest.raises(hqp.ScenarioError, match="must hold exactly the tasks of the stack"):
+        hqp.run_scenario(plan, out_dir=str(tmp_path / "plan"))
     scenario["obstacles"][0]["shape"] = "cone"
     with pytest.raises(hqp.ScenarioError, match="obstacles\\[0\\].shape: unknown shape 'cone'"):
         hqp.run_scenario(scenario, out_dir=str(tmp_path / "bad"))

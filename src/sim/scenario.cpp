@@ -316,40 +316,49 @@ Obstacles loadObstacles(const Doc& doc, const YAML::Node& root, const RobotModel
 }  // namespace
 
 namespace {
-RunSummary runChecked(const std::string& path, const RunOptions& opt);
+std::string readScenario(const std::string& path);
+RunSummary runChecked(const std::string& path, const std::string& text, const RunOptions& opt);
 }  // namespace
 
 // Every field is checked where it is read; a YAML error that still escapes
 // (a key asked of a scalar deep in the file, found by make fuzz) becomes a
 // ScenarioError with its line too.
 RunSummary runScenario(const std::string& path, const RunOptions& opt) {
+  const std::string text = readScenario(path);
+  return runScenarioText(text, path, opt);
+}
+
+RunSummary runScenarioText(const std::string& text, const std::string& label, const RunOptions& opt) {
   try {
-    return runChecked(path, opt);
+    return runChecked(label, text, opt);
   } catch (const YAML::Exception& e) {
-    throw ScenarioError(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+    throw ScenarioError(label + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
 }
 
 namespace {
-RunSummary runChecked(const std::string& path, const RunOptions& opt) {
-  Doc doc{path};
-  YAML::Node root;
+// The file's text, refused at once when it is too big or too deeply nested.
+std::string readScenario(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw ScenarioError(path + ": is a directory, not a scenario file");
-  // Size and nesting first: a huge or deeply nested file is refused at once.
-  std::string text;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(path + ": cannot open file");
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxFileBytes)
+    throw ScenarioError(path + ": " + std::to_string(size) + " bytes; scenario files are limited to " +
+                        std::to_string(kMaxFileBytes) + " bytes");
+  std::ostringstream all;
+  all << in.rdbuf();
+  return all.str();
+}
+
+RunSummary runChecked(const std::string& path, const std::string& text, const RunOptions& opt) {
+  Doc doc{path};
+  YAML::Node root;
   {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw ScenarioError(path + ": cannot open file");
-    const std::uintmax_t size = std::filesystem::file_size(path, ec);
-    if (!ec && size > kMaxFileBytes)
-      throw ScenarioError(path + ": " + std::to_string(size) + " bytes; scenario files are limited to " +
-                          std::to_string(kMaxFileBytes) + " bytes");
-    std::ostringstream all;
-    all << in.rdbuf();
-    text = all.str();
     if (text.size() > kMaxFileBytes)
-      throw ScenarioError(path + ": scenario files are limited to " + std::to_string(kMaxFileBytes) + " bytes");
+      throw ScenarioError(path + ": " + std::to_string(text.size()) + " bytes; scenario files are limited to " +
+                          std::to_string(kMaxFileBytes) + " bytes");
     int depth = 0, line = 1;
     char quote = 0;
     for (const char c : text) {

@@ -54,5 +54,9 @@ struct RunSummary {
 /// Loads, runs and writes log.csv and summary.json into options.outDir.
 /// Throws ScenarioError for a bad file (line and field named).
 RunSummary runScenario(const std::string& path, const RunOptions& options);
+/// The same for a scenario given as text (YAML, or JSON), checked the same
+/// way; `label` stands for the file in messages and names the scenario
+/// when the text does not.
+RunSummary runScenarioText(const std::string& text, const std::string& label, const RunOptions& options);
 
 }  // namespace hqp
