@@ -283,7 +283,9 @@ TEST_P(TransitionFinish, EveryTimedTransitionEndsInBoundedTimeAndContinuously) {
     expectFinished(fine, rebase, 1e-3, what + " (1 ms)");
     EXPECT_FALSE(fine.busyAtEnd) << what;
     EXPECT_EQ(fine.allocations, 0u) << what;
-    if (solver == "native") EXPECT_EQ(fine.notOptimal, 0) << what;  // (the cascades' claims: test-cascade)
+    if (solver == "native") {  // (the cascades' claims: test-cascade)
+      EXPECT_EQ(fine.notOptimal, 0) << what;
+    }
     notOptimal += fine.notOptimal;
     // At an event the command does not jump: its step is no larger than
     // three times the largest of the steps around it.
