@@ -106,10 +106,13 @@ std::string drawScenario(std::mt19937& rng, int index, double rate, double dampi
   std::vector<double> off = {2.0 * u(rng) - 1.0, 2.0 * u(rng) - 1.0, 2.0 * u(rng) - 1.0};
   const double norm = std::sqrt(off[0] * off[0] + off[1] * off[1] + off[2] * off[2]) + 1e-9;
   for (double& o : off) o *= reach / norm;
+  // Some end-effector tasks split against singularities (then only reordered).
+  const bool split = u(rng) < 0.3;
   y << "tasks:\n"
     << "  - {name: ee, type: frame, frame: " << info.tip << ", mode: " << (u(rng) < 0.5 ? "full" : "position")
     << ", kp: 400, kd: 40, motion: {offset_m: " << list(off) << ", start: " << 0.2 + 0.5 * u(rng)
-    << ", duration: " << 0.5 + 1.5 * u(rng) << "}}\n"
+    << ", duration: " << 0.5 + 1.5 * u(rng) << "}" << (split ? ", singularity: {w_off: 0.005, w_on: 0.02}" : "")
+    << "}\n"
     << "  - {name: posture, type: joints, kp: 25, kd: 10}\n"
     << "  - {name: wrist, type: joints, joints: [" << info.wrist[0] << ", " << info.wrist[1]
     << "], kp: 100, kd: 20, offset_deg: " << list({60.0 * u(rng) - 30.0, 60.0 * u(rng) - 30.0}) << "}\n"
@@ -167,7 +170,12 @@ std::string drawScenario(std::mt19937& rng, int index, double rate, double dampi
     } else if (kind == 1 || kind == 2) {  // remove, or replace by one from outside
       std::vector<std::pair<int, int>> where;
       for (std::size_t l = 0; l < stack.size(); ++l)
-        for (std::size_t j = 0; j < stack[l].size(); ++j) where.emplace_back(static_cast<int>(l), static_cast<int>(j));
+        for (std::size_t j = 0; j < stack[l].size(); ++j)
+          if (!(split && stack[l][j] == "ee")) where.emplace_back(static_cast<int>(l), static_cast<int>(j));
+      if (where.empty()) {  // only the split task: reorder instead
+        tr << "type: reorder, order: " << levels(stack) << "}\n";
+        continue;
+      }
       const auto [l, j] = where[static_cast<std::size_t>(u(rng) * where.size()) % where.size()];
       const std::string x = stack[l][j];
       if (kind == 1) {
@@ -186,11 +194,24 @@ std::string drawScenario(std::mt19937& rng, int index, double rate, double dampi
       std::vector<std::string> all;
       for (const auto& lv : stack) all.insert(all.end(), lv.begin(), lv.end());
       std::shuffle(all.begin(), all.end(), rng);
-      stack = {{all[0]}};
+      std::vector<std::vector<std::string>> next = {{all[0]}};
       for (std::size_t i = 1; i < all.size(); ++i) {
-        if (u(rng) < 0.6) stack.push_back({});
-        stack.back().push_back(all[i]);
+        if (u(rng) < 0.6) next.push_back({});
+        next.back().push_back(all[i]);
       }
+      // A split task keeps its rank in a reorder (refused at load otherwise).
+      auto level = [](const std::vector<std::vector<std::string>>& st, const std::string& n) {
+        for (std::size_t k = 0; k < st.size(); ++k)
+          if (std::find(st[k].begin(), st[k].end(), n) != st[k].end()) return static_cast<int>(k);
+        return -1;
+      };
+      bool keeps = true;
+      if (split && level(stack, "ee") >= 0)
+        for (const std::string& b : all) {
+          const int d0 = level(stack, "ee") - level(stack, b), d1 = level(next, "ee") - level(next, b);
+          keeps = keeps && (d0 > 0) == (d1 > 0) && (d0 == 0) == (d1 == 0);
+        }
+      if (keeps) stack = next;
       tr << "type: reorder, order: " << levels(stack) << "}\n";
     }
   }

@@ -740,6 +740,24 @@ RunSummary runChecked(const std::string& path, const std::string& text, const Ru
         std::sort(want.begin(), want.end());
         if (have != want)
           doc.fail(r["order"], where + ".order", "must hold exactly the tasks of the stack, once each" + then);
+        // A split task's singular part is state-driven: it cannot rise with
+        // the reorder, so a split task keeps its rank.
+        auto levelIn = [](const std::vector<std::vector<std::string>>& st, const std::string& name) {
+          for (std::size_t k = 0; k < st.size(); ++k)
+            if (std::find(st[k].begin(), st[k].end(), name) != st[k].end()) return static_cast<int>(k);
+          return -1;
+        };
+        for (const std::string& a : have) {
+          if (!findTask(a, r, where).singular) continue;
+          for (const std::string& b : have) {
+            if (a == b) continue;
+            const int before = levelIn(planStack, a) - levelIn(planStack, b), after = levelIn(q.order, a) - levelIn(q.order, b);
+            if ((before > 0) != (after > 0) || (before == 0) != (after == 0))
+              doc.fail(r["order"], where + ".order",
+                       "task '" + a + "' is split against singularities and keeps its rank in a reorder; here it "
+                       "would move against '" + b + "'" + then);
+          }
+        }
         planStack = q.order;
       }
     }

@@ -29,6 +29,11 @@ SingularitySplit::SingularitySplit(std::shared_ptr<Task> base, SingularitySettin
   lastV_.setZero(base_->rows().J.cols());
 }
 
+void SingularitySplit::prepare(const RobotModel& robot) {
+  if (lastQ_.size() != robot.nq()) lastQ_.setZero(robot.nq());
+  if (lastV_.size() != robot.nv()) lastV_.setZero(robot.nv());
+}
+
 void SingularitySplit::update(const RobotModel& robot, const RobotData& d, double t, Order order) {
   if (havePrev_ && t == lastT_ && d.q == lastQ_ && d.v == lastV_) return;  // the other part asked already
   base_->compute(robot, d, t, order);
@@ -83,6 +88,7 @@ SingularityPartTask::SingularityPartTask(std::string name, const RobotModel& rob
       split_(std::move(split)),
       singular_(singular) {
   if (!split_) throw std::invalid_argument("SingularityPartTask: null split");
+  split_->prepare(robot);
 }
 
 void SingularityPartTask::compute(const RobotModel& robot, const RobotData& d, double t, Order order) {

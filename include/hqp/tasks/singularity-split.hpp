@@ -35,6 +35,9 @@ class SingularitySplit {
   /// Computes the base task and the basis at the state of `d` (once per
   /// state: repeated calls with the same q, v and t reuse it).
   void update(const RobotModel& robot, const RobotData& d, double t, Order order);
+  /// Sizes the state it remembers for `robot` (nq may differ from nv), so
+  /// that update() allocates nothing; the parts call it.
+  void prepare(const RobotModel& robot);
   double manipulability() const { return w_; }
   double activation() const;
   const Task& base() const { return *base_; }
