@@ -410,3 +410,31 @@ def test_binding_overhead_benchmark_runs():
 
     median, p99 = hqp.bench.python_ticks(200)
     assert 0.0 < median <= p99 < 1e5
+
+
+def test_bad_requests_to_a_controller_raise_and_change_nothing():
+    robot = hqp.RobotModel.load("panda")
+    q = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    v = np.zeros(7)
+
+    def controller():
+        ee = hqp.FrameTask("ee", robot, "panda_hand_tcp")
+        posture = hqp.JointTask("posture", robot)
+        return hqp.InverseDynamics(robot, [[ee], [posture]]), ee, posture
+
+    a, ee, posture = controller()
+    b, _, _ = controller()
+    stranger = hqp.JointTask("stranger", robot)
+    with pytest.raises(ValueError, match="the new order must hold exactly the tasks of order"):
+        a.reorder([[posture]], 0.0, 0.5)  # not a permutation
+    with pytest.raises(ValueError, match="level 5 out of range"):
+        a.insert(stranger, 5, True, 0.0, 0.5)
+    with pytest.raises(ValueError, match="'other' is not part of this controller"):
+        a.remove(hqp.JointTask("other", robot), 0.0, 0.5)
+    with pytest.raises(ValueError, match="q or v is not finite"):
+        a.step(np.full(7, np.nan), v, 0.0)
+    for k in range(5):
+        a.step(q, v, k * 1e-3)
+        b.step(q, v, k * 1e-3)
+        assert np.array_equal(a.torque, b.torque)
+    assert a.order() == [["ee"], ["posture"]]
