@@ -654,15 +654,47 @@ struct TransitionStack::Impl {
 
   // Puts a task into the structure at `level` of order() (a request: allocates).
   // A refused request changes nothing: every check comes before purge().
+  // Levels are counted as the stack will be once the tasks leaving it are
+  // gone: only levels that hold a task that stays.
+  std::vector<int> stayingLevels(const Structure& st) const {
+    std::vector<int> out;
+    for (std::size_t k = 0; k < st.size(); ++k)
+      for (int x : st[k])
+        if (tasks[x].phase != TaskPhase::Removing && tasks[x].phase != TaskPhase::ReplacedOut) {
+          out.push_back(static_cast<int>(k));
+          break;
+        }
+    return out;
+  }
+
+  // Whether inserting `id` (being removed) at (level, newLevel) puts it back
+  // where it is: then the insert reverses the removal.
+  bool samePlace(int id, int level, bool newLevel) const {
+    const Structure vis = visibleOrder();
+    const int k = levelIndex(vis, id);
+    if (k < 0) return false;
+    const std::vector<int> staying = stayingLevels(vis);
+    const auto at = std::find(staying.begin(), staying.end(), k);
+    if (at == staying.end())  // alone in its level (with tasks leaving): a level of its own
+      return newLevel && level == static_cast<int>(std::count_if(staying.begin(), staying.end(),
+                                                                  [k](int s) { return s < k; }));
+    return !newLevel && level == static_cast<int>(at - staying.begin());
+  }
+
   void place(int id, int level, bool newLevel, const char* what) {
     noReorderRunning(what);
-    const int L = static_cast<int>(visibleOrder().size());
+    const int L = static_cast<int>(stayingLevels(visibleOrder()).size());
     if (level < 0 || level > (newLevel ? L : L - 1))
       throw std::invalid_argument(std::string(what) + " '" + tasks[id].name + "': level " + std::to_string(level) +
                                   " out of range [0, " + std::to_string(newLevel ? L : L - 1) + "]");
-    purge();
-    if (newLevel) structure.insert(structure.begin() + level, std::vector<int>{id});
-    else structure[level].push_back(id);
+    purge();  // the structure is visibleOrder() now
+    const std::vector<int> staying = stayingLevels(structure);
+    if (newLevel) {
+      const int at = level < static_cast<int>(staying.size()) ? staying[level] : static_cast<int>(structure.size());
+      structure.insert(structure.begin() + at, std::vector<int>{id});
+    } else {
+      structure[staying[level]].push_back(id);
+    }
     tasks[id].inStructure = true;
     tasks[id].dormant = false;
   }
@@ -1072,8 +1104,10 @@ std::string TransitionStack::describe(const Request& r) const {
 void TransitionStack::startInsert(int id, int level, bool newLevel, double t, double duration, Profile p) {
   Impl& I = *impl_;
   TaskState& T = I.task(id);
-  if (T.phase == TaskPhase::Removing && T.member >= 0) {  // reverse from the current β
-    T.phase = TaskPhase::Inserting;
+  if (T.phase == TaskPhase::Removing && T.member >= 0) {
+    if (!I.samePlace(id, level, newLevel))  // elsewhere: once the removal ends
+      throw NotNow("insert: task '" + T.name + "' is being removed from another place");
+    T.phase = TaskPhase::Inserting;  // back where it is: reverse from the current β
     T.act = {t, duration, T.beta, 1.0, p};
     I.pool[T.member].kind = Member::Insert;
     return;

@@ -71,8 +71,9 @@
 // structure at the end is invisible.
 //
 // Requests on a task already in transition: insert() of a task being
-// removed, or remove() of a task being inserted (or state-driven), reverses
-// it from its current β; any other request on a transitioning task waits
+// removed back at its place, or remove() of a task being inserted (or
+// state-driven), reverses it from its current β (an insert elsewhere waits
+// for the removal's end); any other request on a transitioning task waits
 // (queued, see the requests below), and so do structural requests (insert,
 // replace, reorder, a new state-driven task) while a reorder runs. A removed task
 // stays in the problems as free rows ("dormant") until the next structural
@@ -175,7 +176,9 @@ class TransitionStack {
   // that start plus the duration). A queued request waits for the tasks it
   // names to leave their transitions (a queued remove of a task being
   // inserted lets the insertion finish). Levels are indices of order() at
-  // its start. One that is no longer valid when its turn comes (its task
+  // its start, counting only levels that hold a task not leaving the stack
+  // (the stack as it will be once the removals and replaces running end).
+  // One that is no longer valid when its turn comes (its task
   // removed meanwhile) is dropped and listed in droppedRequests().
   /// Inserts `id` at level `level` of order(): as a new level there
   /// (newLevel) or joining that level. β: 0 → 1 over [t, t + duration].
