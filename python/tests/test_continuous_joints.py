@@ -2,16 +2,12 @@
 takes one angle in degrees per joint, its joint-limit tasks skip the
 joints without limits (and say so), and the log, summary and plots show one
 angle per joint, named by the URDF."""
-import csv
-import json
 import math
-import os
-import subprocess
 
 import hqp
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-HQP = os.path.join(ROOT, "build", "bin", "hqp")
+import hqp_cli
+
 
 SCENARIO = """name: kinova
 robot: kinova
@@ -33,19 +29,18 @@ def run(tmp_path, q0):
     path = tmp_path / "k.yaml"
     path.write_text(SCENARIO.format(q0=q0))
     out = tmp_path / "out"
-    return subprocess.run([HQP, "run", str(path), "--out", str(out)], capture_output=True, text=True), out
+    return hqp_cli.run(path, out, plots=True), out
 
 
 def test_angles_in_degrees_one_per_joint(tmp_path):
     r, out = run(tmp_path, "[170, 180, 90, -170, 90, 30]")
     assert r.returncode == 0, r.stdout + r.stderr
-    summary = json.loads((out / "summary.json").read_text())
+    summary, rows = hqp_cli.outputs(out)
     robot = hqp.RobotModel.load("kinova")
     names = [j for j in summary["joint_names"]]
     assert names == [f"j2s6s200_joint_{k}" for k in range(1, 7)]
     assert summary["joint_limit_tasks_skipped"] == ["j2s6s200_joint_1", "j2s6s200_joint_4", "j2s6s200_joint_6"]
     assert summary["joint_limits_deg"][0] is None and summary["joint_limits_deg"][1] is not None
-    rows = list(csv.DictReader(open(out / "log.csv")))
     first = rows[0]
     # The log holds angles (not cos/sin): the start, one column per joint.
     assert [round(math.degrees(float(first[f"q{j}"]))) for j in range(1, 7)] == [170, 180, 90, -170, 90, 30]

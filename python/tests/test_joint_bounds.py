@@ -2,17 +2,13 @@
 (the Panda starting at a limit with the elbow nearly straight; an
 end-effector target 2 m away), and the summary says which bounds held; with
 --no-joint-bounds the same runs overrun (so the demand is real)."""
-import csv
-import json
 import math
-import os
-import subprocess
 
 import hqp
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-HQP = os.path.join(ROOT, "build", "bin", "hqp")
+import hqp_cli
+
 
 SCENARIO = """name: bounds
 robot: panda
@@ -41,12 +37,9 @@ def run(tmp_path, q0, offset, *flags):
     path = tmp_path / "s.yaml"
     path.write_text(SCENARIO.format(q0=q0, offset=offset))
     out = tmp_path / ("out" + "".join(flags))
-    r = subprocess.run([HQP, "run", str(path), "--no-plots", "--out", str(out), *flags], capture_output=True, text=True)
+    r = hqp_cli.run(path, out, *flags)
     assert r.returncode == 0, r.stdout + r.stderr
-    with open(out / "summary.json") as f:
-        summary = json.load(f)
-    with open(out / "log.csv") as f:
-        rows = list(csv.DictReader(f))
+    summary, rows = hqp_cli.outputs(out)
     robot = hqp.RobotModel.load("panda")
     lo, up, vmax = robot.positionLower, robot.positionUpper, robot.velocityLimit
     excess = max(max(lo[j] - float(r[f"q{j + 1}"]), float(r[f"q{j + 1}"]) - up[j]) for r in rows for j in range(7))

@@ -1,30 +1,23 @@
 """Requests that cannot start at once wait and start in order: scenario runs
 with overlapping requests while avoidance tasks are partly on end with every
 request done, no abort, and no allocation outside the ticks that start one."""
-import csv
-import json
 import os
-import subprocess
 
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-HQP = os.path.join(ROOT, "build", "bin", "hqp")
+import hqp_cli
 
 
 def _run(tmp_path, base, extra, duration):
-    with open(os.path.join(ROOT, "scenarios", base)) as f:
+    with open(os.path.join(hqp_cli.ROOT, "scenarios", base)) as f:
         text = f.read()
     text = text.replace("duration: 4.0\n", f"duration: {duration}\n", 1).replace("duration: 6.0\n", f"duration: {duration}\n", 1)
     path = tmp_path / "scenario.yaml"
     path.write_text(text + extra)
     out = tmp_path / "out"
-    r = subprocess.run([HQP, "run", str(path), "--no-plots", "--out", str(out)], capture_output=True, text=True)
+    r = hqp_cli.run(path, out)
     assert r.returncode == 0, r.stdout + r.stderr
-    with open(out / "summary.json") as f:
-        summary = json.load(f)
-    with open(out / "log.csv") as f:
-        rows = list(csv.DictReader(f))
+    summary, rows = hqp_cli.outputs(out)
     return summary, rows, r.stdout
 
 

@@ -40,28 +40,20 @@ void brakingOf(const RobotModel& robot, const RobotData& d, int j, double& up, d
 
 JointBounds::JointBounds(const RobotModel& robot, const JointBoundSettings& s, Order order)
     : settings_(s), order_(order) {
-  if (!(s.brakingShare > 0.0 && s.brakingShare <= 1.0))
-    throw std::invalid_argument("JointBoundSettings.brakingShare must be in (0, 1], got " +
-                                std::to_string(s.brakingShare));
-  if (!(s.minBraking > 0.0) || !std::isfinite(s.minBraking))
-    throw std::invalid_argument("JointBoundSettings.minBraking must be finite and > 0, got " +
-                                std::to_string(s.minBraking));
-  if (!(s.velocityHorizon >= 0.0) || !std::isfinite(s.velocityHorizon))
-    throw std::invalid_argument("JointBoundSettings.velocityHorizon must be finite and >= 0, got " +
-                                std::to_string(s.velocityHorizon));
-  if (!(s.positionHorizon >= 0.0) || !std::isfinite(s.positionHorizon))
-    throw std::invalid_argument("JointBoundSettings.positionHorizon must be finite and >= 0, got " +
-                                std::to_string(s.positionHorizon));
-  if (!(s.positionMargin >= 0.0) || !std::isfinite(s.positionMargin))
-    throw std::invalid_argument("JointBoundSettings.positionMargin must be finite and >= 0, got " +
-                                std::to_string(s.positionMargin));
-  if (!(s.returnSpeed >= 0.0) || !std::isfinite(s.returnSpeed))
-    throw std::invalid_argument("JointBoundSettings.returnSpeed must be finite and >= 0, got " +
-                                std::to_string(s.returnSpeed));
+  const auto need = [](bool ok, const char* name, double value, const char* range) {
+    if (!ok) throw std::invalid_argument(std::string("JointBoundSettings.") + name + " must be " + range + ", got " +
+                                         std::to_string(value));
+  };
+  need(s.brakingShare > 0.0 && s.brakingShare <= 1.0, "brakingShare", s.brakingShare, "in (0, 1]");
+  need(s.minBraking > 0.0 && std::isfinite(s.minBraking), "minBraking", s.minBraking, "finite and > 0");
+  for (const auto& [name, value] : {std::pair{"velocityHorizon", s.velocityHorizon},
+                                    std::pair{"positionHorizon", s.positionHorizon},
+                                    std::pair{"positionMargin", s.positionMargin},
+                                    std::pair{"returnSpeed", s.returnSpeed}})
+    need(value >= 0.0 && std::isfinite(value), name, value, "finite and >= 0");
   for (const JointInfo& j : robot.joints()) {
     if (j.nv != 1) continue;
     Row r;
-    r.joint = j.name;
     r.q = j.idxQ;
     r.v = j.idxV;
     const double lo = robot.positionLower()[j.idxQ], up = robot.positionUpper()[j.idxQ];

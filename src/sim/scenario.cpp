@@ -205,6 +205,13 @@ struct Request {
   long tick = 0;
 };
 
+// The level of a task in a stack of names, -1 when it is not there.
+int levelOfName(const std::vector<std::vector<std::string>>& st, const std::string& name) {
+  for (std::size_t k = 0; k < st.size(); ++k)
+    if (std::find(st[k].begin(), st[k].end(), name) != st[k].end()) return static_cast<int>(k);
+  return -1;
+}
+
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -535,9 +542,7 @@ RunSummary runChecked(const std::string& path, const std::string& text, const Ru
     if (l.size() == 0) doc.fail(l, where, "a level needs at least one task");
     for (std::size_t j = 0; j < l.size(); ++j) {
       const std::string name = doc.as<std::string>(l[j], where);
-      for (const auto& other : planStack)
-        if (std::find(other.begin(), other.end(), name) != other.end())
-          doc.fail(l[j], where, "task '" + name + "' appears twice in the stack");
+      if (levelOfName(planStack, name) >= 0) doc.fail(l[j], where, "task '" + name + "' appears twice in the stack");
       if (j == 0) planStack.emplace_back();
       planStack.back().push_back(name);
       const TaskEntry& e = findTask(name, l[j], where);
@@ -689,11 +694,7 @@ RunSummary runChecked(const std::string& path, const std::string& text, const Ru
   std::stable_sort(planOrder.begin(), planOrder.end(),
                    [&](std::size_t a, std::size_t b) { return requests[a].tick < requests[b].tick; });
   {
-    auto holds = [&](const std::string& name) {
-      for (const auto& lv : planStack)
-        if (std::find(lv.begin(), lv.end(), name) != lv.end()) return true;
-      return false;
-    };
+    auto holds = [&](const std::string& name) { return levelOfName(planStack, name) >= 0; };
     auto shown = [&] {
       std::string out = "[";
       for (std::size_t k = 0; k < planStack.size(); ++k) {
@@ -742,16 +743,12 @@ RunSummary runChecked(const std::string& path, const std::string& text, const Ru
           doc.fail(r["order"], where + ".order", "must hold exactly the tasks of the stack, once each" + then);
         // A split task's singular part is state-driven: it cannot rise with
         // the reorder, so a split task keeps its rank.
-        auto levelIn = [](const std::vector<std::vector<std::string>>& st, const std::string& name) {
-          for (std::size_t k = 0; k < st.size(); ++k)
-            if (std::find(st[k].begin(), st[k].end(), name) != st[k].end()) return static_cast<int>(k);
-          return -1;
-        };
         for (const std::string& a : have) {
           if (!findTask(a, r, where).singular) continue;
           for (const std::string& b : have) {
             if (a == b) continue;
-            const int before = levelIn(planStack, a) - levelIn(planStack, b), after = levelIn(q.order, a) - levelIn(q.order, b);
+            const int before = levelOfName(planStack, a) - levelOfName(planStack, b),
+                      after = levelOfName(q.order, a) - levelOfName(q.order, b);
             if ((before > 0) != (after > 0) || (before == 0) != (after == 0))
               doc.fail(r["order"], where + ".order",
                        "task '" + a + "' is split against singularities and keeps its rank in a reorder; here it "

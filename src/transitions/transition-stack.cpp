@@ -45,6 +45,9 @@ struct NotNow : std::logic_error {
 
 enum class Mode { Plain, Free, Blend, Scaled };
 
+// A task on its way out of the stack (absent at its transition's end).
+bool leaving(TaskPhase p) { return p == TaskPhase::Removing || p == TaskPhase::ReplacedOut; }
+
 struct TaskState {
   std::string name;
   Level rows;
@@ -659,11 +662,8 @@ struct TransitionStack::Impl {
   std::vector<int> stayingLevels(const Structure& st) const {
     std::vector<int> out;
     for (std::size_t k = 0; k < st.size(); ++k)
-      for (int x : st[k])
-        if (tasks[x].phase != TaskPhase::Removing && tasks[x].phase != TaskPhase::ReplacedOut) {
-          out.push_back(static_cast<int>(k));
-          break;
-        }
+      if (std::any_of(st[k].begin(), st[k].end(), [&](int x) { return !leaving(tasks[x].phase); }))
+        out.push_back(static_cast<int>(k));
     return out;
   }
 
@@ -1160,7 +1160,7 @@ void TransitionStack::startReplace(int oldId, int newId, double t, double durati
   if (!O.inStructure || O.dormant) throw std::logic_error("replace: task '" + O.name + "' is not in the stack");
   if (O.phase != TaskPhase::Settled)
     throw NotNow("replace: task '" + O.name + "' is in a transition (" + toString(O.phase) + ")");
-  if (N.phase == TaskPhase::ReplacedOut || N.phase == TaskPhase::Removing)  // out at that transition's end
+  if (leaving(N.phase))  // out at that transition's end
     throw NotNow("replace: task '" + N.name + "' is leaving the stack (" + toString(N.phase) + ")");
   if (N.inStructure && !N.dormant) throw std::logic_error("replace: task '" + N.name + "' is already in the stack");
   I.noReorderRunning("replace");
@@ -1204,7 +1204,7 @@ void TransitionStack::startReorder(const std::vector<std::vector<int>>& newOrder
   if (a != b) {
     std::multiset<int> staying;  // without the tasks leaving the stack: the order once they are gone
     for (int x : a)
-      if (I.tasks[x].phase != TaskPhase::Removing && I.tasks[x].phase != TaskPhase::ReplacedOut) staying.insert(x);
+      if (!leaving(I.tasks[x].phase)) staying.insert(x);
     if (staying == b) throw NotNow("reorder: tasks it leaves out are leaving the stack");
     throw std::invalid_argument("reorder: the new order must hold exactly the tasks of order(), once each");
   }
@@ -1410,7 +1410,10 @@ SolveStatus TransitionStack::solve(double t) {
           I.tasks[id].refAfter = w->sol.x;
         }
       } else {
-        for (int id : s.writes) I.tasks[id].ref = I.tasks[id].refAfter = s.sol.x;
+        for (int id : s.writes) {
+          I.tasks[id].ref = s.sol.x;
+          if (I.rebasing >= 0) I.tasks[id].refAfter = s.sol.x;  // read by after views only
+        }
       }
     }
   }

@@ -69,7 +69,6 @@ class JointBounds {
 
  private:
   struct Row {
-    std::string joint;
     int q = 0, v = 0;
     bool position = false;
     double lower = 0.0, upper = 0.0, vmax = 0.0;  // vmax 0: none
