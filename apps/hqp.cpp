@@ -91,11 +91,12 @@ std::string findScenario(const std::string& arg) {
 }
 
 int runRun(const std::string& scenario, const std::string& out, bool noTransition, bool noAvoidance,
-           bool noJointBounds, bool plots, double duration) {
+           bool noJointBounds, bool plots, double duration, const std::vector<double>& dumpAt) {
   hqp::RunOptions opt;
   opt.noJointBounds = noJointBounds;
   opt.outDir = out;
   opt.duration = duration;
+  opt.dumpAt = dumpAt;
   opt.noTransition = noTransition;
   opt.noAvoidance = noAvoidance;
 #ifdef HQP_COUNT_ALLOCATIONS
@@ -179,6 +180,9 @@ int main(int argc, char** argv) {
   run->add_flag("--no-plots", noPlots, "skip the PNG plots");
   double runDuration = 0.0;
   run->add_option("--duration", runDuration, "simulate only this long (s; 0: the scenario's duration)");
+  std::vector<double> dumpAt;
+  run->add_option("--dump-at", dumpAt,
+                  "write the problems of the tick at this time (s) to OUT/problems/t=TIME/ for `hqp solve`; repeatable");
 
   auto* bench = app.add_subcommand("bench", "Time every solver on the benchmark cases (median, p99, ratio to native)");
   bool benchJson = false, benchQuick = false;
@@ -197,7 +201,7 @@ int main(int argc, char** argv) {
   try {
     if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, damping, asJson);
     if (*demo) return hqp::apps::runDemo(demoOpt);
-    if (*run) return runRun(scenario, runOut, noTransition, noAvoidance, noJointBounds, !noPlots, runDuration);
+    if (*run) return runRun(scenario, runOut, noTransition, noAvoidance, noJointBounds, !noPlots, runDuration, dumpAt);
     if (*bench) {
       const auto results = hqp::bench::runAll(benchQuick, benchFilter);
       std::printf("%s\n", benchJson ? hqp::bench::json(results).c_str() : hqp::bench::table(results).c_str());

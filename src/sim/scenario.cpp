@@ -793,6 +793,15 @@ RunSummary runChecked(const std::string& path, const std::string& text, const Ru
   csv << ",solve_us,qp_solves,status\n";
 
   const long ticks = std::lround((opt.duration > 0 ? std::min(opt.duration, duration) : duration) * rate);
+  std::vector<long> dumpTicks;  // sorted; the problems of these ticks are written
+  for (double at : opt.dumpAt) {
+    if (!std::isfinite(at) || at < 0.0 || std::lround(at * rate) >= ticks)
+      throw ScenarioError(path + ": --dump-at " + std::to_string(at) + " s is outside the run [0, " +
+                          std::to_string(static_cast<double>(ticks) / rate) + ") s");
+    dumpTicks.push_back(std::lround(at * rate));
+  }
+  std::sort(dumpTicks.begin(), dumpTicks.end());
+  std::size_t nextDump = 0;
   std::vector<double> times, solves;
   times.reserve(ticks);
   solves.reserve(ticks);
@@ -862,6 +871,11 @@ RunSummary runChecked(const std::string& path, const std::string& text, const Ru
     while (static_cast<int>(queuedAt.size()) > stack.queuedRequests()) {  // started (or dropped) this tick
       waits.push_back(t - queuedAt.front());
       queuedAt.pop_front();
+    }
+    for (; nextDump < dumpTicks.size() && dumpTicks[nextDump] == k; ++nextDump) {
+      std::ostringstream dir;
+      dir << opt.outDir << "/problems/t=" << t;
+      id.dumpProblems(dir.str());
     }
     times.push_back(us);
     solves.push_back(stack.qpSolves());

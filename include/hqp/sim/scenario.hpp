@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace hqp {
 
@@ -37,6 +38,10 @@ struct RunOptions {
   bool noJointBounds = false;
   bool progress = true;  ///< a line on stdout every simulated second
   double duration = 0.0;  ///< > 0: simulate only this long (s), e.g. short test runs
+  /// Simulated times (s) whose tick's problems are written, as hqp-problem/1
+  /// files for `hqp solve`, to outDir/problems/t=<time>/ (the tick nearest
+  /// each time; a time outside the run is an error before the first tick).
+  std::vector<double> dumpAt;
   AllocationProbe* allocations = nullptr;
 };
 
