@@ -126,7 +126,8 @@ void bindAvoidance(nb::module_& m) {
       .def_rw("noAvoidance", &RunOptions::noAvoidance)
       .def_rw("noJointBounds", &RunOptions::noJointBounds)
       .def_rw("progress", &RunOptions::progress)
-      .def_rw("duration", &RunOptions::duration, "> 0: simulate only this long (s)");
+      .def_rw("duration", &RunOptions::duration, "> 0: simulate only this long (s)")
+      .def_rw("dumpAt", &RunOptions::dumpAt, "times (s) whose tick's problems go to outDir/problems/t=TIME/");
   nb::class_<RunSummary>(m, "RunSummary")
       .def_ro("scenario", &RunSummary::scenario)
       .def_ro("ticks", &RunSummary::ticks)

@@ -33,3 +33,12 @@ def test_dump_at_outside_the_run_is_refused(tmp_path):
     assert r.returncode == 2
     assert "--dump-at" in r.stderr and "outside the run" in r.stderr
     assert not os.path.exists(os.path.join(tmp_path, "problems"))
+
+
+def test_run_scenario_dump_at_from_python(tmp_path):
+    import hqp
+
+    hqp.run_scenario(SWAP, out_dir=str(tmp_path), duration=1.0, dump_at=[0.5])
+    main = os.path.join(tmp_path, "problems", "t=0.5", "main.json")
+    h = hqp.readProblemFile(main)
+    assert h.n == 7
