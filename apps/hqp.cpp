@@ -118,6 +118,9 @@ int runRun(const std::string& scenario, const std::string& out, bool noTransitio
   } catch (const hqp::ScenarioError& e) {
     std::cerr << "hqp run: " << e.what() << "\n";
     return 2;
+  } catch (const hqp::RunError& e) {
+    std::cerr << "hqp run: " << e.what() << "\n";
+    return 3;
   } catch (const std::filesystem::filesystem_error& e) {  // --out cannot be written
     std::cerr << "hqp run: " << path << ": output directory '" << out << "': " << e.what() << "\n";
     return 2;

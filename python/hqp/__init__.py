@@ -45,7 +45,8 @@ def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False
     for `hqp solve` and hqp.readProblemFile). A dict is checked as
     a file is (no temporary file is written). Raises hqp.ScenarioError (a
     ValueError) naming the line and field of a bad file, or the field of a
-    bad dict.
+    bad dict, before the first tick; hqp.RunError (a RuntimeError) naming the
+    simulated time of a run that fails on the way.
     """
     if out_dir is None:
         out_dir = _tempfile.mkdtemp(prefix="hqp-run-")

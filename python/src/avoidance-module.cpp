@@ -119,6 +119,7 @@ void bindAvoidance(nb::module_& m) {
 
   // ------------------------------------------------------------ scenarios
   nb::exception<ScenarioError>(m, "ScenarioError", PyExc_ValueError);
+  nb::exception<RunError>(m, "RunError", PyExc_RuntimeError);
   nb::class_<RunOptions>(m, "RunOptions")
       .def(nb::init<>())
       .def_rw("outDir", &RunOptions::outDir)

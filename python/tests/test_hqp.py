@@ -438,3 +438,10 @@ def test_bad_requests_to_a_controller_raise_and_change_nothing():
         b.step(q, v, k * 1e-3)
         assert np.array_equal(a.torque, b.torque)
     assert a.order() == [["ee"], ["posture"]]
+    # The refused insert left 'stranger' unknown: a new task may take its name.
+    again = hqp.JointTask("stranger", robot)
+    a.insert(again, 2, True, 0.01, 0.0)
+    a.step(q, v, 0.01)
+    assert a.order() == [["ee"], ["posture"], ["stranger"]]
+    with pytest.raises(ValueError, match="'stranger' is not part of this controller"):
+        a.remove(stranger, 0.02, 0.0)

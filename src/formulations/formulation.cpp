@@ -57,6 +57,16 @@ void Formulation::addTask(const std::shared_ptr<Task>& task) {
   tasks_.push_back(task);
 }
 
+bool Formulation::isKnown(const std::shared_ptr<Task>& task) const {
+  for (const auto& t : tasks_)
+    if (t == task) return true;
+  return false;
+}
+
+void Formulation::forgetLast() {
+  if (stack_.forgetLastTask()) tasks_.pop_back();
+}
+
 int Formulation::idOf(const Task& task) const {
   for (std::size_t i = 0; i < tasks_.size(); ++i)
     if (tasks_[i].get() == &task) return static_cast<int>(i);
@@ -65,8 +75,14 @@ int Formulation::idOf(const Task& task) const {
 
 void Formulation::insert(const std::shared_ptr<Task>& task, int level, bool newLevel, double t, double duration,
                          Profile p) {
+  const bool known = isKnown(task);
   addTask(task);
-  stack_.insert(idOf(*task), level, newLevel, t, duration, p);
+  try {
+    stack_.insert(idOf(*task), level, newLevel, t, duration, p);
+  } catch (...) {
+    if (!known) forgetLast();
+    throw;
+  }
 }
 
 void Formulation::remove(const Task& task, double t, double duration, Profile p) {
@@ -75,8 +91,14 @@ void Formulation::remove(const Task& task, double t, double duration, Profile p)
 
 void Formulation::replace(const Task& oldTask, const std::shared_ptr<Task>& newTask, double t, double duration,
                           Profile p) {
+  const bool known = isKnown(newTask);
   addTask(newTask);
-  stack_.replace(idOf(oldTask), idOf(*newTask), t, duration, p);
+  try {
+    stack_.replace(idOf(oldTask), idOf(*newTask), t, duration, p);
+  } catch (...) {
+    if (!known) forgetLast();
+    throw;
+  }
 }
 
 void Formulation::reorder(const std::vector<StackLevel>& newOrder, double t, double duration, Profile p) {
@@ -93,8 +115,14 @@ void Formulation::reorder(const std::vector<StackLevel>& newOrder, double t, dou
 }
 
 void Formulation::insertStateDriven(const std::shared_ptr<Task>& task, int level, bool newLevel) {
+  const bool known = isKnown(task);
   addTask(task);
-  stack_.insertStateDriven(idOf(*task), level, newLevel);
+  try {
+    stack_.insertStateDriven(idOf(*task), level, newLevel);
+  } catch (...) {
+    if (!known) forgetLast();
+    throw;
+  }
 }
 
 void Formulation::setBeta(const Task& task, double beta) { stack_.setBeta(idOf(task), beta); }

@@ -203,6 +203,8 @@ struct Request {
   int level = 0;
   bool newLevel = true;
   long tick = 0;
+  int line = 0;           // in the file
+  std::string where;      // transitions[i]
 };
 
 // The level of a task in a stack of names, -1 when it is not there.
@@ -645,6 +647,8 @@ RunSummary runChecked(const std::string& path, const std::string& text, const Ru
       const YAML::Node r = rn[i];
       const std::string where = "transitions[" + std::to_string(i) + "]";
       Request q;
+      q.line = r.Mark().line + 1;
+      q.where = where;
       q.type = doc.as<std::string>(doc.req(r, "type", where), where + ".type");
       if (q.type == "reorder") doc.only(r, where, {"at", "type", "duration", "profile", "order"});
       else if (q.type == "insert") doc.only(r, where, {"at", "type", "duration", "profile", "task", "level", "new_level"});
@@ -853,7 +857,8 @@ RunSummary runChecked(const std::string& path, const std::string& text, const Ru
                      r.duration, r.profile);
         }
       } catch (const std::exception& ex) {
-        throw ScenarioError(path + ": transition at " + std::to_string(r.at) + " s (" + r.type + "): " + ex.what());
+        throw ScenarioError(path + ":" + std::to_string(r.line) + ": " + r.where + " (" + r.type + " at " +
+                            std::to_string(r.at) + " s): " + ex.what());
       }
       if (stack.queuedRequests() > queuedBefore) {
         ++waited;
@@ -865,7 +870,13 @@ RunSummary runChecked(const std::string& path, const std::string& text, const Ru
     }
     if (opt.allocations) opt.allocations->start();
     const auto t0 = std::chrono::steady_clock::now();
-    const SolveStatus st = id.step(plant.q(), plant.v(), t);
+    SolveStatus st;
+    try {
+      st = id.step(plant.q(), plant.v(), t);
+    } catch (const std::invalid_argument& ex) {  // rows the state made non-finite
+      if (opt.allocations) opt.allocations->stop();
+      throw RunError(path + ": the control step at t = " + std::to_string(t) + " s failed: " + ex.what());
+    }
     const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     if (opt.allocations) (stack.tookUpQueue() ? requestAllocs : allocs) += opt.allocations->stop();
     while (static_cast<int>(queuedAt.size()) > stack.queuedRequests()) {  // started (or dropped) this tick
@@ -912,7 +923,7 @@ RunSummary runChecked(const std::string& path, const std::string& text, const Ru
       csv << ',' << dist;
     }
     csv << ',' << us << ',' << stack.qpSolves() << ',' << toString(st) << '\n';
-    if (!plant.step(tau)) throw ScenarioError(path + ": the simulation diverged at t = " + std::to_string(t) + " s");
+    if (!plant.step(tau)) throw RunError(path + ": the simulation diverged at t = " + std::to_string(t) + " s");
     if (opt.progress && k % static_cast<long>(rate) == 0)
       std::printf("  %s t = %5.2f s  max|tau| %7.2f N m  solve %6.1f us\n", scenarioName.c_str(), t,
                   tau.cwiseAbs().maxCoeff(), us);

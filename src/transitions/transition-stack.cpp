@@ -919,6 +919,19 @@ int TransitionStack::addTask(const std::string& name, int rows) {
   return static_cast<int>(impl_->tasks.size()) - 1;
 }
 
+bool TransitionStack::forgetLastTask() {
+  Impl& I = *impl_;
+  if (I.tasks.empty()) return false;
+  const int id = static_cast<int>(I.tasks.size()) - 1;
+  const TaskState& T = I.tasks.back();
+  if (T.inStructure || T.member >= 0 || T.phase != TaskPhase::Absent) return false;
+  for (const Request& r : I.queue)
+    for (int k : r.names())
+      if (k == id) return false;
+  I.tasks.pop_back();
+  return true;
+}
+
 int TransitionStack::taskCount() const { return static_cast<int>(impl_->tasks.size()); }
 
 int TransitionStack::findTask(const std::string& name) const {

@@ -47,7 +47,8 @@ class Formulation {
 
   // ---- changes while running (allocate) -----------------------------------
   /// Makes a task known without putting it in the stack (done implicitly by
-  /// the requests below). Throws for a task made for another robot or a name
+  /// the requests below; a request that throws leaves a task it registered
+  /// unknown again, its name free). Throws for a task made for another robot or a name
   /// already used by another task.
   void addTask(const std::shared_ptr<Task>& task);
   void insert(const std::shared_ptr<Task>& task, int level, bool newLevel, double t, double duration,
@@ -88,6 +89,10 @@ class Formulation {
   double period_;
   TransitionStack stack_;
   std::vector<std::shared_ptr<Task>> tasks_;  // by stack id
+
+ private:
+  bool isKnown(const std::shared_ptr<Task>& task) const;
+  void forgetLast();  // a request refused: the task it registered is unknown again
 };
 
 }  // namespace hqp

@@ -18,6 +18,13 @@ class ScenarioError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A run that could not go on (the simulation diverged, a control step
+/// failed); what() names the file, the simulated time and the cause.
+class RunError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// Counts heap allocations around each control step (the hqp tool passes
 /// one backed by hqp::alloc_counter); without one the summary says null.
 struct AllocationProbe {
@@ -57,7 +64,8 @@ struct RunSummary {
 };
 
 /// Loads, runs and writes log.csv and summary.json into options.outDir.
-/// Throws ScenarioError for a bad file (line and field named).
+/// Throws ScenarioError for a bad file (line and field named), before the
+/// first tick; RunError for a run that fails on the way.
 RunSummary runScenario(const std::string& path, const RunOptions& options);
 /// The same for a scenario given as text (YAML, or JSON), checked the same
 /// way; `label` stands for the file in messages and names the scenario

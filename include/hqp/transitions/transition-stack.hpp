@@ -144,6 +144,10 @@ class TransitionStack {
   // ---- setup (allocates) ---------------------------------------------------
   /// Registers a task of `rows` rows (not in the stack yet). Returns its id.
   int addTask(const std::string& name, int rows);
+  /// Unregisters the task registered last, if nothing names it (never
+  /// placed, requested or queued); returns whether it did. For a caller
+  /// that registered a task for a request the stack then refused.
+  bool forgetLastTask();
   int taskCount() const;
   int findTask(const std::string& name) const;  ///< -1 if unknown
   const std::string& taskName(int id) const;
