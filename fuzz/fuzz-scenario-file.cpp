@@ -1,8 +1,10 @@
-// libFuzzer target: the scenario-file parser and runner setup (`hqp run`).
-// Any bytes, written to a file and run for one tick: either a run (finite
-// torques, a summary) or ScenarioError naming the line and field. Another
-// exception escaping (a YAML or Eigen error, std::invalid_argument from a
-// task the parser did not wrap) or a crash is a bug.
+// libFuzzer target: the scenario-file parser, the request plan and the run
+// set-up (`hqp run`). Any bytes, written to a file and run for one tick:
+// either a run (finite torques, a summary) or ScenarioError naming the line
+// and field. Another exception escaping (a YAML or Eigen error,
+// std::invalid_argument from a task the parser did not wrap, a RunError at
+// the first tick) or a crash is a bug. Mutations are mostly structural
+// (scenario-mutator.hpp): edits of the YAML tree of a valid scenario.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -11,6 +13,15 @@
 
 #include "fuzz-input.hpp"
 #include "hqp/sim/scenario.hpp"
+#include "scenario-mutator.hpp"
+
+extern "C" std::size_t LLVMFuzzerMutate(std::uint8_t* data, std::size_t size, std::size_t maxSize);
+
+extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t size, std::size_t maxSize,
+                                               unsigned seed) {
+  const std::size_t n = hqp::fuzz::mutateScenario(data, size, maxSize, seed);
+  return n > 0 ? n : LLVMFuzzerMutate(data, size, maxSize);
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string path = hqp::fuzz::scratchPath("scenario.yaml");
