@@ -106,7 +106,7 @@ add_library(hqp::robot ALIAS hqp_robot)
 
 # ---------------------------------------------------------------- scenarios (YAML) and the allocation counter
 find_package(yaml-cpp REQUIRED)
-add_library(hqp_scenario src/sim/scenario.cpp)
+add_library(hqp_scenario src/sim/scenario.cpp src/sim/scenario-load.cpp src/sim/scenario-requests.cpp)
 target_link_libraries(hqp_scenario PUBLIC hqp_robot PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
 set_target_properties(hqp_scenario PROPERTIES EXPORT_NAME scenario OUTPUT_NAME hqp_scenario)
 add_library(hqp::scenario ALIAS hqp_scenario)

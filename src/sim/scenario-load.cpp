@@ -1,0 +1,425 @@
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hqp/solvers/backends.hpp"
+#include "hqp/tasks/joint-task.hpp"
+#include "scenario-setup.hpp"
+#include "yaml-doc.hpp"
+
+namespace hqp::scenario {
+
+// Position, velocity and acceleration offsets of a motion at time t.
+void motionAt(const Motion& m, double t, Eigen::Vector3d& p, Eigen::Vector3d& v, Eigen::Vector3d& a) {
+  const double s = std::clamp((t - m.start) / m.duration, 0.0, 1.0);
+  const bool moving = t > m.start && t < m.start + m.duration;
+  const double f = shape(m.profile, s), fd = moving ? shapeSlope(m.profile, s) / m.duration : 0.0,
+               fdd = moving ? shapeCurvature(m.profile, s) / (m.duration * m.duration) : 0.0;
+  if (!m.ellipse) {
+    p = m.offset * f;
+    v = m.offset * fd;
+    a = m.offset * fdd;
+    return;
+  }
+  const double total = 2.0 * 3.14159265358979323846 * m.cycles;
+  const double th = total * f, thd = total * fd, thdd = total * fdd;
+  const double c = std::cos(th), sn = std::sin(th);
+  p = Eigen::Vector3d(m.a * (1.0 - c), m.b * sn, 0.0);
+  v = Eigen::Vector3d(m.a * sn * thd, m.b * c * thd, 0.0);
+  a = Eigen::Vector3d(m.a * (c * thd * thd + sn * thdd), m.b * (-sn * thd * thd + c * thdd), 0.0);
+}
+
+TaskEntry* Scenario::find(const std::string& name) {
+  for (auto& t : tasks)
+    if (t.name == name) return &t;
+  return nullptr;
+}
+
+TaskEntry& Scenario::task(const std::string& name) {
+  if (TaskEntry* e = find(name)) return *e;
+  throw std::logic_error("scenario: no task '" + name + "'");
+}
+
+namespace {
+
+Obstacles loadObstacles(const Doc& doc, const YAML::Node& root, const RobotModel& robot, const RunOptions& opt) {
+  Obstacles out;
+  const YAML::Node on = root["obstacles"];
+  const YAML::Node oa = root["obstacle_avoidance"];
+  if (!on) {
+    if (oa) doc.fail(oa, "obstacle_avoidance", "given without obstacles");
+    return out;
+  }
+  if (!on.IsSequence()) doc.fail(on, "obstacles", "expected a list");
+  for (std::size_t i = 0; i < on.size(); ++i) {
+    const YAML::Node o = on[i];
+    const std::string where = "obstacles[" + std::to_string(i) + "]";
+    const std::string name = doc.get<std::string>(o, "name", "obstacle" + std::to_string(i + 1), where);
+    for (const auto& other : out.list)
+      if (other->name() == name) doc.fail(o, where + ".name", "obstacle '" + name + "' defined twice");
+    const std::string type = doc.as<std::string>(doc.req(o, "shape", where), where + ".shape");
+    if (type == "sphere") doc.only(o, where, {"name", "shape", "radius_m", "position_m", "rpy_deg", "velocity_mps", "move"});
+    else if (type == "capsule")
+      doc.only(o, where, {"name", "shape", "radius_m", "length_m", "position_m", "rpy_deg", "velocity_mps", "move"});
+    else if (type == "box") doc.only(o, where, {"name", "shape", "size_m", "position_m", "rpy_deg", "velocity_mps", "move"});
+    auto num = [&](const char* key) { return doc.number(doc.req(o, key, where), where + "." + key); };
+    try {
+      Obstacle ob = type == "sphere"    ? Obstacle::sphere(name, num("radius_m"))
+                    : type == "capsule" ? Obstacle::capsule(name, num("radius_m"), num("length_m"))
+                    : type == "box"     ? Obstacle::box(name, doc.vector(doc.req(o, "size_m", where), where + ".size_m", 3))
+                                        : (doc.fail(o["shape"], where + ".shape",
+                                                    "unknown shape '" + type + "' (expected sphere, capsule or box)"),
+                                           Obstacle::sphere(name, 1.0));
+      Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+      if (const YAML::Node rpy = o["rpy_deg"]) {
+        const Eigen::VectorXd a = doc.vector(rpy, where + ".rpy_deg", 3) * kDeg;
+        R = (Eigen::AngleAxisd(a[2], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(a[1], Eigen::Vector3d::UnitY()) *
+             Eigen::AngleAxisd(a[0], Eigen::Vector3d::UnitX()))
+                .toRotationMatrix();
+      }
+      ob.setPose(doc.vector(doc.req(o, "position_m", where), where + ".position_m", 3), R);
+      if (const YAML::Node v = o["velocity_mps"]) ob.setVelocity(doc.vector(v, where + ".velocity_mps", 3));
+      if (const YAML::Node mv = o["move"]) {
+        const std::string mw = where + ".move";
+        doc.only(mv, mw, {"offset_m", "start", "duration", "profile"});
+        ob.setMove(doc.vector(doc.req(mv, "offset_m", mw), mw + ".offset_m", 3), doc.num(mv, "start", 0.0, mw),
+                   doc.num(mv, "duration", 1.0, mw), mv["profile"] ? doc.profile(mv, mw) : Profile::Quintic);
+      }
+      out.list.push_back(std::make_shared<Obstacle>(std::move(ob)));
+    } catch (const std::invalid_argument& ex) {
+      doc.fail(o, where, ex.what());
+    }
+  }
+  std::vector<std::string> links;
+  ObstacleSettings& s = out.settings;
+  bool enabled = true;
+  if (oa) {
+    doc.only(oa, "obstacle_avoidance", {"links", "d_ref_m", "buffer_m", "kp", "kv", "profile", "enabled"});
+    if (const YAML::Node l = oa["links"]) {
+      if (!l.IsSequence()) doc.fail(l, "obstacle_avoidance.links", "expected a list of link names");
+      for (std::size_t k = 0; k < l.size(); ++k) links.push_back(doc.as<std::string>(l[k], "obstacle_avoidance.links"));
+    }
+    s.dRef = doc.num(oa, "d_ref_m", s.dRef, "obstacle_avoidance");
+    s.buffer = doc.num(oa, "buffer_m", s.buffer, "obstacle_avoidance");
+    s.kp = doc.num(oa, "kp", s.kp, "obstacle_avoidance");
+    s.kv = doc.num(oa, "kv", s.kv, "obstacle_avoidance");
+    s.profile = doc.profile(oa, "obstacle_avoidance");
+    enabled = doc.get<bool>(oa, "enabled", true, "obstacle_avoidance");
+  }
+  s.abrupt = opt.noTransition;
+  try {
+    out.collision = std::make_shared<CollisionModel>(robot, links);
+  } catch (const std::invalid_argument& ex) {
+    doc.fail(oa && oa["links"] ? oa["links"] : on, "obstacle_avoidance.links", ex.what());
+  }
+  for (const auto& o : out.list)
+    for (int g = 0; g < out.collision->size(); ++g) out.watch.push_back(out.collision->query(g, o));
+  if (!enabled || opt.noAvoidance) return out;
+  for (const auto& o : out.list)
+    for (int g = 0; g < out.collision->size(); ++g) {
+      try {
+        out.tasks.push_back(std::make_shared<ObstacleTask>("avoid_" + out.collision->name(g) + "_" + o->name(), robot,
+                                                           out.collision, g, o, s));
+      } catch (const std::invalid_argument& ex) {
+        doc.fail(oa ? oa : on, "obstacle_avoidance", ex.what());
+      }
+    }
+  return out;
+}
+
+}  // namespace
+
+Scenario load(const std::string& path, const std::string& text, const RunOptions& opt) {
+  Doc doc{path};
+  YAML::Node root;
+  {
+    if (text.size() > kMaxFileBytes)
+      throw ScenarioError(path + ": " + std::to_string(text.size()) + " bytes; scenario files are limited to " +
+                          std::to_string(kMaxFileBytes) + " bytes");
+    int depth = 0, line = 1;
+    char quote = 0;
+    for (const char c : text) {
+      if (c == '\n') ++line;
+      if (quote) {
+        if (c == quote) quote = 0;
+        continue;
+      }
+      if (c == '"' || c == '\'') quote = c;
+      else if (c == '[' || c == '{') {
+        if (++depth > kMaxNesting)
+          throw ScenarioError(path + ":" + std::to_string(line) + ": nested deeper than " + std::to_string(kMaxNesting) +
+                              " levels of brackets");
+      } else if ((c == ']' || c == '}') && depth > 0) {
+        --depth;
+      }
+    }
+  }
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(path + ":" + std::to_string(e.mark.line + 1) + ": malformed YAML: " + e.msg);
+  }
+  if (!root.IsMap()) throw ScenarioError(path + ": expected a mapping at the top level");
+  doc.only(root, "", {"name", "robot", "rate_hz", "duration", "initial_q_deg", "solver", "damping", "formulation",
+                      "tasks", "stack", "joint_limits", "joint_bounds", "obstacles", "obstacle_avoidance",
+                      "transitions"});
+
+  const std::string scenarioName = doc.get<std::string>(root, "name", std::filesystem::path(path).stem().string(), "");
+  const std::string robotName = doc.as<std::string>(doc.req(root, "robot", ""), "robot");
+  Scenario sc([&] {
+    try {
+      return RobotModel::load(robotName);
+    } catch (const std::invalid_argument& e) {
+      doc.fail(root["robot"], "robot", e.what());
+    }
+  }());
+  sc.name = scenarioName;
+  RobotModel& robot = sc.robot;
+  const int nv = robot.nv();
+  const double rate = doc.num(root, "rate_hz", 2000.0, "");
+  if (!(rate > 0) || !std::isfinite(rate)) doc.fail(root["rate_hz"], "rate_hz", "must be finite and > 0");
+  const double dt = 1.0 / rate;
+  sc.rate = rate;
+  sc.dt = dt;
+  const double duration = doc.number(doc.req(root, "duration", ""), "duration");
+  if (!(duration > 0)) doc.fail(root["duration"], "duration", "must be > 0");
+  sc.duration = duration;
+  // Joint angles in degrees, one per 1-dof joint (a continuous joint's too:
+  // q holds its (cos, sin)); q0 from them.
+  sc.joints = robot.joints();
+  for (const JointInfo& j : sc.joints)
+    if (j.nv != 1)
+      doc.fail(root["robot"], "robot", "joint '" + j.name + "' has " + std::to_string(j.nv) +
+                                           " degrees of freedom; `hqp run` takes robots with 1-dof joints only");
+  Eigen::VectorXd& angles0 = sc.angles0;
+  Eigen::VectorXd& q0 = sc.q0;
+  angles0 = Eigen::VectorXd::Zero(nv);
+  q0 = robot.neutral();
+  if (root["initial_q_deg"]) {
+    angles0 = doc.vector(root["initial_q_deg"], "initial_q_deg (degrees, one per joint)", nv) * kDeg;
+    robot.fromAngles(angles0, q0);
+  }
+  if (duration * rate > static_cast<double>(kMaxTicks))
+    doc.fail(root["duration"], "duration", "duration x rate_hz = " + std::to_string(std::llround(duration * rate)) +
+                                               " ticks; `hqp run` runs at most " + std::to_string(kMaxTicks) +
+                                               " (its log would not fit)");
+  const std::string solver = doc.get<std::string>(root, "solver", defaultSolverName(), "");
+  sc.solver = solver;
+  const double damping = doc.num(root, "damping", 0.0, "");
+  if (!(damping >= 0.0) || !std::isfinite(damping)) doc.fail(root["damping"], "damping", "must be finite and >= 0");
+  TransitionStack::SolverFactory factory;
+  try {
+    SolverSettings settings;
+    settings.setDamping(damping);
+    factory = solverFactory(solver, settings);
+  } catch (const std::invalid_argument& e) {
+    doc.fail(root["solver"], "solver", e.what());
+  }
+  const std::string formulation = doc.get<std::string>(root, "formulation", "inverse_dynamics", "");
+  if (formulation != "inverse_dynamics")
+    doc.fail(root["formulation"], "formulation", "only inverse_dynamics is supported by `hqp run` so far");
+
+  // ---------------------------------------------------------------- tasks
+  std::vector<TaskEntry>& tasks = sc.tasks;
+  auto findTask = [&](const std::string& name, const YAML::Node& where, const std::string& field) -> TaskEntry& {
+    if (TaskEntry* e = sc.find(name)) return *e;
+    doc.fail(where, field, "unknown task '" + name + "'");
+  };
+  const YAML::Node tnode = doc.req(root, "tasks", "");
+  if (!tnode.IsSequence()) doc.fail(tnode, "tasks", "expected a list");
+  for (std::size_t i = 0; i < tnode.size(); ++i) {
+    const YAML::Node t = tnode[i];
+    const std::string where = "tasks[" + std::to_string(i) + "]";
+    TaskEntry e;
+    e.name = doc.as<std::string>(doc.req(t, "name", where), where + ".name");
+    for (const auto& other : tasks)
+      if (other.name == e.name) doc.fail(t["name"], where + ".name", "task '" + e.name + "' defined twice");
+    const std::string type = doc.as<std::string>(doc.req(t, "type", where), where + ".type");
+    if (type == "frame") doc.only(t, where, {"name", "type", "frame", "mode", "kp", "kd", "motion", "singularity"});
+    else if (type == "joints") doc.only(t, where, {"name", "type", "joints", "kp", "kd", "offset_deg", "singularity"});
+    const double kp = doc.num(t, "kp", 100.0, where), kd = doc.num(t, "kd", 20.0, where);
+    try {
+      if (type == "frame") {
+        const std::string mode = doc.get<std::string>(t, "mode", "full", where);
+        const FrameTaskMode m = mode == "full" ? FrameTaskMode::Full
+                                : mode == "position" ? FrameTaskMode::Position
+                                : mode == "orientation" ? FrameTaskMode::Orientation
+                                : (doc.fail(t["mode"], where + ".mode", "expected full, position or orientation"),
+                                   FrameTaskMode::Full);
+        e.frame = std::make_shared<FrameTask>(e.name, robot, doc.as<std::string>(doc.req(t, "frame", where), where + ".frame"), m);
+        e.frame->setGains(kp, kd);
+        e.task = e.frame;
+        if (const YAML::Node mv = t["motion"]) {
+          Motion mo;
+          const std::string mw = where + ".motion";
+          doc.only(mv, mw, {"offset_m", "ellipse_m", "cycles", "start", "duration", "profile"});
+          if (const YAML::Node el = mv["ellipse_m"]) {
+            const Eigen::VectorXd ab = doc.vector(el, mw + ".ellipse_m", 2);
+            mo.ellipse = true;
+            mo.a = ab[0];
+            mo.b = ab[1];
+            mo.cycles = doc.num(mv, "cycles", 1.0, mw);
+            if (!(mo.cycles > 0)) doc.fail(mv, mw + ".cycles", "must be > 0");
+            if (mv["offset_m"]) doc.fail(mv, mw, "give either offset_m or ellipse_m, not both");
+          } else {
+            mo.offset = doc.vector(doc.req(mv, "offset_m", mw), mw + ".offset_m", 3);
+          }
+          mo.start = doc.num(mv, "start", 0.0, where + ".motion");
+          mo.duration = doc.num(mv, "duration", 1.0, where + ".motion");
+          if (!(mo.duration > 0)) doc.fail(mv, where + ".motion.duration", "must be > 0");
+          mo.profile = mv["profile"] ? doc.profile(mv, where + ".motion") : Profile::Quintic;
+          e.motion = mo;
+        }
+      } else if (type == "joints") {
+        std::vector<std::string> joints;
+        if (const YAML::Node j = t["joints"]) {
+          if (!j.IsSequence()) doc.fail(j, where + ".joints", "expected a list of joint names");
+          for (std::size_t k = 0; k < j.size(); ++k) joints.push_back(doc.as<std::string>(j[k], where + ".joints"));
+        }
+        auto jt = std::make_shared<JointTask>(e.name, robot, joints);
+        jt->setGains(kp, kd);
+        Eigen::VectorXd ref(jt->dim());
+        for (int k = 0; k < jt->dim(); ++k) ref[k] = angles0[jt->indicesV()[k]];
+        if (const YAML::Node off = t["offset_deg"]) ref += doc.vector(off, where + ".offset_deg", jt->dim()) * kDeg;
+        jt->setReference(ref);
+        e.task = jt;
+      } else {
+        doc.fail(t["type"], where + ".type", "unknown task type '" + type + "' (expected frame or joints)");
+      }
+      e.parts = {e.task};
+      if (const YAML::Node sg = t["singularity"]) {
+        // Paper eq. 20-22: the task's singular direction, removed as the manipulability falls.
+        doc.only(sg, where + ".singularity", {"w_off", "w_on", "profile"});
+        SingularitySettings ss;
+        ss.wOff = doc.num(sg, "w_off", ss.wOff, where + ".singularity");
+        ss.wOn = doc.num(sg, "w_on", ss.wOn, where + ".singularity");
+        ss.profile = doc.profile(sg, where + ".singularity");
+        ss.abrupt = opt.noTransition;
+        e.split = std::make_shared<SingularitySplit>(e.task, ss);
+        e.parts = {std::make_shared<SingularityPartTask>(e.name + "_ns", robot, e.split, false)};
+        e.singular = std::make_shared<SingularityPartTask>(e.name + "_s", robot, e.split, true);
+        e.parts.push_back(e.singular);
+      }
+    } catch (const std::invalid_argument& ex) {
+      doc.fail(t, where, ex.what());
+    }
+    tasks.push_back(std::move(e));
+  }
+
+  // ---------------------------------------------------------------- the stack
+  std::vector<StackLevel> levels;
+  std::vector<std::pair<std::shared_ptr<Task>, int>> singularParts;  // and their level
+  std::vector<std::vector<std::string>> planStack;  // the stack by task name, for the request plan
+  const YAML::Node snode = doc.req(root, "stack", "");
+  if (!snode.IsSequence()) doc.fail(snode, "stack", "expected a list of levels (lists of task names)");
+  for (std::size_t k = 0; k < snode.size(); ++k) {
+    StackLevel lv;
+    const YAML::Node l = snode[k];
+    const std::string where = "stack[" + std::to_string(k) + "]";
+    if (!l.IsSequence()) doc.fail(l, where, "expected a list of task names");
+    if (l.size() == 0) doc.fail(l, where, "a level needs at least one task");
+    for (std::size_t j = 0; j < l.size(); ++j) {
+      const std::string name = doc.as<std::string>(l[j], where);
+      if (levelOfName(planStack, name) >= 0) doc.fail(l[j], where, "task '" + name + "' appears twice in the stack");
+      if (j == 0) planStack.emplace_back();
+      planStack.back().push_back(name);
+      const TaskEntry& e = findTask(name, l[j], where);
+      lv.push_back(e.parts.front());
+      if (e.singular) singularParts.emplace_back(e.singular, static_cast<int>(k));
+    }
+    levels.push_back(lv);
+  }
+  // The URDF's joint position and velocity limits as the level below the
+  // torque limits (JointBounds), unless the scenario turns them off.
+  IdSettings& ids = sc.settings;
+  ids.period = dt;
+  if (const YAML::Node jb = root["joint_bounds"]) {
+    doc.only(jb, "joint_bounds", {"enabled", "position", "velocity", "braking_share", "min_braking",
+                                  "velocity_horizon", "position_horizon", "position_margin_deg", "return_speed"});
+    JointBoundSettings& b = ids.jointBounds;
+    const bool enabled = doc.get<bool>(jb, "enabled", true, "joint_bounds");
+    b.position = enabled && doc.get<bool>(jb, "position", true, "joint_bounds");
+    b.velocity = enabled && doc.get<bool>(jb, "velocity", true, "joint_bounds");
+    b.brakingShare = doc.num(jb, "braking_share", b.brakingShare, "joint_bounds");
+    b.minBraking = doc.num(jb, "min_braking", b.minBraking, "joint_bounds");
+    b.velocityHorizon = doc.num(jb, "velocity_horizon", b.velocityHorizon, "joint_bounds");
+    b.positionHorizon = doc.num(jb, "position_horizon", b.positionHorizon, "joint_bounds");
+    b.positionMargin = doc.num(jb, "position_margin_deg", b.positionMargin / kDeg, "joint_bounds") * kDeg;
+    b.returnSpeed = doc.num(jb, "return_speed", b.returnSpeed, "joint_bounds");
+    try {
+      JointBounds(robot, b, Order::Acceleration);
+    } catch (const std::invalid_argument& e) {
+      doc.fail(jb, "joint_bounds", e.what());
+    }
+  }
+  if (opt.noJointBounds) ids.jointBounds.position = ids.jointBounds.velocity = false;
+  sc.controller = std::make_unique<InverseDynamics>(robot, levels, factory, ids);
+  InverseDynamics& id = *sc.controller;
+  for (const auto& [part, level] : singularParts) id.insertStateDriven(part, level, false);
+  // The avoidance tasks (joint limits, obstacles) share one level at the top.
+  std::vector<std::shared_ptr<Task>>& top = sc.top;
+  auto addTop = [&](const std::shared_ptr<Task>& task) {
+    id.insertStateDriven(task, 0, top.empty());
+    top.push_back(task);
+  };
+
+  // Joint-limit avoidance: a state-driven task per joint, on one level at the
+  // top; joints without position limits (continuous ones) are skipped.
+  std::vector<std::shared_ptr<JointLimitTask>>& limits = sc.limits;
+  std::vector<std::string>& limitsSkipped = sc.limitsSkipped;
+  if (const YAML::Node jl = root["joint_limits"]) {
+    doc.only(jl, "joint_limits", {"buffer_deg", "kp", "kv", "limits_deg"});
+    JointLimitSettings s;
+    s.buffer = doc.num(jl, "buffer_deg", 5.0, "joint_limits") * kDeg;
+    s.kp = doc.num(jl, "kp", s.kp, "joint_limits");
+    s.kv = doc.num(jl, "kv", s.kv, "joint_limits");
+    s.abrupt = opt.noTransition;
+    const YAML::Node ov = jl["limits_deg"];
+    if (ov && !ov.IsMap()) doc.fail(ov, "joint_limits.limits_deg", "expected a mapping of joint names to [lower, upper]");
+    const std::vector<JointInfo> joints = robot.joints();
+    if (ov)
+      for (const auto& kv : ov) {
+        const std::string name = doc.as<std::string>(kv.first, "joint_limits.limits_deg");
+        const auto it = std::find_if(joints.begin(), joints.end(), [&](const JointInfo& j) { return j.name == name; });
+        if (it == joints.end()) {
+          std::string all;
+          for (const auto& j : joints) all += (all.empty() ? "" : ", ") + j.name;
+          doc.fail(kv.first, "joint_limits.limits_deg", "unknown joint '" + name + "' (joints: " + all + ")");
+        }
+      }
+    for (const JointInfo& j : joints) {
+      double lo = JointLimitTask::kInfinity, up = JointLimitTask::kInfinity;
+      const bool given = ov && ov[j.name];
+      if (given) {
+        const Eigen::VectorXd b = doc.vector(ov[j.name], "joint_limits.limits_deg." + j.name, 2);
+        lo = b[0] * kDeg;
+        up = b[1] * kDeg;
+      }
+      if (j.nv != 1 || (!given && (j.continuous() || !std::isfinite(robot.positionLower()[j.idxQ]) ||
+                                    !std::isfinite(robot.positionUpper()[j.idxQ])))) {
+        limitsSkipped.push_back(j.name);
+        continue;
+      }
+      try {
+        limits.push_back(std::make_shared<JointLimitTask>("limit_" + j.name, robot, j.name, s, lo, up));
+      } catch (const std::invalid_argument& ex) {
+        doc.fail(given ? ov[j.name] : jl, given ? "joint_limits.limits_deg." + j.name : "joint_limits", ex.what());
+      }
+      addTop(limits.back());
+    }
+  }
+
+  // Obstacles, and one avoidance task per (link geometry, obstacle) pair.
+  sc.obstacles = loadObstacles(doc, root, robot, opt);
+  for (const auto& task : sc.obstacles.tasks) addTop(task);
+
+  sc.requests = loadRequests(doc, root, sc, planStack, opt);
+  return sc;
+}
+
+}  // namespace hqp::scenario
