@@ -4,10 +4,10 @@
 // whose collision model is primitive shapes) some moving at up to 1 m/s, and
 // 2-6 requests of every kind at random times, overlapping, valid as a plan.
 // Each scenario runs at two rates (R and 2R). Checked per scenario: the run
-// ends (no error), every request done (none queued, none running, none
-// dropped), every tick optimal, no allocation per tick, no joint past a URDF
-// limit by more than 0.5° (of those that start inside), no joint faster than
-// 1.05 x its URDF limit. Reported: the distribution of the worst torque step
+// ends (no error), every log.csv row has the header's columns, every request
+// done (none queued, none running, none dropped), every tick optimal, no
+// allocation per tick, no joint past a URDF limit by more than 0.5° (of
+// those that start inside), no joint faster than 1.05 x its URDF limit. Reported: the distribution of the worst torque step
 // at 2R / at R, limit excess, speed ratio, requests queued and their waits.
 //
 //   hqp-scenario-stress [--scenarios N] [--seed S] [--keep DIR] [--quiet] [--damping L]
@@ -270,9 +270,11 @@ Metrics runOne(const std::string& yaml, const std::string& dir, bool counted) {
   std::ifstream csv(dir + "/log.csv");
   std::string line;
   std::getline(csv, line);
+  const auto columns = std::count(line.begin(), line.end(), ',');
   std::vector<double> start(nv, 0.0);
   bool first = true;
   while (std::getline(csv, line)) {
+    if (std::count(line.begin(), line.end(), ',') != columns) fail("a log.csv row without the header's columns");
     std::vector<double> v;
     std::stringstream ss(line);
     std::string cell;

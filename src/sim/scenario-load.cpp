@@ -132,33 +132,210 @@ Obstacles loadObstacles(const Doc& doc, const YAML::Node& root, const RobotModel
   return out;
 }
 
+// A task of the file (tasks[i] at `where`): a frame or joint task with its
+// gains and motion, split against singularities when asked.
+TaskEntry loadTask(const Doc& doc, const YAML::Node& t, const std::string& where, std::string name,
+                   const RobotModel& robot, const Eigen::VectorXd& angles0, const RunOptions& opt) {
+  TaskEntry e;
+  e.name = std::move(name);
+  const std::string type = doc.as<std::string>(doc.req(t, "type", where), where + ".type");
+  if (type == "frame") doc.only(t, where, {"name", "type", "frame", "mode", "kp", "kd", "motion", "singularity"});
+  else if (type == "joints") doc.only(t, where, {"name", "type", "joints", "kp", "kd", "offset_deg", "singularity"});
+  const double kp = doc.num(t, "kp", 100.0, where), kd = doc.num(t, "kd", 20.0, where);
+  try {
+    if (type == "frame") {
+      const std::string mode = doc.get<std::string>(t, "mode", "full", where);
+      const FrameTaskMode m = mode == "full" ? FrameTaskMode::Full
+                              : mode == "position" ? FrameTaskMode::Position
+                              : mode == "orientation" ? FrameTaskMode::Orientation
+                              : (doc.fail(t["mode"], where + ".mode", "expected full, position or orientation"),
+                                 FrameTaskMode::Full);
+      e.frame = std::make_shared<FrameTask>(e.name, robot, doc.as<std::string>(doc.req(t, "frame", where), where + ".frame"), m);
+      e.frame->setGains(kp, kd);
+      e.task = e.frame;
+      if (const YAML::Node mv = t["motion"]) {
+        Motion mo;
+        const std::string mw = where + ".motion";
+        doc.only(mv, mw, {"offset_m", "ellipse_m", "cycles", "start", "duration", "profile"});
+        if (const YAML::Node el = mv["ellipse_m"]) {
+          const Eigen::VectorXd ab = doc.vector(el, mw + ".ellipse_m", 2);
+          mo.ellipse = true;
+          mo.a = ab[0];
+          mo.b = ab[1];
+          mo.cycles = doc.num(mv, "cycles", 1.0, mw);
+          if (!(mo.cycles > 0)) doc.fail(mv, mw + ".cycles", "must be > 0");
+          if (mv["offset_m"]) doc.fail(mv, mw, "give either offset_m or ellipse_m, not both");
+        } else {
+          mo.offset = doc.vector(doc.req(mv, "offset_m", mw), mw + ".offset_m", 3);
+        }
+        mo.start = doc.num(mv, "start", 0.0, where + ".motion");
+        mo.duration = doc.num(mv, "duration", 1.0, where + ".motion");
+        if (!(mo.duration > 0)) doc.fail(mv, where + ".motion.duration", "must be > 0");
+        mo.profile = mv["profile"] ? doc.profile(mv, where + ".motion") : Profile::Quintic;
+        e.motion = mo;
+      }
+    } else if (type == "joints") {
+      std::vector<std::string> joints;
+      if (const YAML::Node j = t["joints"]) {
+        if (!j.IsSequence()) doc.fail(j, where + ".joints", "expected a list of joint names");
+        for (std::size_t k = 0; k < j.size(); ++k) joints.push_back(doc.as<std::string>(j[k], where + ".joints"));
+      }
+      auto jt = std::make_shared<JointTask>(e.name, robot, joints);
+      jt->setGains(kp, kd);
+      Eigen::VectorXd ref(jt->dim());
+      for (int k = 0; k < jt->dim(); ++k) ref[k] = angles0[jt->indicesV()[k]];
+      if (const YAML::Node off = t["offset_deg"]) ref += doc.vector(off, where + ".offset_deg", jt->dim()) * kDeg;
+      jt->setReference(ref);
+      e.task = jt;
+    } else {
+      doc.fail(t["type"], where + ".type", "unknown task type '" + type + "' (expected frame or joints)");
+    }
+    e.parts = {e.task};
+    if (const YAML::Node sg = t["singularity"]) {
+      // Paper eq. 20-22: the task's singular direction, removed as the manipulability falls.
+      doc.only(sg, where + ".singularity", {"w_off", "w_on", "profile"});
+      SingularitySettings ss;
+      ss.wOff = doc.num(sg, "w_off", ss.wOff, where + ".singularity");
+      ss.wOn = doc.num(sg, "w_on", ss.wOn, where + ".singularity");
+      ss.profile = doc.profile(sg, where + ".singularity");
+      ss.abrupt = opt.noTransition;
+      e.split = std::make_shared<SingularitySplit>(e.task, ss);
+      e.parts = {std::make_shared<SingularityPartTask>(e.name + "_ns", robot, e.split, false)};
+      e.singular = std::make_shared<SingularityPartTask>(e.name + "_s", robot, e.split, true);
+      e.parts.push_back(e.singular);
+    }
+  } catch (const std::invalid_argument& ex) {
+    doc.fail(t, where, ex.what());
+  }
+  return e;
+}
+
+// The file's joint_bounds (the URDF's position and velocity limits as the
+// level below the torque limits) into b.
+void loadJointBounds(const Doc& doc, const YAML::Node& jb, const RobotModel& robot, JointBoundSettings& b) {
+  doc.only(jb, "joint_bounds", {"enabled", "position", "velocity", "braking_share", "min_braking",
+                                "velocity_horizon", "position_horizon", "position_margin_deg", "return_speed"});
+  const bool enabled = doc.get<bool>(jb, "enabled", true, "joint_bounds");
+  b.position = enabled && doc.get<bool>(jb, "position", true, "joint_bounds");
+  b.velocity = enabled && doc.get<bool>(jb, "velocity", true, "joint_bounds");
+  b.brakingShare = doc.num(jb, "braking_share", b.brakingShare, "joint_bounds");
+  b.minBraking = doc.num(jb, "min_braking", b.minBraking, "joint_bounds");
+  b.velocityHorizon = doc.num(jb, "velocity_horizon", b.velocityHorizon, "joint_bounds");
+  b.positionHorizon = doc.num(jb, "position_horizon", b.positionHorizon, "joint_bounds");
+  b.positionMargin = doc.num(jb, "position_margin_deg", b.positionMargin / kDeg, "joint_bounds") * kDeg;
+  b.returnSpeed = doc.num(jb, "return_speed", b.returnSpeed, "joint_bounds");
+  try {
+    JointBounds(robot, b, Order::Acceleration);
+  } catch (const std::invalid_argument& e) {
+    doc.fail(jb, "joint_bounds", e.what());
+  }
+}
+
+// The file's joint_limits: a joint-limit avoidance task per joint with
+// position limits (the others listed in `skipped`).
+std::vector<std::shared_ptr<JointLimitTask>> loadJointLimits(const Doc& doc, const YAML::Node& jl, const RobotModel& robot,
+                                                             const RunOptions& opt, std::vector<std::string>& skipped) {
+  std::vector<std::shared_ptr<JointLimitTask>> limits;
+  doc.only(jl, "joint_limits", {"buffer_deg", "kp", "kv", "limits_deg"});
+  JointLimitSettings s;
+  s.buffer = doc.num(jl, "buffer_deg", 5.0, "joint_limits") * kDeg;
+  s.kp = doc.num(jl, "kp", s.kp, "joint_limits");
+  s.kv = doc.num(jl, "kv", s.kv, "joint_limits");
+  s.abrupt = opt.noTransition;
+  const YAML::Node ov = jl["limits_deg"];
+  if (ov && !ov.IsMap()) doc.fail(ov, "joint_limits.limits_deg", "expected a mapping of joint names to [lower, upper]");
+  const std::vector<JointInfo> joints = robot.joints();
+  if (ov)
+    for (const auto& kv : ov) {
+      const std::string name = doc.as<std::string>(kv.first, "joint_limits.limits_deg");
+      const auto it = std::find_if(joints.begin(), joints.end(), [&](const JointInfo& j) { return j.name == name; });
+      if (it == joints.end()) {
+        std::string all;
+        for (const auto& j : joints) all += (all.empty() ? "" : ", ") + j.name;
+        doc.fail(kv.first, "joint_limits.limits_deg", "unknown joint '" + name + "' (joints: " + all + ")");
+      }
+    }
+  for (const JointInfo& j : joints) {
+    double lo = JointLimitTask::kInfinity, up = JointLimitTask::kInfinity;
+    const bool given = ov && ov[j.name];
+    if (given) {
+      const Eigen::VectorXd b = doc.vector(ov[j.name], "joint_limits.limits_deg." + j.name, 2);
+      lo = b[0] * kDeg;
+      up = b[1] * kDeg;
+    }
+    if (j.nv != 1 || (!given && (j.continuous() || !std::isfinite(robot.positionLower()[j.idxQ]) ||
+                                  !std::isfinite(robot.positionUpper()[j.idxQ])))) {
+      skipped.push_back(j.name);
+      continue;
+    }
+    try {
+      limits.push_back(std::make_shared<JointLimitTask>("limit_" + j.name, robot, j.name, s, lo, up));
+    } catch (const std::invalid_argument& ex) {
+      doc.fail(given ? ov[j.name] : jl, given ? "joint_limits.limits_deg." + j.name : "joint_limits", ex.what());
+    }
+  }
+  return limits;
+}
+
+// The file's stack: the levels (a split task by its non-singular part), the
+// split tasks' singular parts with their level, and the stack by task name.
+std::vector<std::vector<std::string>> loadStack(const Doc& doc, const YAML::Node& root, Scenario& sc,
+                                                std::vector<StackLevel>& levels,
+                                                std::vector<std::pair<std::shared_ptr<Task>, int>>& singularParts) {
+  std::vector<std::vector<std::string>> planStack;
+  const YAML::Node snode = doc.req(root, "stack", "");
+  if (!snode.IsSequence()) doc.fail(snode, "stack", "expected a list of levels (lists of task names)");
+  for (std::size_t k = 0; k < snode.size(); ++k) {
+    StackLevel lv;
+    const YAML::Node l = snode[k];
+    const std::string where = "stack[" + std::to_string(k) + "]";
+    if (!l.IsSequence()) doc.fail(l, where, "expected a list of task names");
+    if (l.size() == 0) doc.fail(l, where, "a level needs at least one task");
+    for (std::size_t j = 0; j < l.size(); ++j) {
+      const std::string name = doc.as<std::string>(l[j], where);
+      if (levelOfName(planStack, name) >= 0) doc.fail(l[j], where, "task '" + name + "' appears twice in the stack");
+      if (j == 0) planStack.emplace_back();
+      planStack.back().push_back(name);
+      const TaskEntry* e = sc.find(name);
+      if (!e) doc.fail(l[j], where, "unknown task '" + name + "'");
+      lv.push_back(e->parts.front());
+      if (e->singular) singularParts.emplace_back(e->singular, static_cast<int>(k));
+    }
+    levels.push_back(lv);
+  }
+  return planStack;
+}
+
+// Refuses, before parsing, a text over the size limit or nested too deep.
+void checkLimits(const std::string& path, const std::string& text) {
+  if (text.size() > kMaxFileBytes)
+    throw ScenarioError(path + ": " + std::to_string(text.size()) + " bytes; scenario files are limited to " +
+                        std::to_string(kMaxFileBytes) + " bytes");
+  int depth = 0, line = 1;
+  char quote = 0;
+  for (const char c : text) {
+    if (c == '\n') ++line;
+    if (quote) {
+      if (c == quote) quote = 0;
+      continue;
+    }
+    if (c == '"' || c == '\'') quote = c;
+    else if (c == '[' || c == '{') {
+      if (++depth > kMaxNesting)
+        throw ScenarioError(path + ":" + std::to_string(line) + ": nested deeper than " + std::to_string(kMaxNesting) +
+                            " levels of brackets");
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+}
+
 }  // namespace
 
 Scenario load(const std::string& path, const std::string& text, const RunOptions& opt) {
   Doc doc{path};
   YAML::Node root;
-  {
-    if (text.size() > kMaxFileBytes)
-      throw ScenarioError(path + ": " + std::to_string(text.size()) + " bytes; scenario files are limited to " +
-                          std::to_string(kMaxFileBytes) + " bytes");
-    int depth = 0, line = 1;
-    char quote = 0;
-    for (const char c : text) {
-      if (c == '\n') ++line;
-      if (quote) {
-        if (c == quote) quote = 0;
-        continue;
-      }
-      if (c == '"' || c == '\'') quote = c;
-      else if (c == '[' || c == '{') {
-        if (++depth > kMaxNesting)
-          throw ScenarioError(path + ":" + std::to_string(line) + ": nested deeper than " + std::to_string(kMaxNesting) +
-                              " levels of brackets");
-      } else if ((c == ']' || c == '}') && depth > 0) {
-        --depth;
-      }
-    }
-  }
+  checkLimits(path, text);
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
@@ -226,137 +403,25 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
 
   // ---------------------------------------------------------------- tasks
   std::vector<TaskEntry>& tasks = sc.tasks;
-  auto findTask = [&](const std::string& name, const YAML::Node& where, const std::string& field) -> TaskEntry& {
-    if (TaskEntry* e = sc.find(name)) return *e;
-    doc.fail(where, field, "unknown task '" + name + "'");
-  };
   const YAML::Node tnode = doc.req(root, "tasks", "");
   if (!tnode.IsSequence()) doc.fail(tnode, "tasks", "expected a list");
   for (std::size_t i = 0; i < tnode.size(); ++i) {
     const YAML::Node t = tnode[i];
     const std::string where = "tasks[" + std::to_string(i) + "]";
-    TaskEntry e;
-    e.name = doc.as<std::string>(doc.req(t, "name", where), where + ".name");
-    for (const auto& other : tasks)
-      if (other.name == e.name) doc.fail(t["name"], where + ".name", "task '" + e.name + "' defined twice");
-    const std::string type = doc.as<std::string>(doc.req(t, "type", where), where + ".type");
-    if (type == "frame") doc.only(t, where, {"name", "type", "frame", "mode", "kp", "kd", "motion", "singularity"});
-    else if (type == "joints") doc.only(t, where, {"name", "type", "joints", "kp", "kd", "offset_deg", "singularity"});
-    const double kp = doc.num(t, "kp", 100.0, where), kd = doc.num(t, "kd", 20.0, where);
-    try {
-      if (type == "frame") {
-        const std::string mode = doc.get<std::string>(t, "mode", "full", where);
-        const FrameTaskMode m = mode == "full" ? FrameTaskMode::Full
-                                : mode == "position" ? FrameTaskMode::Position
-                                : mode == "orientation" ? FrameTaskMode::Orientation
-                                : (doc.fail(t["mode"], where + ".mode", "expected full, position or orientation"),
-                                   FrameTaskMode::Full);
-        e.frame = std::make_shared<FrameTask>(e.name, robot, doc.as<std::string>(doc.req(t, "frame", where), where + ".frame"), m);
-        e.frame->setGains(kp, kd);
-        e.task = e.frame;
-        if (const YAML::Node mv = t["motion"]) {
-          Motion mo;
-          const std::string mw = where + ".motion";
-          doc.only(mv, mw, {"offset_m", "ellipse_m", "cycles", "start", "duration", "profile"});
-          if (const YAML::Node el = mv["ellipse_m"]) {
-            const Eigen::VectorXd ab = doc.vector(el, mw + ".ellipse_m", 2);
-            mo.ellipse = true;
-            mo.a = ab[0];
-            mo.b = ab[1];
-            mo.cycles = doc.num(mv, "cycles", 1.0, mw);
-            if (!(mo.cycles > 0)) doc.fail(mv, mw + ".cycles", "must be > 0");
-            if (mv["offset_m"]) doc.fail(mv, mw, "give either offset_m or ellipse_m, not both");
-          } else {
-            mo.offset = doc.vector(doc.req(mv, "offset_m", mw), mw + ".offset_m", 3);
-          }
-          mo.start = doc.num(mv, "start", 0.0, where + ".motion");
-          mo.duration = doc.num(mv, "duration", 1.0, where + ".motion");
-          if (!(mo.duration > 0)) doc.fail(mv, where + ".motion.duration", "must be > 0");
-          mo.profile = mv["profile"] ? doc.profile(mv, where + ".motion") : Profile::Quintic;
-          e.motion = mo;
-        }
-      } else if (type == "joints") {
-        std::vector<std::string> joints;
-        if (const YAML::Node j = t["joints"]) {
-          if (!j.IsSequence()) doc.fail(j, where + ".joints", "expected a list of joint names");
-          for (std::size_t k = 0; k < j.size(); ++k) joints.push_back(doc.as<std::string>(j[k], where + ".joints"));
-        }
-        auto jt = std::make_shared<JointTask>(e.name, robot, joints);
-        jt->setGains(kp, kd);
-        Eigen::VectorXd ref(jt->dim());
-        for (int k = 0; k < jt->dim(); ++k) ref[k] = angles0[jt->indicesV()[k]];
-        if (const YAML::Node off = t["offset_deg"]) ref += doc.vector(off, where + ".offset_deg", jt->dim()) * kDeg;
-        jt->setReference(ref);
-        e.task = jt;
-      } else {
-        doc.fail(t["type"], where + ".type", "unknown task type '" + type + "' (expected frame or joints)");
-      }
-      e.parts = {e.task};
-      if (const YAML::Node sg = t["singularity"]) {
-        // Paper eq. 20-22: the task's singular direction, removed as the manipulability falls.
-        doc.only(sg, where + ".singularity", {"w_off", "w_on", "profile"});
-        SingularitySettings ss;
-        ss.wOff = doc.num(sg, "w_off", ss.wOff, where + ".singularity");
-        ss.wOn = doc.num(sg, "w_on", ss.wOn, where + ".singularity");
-        ss.profile = doc.profile(sg, where + ".singularity");
-        ss.abrupt = opt.noTransition;
-        e.split = std::make_shared<SingularitySplit>(e.task, ss);
-        e.parts = {std::make_shared<SingularityPartTask>(e.name + "_ns", robot, e.split, false)};
-        e.singular = std::make_shared<SingularityPartTask>(e.name + "_s", robot, e.split, true);
-        e.parts.push_back(e.singular);
-      }
-    } catch (const std::invalid_argument& ex) {
-      doc.fail(t, where, ex.what());
-    }
-    tasks.push_back(std::move(e));
+    const std::string name = doc.as<std::string>(doc.req(t, "name", where), where + ".name");
+    if (sc.find(name)) doc.fail(t["name"], where + ".name", "task '" + name + "' defined twice");
+    tasks.push_back(loadTask(doc, t, where, name, robot, angles0, opt));
   }
 
   // ---------------------------------------------------------------- the stack
   std::vector<StackLevel> levels;
   std::vector<std::pair<std::shared_ptr<Task>, int>> singularParts;  // and their level
-  std::vector<std::vector<std::string>> planStack;  // the stack by task name, for the request plan
-  const YAML::Node snode = doc.req(root, "stack", "");
-  if (!snode.IsSequence()) doc.fail(snode, "stack", "expected a list of levels (lists of task names)");
-  for (std::size_t k = 0; k < snode.size(); ++k) {
-    StackLevel lv;
-    const YAML::Node l = snode[k];
-    const std::string where = "stack[" + std::to_string(k) + "]";
-    if (!l.IsSequence()) doc.fail(l, where, "expected a list of task names");
-    if (l.size() == 0) doc.fail(l, where, "a level needs at least one task");
-    for (std::size_t j = 0; j < l.size(); ++j) {
-      const std::string name = doc.as<std::string>(l[j], where);
-      if (levelOfName(planStack, name) >= 0) doc.fail(l[j], where, "task '" + name + "' appears twice in the stack");
-      if (j == 0) planStack.emplace_back();
-      planStack.back().push_back(name);
-      const TaskEntry& e = findTask(name, l[j], where);
-      lv.push_back(e.parts.front());
-      if (e.singular) singularParts.emplace_back(e.singular, static_cast<int>(k));
-    }
-    levels.push_back(lv);
-  }
+  const std::vector<std::vector<std::string>> planStack = loadStack(doc, root, sc, levels, singularParts);
   // The URDF's joint position and velocity limits as the level below the
   // torque limits (JointBounds), unless the scenario turns them off.
   IdSettings& ids = sc.settings;
   ids.period = dt;
-  if (const YAML::Node jb = root["joint_bounds"]) {
-    doc.only(jb, "joint_bounds", {"enabled", "position", "velocity", "braking_share", "min_braking",
-                                  "velocity_horizon", "position_horizon", "position_margin_deg", "return_speed"});
-    JointBoundSettings& b = ids.jointBounds;
-    const bool enabled = doc.get<bool>(jb, "enabled", true, "joint_bounds");
-    b.position = enabled && doc.get<bool>(jb, "position", true, "joint_bounds");
-    b.velocity = enabled && doc.get<bool>(jb, "velocity", true, "joint_bounds");
-    b.brakingShare = doc.num(jb, "braking_share", b.brakingShare, "joint_bounds");
-    b.minBraking = doc.num(jb, "min_braking", b.minBraking, "joint_bounds");
-    b.velocityHorizon = doc.num(jb, "velocity_horizon", b.velocityHorizon, "joint_bounds");
-    b.positionHorizon = doc.num(jb, "position_horizon", b.positionHorizon, "joint_bounds");
-    b.positionMargin = doc.num(jb, "position_margin_deg", b.positionMargin / kDeg, "joint_bounds") * kDeg;
-    b.returnSpeed = doc.num(jb, "return_speed", b.returnSpeed, "joint_bounds");
-    try {
-      JointBounds(robot, b, Order::Acceleration);
-    } catch (const std::invalid_argument& e) {
-      doc.fail(jb, "joint_bounds", e.what());
-    }
-  }
+  if (const YAML::Node jb = root["joint_bounds"]) loadJointBounds(doc, jb, robot, ids.jointBounds);
   if (opt.noJointBounds) ids.jointBounds.position = ids.jointBounds.velocity = false;
   sc.controller = std::make_unique<InverseDynamics>(robot, levels, factory, ids);
   InverseDynamics& id = *sc.controller;
@@ -370,55 +435,18 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
 
   // Joint-limit avoidance: a state-driven task per joint, on one level at the
   // top; joints without position limits (continuous ones) are skipped.
-  std::vector<std::shared_ptr<JointLimitTask>>& limits = sc.limits;
-  std::vector<std::string>& limitsSkipped = sc.limitsSkipped;
-  if (const YAML::Node jl = root["joint_limits"]) {
-    doc.only(jl, "joint_limits", {"buffer_deg", "kp", "kv", "limits_deg"});
-    JointLimitSettings s;
-    s.buffer = doc.num(jl, "buffer_deg", 5.0, "joint_limits") * kDeg;
-    s.kp = doc.num(jl, "kp", s.kp, "joint_limits");
-    s.kv = doc.num(jl, "kv", s.kv, "joint_limits");
-    s.abrupt = opt.noTransition;
-    const YAML::Node ov = jl["limits_deg"];
-    if (ov && !ov.IsMap()) doc.fail(ov, "joint_limits.limits_deg", "expected a mapping of joint names to [lower, upper]");
-    const std::vector<JointInfo> joints = robot.joints();
-    if (ov)
-      for (const auto& kv : ov) {
-        const std::string name = doc.as<std::string>(kv.first, "joint_limits.limits_deg");
-        const auto it = std::find_if(joints.begin(), joints.end(), [&](const JointInfo& j) { return j.name == name; });
-        if (it == joints.end()) {
-          std::string all;
-          for (const auto& j : joints) all += (all.empty() ? "" : ", ") + j.name;
-          doc.fail(kv.first, "joint_limits.limits_deg", "unknown joint '" + name + "' (joints: " + all + ")");
-        }
-      }
-    for (const JointInfo& j : joints) {
-      double lo = JointLimitTask::kInfinity, up = JointLimitTask::kInfinity;
-      const bool given = ov && ov[j.name];
-      if (given) {
-        const Eigen::VectorXd b = doc.vector(ov[j.name], "joint_limits.limits_deg." + j.name, 2);
-        lo = b[0] * kDeg;
-        up = b[1] * kDeg;
-      }
-      if (j.nv != 1 || (!given && (j.continuous() || !std::isfinite(robot.positionLower()[j.idxQ]) ||
-                                    !std::isfinite(robot.positionUpper()[j.idxQ])))) {
-        limitsSkipped.push_back(j.name);
-        continue;
-      }
-      try {
-        limits.push_back(std::make_shared<JointLimitTask>("limit_" + j.name, robot, j.name, s, lo, up));
-      } catch (const std::invalid_argument& ex) {
-        doc.fail(given ? ov[j.name] : jl, given ? "joint_limits.limits_deg." + j.name : "joint_limits", ex.what());
-      }
-      addTop(limits.back());
-    }
-  }
+  if (const YAML::Node jl = root["joint_limits"]) sc.limits = loadJointLimits(doc, jl, robot, opt, sc.limitsSkipped);
+  for (const auto& limit : sc.limits) addTop(limit);
 
   // Obstacles, and one avoidance task per (link geometry, obstacle) pair.
   sc.obstacles = loadObstacles(doc, root, robot, opt);
   for (const auto& task : sc.obstacles.tasks) addTop(task);
 
   sc.requests = loadRequests(doc, root, sc, planStack, opt);
+  // Every task of the file known from the start (those the requests bring in
+  // later too), so that log.csv has a β column for each from its first row.
+  for (const TaskEntry& e : sc.tasks)
+    for (const auto& part : e.parts) id.addTask(part);
   return sc;
 }
 
