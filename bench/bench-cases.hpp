@@ -1,5 +1,5 @@
 #pragma once
-// The benchmark cases of issue 6, shared by `hqp bench` and `make bench`
+// The benchmark cases, shared by `hqp bench` and `make bench`
 // (Google Benchmark): the same problems for every solver, timed per solve
 // (or per control tick), median and p99.
 //

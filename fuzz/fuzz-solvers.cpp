@@ -11,7 +11,7 @@
 //    beside 1e3 in one level) the rank decision, and with it what a prefix
 //    reaches, may differ with the active set; the fuzzer found such a case
 //    (native, a rank-4-vs-3 level; kept in fuzz/regressions/solvers/), the
-//    remedy being damping or rank hysteresis (issue 6).
+//    remedy being damping or rank hysteresis.
 // HQP_FUZZ_SOLVERS (comma-separated) picks the solvers ("native-damped": the
 // native solver with damping 0.05; the strict-priority check holds there as
 // the damped semantics defines it). The default, for libFuzzer, is native,

@@ -1,5 +1,5 @@
 """Checks a shortened scenario run with transitions against the same run
-without (and, for obstacles, without avoidance): what issue 4 says the runs
+without (and, for obstacles, without avoidance): what the paper's experiments
 must show. Exit 0 when every check holds; each failure is printed.
 
   python check-runs.py WITH WITHOUT [--ratio R] [--counted 0|1]

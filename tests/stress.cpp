@@ -8,7 +8,7 @@
 // is solved by those solvers too, and the run counts the problems where
 // every reference is optimal as well and the solver is lexicographically
 // worse than each of them beyond 1e-4 of some level's scale (lexCompare,
-// tests/lex-compare.hpp): a count, not a failure (see the README on scales).
+// tests/lex-compare.hpp): a count, not a failure (see docs/solvers.md on scales).
 //
 // The solves run in a child process the parent watches: a solve that takes
 // longer than --timeout seconds is a hang; the child is killed, the problem

@@ -1,6 +1,6 @@
-// Impossible requests and their documented answers (issue 7): each case
+// Impossible requests and their documented answers: each case
 // gets either a clear error at setup or a defined degraded command with a
-// status saying what was given up. The catalogue is in the README
+// status saying what was given up. The catalogue is in docs/scenarios.md
 // ("Impossible requests").
 #include <gtest/gtest.h>
 

@@ -91,7 +91,7 @@ TEST(NativeSolver, AgreesWithTheCascadeOnRandomProblems) {
 
 // Two `make stress` problems with rows of very different norms in one
 // level, where the native solver's tolerances once ended a level at a point
-// that cost the lower levels (see the README): native must be as good as
+// that cost the lower levels (see docs/solvers.md): native must be as good as
 // both cascades, lexicographically (1e-7 of each level's scale).
 //  - a row of norm 1e-6 in an infeasible level, which must leave a bound it
 //    is over-satisfied at by 2e-13 (above its rounding, below 1e-12), or the

@@ -80,7 +80,7 @@ Reference reference(TransitionStack& s, const Structure& st) {
   return r;
 }
 
-// What each solver is held to when it says `optimal` (README, "Solvers"):
+// What each solver is held to when it says `optimal` (docs/solvers.md, "Solvers"):
 // x and every level's residual within `tolerance` relative of the reference;
 // the share of ticks it may report as not optimal.
 struct Claim {
