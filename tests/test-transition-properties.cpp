@@ -205,7 +205,9 @@ void checkTick(TransitionStack& s, double t, const Reference& ref, const std::st
 }
 
 void expectClaimHeld(const std::string& solver, const Tally& t) {
-  if (solver == "native") EXPECT_EQ(t.notOptimal, 0);
+  if (solver == "native") {
+    EXPECT_EQ(t.notOptimal, 0);
+  }
   EXPECT_LE(t.notOptimal, claimOf(solver).notOptimalShare * t.ticks) << solver << ": ticks not optimal";
 }
 

@@ -95,6 +95,19 @@ TEST(Activation, TimedAndBuffer) {
   EXPECT_DOUBLE_EQ(falling.at(2.5), 0.0);
   EXPECT_DOUBLE_EQ(falling.at(0.5), 1.0);
   EXPECT_DOUBLE_EQ(falling.at(1.5), 0.5);
+  // Switched instead of continuous, at either edge and in either direction:
+  // 0 before the switch, 1 past it, the profile's value at it.
+  for (const BufferActivation& b : {rising, falling})
+    for (const double edge : {b.off, b.on}) {
+      const BufferActivation sw = b.switchedAt(true, edge);
+      const double dir = b.on > b.off ? 1.0 : -1.0;
+      EXPECT_EQ(sw.at(edge - 1e-9 * dir), 0.0);
+      EXPECT_EQ(sw.at(edge + 1e-9 * dir), 1.0);
+      EXPECT_EQ(sw.at(edge), b.at(edge));
+      EXPECT_EQ(sw.at(b.on + dir), 1.0);
+      EXPECT_EQ(sw.at(b.off - dir), 0.0);
+    }
+  EXPECT_FALSE(rising.switchedAt(false, 1.0).switchAt.has_value());
 }
 
 TEST(Transitions, InsertAtEveryLevelHasExactEndpoints) {

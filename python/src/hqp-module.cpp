@@ -4,6 +4,7 @@
 // dropped in Python stays alive while a controller holds it.
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
@@ -233,6 +234,9 @@ NB_MODULE(_hqp, m) {
            "off"_a, "on"_a, "profile"_a = Profile::Cubic)
       .def_rw("off", &BufferActivation::off)
       .def_rw("on", &BufferActivation::on)
+      .def_rw("profile", &BufferActivation::profile)
+      .def_rw("switchAt", &BufferActivation::switchAt,
+              "None (continuous), or the signal value where beta switches between 0 and 1")
       .def("at", &BufferActivation::at, "signal"_a);
 
   // ------------------------------------------------------------ transition stack (rows only)

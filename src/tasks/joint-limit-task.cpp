@@ -49,9 +49,7 @@ void JointLimitTask::compute(const RobotModel&, const RobotData& d, double, Orde
 double JointLimitTask::activation(const RobotModel&, const RobotData& d) const {
   const double q = d.q[iq_];
   const double below = (qmin_ + s_.buffer - q) / s_.buffer, above = (q - (qmax_ - s_.buffer)) / s_.buffer;
-  const double depth = std::max(below, above);
-  if (s_.abrupt) return depth > 0.0 ? 1.0 : 0.0;
-  return shape(s_.profile, depth);
+  return BufferActivation{0.0, 1.0, s_.profile}.switchedAt(s_.abrupt, 0.0).at(std::max(below, above));
 }
 
 }  // namespace hqp

@@ -50,9 +50,10 @@ void ObstacleTask::compute(const RobotModel& robot, const RobotData& d, double t
 }
 
 double ObstacleTask::activation(const RobotModel&, const RobotData&) const {
-  const double depth = (s_.dRef + s_.buffer - prox_.distance) / s_.buffer;
-  if (s_.abrupt) return depth > 0.0 ? 1.0 : 0.0;
-  return shape(s_.profile, depth);
+  // The distance falling from d_ref + α_c (off) to d_ref (on).
+  return BufferActivation{s_.dRef + s_.buffer, s_.dRef, s_.profile}
+      .switchedAt(s_.abrupt, s_.dRef + s_.buffer)
+      .at(prox_.distance);
 }
 
 }  // namespace hqp

@@ -78,8 +78,7 @@ void SingularitySplit::update(const RobotModel& robot, const RobotData& d, doubl
 }
 
 double SingularitySplit::activation() const {
-  if (s_.abrupt) return w_ >= s_.wOn ? 1.0 : 0.0;
-  return shape(s_.profile, (w_ - s_.wOff) / (s_.wOn - s_.wOff));
+  return BufferActivation{s_.wOff, s_.wOn, s_.profile}.switchedAt(s_.abrupt, s_.wOn).at(w_);
 }
 
 SingularityPartTask::SingularityPartTask(std::string name, const RobotModel& robot,

@@ -77,6 +77,10 @@ double TimedActivation::at(double t) const {
 double TimedActivation::remaining(double t) const { return std::max(0.0, start + duration - t); }
 
 double BufferActivation::at(double signal) const {
+  if (switchAt) {
+    const double past = (signal - *switchAt) * (on >= off ? 1.0 : -1.0);
+    return past > 0.0 || (past == 0.0 && *switchAt == on) ? 1.0 : 0.0;
+  }
   if (on == off) return signal >= on ? 1.0 : 0.0;  // zero width: a switch
   return shape(profile, (signal - off) / (on - off));
 }

@@ -2,6 +2,7 @@
 // Activation profiles and the two ways β moves: with time (a request with a
 // start and a duration) or with the state (a signal crossing a buffer).
 
+#include <optional>
 #include <string_view>
 
 namespace hqp {
@@ -39,16 +40,32 @@ struct TimedActivation {
   double remaining(double t) const;
 };
 
-/// State-driven β: 0 while the signal is at or beyond `off`, 1 at or beyond
-/// `on`, the profile in between. Either direction: off < on (β rises as the
-/// signal grows) or off > on (β rises as it falls). off == on is a switch:
-/// β = 1 once signal >= on.
+/// State-driven β, the one activation of every avoidance task (joint limits,
+/// obstacles, a split task's singular part): 0 while the signal is at or
+/// beyond `off`, 1 at or beyond `on`, the profile in between. Either
+/// direction: off < on (β rises as the signal grows) or off > on (β rises as
+/// it falls). off == on is a switch: β = 1 once signal >= on.
 struct BufferActivation {
+  BufferActivation() = default;
+  BufferActivation(double off_, double on_, Profile profile_ = Profile::Cubic)
+      : off(off_), on(on_), profile(profile_) {}
+
   double off = 0.0;
   double on = 1.0;
   Profile profile = Profile::Cubic;
+  /// No buffer (for comparisons with the continuous activation): β switches
+  /// between 0 and 1 where the signal passes `switchAt` (off or on: where
+  /// the avoidance is to engage); at `switchAt` itself β is the profile's
+  /// value there.
+  std::optional<double> switchAt;
 
   double at(double signal) const;
+  /// The same buffer switched at `edge`, or left continuous.
+  BufferActivation switchedAt(bool abrupt, double edge) const {
+    BufferActivation a = *this;
+    if (abrupt) a.switchAt = edge;
+    return a;
+  }
 };
 
 }  // namespace hqp
