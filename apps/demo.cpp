@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "hqp/formulations/inverse-dynamics.hpp"
+#include "hqp/sim/plant.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-bounds-task.hpp"
@@ -73,6 +74,7 @@ int runDemo(const DemoOptions& opt) {
   int maxHqp = 1;
   int failures = 0;
   double maxTau = 0.0, maxErrAfter = 0.0;
+  Plant plant(robot, q, v, PlantSettings{dt});  // ABA, semi-implicit Euler at the control rate
   for (int k = 0; k < opt.ticks; ++k) {
     const double t = k * dt;
     double p, dp, ddp;
@@ -111,10 +113,9 @@ int runDemo(const DemoOptions& opt) {
       std::printf("%8.3f %12.3f %12.3f %12.1f %10s\n", t, 1000 * e.norm(), tau.cwiseAbs().maxCoeff(), us,
                   toString(st));
 
-    // Plant: ABA, semi-implicit Euler at the control rate.
-    robot.forwardDynamics(sim, q, v, tau, a);
-    v += dt * a;
-    q += dt * v;
+    plant.step(tau);
+    q = plant.q();
+    v = plant.v();
   }
   std::printf("solve time: median %.1f us, p99 %.1f us, max %.1f us over %d ticks; non-optimal ticks: %d\n",
               percentile(times, 0.5), percentile(times, 0.99), percentile(times, 1.0), opt.ticks, failures);

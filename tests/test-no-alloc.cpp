@@ -9,6 +9,7 @@
 #include "hqp/diagnostics/alloc-counter.hpp"
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/formulations/inverse-kinematics.hpp"
+#include "hqp/sim/plant.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "hqp/solvers/native-solver.hpp"
 #include "hqp/tasks/frame-task.hpp"
@@ -34,19 +35,18 @@ Counts countIdTicks(const std::string& solver, int ticks) {
   InverseDynamics id(robot, {{bounds}, {ee}, {posture}},
                      solverFactory(solver));
   RobotData sim = robot.createData();
-  Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7), a(7);
+  Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7);
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
   posture->setReference(q);
   robot.update(sim, q, v);
   FrameReference ref = ee->currentAsReference(robot, sim);
   const double y0 = ref.position.y(), dt = 5e-4;
+  Plant plant(robot, q, v, PlantSettings{dt});
   auto tick = [&](int k) {
     ref.position.y() = y0 - 0.1 * std::sin(k * dt);
     ee->setReference(ref);
-    id.step(q, v, k * dt);
-    robot.forwardDynamics(sim, q, v, id.torque(), a);
-    v += dt * a;
-    q += dt * v;
+    id.step(plant.q(), plant.v(), k * dt);
+    plant.step(id.torque());
   };
   diagnostics::startCountingAllocations();
   tick(0);
@@ -220,7 +220,7 @@ TEST(NoAlloc, InverseDynamicsTicksDuringTransitions) {
   auto elbow = std::make_shared<JointTask>("elbow", robot, std::vector<std::string>{"panda_joint4"});
   InverseDynamics id(robot, {{ee}, {posture}});
   RobotData sim = robot.createData();
-  Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7), a(7);
+  Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7);
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
   posture->setReference(q);
   robot.update(sim, q, v);
@@ -228,12 +228,11 @@ TEST(NoAlloc, InverseDynamicsTicksDuringTransitions) {
   id.insert(elbow, 0, true, 0.0, 0.4);
   id.reorder({{elbow}, {posture}, {ee}}, 0.0, 0.5);  // elbow keeps its rank: they run together
   const double dt = 5e-4;
+  Plant plant(robot, q, v, PlantSettings{dt});
   diagnostics::startCountingAllocations();
   for (int k = 0; k <= 1010; ++k) {  // 0.505 s: both transitions run and end
-    id.step(q, v, k * dt);
-    robot.forwardDynamics(sim, q, v, id.torque(), a);
-    v += dt * a;
-    q += dt * v;
+    id.step(plant.q(), plant.v(), k * dt);
+    plant.step(id.torque());
   }
   EXPECT_EQ(diagnostics::stopCountingAllocations(), 0u);
   EXPECT_FALSE(id.transitions().busy());

@@ -6,6 +6,7 @@
 #include "panda.hpp"
 
 #include "hqp/formulations/inverse-dynamics.hpp"
+#include "hqp/sim/plant.hpp"
 #include "hqp/formulations/inverse-kinematics.hpp"
 #include "hqp/io/problem-file.hpp"
 #include "hqp/solvers/backends.hpp"
@@ -46,6 +47,7 @@ double maxTorqueStep(Change change, double duration, double dt = 5e-4) {
   ee->setReference(ref);
   Eigen::VectorXd prev;
   double worst = 0.0;
+  Plant plant(r, q, v, PlantSettings{dt});
   for (double t = 0.0; t < 1.5; t += dt) {
     if (std::abs(t - 0.5) < dt / 2) {
       switch (change) {
@@ -54,13 +56,11 @@ double maxTorqueStep(Change change, double duration, double dt = 5e-4) {
         case Change::Replace: id.replace(*posture, elbow, t, duration); break;
       }
     }
-    EXPECT_EQ(id.step(q, v, t), SolveStatus::Optimal) << "t = " << t;
+    EXPECT_EQ(id.step(plant.q(), plant.v(), t), SolveStatus::Optimal) << "t = " << t;
     // Measured from 0.4 s: before, the initial reach has its own transient.
     if (prev.size() && t > 0.4) worst = std::max(worst, (id.torque() - prev).cwiseAbs().maxCoeff());
     prev = id.torque();
-    r.forwardDynamics(sim, q, v, id.torque(), a);
-    v += dt * a;
-    q += dt * v;
+    plant.step(id.torque());
   }
   return worst;
 }

@@ -3,6 +3,7 @@
 // formulation's own level) ≺ end-effector 6-D ≺ posture, simulated for one
 // second at 2 kHz.
 #include <hqp/formulations/inverse-dynamics.hpp>
+#include <hqp/sim/plant.hpp>
 #include <hqp/solvers/backends.hpp>
 #include <hqp/tasks/frame-task.hpp>
 #include <hqp/tasks/joint-task.hpp>
@@ -21,7 +22,7 @@ int main() {
   settings.period = 0.0005;  // the control period the joint bounds hold over
   InverseDynamics controller(robot, {{ee}, {posture}}, solverFactory("eiquadprog"), settings);
 
-  Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7), a(7);
+  Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7);
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
   posture->setReference(q);
   RobotData plant = robot.createData();
@@ -30,12 +31,11 @@ int main() {
   target.position.z() -= 0.05;  // 5 cm down
   ee->setReference(target);
 
-  const double dt = 0.0005;
+  Plant sim(robot, q, v, PlantSettings{settings.period});  // ABA, semi-implicit Euler
   for (int k = 0; k < 2000; ++k) {
-    if (controller.step(q, v, k * dt) != SolveStatus::Optimal) std::cerr << "tick " << k << ": not optimal\n";
-    robot.forwardDynamics(plant, q, v, controller.torque(), a);  // the plant: ABA
-    v += dt * a;
-    q += dt * v;
+    const double t = k * settings.period;
+    if (controller.step(sim.q(), sim.v(), t) != SolveStatus::Optimal) std::cerr << "tick " << k << ": not optimal\n";
+    sim.step(controller.torque());
   }
   std::printf("position error after 1 s: %.4f mm\n", ee->error().head<3>().norm() * 1000);
   return 0;
