@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "hqp/formulations/inverse-dynamics.hpp"
+#include "hqp/diagnostics/percentile.hpp"
 #include "hqp/sim/plant.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "hqp/tasks/frame-task.hpp"
@@ -18,19 +19,9 @@
 namespace hqp::apps {
 
 namespace {
-// Quintic 10s^3 - 15s^4 + 6s^5 and its first two derivatives, s in [0, 1].
-void quintic(double s, double& p, double& dp, double& ddp) {
-  s = std::clamp(s, 0.0, 1.0);
-  p = s * s * s * (10 - 15 * s + 6 * s * s);
-  dp = 30 * s * s * (1 - 2 * s + s * s);
-  ddp = 60 * s * (1 - 3 * s + 2 * s * s);
-}
+using diagnostics::percentile;
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1) + 0.5))];
-}
+
 }  // namespace
 
 int runDemo(const DemoOptions& opt) {
@@ -77,8 +68,8 @@ int runDemo(const DemoOptions& opt) {
   Plant plant(robot, q, v, PlantSettings{dt});  // ABA, semi-implicit Euler at the control rate
   for (int k = 0; k < opt.ticks; ++k) {
     const double t = k * dt;
-    double p, dp, ddp;
-    quintic(t / moveTime, p, dp, ddp);
+    const double s = t / moveTime, p = shape(Profile::Quintic, s), dp = shapeSlope(Profile::Quintic, s),
+                 ddp = shapeCurvature(Profile::Quintic, s);
     FrameReference ref = start;
     ref.position.y() += dy * p;
     ref.velocity[1] = dy * dp / moveTime;

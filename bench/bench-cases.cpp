@@ -247,11 +247,6 @@ Runner talosRunner(const std::string& solver, int ticks) {
 
 }  // namespace
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1) + 0.5))];
-}
 
 std::vector<Case> allCases(bool quick) {
   const int ticks = quick ? 100 : 2000;

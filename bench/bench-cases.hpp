@@ -25,6 +25,8 @@
 #include <string>
 #include <vector>
 
+#include "hqp/diagnostics/percentile.hpp"
+
 namespace hqp::bench {
 
 /// Names the cases accept: native, native-damped, eiquadprog, proxqp, qpoases,
@@ -67,7 +69,6 @@ std::vector<Result> runAll(bool quick, const std::string& filter = "");
 /// The summary table, with each solver's ratio to native.
 std::string table(const std::vector<Result>& results);
 std::string json(const std::vector<Result>& results);
-/// The p-quantile (0..1) of v.
-double percentile(std::vector<double> v, double p);
+using diagnostics::percentile;
 
 }  // namespace hqp::bench

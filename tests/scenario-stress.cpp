@@ -29,10 +29,13 @@
 #include <unistd.h>
 
 #include "hqp/diagnostics/alloc-counter.hpp"
+#include "hqp/diagnostics/percentile.hpp"
 #include "hqp/robot/robot-model.hpp"
 #include "hqp/sim/scenario.hpp"
 
 namespace {
+
+using hqp::diagnostics::percentile;
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
@@ -294,12 +297,6 @@ Metrics runOne(const std::string& yaml, const std::string& dir, bool counted) {
   if (m.excess > 0.5) fail("a joint " + std::to_string(m.excess) + " deg past its URDF limit");
   if (m.speed > 1.05) fail("a joint at " + std::to_string(m.speed) + " x its URDF velocity limit");
   return m;
-}
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1) + 0.5))];
 }
 
 }  // namespace

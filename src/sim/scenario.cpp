@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "hqp/sim/plant.hpp"
+#include "hqp/diagnostics/percentile.hpp"
 #include "scenario-setup.hpp"
 
 namespace hqp {
@@ -23,12 +24,7 @@ namespace hqp {
 namespace {
 
 using namespace scenario;
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1) + 0.5))];
-}
+using diagnostics::percentile;
 
 // The file's text, refused at once when it is too big or too deeply nested.
 std::string readScenario(const std::string& path) {
