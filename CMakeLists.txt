@@ -50,7 +50,8 @@ add_library(hqp::core ALIAS hqp_core)
 # ---------------------------------------------------------------- transitions (Eigen only)
 add_library(hqp_transitions
   src/transitions/activation.cpp
-  src/transitions/transition-stack.cpp)
+  src/transitions/transition-stack.cpp src/transitions/stack-requests.cpp src/transitions/stack-problems.cpp
+  src/transitions/stack-chain.cpp)
 target_link_libraries(hqp_transitions PUBLIC hqp_core)
 set_target_properties(hqp_transitions PROPERTIES EXPORT_NAME transitions OUTPUT_NAME hqp_transitions)
 add_library(hqp::transitions ALIAS hqp_transitions)

@@ -15,7 +15,8 @@ JointLimitTask::JointLimitTask(std::string name, const RobotModel& robot, const 
       qmax_(std::isinf(upper) ? robot.positionUpper()[iq_] : upper),
       vmax_(robot.velocityLimit()[iv_]),
       taumax_(robot.effortLimit()[iv_]),
-      s_(settings) {
+      s_(settings),
+      act_(BufferActivation(0.0, 1.0, settings.profile).switchedAt(settings.abrupt, 0.0)) {
   const std::string who = "JointLimitTask '" + this->name() + "' (" + joint + "): ";
   for (const JointInfo& j : robot.joints())
     if (j.name == joint && j.continuous())
@@ -49,7 +50,7 @@ void JointLimitTask::compute(const RobotModel&, const RobotData& d, double, Orde
 double JointLimitTask::activation(const RobotModel&, const RobotData& d) const {
   const double q = d.q[iq_];
   const double below = (qmin_ + s_.buffer - q) / s_.buffer, above = (q - (qmax_ - s_.buffer)) / s_.buffer;
-  return BufferActivation{0.0, 1.0, s_.profile}.switchedAt(s_.abrupt, 0.0).at(std::max(below, above));
+  return act_.at(std::max(below, above));
 }
 
 }  // namespace hqp

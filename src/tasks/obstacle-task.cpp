@@ -14,6 +14,8 @@ ObstacleTask::ObstacleTask(std::string name, const RobotModel& robot, std::share
       query_(collision ? collision->query(geometry, std::move(obstacle))
                        : throw std::invalid_argument("ObstacleTask: null collision model")),
       s_(settings),
+      act_(BufferActivation(settings.dRef + settings.buffer, settings.dRef, settings.profile)
+               .switchedAt(settings.abrupt, settings.dRef + settings.buffer)),
       Jframe_(Eigen::MatrixXd::Zero(6, robot.nv())) {
   const std::string who = "ObstacleTask '" + this->name() + "': ";
   if (!(s_.dRef >= 0) || !(s_.buffer > 0) || !std::isfinite(s_.dRef + s_.buffer))
@@ -50,10 +52,7 @@ void ObstacleTask::compute(const RobotModel& robot, const RobotData& d, double t
 }
 
 double ObstacleTask::activation(const RobotModel&, const RobotData&) const {
-  // The distance falling from d_ref + α_c (off) to d_ref (on).
-  return BufferActivation{s_.dRef + s_.buffer, s_.dRef, s_.profile}
-      .switchedAt(s_.abrupt, s_.dRef + s_.buffer)
-      .at(prox_.distance);
+  return act_.at(prox_.distance);
 }
 
 }  // namespace hqp

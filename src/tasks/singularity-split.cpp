@@ -10,7 +10,9 @@
 namespace hqp {
 
 SingularitySplit::SingularitySplit(std::shared_ptr<Task> base, SingularitySettings settings)
-    : base_(std::move(base)), s_(settings) {
+    : base_(std::move(base)),
+      s_(settings),
+      act_(BufferActivation(settings.wOff, settings.wOn, settings.profile).switchedAt(settings.abrupt, settings.wOn)) {
   if (!base_) throw std::invalid_argument("SingularitySplit: null task");
   if (!dynamic_cast<FrameTask*>(base_.get()) && !dynamic_cast<JointTask*>(base_.get()))
     throw std::invalid_argument("SingularitySplit: task '" + base_->name() +
@@ -78,7 +80,7 @@ void SingularitySplit::update(const RobotModel& robot, const RobotData& d, doubl
 }
 
 double SingularitySplit::activation() const {
-  return BufferActivation{s_.wOff, s_.wOn, s_.profile}.switchedAt(s_.abrupt, s_.wOn).at(w_);
+  return act_.at(w_);
 }
 
 SingularityPartTask::SingularityPartTask(std::string name, const RobotModel& robot,

@@ -50,6 +50,7 @@ class JointLimitTask final : public Task {
   int iq_, iv_;
   double qmin_, qmax_, vmax_, taumax_;
   JointLimitSettings s_;
+  BufferActivation act_;  // of the depth in the buffer: 0 at its edge, 1 at the limit
 };
 
 }  // namespace hqp

@@ -52,6 +52,7 @@ class ObstacleTask final : public Task {
   DistanceQuery query_;
   int frame_;
   ObstacleSettings s_;
+  BufferActivation act_;  // of the distance: 0 at d_ref + α_c, 1 at d_ref
   Proximity prox_;
   Eigen::MatrixXd Jframe_;  // 6 x nv
 };

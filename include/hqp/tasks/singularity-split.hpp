@@ -48,6 +48,7 @@ class SingularitySplit {
  private:
   std::shared_ptr<Task> base_;
   SingularitySettings s_;
+  BufferActivation act_;  // of the manipulability: 0 at wOff, 1 at wOn
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6> U_, Uprev_, JJt_;
   Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> sigma2_;
   bool havePrev_ = false;
