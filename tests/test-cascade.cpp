@@ -315,9 +315,10 @@ TEST(BackendsAreHonest, OptimalMeansTheLexicographicOptimum) {
         }
         const int lex = test::lexCompare(h, a, ref, tol);
         EXPECT_LE(lex, 0) << name << " problem " << p << " solve " << rep << ": worse than native, said optimal";
-        if (lex == 0)
+        if (lex == 0) {
           EXPECT_LT((a.x - ref.x).norm(), 1e3 * tol * (1.0 + ref.x.norm()))
               << name << " problem " << p << " solve " << rep << ": another point, said optimal";
+        }
         better += lex < 0;
       }
     }

@@ -300,7 +300,8 @@ bool NativeSolver::release(const Hierarchy& h) {
       const int row = act_[off_[k] + j];
       w_[row] = target_[row] - rowValue(row, x_);
     }
-  auto tight = [&](int row) { return std::abs(w_[row]) <= feasTol(target_[row]); };
+  roundoff_ = 1e-14 * x_.norm();
+  auto tight = [&](int row) { return std::abs(w_[row]) <= tightTol(row); };
   // verified_: the leading levels this check found optimal (a level where a
   // kept row would have left, doubt_, is not counted).
   doubt_ = L_;

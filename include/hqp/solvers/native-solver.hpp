@@ -163,8 +163,12 @@ class NativeSolver final : public HierarchicalSolver {
   double rowValue(int row, const Eigen::VectorXd& x) const;
   // The feasibility tolerance at a bound b; the bound v violates beyond it (Lower, Upper) or Off.
   double feasTol(double b) const { return s_.feasibilityTolerance * (1.0 + std::abs(b)); }
-  // An inequality row of the working set at its bound (release(), from w_).
-  bool tightInequality(int row) const { return status_[row] != Equal && std::abs(w_[row]) <= feasTol(target_[row]); }
+  // An inequality row of the working set at its bound (release(), from w_):
+  // its slack within the feasibility tolerance, or within the rounding of
+  // A x at this x (a few ulps of |a| |x|: rows of norm 1e3 at |x| = 1e4 round
+  // to 1e-8, beyond a tolerance of 1e-9 on a bound near 0).
+  double tightTol(int row) const { return feasTol(target_[row]) + roundoff_ * scale_[row]; }
+  bool tightInequality(int row) const { return status_[row] != Equal && std::abs(w_[row]) <= tightTol(row); }
   Status violatedSide(double lo, double up, double v) const {
     return v < lo - feasTol(lo) ? Lower : v > up + feasTol(up) ? Upper : Off;
   }
@@ -225,6 +229,7 @@ class NativeSolver final : public HierarchicalSolver {
   std::vector<signed char> fullRank_;  // per level: -1 unknown, else whether its rows have rank n
   std::vector<Eigen::MatrixXd> seenA_;  // the rows fullRank_ was decided for
   int determined_ = 0;                 // the first level that fixes x, or L_
+  double roundoff_ = 0.0;  // release(): 1e-14 |x|, the rounding of A x per unit of |a|
   int verified_ = 0, doubt_ = 0;       // release(): leading levels found optimal; first level relying on keep_
   Eigen::VectorXd x_, xStar_, d_, target_, w_, mu_, g_, h_, c_, work_, scale_;
   bool warm_ = false;
