@@ -36,8 +36,8 @@ add_compile_definitions(EIGEN_DONT_PARALLELIZE)
 add_library(hqp_core
   src/problem/hierarchy.cpp
   src/solvers/cascade-solver.cpp
-  src/solvers/native-solver.cpp
-  src/solvers/native-damped.cpp
+  src/solvers/native/native-solver.cpp src/solvers/native/equality.cpp src/solvers/native/optimality.cpp
+  src/solvers/native/damped.cpp
   src/solvers/orthogonal-basis.cpp
   src/solvers/status.cpp)
 target_include_directories(hqp_core PUBLIC

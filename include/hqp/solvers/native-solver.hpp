@@ -58,7 +58,7 @@
 // Allocation-free after setup().
 //
 // Damping (NativeSettings::damping) runs a different algorithm with the
-// damped cascade's semantics: see src/solvers/native-damped.cpp.
+// damped cascade's semantics: see src/solvers/native/damped.cpp.
 //
 // Not done: rank-1 factorization updates between iterations (a working-set
 // change refactors the levels; in the damped mode, the level's stacked least
@@ -109,7 +109,7 @@ struct NativeSettings {
   /// keep the values reached, its satisfied rows their bounds): a near-
   /// singular direction of singular value σ gets σ/(σ² + λ²) of its target,
   /// not 1/σ, and no rank decision is needed within a level. Solved level by
-  /// level (src/solvers/native-damped.cpp). 0: the strict hierarchy.
+  /// level (src/solvers/native/damped.cpp). 0: the strict hierarchy.
   double damping = 0.0;
 };
 
@@ -175,7 +175,7 @@ class NativeSolver final : public HierarchicalSolver {
   // Residuals, ranks, statuses of the result; the hard level's feasibility.
   SolveStatus finish(const Hierarchy& h, HierarchySolution& out, SolveStatus status, int solved, int it);
 
-  // Damped mode (settings().damping > 0), src/solvers/native-damped.cpp.
+  // Damped mode (settings().damping > 0), src/solvers/native/damped.cpp.
   enum Role : signed char { RoleNone = 0, RoleOwn, RoleFrozen, RoleConstraint };
   void setupDamped();
   // Levels [first, L): the levels above are set up already (solveReusing) when first > 0.

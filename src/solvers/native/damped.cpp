@@ -47,7 +47,7 @@
 #include <chrono>
 #include <cmath>
 
-#include "householder.hpp"
+#include "../householder.hpp"
 #include "hqp/solvers/native-solver.hpp"
 
 namespace hqp {

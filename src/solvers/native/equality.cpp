@@ -1,0 +1,188 @@
+// The native solver's equality hierarchy of a working set: level by level
+// in the null space left above (Householder QR with column pivoting: rank,
+// least-squares least-norm step, the next basis).
+#include "hqp/solvers/native-solver.hpp"
+
+#include "../householder.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace hqp {
+void NativeSolver::collect(const Hierarchy& h) {
+  for (int k = 0; k < L_; ++k) {
+    const Level& lv = h.levels[k];
+    int cnt = 0;
+    for (int i = 0; i < rows_[k]; ++i) {
+      const int row = off_[k] + i;
+      if (status_[row] == Off) continue;
+      act_[off_[k] + cnt++] = row;
+      target_[row] = status_[row] == Upper ? lv.upper[i] : lv.lower[i];
+    }
+    nAct_[k] = cnt;
+  }
+}
+
+bool NativeSolver::determines(const Hierarchy& h, int k) {
+  // Equality rows of full column rank: a strictly convex level, whose
+  // minimiser over what the levels above leave is a single point. The rank
+  // is kept while the rows stay the same (a posture task's usually do).
+  const Level& lv = h.levels[k];
+  if (rows_[k] < n_) return false;
+  for (int i = 0; i < rows_[k]; ++i)
+    if (status_[off_[k] + i] != Equal) return false;
+  Eigen::MatrixXd& seen = seenA_[k];
+  if (fullRank_[k] >= 0 && std::equal(seen.data(), seen.data() + seen.size(), lv.A.data()))
+    return fullRank_[k] == 1;
+  seen = lv.A;
+  basisB_.clear();
+  for (int i = 0; i < rows_[k] && basisB_.rank() < n_; ++i) basisB_.add(lv.A.row(i).transpose(), s_.rankTolerance, 0.0);
+  fullRank_[k] = basisB_.rank() == n_ ? 1 : 0;
+  return fullRank_[k] == 1;
+}
+
+std::uint64_t NativeSolver::stateKey() const {
+  std::uint64_t key = 1469598103934665603ull;  // FNV-1a over the row states
+  for (int row = 0; row < M_; ++row) {
+    const unsigned v = static_cast<unsigned>(status_[row] + 4) | (keep_[row] ? 16u : 0u) | (recent_[row] ? 32u : 0u);
+    key = (key ^ v) * 1099511628211ull;
+  }
+  return key;
+}
+
+const double* NativeSolver::basis(int k) const {
+  const int b = zOf_[k];
+  return Z_[b].data() + static_cast<long>(zStart_[b]) * n_;
+}
+
+void NativeSolver::solveEquality(bool factored) {
+  namespace hh = householder;
+  xStar_.setZero();
+  const int ldT = static_cast<int>(T_.rows());
+  double* y = h_.data();
+  int r = n_;
+  for (int k = 0; k < L_; ++k) {
+    rdim_[k] = r;
+    if (!factored) {
+      rank_[k] = 0;
+      zOf_[k + 1] = zOf_[k];
+    }
+    const int a = nAct_[k];
+    if (a == 0 || r == 0) continue;
+    const double* Z = basis(k);
+    const bool identity = zOf_[k] == 0;  // no level above took freedom: Z = I
+    double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;  // r x a: (A_act Z)ᵀ
+    const int* perm = &perm_[off_[k]];
+    const double* tau = &tau_[off_[k]];
+    if (!factored) {
+      double maxNorm = 0.0;
+      for (int j = 0; j < a; ++j) {
+        const int row = act_[off_[k] + j];
+        const double* arow = Ar_.data() + static_cast<long>(row) * n_;
+        double* col = Mt + static_cast<long>(j) * ldT;
+        if (identity)
+          std::copy(arow, arow + n_, col);
+        else
+          for (int i = 0; i < r; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, arow, n_);
+        maxNorm = std::max(maxNorm, scale_[row]);
+      }
+      // Rank with hysteresis: the rank of the last solve stays while its pivots
+      // are above rankTolerance / rankHysteresis; more needs rankTolerance.
+      const double tol = s_.rankTolerance * maxNorm;
+      rank_[k] = hh::qrcp(Mt, ldT, r, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
+                          tol / std::max(1.0, s_.rankHysteresis));
+    }
+    const int rho = rank_[k];
+    if (rho == 0) continue;
+    auto R = [&](int i, int j) { return Mt[i + static_cast<long>(j) * ldT]; };
+    // Right-hand side in pivot order: target − A x of the rows so far.
+    for (int j = 0; j < a; ++j) {
+      const int row = act_[off_[k] + perm[j]];
+      c_[j] = target_[row] - rowValue(row, xStar_);
+    }
+    // M z = c with M = P Rᵀ Qᵀ; y = Qᵀ z = (y1, 0) is the least-norm choice.
+    if (rho == a) {  // Rᵀ y1 = c: forward substitution
+      for (int j = 0; j < rho; ++j) {
+        double v = c_[j];
+        for (int i = 0; i < j; ++i) v -= R(i, j) * y[i];
+        y[j] = v / R(j, j);
+      }
+    } else {  // more rows than rank: least squares on Rᵀ (a x rho), by a QR of its own
+      const int ldS = static_cast<int>(S_.rows());
+      double* S = S_.data();
+      for (int j = 0; j < rho; ++j) {
+        double* sc = S + static_cast<long>(j) * ldS;
+        for (int i = 0; i < j; ++i) sc[i] = 0.0;
+        for (int i = j; i < a; ++i) sc[i] = R(j, i);
+      }
+      for (int j = 0; j < rho; ++j) {
+        double* sc = S + static_cast<long>(j) * ldS;
+        const double t = hh::make(sc + j, a - j);
+        hh::applyLeft(c_.data() + j, a, a - j, 1, sc + j + 1, t);
+        if (j + 1 < rho) hh::applyLeft(sc + ldS + j, ldS, a - j, rho - j - 1, sc + j + 1, t);
+      }
+      hh::solveUpper(S, ldS, rho, c_.data(), y);  // R_S y1 = (Qᵀ c)_1
+    }
+    for (int i = rho; i < r; ++i) y[i] = 0.0;
+    for (int j = rho - 1; j >= 0; --j) hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
+    if (identity) {
+      for (int i = 0; i < r; ++i) xStar_[i] += y[i];
+    } else {
+      for (int i = 0; i < r; ++i) {
+        const double* z = Z + static_cast<long>(i) * n_;
+        const double yi = y[i];
+        for (int c = 0; c < n_; ++c) xStar_[c] += yi * z[c];
+      }
+    }
+    if (rho < r && !factored) nextBasis(k, Z, identity, r, rho);
+    if (!factored) zOf_[k + 1] = k + 1;
+    r -= rho;
+  }
+  rdim_[L_] = r;
+}
+
+void NativeSolver::nextBasis(int k, const double* Z, bool identity, int r, int rho) {
+  // The basis of what level k leaves: Z Q(:, rho..r−1), into Z_[k+1]'s
+  // columns rho..r−1. Either Q's q = r − rho trailing columns, formed by the
+  // reflections backwards on (0, I_q) (4 q S flops, S = Σ_{j<rho} (r − j)),
+  // then times Z (2 n r q more, none when Z = I), or Z times every
+  // reflection from the right (4 n S): the cheaper of the two.
+  namespace hh = householder;
+  const int ldT = static_cast<int>(T_.rows());
+  const double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;
+  const double* tau = &tau_[off_[k]];
+  const int q = r - rho;
+  const long S = static_cast<long>(rho) * r - static_cast<long>(rho) * (rho - 1) / 2;
+  double* W = Z_[k + 1].data();
+  zStart_[k + 1] = rho;
+  if (identity || q * (4 * S + 2L * n_ * r) < 4L * n_ * S) {
+    double* Y = identity ? W + static_cast<long>(rho) * n_ : qTrail_.data();  // r x q, leading dimension n
+    for (int c = 0; c < q; ++c) {
+      double* y = Y + static_cast<long>(c) * n_;
+      std::fill(y, y + r, 0.0);
+      y[rho + c] = 1.0;
+    }
+    for (int j = rho - 1; j >= 0; --j)  // rows < j of Y stay 0 until H_j
+      hh::applyLeft(Y + j, n_, r - j, q, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
+    if (identity) return;
+    for (int c = 0; c < q; ++c) {
+      double* w = W + static_cast<long>(rho + c) * n_;
+      const double* y = Y + static_cast<long>(c) * n_;
+      std::fill(w, w + n_, 0.0);
+      for (int i = 0; i < r; ++i) {
+        const double* z = Z + static_cast<long>(i) * n_;
+        const double yi = y[i];
+        for (int l = 0; l < n_; ++l) w[l] += yi * z[l];
+      }
+    }
+    return;
+  }
+  std::copy(Z, Z + static_cast<long>(r) * n_, W);
+  for (int j = 0; j < rho; ++j)
+    hh::applyRight(W + static_cast<long>(j) * n_, n_, n_, r - j, Mt + static_cast<long>(j) * ldT + j + 1, tau[j],
+                   work_.data());
+}
+
+}  // namespace hqp

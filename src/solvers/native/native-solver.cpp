@@ -1,0 +1,362 @@
+// The native solver: set-up, the rows of a problem, the strict solve (the
+// active-set loop: steps, blocking rows, releases, the anti-cycling memory)
+// and its result. The equality solves are in equality.cpp, the optimality
+// checks (multipliers, the cone test) in optimality.cpp, the damped mode in
+// damped.cpp.
+#include "hqp/solvers/native-solver.hpp"
+
+#include "../householder.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace hqp {
+
+NativeSolver::NativeSolver(NativeSettings settings) : s_(settings) {
+  if (!(s_.damping >= 0.0) || !std::isfinite(s_.damping))
+    throw std::invalid_argument("NativeSettings::damping must be finite and >= 0");
+}
+
+void NativeSolver::reset() {
+  warm_ = false;
+  std::fill(lastRank_.begin(), lastRank_.end(), 0);
+}
+
+void NativeSolver::setup(const Hierarchy& shape) {
+  n_ = shape.n;
+  L_ = static_cast<int>(shape.levels.size());
+  rows_.assign(L_, 0);
+  off_.assign(L_ + 1, 0);
+  for (int k = 0; k < L_; ++k) {
+    rows_[k] = shape.levels[k].rows();
+    off_[k + 1] = off_[k] + rows_[k];
+  }
+  M_ = off_[L_];
+  levelOf_.resize(M_);
+  local_.resize(M_);
+  for (int k = 0; k < L_; ++k)
+    for (int i = 0; i < rows_[k]; ++i) {
+      levelOf_[off_[k] + i] = k;
+      local_[off_[k] + i] = i;
+    }
+  status_.assign(M_, Off);
+  keep_.assign(M_, 0);
+  recent_.assign(M_, 0);
+  banned_.assign(M_, 0);
+  visitedKey_.assign(maxIterations(), 0);
+  visitedRow_.assign(maxIterations(), -1);
+  act_.assign(M_, 0);
+  nAct_.assign(L_, 0);
+  perm_.assign(M_, 0);
+  rank_.assign(L_, 0);
+  rdim_.assign(L_ + 1, 0);
+  zOf_.assign(L_ + 1, 0);
+  zStart_.assign(L_ + 1, 0);
+  T_.setZero(std::max(n_, 1), std::max(M_, 1));
+  tau_.setZero(std::max(M_, 1));
+  Z_.assign(L_ + 1, Eigen::MatrixXd::Zero(n_, n_));
+  Z_[0].setIdentity();
+  qTrail_.setZero(std::max(n_, 1), std::max(n_, 1));
+  basisB_.setup(n_);
+  coneE_.setZero(std::max(n_, 1), std::max(M_, 1));
+  coneW_.setZero(std::max(n_, 1), std::max(M_, 1));
+  coneBt_.setZero(std::max(n_, 1), std::max(M_, 1));
+  coneV_.setZero(std::max(n_, 1), std::max(n_, 1));
+  for (Eigen::VectorXd* v : {&coneQ_, &coneR_, &coneB_, &coneTauB_}) v->setZero(std::max(n_, 1));
+  for (Eigen::VectorXd* v : {&coneMu_, &coneZ_, &coneTau_}) v->setZero(std::max(M_, 1));
+  coneIdx_.assign(std::max(M_, 1), 0);
+  conePerm_.assign(std::max(M_, 1), 0);
+  conePassive_.assign(std::max(M_, 1), 0);
+  Ar_.setZero(M_, n_);
+  ax_.setZero(M_);
+  fullRank_.assign(L_, -1);
+  seenA_.assign(L_, Eigen::MatrixXd());
+  for (int k = 0; k < L_; ++k)
+    if (rows_[k] >= n_) seenA_[k].setZero(rows_[k], n_);
+  S_.setZero(std::max(M_, 1), std::max(n_, 1));
+  lastRank_.assign(L_, 0);
+  rankHint_.assign(L_, 0);
+  factorsFinal_ = false;
+  for (Eigen::VectorXd* v : {&x_, &xStar_, &d_, &g_, &h_}) v->setZero(n_);
+  for (Eigen::VectorXd* v : {&target_, &w_, &mu_, &c_, &scale_}) v->setZero(M_);
+  work_.setZero(std::max(n_, M_) + 1);
+  setupDamped();
+  warm_ = false;
+}
+
+bool NativeSolver::fitsShape(const Hierarchy& h) const {
+  bool same = h.n == n_ && static_cast<int>(h.levels.size()) == L_;
+  for (int k = 0; same && k < L_; ++k) same = h.levels[k].rows() == rows_[k];
+  return same;
+}
+
+namespace {
+// Column-major rows (m x n) into row-major dst, their norms on the way. N > 0:
+// n known at compile time (unrolled; the same sums in the same order).
+template <int N>
+void copyRowsWithNorms(const double* src, int m, int n, double* dst, double* norms) {
+  const int cols = N > 0 ? N : n;
+  for (int i = 0; i < m; ++i) {
+    double sq = 0.0;
+    for (int c = 0; c < cols; ++c) {
+      const double v = src[i + static_cast<long>(c) * m];
+      dst[static_cast<long>(i) * cols + c] = v;
+      sq += v * v;
+    }
+    norms[i] = std::sqrt(sq);
+  }
+}
+}  // namespace
+
+void NativeSolver::loadRows(const Hierarchy& h) {
+  if (!fitsShape(h)) setup(h);
+  // Plain loops: for a few columns Eigen's block assignment costs more in
+  // dispatch; a 7-joint arm's n unrolled.
+  for (int k = 0; k < L_; ++k) {
+    double* dst = Ar_.data() + static_cast<long>(off_[k]) * n_;
+    if (n_ == 7)
+      copyRowsWithNorms<7>(h.levels[k].A.data(), rows_[k], n_, dst, scale_.data() + off_[k]);
+    else
+      copyRowsWithNorms<0>(h.levels[k].A.data(), rows_[k], n_, dst, scale_.data() + off_[k]);
+  }
+}
+
+SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) { return solveStrict(h, out, nullptr); }
+
+SolveStatus NativeSolver::solveSameRows(const Hierarchy& h, const HierarchicalSolver& donorBase, HierarchySolution& out) {
+  const auto* d = dynamic_cast<const NativeSolver*>(&donorBase);
+  const bool fits = s_.damping == 0.0 && d && d != this && d->n_ == h.n && d->rows_.size() == h.levels.size() &&
+                    [&] {
+                      for (std::size_t k = 0; k < h.levels.size(); ++k)
+                        if (d->rows_[k] != h.levels[k].rows()) return false;
+                      return true;
+                    }();
+  return solveStrict(h, out, fits ? d : nullptr);
+}
+
+SolveStatus NativeSolver::solveStrict(const Hierarchy& h, HierarchySolution& out, const NativeSolver* rowsFrom) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start = s_.timeBudget > 0.0 ? Clock::now() : Clock::time_point{};
+  reusedFactors_ = false;
+  if (rowsFrom) {  // the donor's copy of these rows (same shape: no allocation)
+    if (!fitsShape(h)) setup(h);
+    Ar_ = rowsFrom->Ar_;
+    scale_ = rowsFrom->scale_;
+  } else {
+    loadRows(h);
+  }
+  out.resize(n_, L_);
+  factorsFinal_ = false;
+  if (s_.damping > 0.0) return solveDamped(h, out, start, 0);
+  ckReusable_ = false;
+  std::copy(lastRank_.begin(), lastRank_.end(), rankHint_.begin());
+  // Row kinds, scales; the working set kept from the last solve where it still fits.
+  const bool warm = warm_ && s_.warmStart && x_.allFinite();
+  if (!warm) x_.setZero();
+  for (int k = 0; k < L_; ++k) {
+    const Level& lv = h.levels[k];
+    for (int i = 0; i < rows_[k]; ++i) {
+      const int row = off_[k] + i;
+      const double lo = lv.lower[i], up = lv.upper[i];
+      signed char& st = status_[row];
+      switch (rowKind(lo, up)) {
+        case RowKind::Free: st = Off; break;
+        case RowKind::Equality: st = Equal; break;
+        case RowKind::Inequality:
+          if (!warm || st == Equal || (st == Lower && std::isinf(lo)) || (st == Upper && std::isinf(up))) st = Off;
+          break;
+      }
+    }
+  }
+  determined_ = L_;
+  for (int k = 0; k < L_ && determined_ == L_; ++k)
+    if (determines(h, k)) determined_ = k;
+  // Off rows violated at the start join the working set.
+  for (int row = 0; row < M_; ++row) {
+    if (status_[row] != Off) continue;
+    const Level& lv = h.levels[levelOf_[row]];
+    const int i = local_[row];
+    status_[row] = violatedSide(lv.lower[i], lv.upper[i], rowValue(row, x_));
+  }
+  const int maxIt = maxIterations();
+  std::fill(keep_.begin(), keep_.end(), 0);
+  std::fill(recent_.begin(), recent_.end(), 0);
+  std::fill(banned_.begin(), banned_.end(), 0);
+  nVisited_ = 0;
+  SolveStatus status = SolveStatus::Optimal;
+  int it = 0, solved = 0;  // solved: leading levels found optimal so far (they stay so, see the header)
+  int resets = 0;          // times the anti-cycling memory was cleared at an unproven stop
+  // The donor's factorization is this working set's when both are the same
+  // and it was made with the same rank hints and tolerances.
+  bool factored = rowsFrom && rowsFrom->factorsFinal_ && rowsFrom->status_ == status_ &&
+                  rowsFrom->rankHint_ == lastRank_ && rowsFrom->s_.rankTolerance == s_.rankTolerance &&
+                  rowsFrom->s_.rankHysteresis == s_.rankHysteresis;
+  if (factored) {
+    T_ = rowsFrom->T_;
+    tau_ = rowsFrom->tau_;
+    std::copy(rowsFrom->perm_.begin(), rowsFrom->perm_.end(), perm_.begin());
+    std::copy(rowsFrom->rank_.begin(), rowsFrom->rank_.end(), rank_.begin());
+    std::copy(rowsFrom->zOf_.begin(), rowsFrom->zOf_.end(), zOf_.begin());
+    std::copy(rowsFrom->zStart_.begin(), rowsFrom->zStart_.end(), zStart_.begin());
+    for (int k = 1; k <= L_; ++k)
+      if (zOf_[k] == k) Z_[k] = rowsFrom->Z_[k];
+    reusedFactors_ = true;
+  }
+  for (;;) {
+    collect(h);
+    solveEquality(factored);
+    factored = false;
+    d_ = xStar_ - x_;
+    double step = 1.0;
+    int block = -1;
+    signed char blockAs = Off;
+    for (int row = 0; row < M_; ++row) {
+      if (status_[row] != Off) continue;
+      const Level& lv = h.levels[levelOf_[row]];
+      const int i = local_[row];
+      const double ad = rowValue(row, d_);
+      if (ad == 0.0) continue;
+      const double v = rowValue(row, x_);
+      if (ad < 0.0 && std::isfinite(lv.lower[i])) {
+        const double t = std::max(0.0, (lv.lower[i] - v) / ad);
+        if (t < step) {
+          step = t;
+          block = row;
+          blockAs = Lower;
+        }
+      } else if (ad > 0.0 && std::isfinite(lv.upper[i])) {
+        const double t = std::max(0.0, (lv.upper[i] - v) / ad);
+        if (t < step) {
+          step = t;
+          block = row;
+          blockAs = Upper;
+        }
+      }
+    }
+    const double move = d_.norm(), negligible = 1e-12 * (1.0 + x_.norm());
+    const bool tiny = step <= 1e-6 || step * move <= negligible;
+    // x stays (the working set changed where a dependent row takes over): no
+    // step, so no blocking from rounding noise; look for the next release.
+    if (move <= negligible) block = -1;
+    if (block >= 0) {
+      if (tiny) {
+        // A row released since the last real progress blocks (almost) at
+        // once: its multiplier was no real descent direction (rows dependent
+        // across levels make the basic multipliers ambiguous, rounding does
+        // the rest). It stays until x makes real progress.
+        if (recent_[block]) keep_[block] = 1;
+      } else {
+        std::copy(banned_.begin(), banned_.end(), keep_.begin());
+        std::fill(recent_.begin(), recent_.end(), 0);
+      }
+      x_.noalias() += step * d_;
+      status_[block] = blockAs;
+    } else {
+      x_ = xStar_;
+      // The same working set and anti-cycling state as at an earlier release:
+      // what was released there led back here (rounding in a degenerate or
+      // conflicting level). That row stays for the rest of the solve.
+      // (Keys only once a release happened: a steady tick releases nothing.)
+      std::uint64_t key = 0;
+      int seen = -1;
+      if (nVisited_ > 0) {
+        key = stateKey();
+        for (int v = 0; v < nVisited_ && seen < 0; ++v)
+          if (visitedKey_[v] == key) seen = v;
+        if (seen >= 0) {
+          banned_[visitedRow_[seen]] = 1;
+          keep_[visitedRow_[seen]] = 1;
+        }
+      }
+      releasedRow_ = -1;
+      const bool released = release(h);
+      if (released && seen < 0 && nVisited_ < static_cast<int>(visitedKey_.size())) {
+        if (nVisited_ == 0) {  // the first: the key of the state before this release
+          const int r = releasedRow_;
+          std::swap(status_[r], releasedFrom_);
+          std::swap(recent_[r], releasedRecent_);
+          key = stateKey();
+          std::swap(status_[r], releasedFrom_);
+          std::swap(recent_[r], releasedRecent_);
+        }
+        visitedKey_[nVisited_] = key;
+        visitedRow_[nVisited_++] = releasedRow_;
+      }
+      solved = std::max(solved, verified_);
+      if (!released && resets < 2 && (doubt_ < L_ || std::find(keep_.begin(), keep_.end(), 1) != keep_.end())) {
+        // Stopped with rows kept against cycling (that would leave, or whose
+        // multipliers were not even tested): the levels from there are
+        // unproven. Forget the anti-cycling memory and look again (at most
+        // twice a solve; maxIterations bounds the rest).
+        ++resets;
+        std::fill(keep_.begin(), keep_.end(), 0);
+        std::fill(recent_.begin(), recent_.end(), 0);
+        std::fill(banned_.begin(), banned_.end(), 0);
+        nVisited_ = 0;
+        continue;
+      }
+      if (!released) {
+        factorsFinal_ = true;  // the last factorization is the final working set's
+        break;
+      }
+    }
+    if (++it >= maxIt) {
+      status = SolveStatus::IterationLimit;
+      break;
+    }
+    if (s_.timeBudget > 0.0 &&
+        std::chrono::duration<double>(Clock::now() - start).count() > s_.timeBudget) {
+      status = SolveStatus::TimeLimit;
+      break;
+    }
+  }
+  lastIterations_ = it;
+  return finish(h, out, status, solved, it);
+}
+
+SolveStatus NativeSolver::finish(const Hierarchy& h, HierarchySolution& out, SolveStatus status, int solved, int it) {
+  std::copy(rank_.begin(), rank_.end(), lastRank_.begin());
+  if (!x_.allFinite()) {
+    status = SolveStatus::NumericalFailure;
+    x_.setZero();
+  }
+  warm_ = status != SolveStatus::NumericalFailure;
+  out.x = x_;
+  const LevelStatus ls = status == SolveStatus::Optimal          ? LevelStatus::Optimal
+                         : status == SolveStatus::IterationLimit ? LevelStatus::IterationLimit
+                         : status == SolveStatus::TimeLimit      ? LevelStatus::TimeLimit
+                                                                 : LevelStatus::NumericalFailure;
+  if (status == SolveStatus::NumericalFailure) solved = 0;
+  if (n_ == 7)  // rowValue() unrolled; otherwise Eigen's kernel costs fewer instructions
+    for (int row = 0; row < M_; ++row) ax_[row] = rowValue(row, x_);
+  else
+    ax_.noalias() = Ar_ * x_;
+  for (int k = 0; k < L_; ++k) {
+    double sq = 0.0;  // r_k(x) = ‖v_k(x)‖ (as hqp::residual)
+    const Level& lv = h.levels[k];
+    for (int i = 0; i < rows_[k]; ++i) {
+      const double v = rowViolation(lv.lower[i], lv.upper[i], ax_[off_[k] + i]);
+      sq += v * v;
+    }
+    out.levels[k].residual = std::sqrt(sq);
+    out.levels[k].rank = rank_[k];
+    out.levels[k].status = rows_[k] == 0 ? LevelStatus::Empty : k < solved ? LevelStatus::Optimal : ls;
+  }
+  if (status == SolveStatus::Optimal && h.hasHardLevel()) {
+    const Level& hard = h.levels[0];
+    double scale = 1.0;
+    for (int i = 0; i < hard.rows(); ++i)
+      for (double b : {hard.lower[i], hard.upper[i]})
+        if (std::isfinite(b)) scale = std::max(scale, 1.0 + std::abs(b));
+    if (out.levels[0].residual > s_.hardTolerance * scale) status = SolveStatus::HardInfeasible;
+  }
+  out.status = status;
+  out.qpSolves = 1;
+  out.levelSolves = 1;
+  out.iterations = it;
+  return status;
+}
+
+}  // namespace hqp
