@@ -94,6 +94,8 @@ add_test(NAME package.find_package COMMAND ${CMAKE_COMMAND}
 set_tests_properties(package.find_package PROPERTIES PASS_REGULAR_EXPRESSION "consumer ok" TIMEOUT 600)
 
 hqp_test(test-transitions test-transitions.cpp)
+hqp_test(test-transition-requests test-transition-requests.cpp)
+target_link_libraries(test-transition-requests PRIVATE hqp_transitions hqp_backends hqp_io)
 target_link_libraries(test-transitions PRIVATE hqp_transitions hqp_backends hqp_io)
 
 hqp_test(test-robot-transitions test-robot-transitions.cpp)
