@@ -14,57 +14,57 @@ TaskState& TransitionStack::Impl::task(int id) {
   return tasks[id];
 }
 
-int TransitionStack::Impl::newMember(Member::Kind kind, std::vector<int> ids) {
-  Member m;
+int TransitionStack::Impl::newTransition(Transition::Kind kind, std::vector<int> ids) {
+  Transition m;
   m.kind = kind;
   m.tasks = std::move(ids);
-  pool.push_back(std::move(m));
-  const int mi = static_cast<int>(pool.size()) - 1;
-  for (int id : pool[mi].tasks) tasks[id].member = mi;
+  transitions.push_back(std::move(m));
+  const int mi = static_cast<int>(transitions.size()) - 1;
+  for (int id : transitions[mi].tasks) tasks[id].transition = mi;
   return mi;
 }
 
 void TransitionStack::Impl::joinChain(int mi) {
   ++version;
-  pool[mi].inChain = true;
-  pool[mi].joinGamma = rebasing >= 0 && laterViews ? -1.0 : 0.0;  // -1: set to this tick's γ in solve()
+  transitions[mi].inChain = true;
+  transitions[mi].joinGamma = rebasing >= 0 && laterViews ? -1.0 : 0.0;  // -1: set to this tick's γ in solve()
   chain.push_back(mi);  // capacity reserved in rebuildAll(): no allocation in a tick
 }
 
-Slot& TransitionStack::Impl::addAux(const std::string& name, Role role, const Structure& st, int member, int excluded, std::vector<int> forcedPlain, std::vector<int> writes) {
-  auto s = std::make_unique<Slot>();
+View& TransitionStack::Impl::addView(const std::string& name, Role role, const Structure& st, int transition, int excluded, std::vector<int> plainTasks, std::vector<int> writes) {
+  auto s = std::make_unique<View>();
   s->name = name;
   s->role = role;
-  s->member = member;
+  s->transition = transition;
   s->excluded = excluded;
-  s->forcedPlain = std::move(forcedPlain);
+  s->plainTasks = std::move(plainTasks);
   s->writes = std::move(writes);
   build(*s, st);
-  s->spare = spareOf(*s);
-  if (rebasing >= 0 && pool[rebasing].kind != Member::Reorder) s->spare->afterOf = rebasing;  // a rebase runs
-  aux.push_back(std::move(s));
-  pool[member].slots.push_back(static_cast<int>(aux.size()) - 1);
-  return *aux.back();
+  s->afterView = afterViewOf(*s);
+  if (rebasing >= 0 && transitions[rebasing].kind != Transition::Reorder) s->afterView->seesAfter = rebasing;  // a rebase runs
+  views.push_back(std::move(s));
+  transitions[transition].views.push_back(static_cast<int>(views.size()) - 1);
+  return *views.back();
 }
 
 
 
 void TransitionStack::Impl::startRebase(int b, double t) {
-  Member& B = pool[b];
+  Transition& B = transitions[b];
   const TaskState& T = tasks[B.tasks.front()];
   B.rebase = {t, T.timed ? T.act.duration : settings.rebaseDuration, 0.0, 1.0,
               T.timed ? T.act.profile : Profile::Cubic};
   rebasing = b;
   laterViews = false;
   for (int id : B.tasks) {
-    tasks[id].afterPlain = B.kind == Member::Reorder || tasks[id].beta >= 1.0;
+    tasks[id].afterPlain = B.kind == Transition::Reorder || tasks[id].beta >= 1.0;
     laterViews = laterViews || tasks[id].beta < 1.0;
   }
-  for (int mi : chain) pool[mi].joinGamma = 0.0;
-  if (B.kind != Member::Reorder) {
-    for (auto& s : aux)  // the slots' and the twins' spares
-      if (s->spare) s->spare->afterOf = b;
-    mainSpare.afterOf = b;
+  for (int mi : chain) transitions[mi].joinGamma = 0.0;
+  if (B.kind != Transition::Reorder) {
+    for (auto& s : views)  // the views' and the new-order views' after views
+      if (s->afterView) s->afterView->seesAfter = b;
+    mainAfter.seesAfter = b;
   }
 }
 
@@ -72,9 +72,9 @@ int TransitionStack::Impl::nextRebase(double t) const {
   int best = -1, state = -1;
   double bestEnd = 0.0;
   for (int mi : chain) {
-    const Member& m = pool[mi];
+    const Transition& m = transitions[mi];
     if (!atEnd(m, t)) continue;
-    if (m.kind == Member::State) {
+    if (m.kind == Transition::State) {
       if (state < 0) state = mi;
       continue;
     }
@@ -88,7 +88,7 @@ int TransitionStack::Impl::nextRebase(double t) const {
 }
 
 void TransitionStack::Impl::purge() {
-  pendingMain = nullptr;  // the slot may go; main is rebuilt from the structure after every purge
+  pendingMain = nullptr;  // the view may go; main is rebuilt from the structure after every purge
   Structure st;
   for (auto& lv : structure) {
     std::vector<int> keep;
@@ -103,48 +103,48 @@ void TransitionStack::Impl::purge() {
     if (!keep.empty()) st.push_back(keep);
   }
   structure = st;
-  for (auto& m : pool) {
+  for (auto& m : transitions) {
     m.after = present(m.after);
     m.before = present(m.before);
   }
-  // Compact the pool and the slots (twins follow the slots they mirror).
-  std::vector<Member> keptPool;
-  std::vector<std::unique_ptr<Slot>> keptAux;
-  std::vector<int> remap(pool.size(), -1), slotRemap(aux.size(), -1);
-  for (std::size_t i = 0; i < pool.size(); ++i) {
-    if (pool[i].retired) continue;
-    remap[i] = static_cast<int>(keptPool.size());
-    keptPool.push_back(std::move(pool[i]));
-    for (int& si : keptPool.back().slots) {
+  // Compact the transitions and the views (new-order views follow the views they mirror).
+  std::vector<Transition> keptTransitions;
+  std::vector<std::unique_ptr<View>> keptViews;
+  std::vector<int> remap(transitions.size(), -1), viewRemap(views.size(), -1);
+  for (std::size_t i = 0; i < transitions.size(); ++i) {
+    if (transitions[i].retired) continue;
+    remap[i] = static_cast<int>(keptTransitions.size());
+    keptTransitions.push_back(std::move(transitions[i]));
+    for (int& si : keptTransitions.back().views) {
       const int was = si;
-      si = slotRemap[was] = static_cast<int>(keptAux.size());
-      aux[was]->member = aux[was]->spare->member = remap[i];
-      keptAux.push_back(std::move(aux[was]));
+      si = viewRemap[was] = static_cast<int>(keptViews.size());
+      views[was]->transition = views[was]->afterView->transition = remap[i];
+      keptViews.push_back(std::move(views[was]));
     }
   }
-  for (auto& m : keptPool) {
-    std::vector<int> twins;
-    for (int tw : m.twins) {
-      Slot& w = *aux[tw];
-      if (w.twinOf < 0 || slotRemap[w.twinOf] < 0) continue;  // what it mirrors is gone
-      w.twinOf = slotRemap[w.twinOf];
-      w.member = w.spare->member = keptAux[w.twinOf]->member;
-      w.afterOf = static_cast<int>(&m - keptPool.data());
-      twins.push_back(static_cast<int>(keptAux.size()));
-      keptAux.push_back(std::move(aux[tw]));
+  for (auto& m : keptTransitions) {
+    std::vector<int> newOrderViews;
+    for (int tw : m.newOrderViews) {
+      View& w = *views[tw];
+      if (w.mirrors < 0 || viewRemap[w.mirrors] < 0) continue;  // what it mirrors is gone
+      w.mirrors = viewRemap[w.mirrors];
+      w.transition = w.afterView->transition = keptViews[w.mirrors]->transition;
+      w.seesAfter = static_cast<int>(&m - keptTransitions.data());
+      newOrderViews.push_back(static_cast<int>(keptViews.size()));
+      keptViews.push_back(std::move(views[tw]));
     }
-    m.twins = twins;
+    m.newOrderViews = newOrderViews;
   }
-  for (auto& s : keptAux)  // a running rebase keeps its view (the slots' and the twins' spares)
-    if (int& a = s->spare->afterOf; a >= 0) a = remap[a];
-  if (mainSpare.afterOf >= 0) mainSpare.afterOf = remap[mainSpare.afterOf];
-  for (std::size_t i = 0; i < keptPool.size(); ++i)
-    if (keptPool[i].mainTwin) keptPool[i].mainTwin->afterOf = static_cast<int>(i);
-  pool = std::move(keptPool);
-  aux = std::move(keptAux);
+  for (auto& s : keptViews)  // a running rebase keeps its view (the views' and the new-order views' after views)
+    if (int& a = s->afterView->seesAfter; a >= 0) a = remap[a];
+  if (mainAfter.seesAfter >= 0) mainAfter.seesAfter = remap[mainAfter.seesAfter];
+  for (std::size_t i = 0; i < keptTransitions.size(); ++i)
+    if (keptTransitions[i].mainNewOrder) keptTransitions[i].mainNewOrder->seesAfter = static_cast<int>(i);
+  transitions = std::move(keptTransitions);
+  views = std::move(keptViews);
   rebasing = rebasing >= 0 ? remap[rebasing] : -1;
   for (int& c : chain) c = remap[c];
-  for (auto& T : tasks) T.member = T.member >= 0 ? remap[T.member] : -1;
+  for (auto& T : tasks) T.transition = T.transition >= 0 ? remap[T.transition] : -1;
 }
 
 Structure TransitionStack::Impl::visibleOrder() const {
@@ -164,16 +164,16 @@ int TransitionStack::Impl::levelIndex(const Structure& st, int id) {
   return -1;
 }
 
-void TransitionStack::Impl::startAlone(int id, Member::Kind kind, TaskPhase phase, double from, double to, Mode before, double t, double duration, Profile p) {
+void TransitionStack::Impl::startAlone(int id, Transition::Kind kind, TaskPhase phase, double from, double to, Mode before, double t, double duration, Profile p) {
   TaskState& T = tasks[id];
   T.phase = phase;
   T.timed = true;
   T.beta = from;
   T.act = {t, duration, from, to, p};
   T.before = before;
-  const int mi = newMember(kind, {id});
+  const int mi = newTransition(kind, {id});
   rebuildAll();
-  addAux("without:" + T.name, Role::Without, structure, mi, id, {}, {id});
+  addView("without:" + T.name, Role::Without, structure, mi, id, {}, {id});
   joinChain(mi);
 }
 
@@ -216,18 +216,18 @@ void TransitionStack::Impl::place(int id, int level, bool newLevel, const char* 
 }
 
 void TransitionStack::Impl::noReorderRunning(const char* what) const {
-  for (const auto& m : pool)
-    if (!m.retired && m.kind == Member::Reorder)
+  for (const auto& m : transitions)
+    if (!m.retired && m.kind == Transition::Reorder)
       throw NotNow(std::string(what) + ": a reorder is running; structural requests wait for its end");
 }
 
 
-bool TransitionStack::Impl::canLeave(const Member& m, bool front, bool alone) const {
+bool TransitionStack::Impl::canLeave(const Transition& m, bool front, bool alone) const {
   if (alone) return true;
-  if (m.kind == Member::Replace) return false;
+  if (m.kind == Transition::Replace) return false;
   // A RiseFromOld reorder at its end is the new order, plain, for those
   // after it; those before it see the old order until it rebases.
-  if (m.kind == Member::Reorder && (!m.newRule || !front)) return false;
+  if (m.kind == Transition::Reorder && (!m.newRule || !front)) return false;
   for (int id : m.tasks) {
     const TaskState& T = tasks[id];
     const bool one = T.beta >= 1.0;
@@ -238,36 +238,36 @@ bool TransitionStack::Impl::canLeave(const Member& m, bool front, bool alone) co
 
 void TransitionStack::Impl::leave(int mi) {
   ++version;
-  Member& m = pool[mi];
+  Transition& m = transitions[mi];
   m.inChain = false;
   for (int id : m.tasks) {
     TaskState& T = tasks[id];
     T.timed = false;
-    if (T.stateDriven && m.kind == Member::State) {
-      T.phase = TaskPhase::StateDriven;  // idle at 0 or 1, its member kept for the next time
+    if (T.stateDriven && m.kind == Transition::State) {
+      T.phase = TaskPhase::StateDriven;  // idle at 0 or 1, its transition kept for the next time
       continue;
     }
-    const bool out = m.kind != Member::Reorder && T.beta <= 0.0;  // fallers stay, in the new order
+    const bool out = m.kind != Transition::Reorder && T.beta <= 0.0;  // fallers stay, in the new order
     T.phase = out ? TaskPhase::Absent : TaskPhase::Settled;
     T.beta = out ? 0.0 : 1.0;
     T.dormant = out;
     T.stateDriven = false;
-    T.member = -1;
+    T.transition = -1;
   }
-  if (m.kind == Member::Reorder) {
-    for (int tw : m.twins) {  // the other transitions' slots take the new order
-      Slot& w = *aux[tw];
-      swapProblem(*aux[w.twinOf], w);
-      std::swap(aux[w.twinOf]->spare, w.spare);
-      w.twinOf = -1;  // spent
+  if (m.kind == Transition::Reorder) {
+    for (int tw : m.newOrderViews) {  // the other transitions' views take the new order
+      View& w = *views[tw];
+      swapProblem(*views[w.mirrors], w);
+      std::swap(views[w.mirrors]->afterView, w.afterView);
+      w.mirrors = -1;  // spent
     }
     // The main problem in the new order becomes main at the start of the
     // next tick (now would hand this tick's command over to an unsolved
     // problem).
-    if (m.mainTwin) pendingMain = m.mainTwin.get();
+    if (m.mainNewOrder) pendingMain = m.mainNewOrder.get();
     if (!m.newRule) structure.swap(m.after);  // the new order, allocated at the request (a copy could allocate)
   }
-  if (m.kind != Member::State) m.retired = true;
+  if (m.kind != Transition::State) m.retired = true;
 }
 
 }  // namespace hqp

@@ -47,15 +47,17 @@ struct TaskState {
   // While a rebase runs: the reference as the views after it give it (every
   // task seen as after the rebasing transition's end), read by those views.
   Eigen::VectorXd refAfter;
-  int member = -1;   // pool index of the transition that drives it (-1: none)
+  int transition = -1;   // index (in Impl::transitions) of the transition that drives it; -1: none
   Mode before = Mode::Plain;  // how it looked before its transition started
   bool afterPlain = true;     // how it will look after its end (fixed when a rebase starts)
 };
 
 // What an auxiliary problem is for.
-enum class Role { Main, Without, ReplaceRef, ReorderOld, ReorderNew, Twin, Spare };
+enum class Role { Main, Without, ReplaceRef, ReorderOld, ReorderNew, NewOrder, After };
 
-struct Slot {
+// A problem the tick solves: the main one, or one a transition takes a
+// reference from, seen as the chain says; with its solver and solution.
+struct View {
   std::string name;
   Role role = Role::Main;
   Structure structure;
@@ -63,17 +65,17 @@ struct Slot {
   std::vector<int> levelOf, offsetOf;  // per task id, -1 if not in this problem
   std::unique_ptr<HierarchicalSolver> solver;
   HierarchySolution sol;
-  int member = -1;               // pool index of its transition; -1 for main
+  int transition = -1;               // index of its transition; -1 for main
   int excluded = -1;             // left free
-  std::vector<int> forcedPlain;  // treated as plain (or scaled by scaledBy's β)
+  std::vector<int> plainTasks;  // treated as plain (or scaled by scaledBy's β)
   int scaledBy = -1;
   std::vector<int> writes;  // tasks whose reference this problem gives
-  int twinOf = -1;   // a reorder's twin: the aux slot it mirrors (in the new order)
-  int afterOf = -1;  // a twin or spare sees this member's tasks as after its end
-  std::unique_ptr<Slot> spare;  // the same problem for a rebase of a later transition
+  int mirrors = -1;   // a reorder's new-order view: the view it mirrors
+  int seesAfter = -1;  // a new-order or after view sees this transition's tasks as after its end
+  std::unique_ptr<View> afterView;  // the same problem for a rebase of a later transition
 };
 
-struct Member {
+struct Transition {
   enum Kind { Insert, Remove, Replace, Reorder, State } kind = Insert;
   std::vector<int> tasks;
   Structure after;         // reorder: the structure at its end
@@ -82,17 +84,17 @@ struct Member {
   // the transitions before it in the chain, until it leaves or rebases).
   bool newRule = false;
   Structure before;
-  std::vector<int> slots;  // indices into aux
+  std::vector<int> views;  // its problems: indices into Impl::views
   bool inChain = false;
   bool retired = false;
   int pos = -1;  // position in the chain this tick
-  // A reorder's twins of every other transition's slots, in the new order
+  // A reorder's new-order views of every other transition's views, in the new order
   // and seeing it as after its end: for its rebase, and they become those
-  // slots at its end. (Other transitions rebase on the slots' spares.)
-  std::vector<int> twins;
+  // views at its end. (Other transitions rebase on the views' after views.)
+  std::vector<int> newOrderViews;
   // A reorder by ReorderRule::Paper: the main problem in the new order,
   // seeing it as after its end (the main problem from its end on).
-  std::unique_ptr<Slot> mainTwin;
+  std::unique_ptr<View> mainNewOrder;
   TimedActivation rebase;  // γ while its rebase runs (0 -> 1, or back to 0)
   double joinGamma = 0.0;  // γ of the rebase running when it joined the chain behind it (0: none)
 };
@@ -138,16 +140,16 @@ struct TransitionStack::Impl {
   Level top;  // the level right below the hard rows, above every task
   int topRowCount = 0;
   Structure structure;  // of the main problem, dormant tasks included
-  Slot main;
+  View main;
   // The main problem seeing the rebasing transition as after its end (its
   // tasks that end at β = 0 then blend toward its answer): see solve().
-  Slot mainSpare;
-  Slot* pendingMain = nullptr;  // its problem becomes main at the next solve() (a paper reorder's end)
-  std::vector<std::unique_ptr<Slot>> aux;
-  std::vector<Member> pool;
-  std::vector<int> chain;  // pool indices in the order they started
-  std::vector<const Slot*> solved;  // problems solved so far in this tick
-  int rebasing = -1;   // the member whose rebase runs (-1: none)
+  View mainAfter;
+  View* pendingMain = nullptr;  // its problem becomes main at the next solve() (a paper reorder's end)
+  std::vector<std::unique_ptr<View>> views;
+  std::vector<Transition> transitions;
+  std::vector<int> chain;  // transitions indices in the order they started
+  std::vector<const View*> solved;  // problems solved so far in this tick
+  int rebasing = -1;   // the transition whose rebase runs (-1: none)
   double gamma = 0.0;  // its γ this tick
   // The rebasing transition has tasks that end at β = 0 (pinned to their
   // reference): the transitions after it and the main problem move too.
@@ -174,12 +176,12 @@ struct TransitionStack::Impl {
   int fixCount = 0;                  // rows gathered in the last profile
   bool fixKnown = false;             // the profile is this tick's
   // at build(main): allocates
-  void setupFixed(const Slot& s);
+  void setupFixed(const View& s);
   void fixProfile();
 
   bool fixedAbove(int level);
 
-  // Aux slot si's references move nothing this tick: each task it writes is,
+  // Aux view si's references move nothing this tick: each task it writes is,
   // in the main problem, below levels that fix x (or at β = 1, where its
   // reference is not read), and no other auxiliary problem reads it.
   bool referencesIdle(int si);
@@ -187,53 +189,53 @@ struct TransitionStack::Impl {
   TaskState& task(int id);
 
   // ---------------------------------------------------------------- shapes (allocate)
-  void build(Slot& s, const Structure& st);
+  void build(View& s, const Structure& st);
 
-  int newMember(Member::Kind kind, std::vector<int> ids);
+  int newTransition(Transition::Kind kind, std::vector<int> ids);
 
   void joinChain(int mi);
 
-  Slot& addAux(const std::string& name, Role role, const Structure& st, int member, int excluded,
-               std::vector<int> forcedPlain, std::vector<int> writes);
+  View& addView(const std::string& name, Role role, const Structure& st, int transition, int excluded,
+               std::vector<int> plainTasks, std::vector<int> writes);
 
-  // A copy of slot o's problem (same rows, modes, writes), unsolved.
-  std::unique_ptr<Slot> spareOf(const Slot& o, const Structure* st = nullptr);
+  // A copy of view o's problem (same rows, modes, writes), unsolved.
+  std::unique_ptr<View> afterViewOf(const View& o, const Structure* st = nullptr);
 
-  // A reorder's twins: of every slot of every live transition, in the new order.
-  void addTwins(int b);
+  // A reorder's new-order views: of every view of every live transition, in the new order.
+  void addNewOrderViews(int b);
 
-  // Slot si's twin for reorder r (its problem in r's new order), or nullptr.
-  Slot* twinOf(int si, int r) const;
+  // View si's new-order view for reorder r (its problem in r's new order), or nullptr.
+  View* newOrderViewOf(int si, int r) const;
 
   // The live reorder by ReorderRule::RiseFromOld (-1: none; one at a time).
   int liveNewRuleReorder() const;
 
   int chainIndex(int mi) const;
 
-  // The problem slot si solves this tick: a transition after a live
+  // The problem view si solves this tick: a transition after a live
   // RiseFromOld reorder in the chain sees it blended, so in the new order
-  // (the slot's twin); the others see it as before it started.
-  Slot& primary(int si, int reorder);
+  // (the view's new-order view); the others see it as before it started.
+  View& primary(int si, int reorder);
 
-  // Slot si's problem as the rebasing transition will leave it, or nullptr:
+  // View si's problem as the rebasing transition will leave it, or nullptr:
   // for the transitions before it in the chain (they see it in its
   // before-mode), and with laterViews for those after it (they see its tasks
   // that end at β = 0 pinned to their references).
-  Slot* rebaseView(int si, Slot& primary) const;
+  View* rebaseView(int si, View& primary) const;
 
-  // How far member mi's references have moved to its rebase view: γ for
+  // How far transition mi's references have moved to its rebase view: γ for
   // those that were in the chain when the rebase started; for one that joined
   // behind it since, from 0 at its join to 1 with γ (its join stays exact).
   double viewWeight(int mi) const;
 
   // The main problem seeing the rebasing transition as after its end.
-  Slot& mainView();
+  View& mainView();
 
-  // The structure slot s is built in: the structure of the problems at its
+  // The structure view s is built in: the structure of the problems at its
   // place in the chain (see primary()).
-  const Structure& structureFor(const Slot& s) const;
+  const Structure& structureFor(const View& s) const;
 
-  // Starts member b's rebase at t: its γ rises over its own duration (a
+  // Starts transition b's rebase at t: its γ rises over its own duration (a
   // state-driven one: settings.rebaseDuration).
   void startRebase(int b, double t);
 
@@ -246,7 +248,7 @@ struct TransitionStack::Impl {
 
   // A copy of the main problem (in `st`) that sees the rebasing transition,
   // or the reorder it belongs to, as after its end.
-  void buildMainView(Slot& s, const Structure& st);
+  void buildMainView(View& s, const Structure& st);
 
   // The structure without the tasks no longer in the stack and empty levels.
   Structure present(const Structure& st) const;
@@ -259,8 +261,8 @@ struct TransitionStack::Impl {
   static int levelIndex(const Structure& st, int id);
 
   // Starts a timed transition of one task whose reference is the stack
-  // without it (insert, remove): its member, auxiliary problem, chain place.
-  void startAlone(int id, Member::Kind kind, TaskPhase phase, double from, double to, Mode before, double t,
+  // without it (insert, remove): its transition, auxiliary problem, chain place.
+  void startAlone(int id, Transition::Kind kind, TaskPhase phase, double from, double to, Mode before, double t,
                   double duration, Profile p);
 
   // Puts a task into the structure at `level` of order() (a request: allocates).
@@ -283,76 +285,76 @@ struct TransitionStack::Impl {
   // naming the task and the field; allocates only then.
   void checkInputs(double t) const;
 
-  Mode modeOf(const Slot& s, int id) const;
+  Mode modeOf(const View& s, int id) const;
 
-  // The slot's problem from the tasks' rows this tick. Raw loops: ten tasks
+  // The view's problem from the tasks' rows this tick. Raw loops: ten tasks
   // of a row or a few cost more in Eigen's block dispatch than in copying.
-  void fill(Slot& s, bool afterRefs = false);
+  void fill(View& s, bool afterRefs = false);
 
-  bool slotNeeded(const Slot& s) const;
+  bool viewNeeded(const View& s) const;
 
-  bool atEnd(const Member& m, double t) const;
+  bool atEnd(const Transition& m, double t) const;
 
   // Whether a transition at its end may leave the chain exactly: from the
   // front, if later ones see it at β = 1 (plain, as after); from the back, if
   // earlier ones already see it as it will be after (its before-mode).
-  bool canLeave(const Member& m, bool front, bool alone) const;
+  bool canLeave(const Transition& m, bool front, bool alone) const;
 
-  // Exchanges two slots' problems (shape, solver and solution): no allocation.
-  static void swapProblem(Slot& a, Slot& b);
+  // Exchanges two views' problems (shape, solver and solution): no allocation.
+  static void swapProblem(View& a, View& b);
 
   // A transition leaves the chain: its tasks settle, leave or go idle.
   void leave(int mi);
 };
 
 // Called every tick from solve(): defined here to be inlined there.
-inline bool TransitionStack::Impl::slotNeeded(const Slot& s) const {
-  if (s.member < 0 || !pool[s.member].inChain) return false;
+inline bool TransitionStack::Impl::viewNeeded(const View& s) const {
+  if (s.transition < 0 || !transitions[s.transition].inChain) return false;
   for (int id : s.writes)
     if (tasks[id].beta < 1.0) return true;
   return false;
 }
 
 inline double TransitionStack::Impl::viewWeight(int mi) const {
-  const double g0 = pool[mi].joinGamma;
+  const double g0 = transitions[mi].joinGamma;
   if (g0 == 0.0) return gamma;
   if (g0 < 0.0) return 0.0;
   return g0 >= 1.0 ? 1.0 : std::clamp((gamma - g0) / (1.0 - g0), 0.0, 1.0);
 }
 
-inline Slot* TransitionStack::Impl::rebaseView(int si, Slot& primary) const {
+inline View* TransitionStack::Impl::rebaseView(int si, View& primary) const {
   if (rebasing < 0) return nullptr;
-  const int pos = pool[aux[si]->member].pos, rb = pool[rebasing].pos;
+  const int pos = transitions[views[si]->transition].pos, rb = transitions[rebasing].pos;
   if (pos == rb || (pos > rb && !laterViews)) return nullptr;
-  if (pool[rebasing].kind != Member::Reorder) return primary.spare.get();
-  return twinOf(si, rebasing);
+  if (transitions[rebasing].kind != Transition::Reorder) return primary.afterView.get();
+  return newOrderViewOf(si, rebasing);
 }
 
-inline Slot* TransitionStack::Impl::twinOf(int si, int r) const {
-  for (int tw : pool[r].twins)
-    if (aux[tw]->twinOf == si) return aux[tw].get();
+inline View* TransitionStack::Impl::newOrderViewOf(int si, int r) const {
+  for (int tw : transitions[r].newOrderViews)
+    if (views[tw]->mirrors == si) return views[tw].get();
   return nullptr;
 }
 
-inline Slot& TransitionStack::Impl::primary(int si, int reorder) {
-  Slot& s = *aux[si];
-  if (reorder < 0 || s.member == reorder || pool[s.member].pos < pool[reorder].pos) return s;
-  Slot* tw = twinOf(si, reorder);
+inline View& TransitionStack::Impl::primary(int si, int reorder) {
+  View& s = *views[si];
+  if (reorder < 0 || s.transition == reorder || transitions[s.transition].pos < transitions[reorder].pos) return s;
+  View* tw = newOrderViewOf(si, reorder);
   return tw ? *tw : s;
 }
 
-inline Slot& TransitionStack::Impl::mainView() {
-  Member& B = pool[rebasing];
-  return B.mainTwin ? *B.mainTwin : mainSpare;
+inline View& TransitionStack::Impl::mainView() {
+  Transition& B = transitions[rebasing];
+  return B.mainNewOrder ? *B.mainNewOrder : mainAfter;
 }
 
 inline int TransitionStack::Impl::liveNewRuleReorder() const {
-  for (std::size_t mi = 0; mi < pool.size(); ++mi)
-    if (!pool[mi].retired && pool[mi].kind == Member::Reorder && pool[mi].newRule) return static_cast<int>(mi);
+  for (std::size_t mi = 0; mi < transitions.size(); ++mi)
+    if (!transitions[mi].retired && transitions[mi].kind == Transition::Reorder && transitions[mi].newRule) return static_cast<int>(mi);
   return -1;
 }
 
-inline bool TransitionStack::Impl::atEnd(const Member& m, double t) const {
+inline bool TransitionStack::Impl::atEnd(const Transition& m, double t) const {
   for (int id : m.tasks) {
     const TaskState& T = tasks[id];
     if (T.timed ? !T.act.finished(t) : (T.beta > 0.0 && T.beta < 1.0)) return false;

@@ -2,7 +2,7 @@
 
 namespace hqp {
 
-void TransitionStack::Impl::setupFixed(const Slot& s) {
+void TransitionStack::Impl::setupFixed(const View& s) {
   int rows = hard.rows() + top.rows();
   for (const auto& lv : s.structure)
     for (int id : lv) rows += tasks[id].rows.rows();
@@ -97,16 +97,16 @@ bool TransitionStack::Impl::fixedAbove(int level) {
 }
 
 bool TransitionStack::Impl::referencesIdle(int si) {
-  const Slot& s = *aux[si];
+  const View& s = *views[si];
   for (int id : s.writes) {
     const TaskState& T = tasks[id];
     if (T.beta >= 1.0) continue;
-    const auto levelIn = [id](const Slot& p) {
+    const auto levelIn = [id](const View& p) {
       return id < static_cast<int>(p.levelOf.size()) ? p.levelOf[id] : -1;
     };
-    for (std::size_t o = 0; o < aux.size(); ++o) {
-      const Slot& other = *aux[o];
-      if (static_cast<int>(o) == si || levelIn(other) < 0 || !slotNeeded(other)) continue;
+    for (std::size_t o = 0; o < views.size(); ++o) {
+      const View& other = *views[o];
+      if (static_cast<int>(o) == si || levelIn(other) < 0 || !viewNeeded(other)) continue;
       if (modeOf(other, id) == Mode::Blend) return false;
     }
     if (levelIn(main) >= 0 && !fixedAbove(levelIn(main))) return false;
@@ -114,7 +114,7 @@ bool TransitionStack::Impl::referencesIdle(int si) {
   return true;
 }
 
-void TransitionStack::Impl::build(Slot& s, const Structure& st) {
+void TransitionStack::Impl::build(View& s, const Structure& st) {
   s.structure = st;
   s.h = Hierarchy(n);
   if (hard.rows() > 0) s.h.levels.push_back(hard);
@@ -137,33 +137,33 @@ void TransitionStack::Impl::build(Slot& s, const Structure& st) {
   s.sol.resize(n, static_cast<int>(s.h.levels.size()));
 }
 
-std::unique_ptr<Slot> TransitionStack::Impl::spareOf(const Slot& o, const Structure* st) {
-  auto w = std::make_unique<Slot>();
+std::unique_ptr<View> TransitionStack::Impl::afterViewOf(const View& o, const Structure* st) {
+  auto w = std::make_unique<View>();
   w->name = "rebase:" + o.name;
-  w->role = Role::Spare;
-  w->member = o.member;
+  w->role = Role::After;
+  w->transition = o.transition;
   w->excluded = o.excluded;
-  w->forcedPlain = o.forcedPlain;
+  w->plainTasks = o.plainTasks;
   w->scaledBy = o.scaledBy;
   w->writes = o.writes;
   build(*w, st ? *st : o.structure);
   return w;
 }
 
-void TransitionStack::Impl::addTwins(int b) {
-  const int members = static_cast<int>(pool.size());
-  for (int mi = 0; mi < members; ++mi) {
-    if (mi == b || pool[mi].retired) continue;
-    const std::vector<int> slots = pool[mi].slots;
-    for (int si : slots) {
-      auto w = spareOf(*aux[si], &pool[b].after);
-      w->name = "new-order:" + aux[si]->name;
-      w->role = Role::Twin;
-      w->twinOf = si;
-      w->afterOf = b;
-      w->spare = spareOf(*w);
-      aux.push_back(std::move(w));
-      pool[b].twins.push_back(static_cast<int>(aux.size()) - 1);
+void TransitionStack::Impl::addNewOrderViews(int b) {
+  const int count = static_cast<int>(transitions.size());
+  for (int mi = 0; mi < count; ++mi) {
+    if (mi == b || transitions[mi].retired) continue;
+    const std::vector<int> own = transitions[mi].views;
+    for (int si : own) {
+      auto w = afterViewOf(*views[si], &transitions[b].after);
+      w->name = "new-order:" + views[si]->name;
+      w->role = Role::NewOrder;
+      w->mirrors = si;
+      w->seesAfter = b;
+      w->afterView = afterViewOf(*w);
+      views.push_back(std::move(w));
+      transitions[b].newOrderViews.push_back(static_cast<int>(views.size()) - 1);
     }
   }
 }
@@ -173,14 +173,14 @@ void TransitionStack::Impl::addTwins(int b) {
 
 
 
-const Structure& TransitionStack::Impl::structureFor(const Slot& s) const {
-  const Member& m = pool[s.member];
-  if (m.kind == Member::Reorder && s.role == Role::ReorderNew) return m.after;
+const Structure& TransitionStack::Impl::structureFor(const View& s) const {
+  const Transition& m = transitions[s.transition];
+  if (m.kind == Transition::Reorder && s.role == Role::ReorderNew) return m.after;
   const int r = liveNewRuleReorder();
   if (r >= 0) {
-    if (s.member == r) return pool[r].before;
-    const int ci = chainIndex(s.member), cr = chainIndex(r);
-    if (ci >= 0 && (cr < 0 || ci < cr)) return pool[r].before;
+    if (s.transition == r) return transitions[r].before;
+    const int ci = chainIndex(s.transition), cr = chainIndex(r);
+    if (ci >= 0 && (cr < 0 || ci < cr)) return transitions[r].before;
   }
   return structure;
 }
@@ -189,28 +189,28 @@ void TransitionStack::Impl::rebuildAll() {
   pendingMain = nullptr;  // main is built from the structure (the new order) here
   build(main, structure);
   setupFixed(main);
-  buildMainView(mainSpare, structure);
-  for (auto& m : pool) {
+  buildMainView(mainAfter, structure);
+  for (auto& m : transitions) {
     if (m.retired) continue;
-    for (int si : m.slots) {
-      const Structure st = structureFor(*aux[si]);
-      build(*aux[si], st);
-      build(*aux[si]->spare, st);
+    for (int si : m.views) {
+      const Structure st = structureFor(*views[si]);
+      build(*views[si], st);
+      build(*views[si]->afterView, st);
     }
-    for (int tw : m.twins) {
-      build(*aux[tw], m.after);
-      build(*aux[tw]->spare, m.after);
+    for (int tw : m.newOrderViews) {
+      build(*views[tw], m.after);
+      build(*views[tw]->afterView, m.after);
     }
-    if (m.mainTwin) buildMainView(*m.mainTwin, m.after);
+    if (m.mainNewOrder) buildMainView(*m.mainNewOrder, m.after);
   }
-  chain.reserve(pool.size() + tasks.size());
-  solved.reserve(aux.size() + 2 * pool.size() + 4);
+  chain.reserve(transitions.size() + tasks.size());
+  solved.reserve(views.size() + 2 * transitions.size() + 4);
 }
 
-void TransitionStack::Impl::buildMainView(Slot& s, const Structure& st) {
-  s.role = &s == &mainSpare ? Role::Spare : Role::Twin;
-  s.name = &s == &mainSpare ? "rebase:main" : "new-order:main";
-  s.member = -1;
+void TransitionStack::Impl::buildMainView(View& s, const Structure& st) {
+  s.role = &s == &mainAfter ? Role::After : Role::NewOrder;
+  s.name = &s == &mainAfter ? "rebase:main" : "new-order:main";
+  s.transition = -1;
   build(s, st);
 }
 
@@ -239,33 +239,33 @@ void TransitionStack::Impl::checkInputs(double t) const {
         throw std::invalid_argument("task '" + T.name + "': " + d);
 }
 
-Mode TransitionStack::Impl::modeOf(const Slot& s, int id) const {
+Mode TransitionStack::Impl::modeOf(const View& s, int id) const {
   const TaskState& T = tasks[id];
   if (T.dormant) return Mode::Free;
-  const int mi = T.member;
-  // A spare, or a view of the main problem: as after that transition's
-  // end. A twin: the same for a transition before the reorder in the chain
-  // and after a paper reorder (a twin of a transition after a RiseFromOld
+  const int mi = T.transition;
+  // An after view, or a view of the main problem: as after that transition's
+  // end. A new-order view: the same for a transition before the reorder in the chain
+  // and after a paper reorder (a new-order view of a transition after a RiseFromOld
   // reorder is its problem, seeing the reorder blended).
-  if (s.afterOf >= 0 && mi == s.afterOf &&
-      (s.role == Role::Spare || s.member < 0 || pool[s.member].pos < pool[mi].pos || !pool[mi].newRule))
+  if (s.seesAfter >= 0 && mi == s.seesAfter &&
+      (s.role == Role::After || s.transition < 0 || transitions[s.transition].pos < transitions[mi].pos || !transitions[mi].newRule))
     return T.afterPlain ? Mode::Plain : Mode::Free;
-  if (mi < 0 || !pool[mi].inChain) {  // not in transition
+  if (mi < 0 || !transitions[mi].inChain) {  // not in transition
     if (T.phase == TaskPhase::Settled) return Mode::Plain;
     if (T.stateDriven) return T.beta >= 1.0 ? Mode::Plain : Mode::Free;
     return Mode::Free;
   }
-  if (s.member < 0) return Mode::Blend;  // main
-  const int pi = pool[mi].pos, pj = pool[s.member].pos;
+  if (s.transition < 0) return Mode::Blend;  // main
+  const int pi = transitions[mi].pos, pj = transitions[s.transition].pos;
   if (pi < pj) return Mode::Blend;
   if (pi > pj) return T.before;
   if (id == s.excluded) return Mode::Free;
-  if (std::find(s.forcedPlain.begin(), s.forcedPlain.end(), id) != s.forcedPlain.end())
+  if (std::find(s.plainTasks.begin(), s.plainTasks.end(), id) != s.plainTasks.end())
     return s.scaledBy >= 0 ? Mode::Scaled : Mode::Plain;
   return Mode::Blend;
 }
 
-void TransitionStack::Impl::fill(Slot& s, bool afterRefs) {
+void TransitionStack::Impl::fill(View& s, bool afterRefs) {
   int fixed = 0;
   for (const Level* src : {&hard, &top})
     if (src->rows() > 0) {
@@ -334,7 +334,7 @@ void TransitionStack::Impl::fill(Slot& s, bool afterRefs) {
 }
 
 
-void TransitionStack::Impl::swapProblem(Slot& a, Slot& b) {
+void TransitionStack::Impl::swapProblem(View& a, View& b) {
   std::swap(a.structure, b.structure);
   std::swap(a.h, b.h);
   std::swap(a.levelOf, b.levelOf);

@@ -124,52 +124,52 @@ std::string TransitionStack::describe(const Request& r) const {
 void TransitionStack::startInsert(int id, int level, bool newLevel, double t, double duration, Profile p) {
   Impl& I = *impl_;
   TaskState& T = I.task(id);
-  if (T.phase == TaskPhase::Removing && T.member >= 0) {
+  if (T.phase == TaskPhase::Removing && T.transition >= 0) {
     if (!I.samePlace(id, level, newLevel))  // elsewhere: once the removal ends
       throw NotNow("insert: task '" + T.name + "' is being removed from another place");
     T.phase = TaskPhase::Inserting;  // back where it is: reverse from the current β
     T.act = {t, duration, T.beta, 1.0, p};
-    I.pool[T.member].kind = Member::Insert;
+    I.transitions[T.transition].kind = Transition::Insert;
     return;
   }
   if (T.phase == TaskPhase::ReplacedOut)  // out of the stack at the replace's end: then it can come in
     throw NotNow("insert: task '" + T.name + "' is being replaced");
   if (T.inStructure && !T.dormant) throw std::logic_error("insert: task '" + T.name + "' is already in the stack");
   I.place(id, level, newLevel, "insert");
-  I.startAlone(id, Member::Insert, TaskPhase::Inserting, 0.0, 1.0, Mode::Free, t, duration, p);
+  I.startAlone(id, Transition::Insert, TaskPhase::Inserting, 0.0, 1.0, Mode::Free, t, duration, p);
 }
 
 void TransitionStack::startRemove(int id, double t, double duration, Profile p) {
   Impl& I = *impl_;
   TaskState& T = I.task(id);
   if (!T.inStructure || T.dormant) throw std::logic_error("remove: task '" + T.name + "' is not in the stack");
-  if (T.phase == TaskPhase::Inserting || (T.stateDriven && T.member >= 0 && I.pool[T.member].inChain)) {
+  if (T.phase == TaskPhase::Inserting || (T.stateDriven && T.transition >= 0 && I.transitions[T.transition].inChain)) {
     T.phase = TaskPhase::Removing;  // reverse (or end a state-driven task) from the current β
     T.timed = true;
     T.stateDriven = false;
     T.act = {t, duration, T.beta, 0.0, p};
-    I.pool[T.member].kind = Member::Remove;
+    I.transitions[T.transition].kind = Transition::Remove;
     return;
   }
   if (T.stateDriven && T.beta <= 0.0) {  // idle at 0: nothing to fade
     T.stateDriven = false;
     T.phase = TaskPhase::Absent;
     T.dormant = true;
-    I.pool[T.member].retired = true;
-    T.member = -1;
+    I.transitions[T.transition].retired = true;
+    T.transition = -1;
     return;
   }
   if (T.phase != TaskPhase::Settled && !T.stateDriven)
     throw NotNow("remove: task '" + T.name + "' is in a transition (" + toString(T.phase) + ")");
-  for (const auto& m : I.pool)  // its problems would stay in the old order (they have no twins)
-    if (!m.retired && m.kind == Member::Reorder && !m.newRule)
+  for (const auto& m : I.transitions)  // its problems would stay in the old order (they have no new-order views)
+    if (!m.retired && m.kind == Transition::Reorder && !m.newRule)
       throw NotNow("remove: a reorder by the paper's rule is running; a removal waits for its end");
   if (T.stateDriven) {  // idle at 1: fade out like a settled task
-    I.pool[T.member].retired = true;
+    I.transitions[T.transition].retired = true;
     T.stateDriven = false;
   }
   I.purge();
-  I.startAlone(id, Member::Remove, TaskPhase::Removing, 1.0, 0.0, Mode::Plain, t, duration, p);
+  I.startAlone(id, Transition::Remove, TaskPhase::Removing, 1.0, 0.0, Mode::Plain, t, duration, p);
 }
 
 void TransitionStack::startReplace(int oldId, int newId, double t, double duration, Profile p) {
@@ -199,10 +199,10 @@ void TransitionStack::startReplace(int oldId, int newId, double t, double durati
   N.act = {t, duration, 0.0, 1.0, p};
   O.before = Mode::Plain;
   N.before = Mode::Free;
-  const int mi = I.newMember(Member::Replace, {oldId, newId});
+  const int mi = I.newTransition(Transition::Replace, {oldId, newId});
   I.rebuildAll();
-  Slot& a = I.addAux("replace-ref:" + O.name, Role::ReplaceRef, I.structure, mi, oldId, {newId}, {oldId});
-  Slot& b = I.addAux("replace-ref:" + N.name, Role::ReplaceRef, I.structure, mi, newId, {oldId}, {newId});
+  View& a = I.addView("replace-ref:" + O.name, Role::ReplaceRef, I.structure, mi, oldId, {newId}, {oldId});
+  View& b = I.addView("replace-ref:" + N.name, Role::ReplaceRef, I.structure, mi, newId, {oldId}, {newId});
   if (I.settings.paperScaledAuxiliary) {
     a.scaledBy = newId;
     b.scaledBy = oldId;
@@ -283,25 +283,25 @@ void TransitionStack::startReorder(const std::vector<std::vector<int>>& newOrder
     I.tasks[x].timed = true;
     I.tasks[x].before = Mode::Plain;  // before: the old order, plain
   }
-  const int mi = I.newMember(Member::Reorder, group);
-  Member& R = I.pool[mi];
+  const int mi = I.newTransition(Transition::Reorder, group);
+  Transition& R = I.transitions[mi];
   R.after = newOrder;
   if (paper) {
     I.rebuildAll();
-    I.addAux("reorder:old", Role::ReorderOld, I.structure, mi, -1, group, risers);
-    I.addAux("reorder:new", Role::ReorderNew, newOrder, mi, -1, group, fallers);
+    I.addView("reorder:old", Role::ReorderOld, I.structure, mi, -1, group, risers);
+    I.addView("reorder:new", Role::ReorderNew, newOrder, mi, -1, group, fallers);
   } else {  // the new order at once; the risers' references: the old order
     R.newRule = true;
     R.before = I.structure;
     I.structure = newOrder;
     I.rebuildAll();
-    I.addAux("reorder:old", Role::ReorderOld, R.before, mi, -1, risers, risers);
+    I.addView("reorder:old", Role::ReorderOld, R.before, mi, -1, risers, risers);
   }
-  I.addTwins(mi);  // every other slot: they take the new order at its end
+  I.addNewOrderViews(mi);  // every other view: they take the new order at its end
   if (paper) {
-    I.pool[mi].mainTwin = std::make_unique<Slot>();
-    I.pool[mi].mainTwin->afterOf = mi;
-    I.buildMainView(*I.pool[mi].mainTwin, I.pool[mi].after);
+    I.transitions[mi].mainNewOrder = std::make_unique<View>();
+    I.transitions[mi].mainNewOrder->seesAfter = mi;
+    I.buildMainView(*I.transitions[mi].mainNewOrder, I.transitions[mi].after);
   }
   I.joinChain(mi);
 }
@@ -317,9 +317,9 @@ void TransitionStack::startStateDriven(int id, int level, bool newLevel, double 
   T.stateDriven = true;
   T.timed = false;
   T.beta = 0.0;  // enters as absent; initialBeta is applied by the first tick's setBeta
-  const int mi = I.newMember(Member::State, {id});
+  const int mi = I.newTransition(Transition::State, {id});
   I.rebuildAll();
-  I.addAux("without:" + T.name, Role::Without, I.structure, mi, id, {}, {id});
+  I.addView("without:" + T.name, Role::Without, I.structure, mi, id, {}, {id});
   T.beta = std::clamp(initialBeta, 0.0, 1.0);
   if (T.beta > 0.0 && T.beta < 1.0) {
     T.before = Mode::Free;
@@ -333,10 +333,10 @@ void TransitionStack::setBeta(int id, double beta) {
   if (!T.stateDriven) throw std::logic_error("setBeta: task '" + T.name + "' is not state-driven");
   if (!std::isfinite(beta)) throw std::invalid_argument("setBeta: beta is not finite");
   const double b = std::clamp(beta, 0.0, 1.0);
-  Member& m = I.pool[T.member];
+  Transition& m = I.transitions[T.transition];
   if (!m.inChain && b > 0.0 && b < 1.0) {  // leaves an end value: joins the chain
     T.before = T.beta >= 1.0 ? Mode::Plain : Mode::Free;
-    I.joinChain(T.member);
+    I.joinChain(T.transition);
   }
   T.beta = b;
 }

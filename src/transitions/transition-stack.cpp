@@ -54,7 +54,7 @@ bool TransitionStack::forgetLastTask() {
   if (I.tasks.empty()) return false;
   const int id = static_cast<int>(I.tasks.size()) - 1;
   const TaskState& T = I.tasks.back();
-  if (T.inStructure || T.member >= 0 || T.phase != TaskPhase::Absent) return false;
+  if (T.inStructure || T.transition >= 0 || T.phase != TaskPhase::Absent) return false;
   for (const Request& r : I.queue)
     for (int k : r.names())
       if (k == id) return false;
@@ -105,7 +105,7 @@ void TransitionStack::setOrder(const std::vector<std::vector<int>>& levels) {
     T.inStructure = T.dormant = T.timed = T.stateDriven = false;
     T.phase = TaskPhase::Absent;
     T.beta = 0.0;
-    T.member = -1;
+    T.transition = -1;
   }
   for (int id : seen) {
     I.tasks[id].inStructure = true;
@@ -115,8 +115,8 @@ void TransitionStack::setOrder(const std::vector<std::vector<int>>& levels) {
   I.structure = levels;
   I.queue.clear();
   ++I.version;
-  I.aux.clear();
-  I.pool.clear();
+  I.views.clear();
+  I.transitions.clear();
   I.chain.clear();
   I.rebasing = -1;
   I.rebuildAll();
@@ -137,16 +137,16 @@ SolveStatus TransitionStack::solve(double t) {
   hqpSolves_ = qpSolves_ = 0;
   for (auto& T : I.tasks)
     if (T.timed) T.beta = T.act.at(t);
-  for (std::size_t c = 0; c < I.chain.size(); ++c) I.pool[I.chain[c]].pos = static_cast<int>(c);
+  for (std::size_t c = 0; c < I.chain.size(); ++c) I.transitions[I.chain[c]].pos = static_cast<int>(c);
   // Auxiliary problems in chain order: each sees only references made before
   // it. Levels identical to those of a problem solved earlier in the tick
   // (the shared prefix above the first level that differs) are not solved again.
   I.solved.clear();
-  auto solveSlot = [&](Slot& s, bool afterRefs = false) {
+  auto solveView = [&](View& s, bool afterRefs = false) {
     I.fill(s, afterRefs);
-    const Slot* donor = nullptr;
+    const View* donor = nullptr;
     int shared = 0;
-    for (const Slot* d : I.solved) {
+    for (const View* d : I.solved) {
       if (!I.settings.shareLevels || !s.solver->reusesLevels()) break;
       const int k = Impl::sharedPrefix(d->h, s.h);
       if (k > shared) {
@@ -156,9 +156,9 @@ SolveStatus TransitionStack::solve(double t) {
     }
     // Else a problem with the same rows (the same structure: only bounds
     // differ, as between the main problem and a reorder's old order).
-    const Slot* same = nullptr;
+    const View* same = nullptr;
     if (!donor && s.solver->reusesRows())
-      for (const Slot* d : I.solved)
+      for (const View* d : I.solved)
         if (d->structure == s.structure) same = d;
     const SolveStatus st = donor  ? s.solver->solveReusing(s.h, *donor->solver, shared, s.sol)
                            : same ? s.solver->solveSameRows(s.h, *same->solver, s.sol)
@@ -177,7 +177,7 @@ SolveStatus TransitionStack::solve(double t) {
     if (auxStatus == SolveStatus::Optimal && st != SolveStatus::Optimal && st != SolveStatus::HardInfeasible)
       auxStatus = st;
   };
-  I.gamma = I.rebasing >= 0 ? I.pool[I.rebasing].rebase.at(t) : 0.0;
+  I.gamma = I.rebasing >= 0 ? I.transitions[I.rebasing].rebase.at(t) : 0.0;
   const bool skipIdle = I.settings.skipIdleReferences && I.rebasing < 0;
   I.fixKnown = false;
   // While a rebase runs, two views: as now (before) and as after the
@@ -188,26 +188,26 @@ SolveStatus TransitionStack::solve(double t) {
   // moves, with γ, to the answer of the main problem's after view: their
   // before views are solved once that is known (the second pass).
   const bool laterViews = I.rebasing >= 0 && I.laterViews;
-  const int rebasePos = I.rebasing >= 0 ? I.pool[I.rebasing].pos : -1;
+  const int rebasePos = I.rebasing >= 0 ? I.transitions[I.rebasing].pos : -1;
   if (laterViews)  // transitions that joined since the last tick: their views start from 0 now
     for (int mi : I.chain)
-      if (I.pool[mi].joinGamma < 0.0) I.pool[mi].joinGamma = std::max(I.gamma, 1e-12);
+      if (I.transitions[mi].joinGamma < 0.0) I.transitions[mi].joinGamma = std::max(I.gamma, 1e-12);
   const int newRuleReorder = I.liveNewRuleReorder();
   for (int mi : I.chain) {
-    const bool later = laterViews && I.pool[mi].pos > rebasePos;
-    for (int si : I.pool[mi].slots) {
-      if (!I.slotNeeded(*I.aux[si])) continue;
+    const bool later = laterViews && I.transitions[mi].pos > rebasePos;
+    for (int si : I.transitions[mi].views) {
+      if (!I.viewNeeded(*I.views[si])) continue;
       if (skipIdle && I.referencesIdle(si)) continue;
-      Slot& s = I.primary(si, newRuleReorder);
-      Slot* w = I.rebaseView(si, s);
+      View& s = I.primary(si, newRuleReorder);
+      View* w = I.rebaseView(si, s);
       if (later) {  // its after view now, its before view in the second pass
-        noteAux(solveSlot(*w, true));
+        noteAux(solveView(*w, true));
         for (int id : s.writes) I.tasks[id].refAfter = w->sol.x;
         continue;
       }
-      noteAux(solveSlot(s));
+      noteAux(solveView(s));
       if (w) {  // a rebase: the reference moves to the view after it
-        noteAux(solveSlot(*w, true));
+        noteAux(solveView(*w, true));
         const double g = I.viewWeight(mi);
         for (int id : s.writes) {
           I.tasks[id].ref = (1.0 - g) * s.sol.x + g * w->sol.x;
@@ -222,22 +222,22 @@ SolveStatus TransitionStack::solve(double t) {
     }
   }
   if (laterViews) {
-    Slot& v = I.mainView();
-    noteAux(solveSlot(v, true));
-    for (int id : I.pool[I.rebasing].tasks)
+    View& v = I.mainView();
+    noteAux(solveView(v, true));
+    for (int id : I.transitions[I.rebasing].tasks)
       if (I.tasks[id].beta < 1.0) I.tasks[id].ref = (1.0 - I.gamma) * I.tasks[id].ref + I.gamma * v.sol.x;
     for (int mi : I.chain) {
-      if (I.pool[mi].pos <= rebasePos) continue;
+      if (I.transitions[mi].pos <= rebasePos) continue;
       const double g = I.viewWeight(mi);
-      for (int si : I.pool[mi].slots) {
-        if (!I.slotNeeded(*I.aux[si])) continue;
-        Slot& s = I.primary(si, newRuleReorder);
-        noteAux(solveSlot(s));
+      for (int si : I.transitions[mi].views) {
+        if (!I.viewNeeded(*I.views[si])) continue;
+        View& s = I.primary(si, newRuleReorder);
+        noteAux(solveView(s));
         for (int id : s.writes) I.tasks[id].ref = (1.0 - g) * s.sol.x + g * I.tasks[id].refAfter;
       }
     }
   }
-  SolveStatus status = solveSlot(I.main);
+  SolveStatus status = solveView(I.main);
   if (status == SolveStatus::Optimal) status = auxStatus;
 
   // Transitions that have reached their end leave the chain where that is
@@ -246,17 +246,17 @@ SolveStatus TransitionStack::solve(double t) {
   bool changed = true;
   while (changed && !I.chain.empty()) {
     changed = false;
-    while (!I.chain.empty() && I.atEnd(I.pool[I.chain.front()], t) &&
-           I.canLeave(I.pool[I.chain.front()], true, I.chain.size() == 1)) {
+    while (!I.chain.empty() && I.atEnd(I.transitions[I.chain.front()], t) &&
+           I.canLeave(I.transitions[I.chain.front()], true, I.chain.size() == 1)) {
       I.leave(I.chain.front());
       I.chain.erase(I.chain.begin());
       changed = true;
     }
     // (Not while a rebase blends the earlier ones' references toward another
     // view of it: it leaves by its rebase, or once γ is back at 0.)
-    while (!I.chain.empty() && I.atEnd(I.pool[I.chain.back()], t) &&
+    while (!I.chain.empty() && I.atEnd(I.transitions[I.chain.back()], t) &&
            (I.chain.back() != I.rebasing || I.chain.size() == 1) &&
-           I.canLeave(I.pool[I.chain.back()], false, I.chain.size() == 1)) {
+           I.canLeave(I.transitions[I.chain.back()], false, I.chain.size() == 1)) {
       I.leave(I.chain.back());
       I.chain.pop_back();
       changed = true;
@@ -268,7 +268,7 @@ SolveStatus TransitionStack::solve(double t) {
     // (a reversal, a state-driven β), γ goes back.
     if (!changed && I.rebasing >= 0) {
       const int b = I.rebasing;
-      Member& B = I.pool[b];
+      Transition& B = I.transitions[b];
       const bool up = B.rebase.to > 0.5;
       if (!B.inChain) {
         I.rebasing = -1;  // left by the plain rules (then nothing depends on γ)
@@ -288,7 +288,7 @@ SolveStatus TransitionStack::solve(double t) {
       const int b = I.nextRebase(t);
       if (b >= 0) {
         I.startRebase(b, t);
-        if (I.pool[b].rebase.duration <= 0.0) {  // abrupt, as it was asked: leaves on the next pass
+        if (I.transitions[b].rebase.duration <= 0.0) {  // abrupt, as it was asked: leaves on the next pass
           changed = true;
           continue;
         }
@@ -304,7 +304,7 @@ const Hierarchy& TransitionStack::mainProblem() const { return impl_->main.h; }
 
 bool TransitionStack::busy() const {
   for (int mi : impl_->chain)
-    if (impl_->pool[mi].kind != Member::State) return true;
+    if (impl_->transitions[mi].kind != Transition::State) return true;
   return false;
 }
 
@@ -329,7 +329,7 @@ std::vector<TaskProgress> TransitionStack::progress(double t) const {
 
 std::vector<TransitionStack::Problem> TransitionStack::problems() const {
   std::vector<Problem> out{{"main", &impl_->main.h}};
-  for (const Slot* s : impl_->solved)  // in the order solved; main last
+  for (const View* s : impl_->solved)  // in the order solved; main last
     if (s != &impl_->main) out.push_back({s->name, &s->h});
   return out;
 }
