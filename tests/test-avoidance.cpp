@@ -33,7 +33,7 @@ TEST(JointLimitTask, RowsFollowEquation19) {
   v[0] = 0.3;
   // Outside the buffer: the default acceleration bounds ±τ_max / M_11.
   r.update(d, q, v);
-  t.compute(r, d, 0.0, Order::Acceleration);
+  t.compute(r, d, 0.0, Derivative::Acceleration);
   const double amax = 87.0 / d.M(0, 0);
   EXPECT_NEAR(t.rows().lower[0], -amax, 1e-9);
   EXPECT_NEAR(t.rows().upper[0], amax, 1e-9);
@@ -42,7 +42,7 @@ TEST(JointLimitTask, RowsFollowEquation19) {
   // Inside the upper buffer (edge at 5°): Kp((q_max − α) − q) − Kv q̇.
   q[0] = 8 * kDeg;
   r.update(d, q, v);
-  t.compute(r, d, 0.0, Order::Acceleration);
+  t.compute(r, d, 0.0, Derivative::Acceleration);
   EXPECT_NEAR(t.rows().upper[0], 100.0 * (5 * kDeg - 8 * kDeg) - 20.0 * 0.3, 1e-9);
   EXPECT_NEAR(t.rows().lower[0], -amax, 1e-6 * amax);
   EXPECT_NEAR(t.activation(r, d), shape(Profile::Cubic, 3.0 / 5.0), 1e-9);
@@ -163,8 +163,8 @@ TEST(SingularitySplit, PartsRebuildTheTaskAndTheBasisIsContinuous) {
     q[3] = -2.356 + k * (2.356 - 0.07) / 400.0;
     q[1] = -0.785 + k * 0.785 / 400.0;
     r.update(d, q, v);
-    ns.compute(r, d, 0.0, Order::Acceleration);
-    sg.compute(r, d, 0.0, Order::Acceleration);
+    ns.compute(r, d, 0.0, Derivative::Acceleration);
+    sg.compute(r, d, 0.0, Derivative::Acceleration);
     Eigen::MatrixXd J(6, 7);
     J << ns.rows().J, sg.rows().J;
     EXPECT_LT((split->basis() * J - ee->rows().J).norm(), 1e-10);

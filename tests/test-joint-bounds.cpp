@@ -238,16 +238,16 @@ TEST(JointBounds, InverseKinematicsHoldsThemExactly) {
 
 TEST(JointBounds, SettingsAreCheckedAndReported) {
   const RobotModel& kinova = robot(2);
-  JointBounds b(kinova, {}, Order::Acceleration);
+  JointBounds b(kinova, {}, Derivative::Acceleration);
   EXPECT_EQ(b.rows(), 6);  // every joint has a velocity limit
   EXPECT_EQ(b.withoutPositionBound(),
             (std::vector<std::string>{"j2s6s200_joint_1", "j2s6s200_joint_4", "j2s6s200_joint_6"}));  // continuous
   JointBoundSettings bad;
   bad.brakingShare = 0.0;
-  EXPECT_THROW(JointBounds(kinova, bad, Order::Acceleration), std::invalid_argument);
+  EXPECT_THROW(JointBounds(kinova, bad, Derivative::Acceleration), std::invalid_argument);
   bad = {};
   bad.velocityHorizon = -1.0;
-  EXPECT_THROW(JointBounds(kinova, bad, Order::Acceleration), std::invalid_argument);
+  EXPECT_THROW(JointBounds(kinova, bad, Derivative::Acceleration), std::invalid_argument);
   IdSettings s;
   s.period = 0.0;
   EXPECT_THROW(InverseDynamics(kinova, {}, {}, s), std::invalid_argument);

@@ -130,7 +130,7 @@ TEST(ObstacleTask, JacobianAndDriftMatchFiniteDifferences) {
     ball->setPose(c->placement(d, g).translation + Eigen::Vector3d(0.1, 0.25, 0.05));
     ball->setVelocity(Eigen::Vector3d(0.0, -0.1, 0.0));
     ObstacleTask task("avoid", r, c, g, ball);
-    task.compute(r, d, 0.0, Order::Acceleration);
+    task.compute(r, d, 0.0, Derivative::Acceleration);
     const Proximity p0 = task.proximity();
     // ḋ = J q̇ − uᵀ v_obstacle: the distance's rate along q + ε q̇, t + ε.
     const double eps = 1e-6;
@@ -158,7 +158,7 @@ TEST(ObstacleTask, JacobianAndDriftMatchFiniteDifferences) {
     const ObstacleSettings& s = task.settings();
     EXPECT_NEAR(task.rows().lower[0], s.kp * (s.dRef + s.buffer - p0.distance) - s.kv * rate, 1e-9);
     EXPECT_TRUE(std::isinf(task.rows().upper[0]));
-    task.compute(r, d, 0.0, Order::Velocity);
+    task.compute(r, d, 0.0, Derivative::Velocity);
     EXPECT_EQ(task.rows().drift[0], 0.0);
     EXPECT_NEAR(task.rows().lower[0], s.kp * (s.dRef + s.buffer - p0.distance) + p0.normal.dot(ball->velocity(0.0)), 1e-9);
   }
@@ -179,7 +179,7 @@ TEST(ObstacleTask, ActivationRisesThroughTheBufferContinuously) {
   ObstacleTask abrupt("abrupt", r, c, g, ball, s);
   auto betaAt = [&](ObstacleTask& t, double dist) {
     ball->setPose(center + Eigen::Vector3d::UnitX() * (c->radius(g) + 0.05 + dist));
-    t.compute(r, d, 0.0, Order::Acceleration);
+    t.compute(r, d, 0.0, Derivative::Acceleration);
     return t.activation(r, d);
   };
   EXPECT_NEAR(betaAt(smooth, 0.25), 0.0, 1e-12);

@@ -135,7 +135,7 @@ TEST(Tasks, JacobiansAndDriftsMatchFiniteDifferences) {
     r.update(d, q, v);
     const Vector6d fr = frameRate(r, tcp, q, v, eps);
     for (auto& task : tasks) {
-      task->compute(r, d, 0.0, Order::Acceleration);
+      task->compute(r, d, 0.0, Derivative::Acceleration);
       const Eigen::MatrixXd J = task->rows().J;
       const Eigen::VectorXd drift = task->rows().drift;
       Eigen::VectorXd rate;  // finite-difference rate of the controlled quantity
@@ -149,10 +149,10 @@ TEST(Tasks, JacobiansAndDriftsMatchFiniteDifferences) {
       }
       EXPECT_LT((J * v - rate).norm(), 1e-6) << task->name();
       r.update(dp, q + eps * v, v);
-      task->compute(r, dp, 0.0, Order::Acceleration);
+      task->compute(r, dp, 0.0, Derivative::Acceleration);
       const Eigen::MatrixXd Jp = task->rows().J;
       r.update(dm, q - eps * v, v);
-      task->compute(r, dm, 0.0, Order::Acceleration);
+      task->compute(r, dm, 0.0, Derivative::Acceleration);
       const Eigen::MatrixXd Jm = task->rows().J;
       EXPECT_LT((drift - (Jp - Jm) * v / (2 * eps)).norm(), 1e-5) << task->name();
     }
@@ -171,10 +171,10 @@ TEST(Tasks, FrameTaskLawAndReference) {
   ref.position.x() += 0.1;
   ref.velocity[0] = 0.5;
   t.setReference(ref);
-  t.compute(r, d, 0.0, Order::Velocity);
+  t.compute(r, d, 0.0, Derivative::Velocity);
   EXPECT_NEAR(t.error()[0], 0.1, 1e-12);
   EXPECT_NEAR(t.rows().lower[0], 0.5 + 10 * 0.1, 1e-12);  // v_ref + Kp e
-  t.compute(r, d, 0.0, Order::Acceleration);
+  t.compute(r, d, 0.0, Derivative::Acceleration);
   EXPECT_NEAR(t.rows().lower[0], 2.0 * 0.5 + 10 * 0.1, 1e-12);  // a_ref + Kd (v_ref - v) + Kp e
 }
 

@@ -101,9 +101,9 @@ NB_MODULE(_hqp, m) {
       .value("Full", FrameTaskMode::Full)
       .value("Position", FrameTaskMode::Position)
       .value("Orientation", FrameTaskMode::Orientation);
-  nb::enum_<Order>(m, "Order", "Velocity: IK (x = dq); Acceleration: ID (x = ddq).")
-      .value("Velocity", Order::Velocity)
-      .value("Acceleration", Order::Acceleration);
+  nb::enum_<Derivative>(m, "Derivative", "Velocity: IK (x = dq); Acceleration: ID (x = ddq).")
+      .value("Velocity", Derivative::Velocity)
+      .value("Acceleration", Derivative::Acceleration);
   m.def("toString", [](SolveStatus s) { return std::string(toString(s)); });
   m.def("toString", [](LevelStatus s) { return std::string(toString(s)); });
   m.def("toString", [](TaskPhase s) { return std::string(toString(s)); });

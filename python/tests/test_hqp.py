@@ -352,7 +352,7 @@ def test_obstacle_distance_and_task_through_python():
     task = hqp.ObstacleTask("avoid", robot, collision, g, ball)
     del collision, ball  # the task keeps both alive
     gc.collect()
-    task.compute(robot, data, 0.0, hqp.Order.Acceleration)
+    task.compute(robot, data, 0.0, hqp.Derivative.Acceleration)
     beta = task.activation(robot, data)
     assert 0.0 < beta < 1.0  # 17 cm: inside the 15-20 cm buffer
     assert task.J.shape == (1, 7) and np.isinf(task.upper[0])

@@ -18,12 +18,12 @@ double checkedPeriod(double period) {
 }  // namespace
 
 Formulation::Formulation(RobotModel robot, const std::vector<StackLevel>& levels,
-                         TransitionStack::SolverFactory factory, Order order, int hardRows, const std::string& hardName,
+                         TransitionStack::SolverFactory factory, Derivative derivative, int hardRows, const std::string& hardName,
                          const JointBoundSettings& bounds, double period)
     : robot_(std::move(robot)),
       data_(robot_.createData()),
-      order_(order),
-      bounds_(robot_, bounds, order),
+      derivative_(derivative),
+      bounds_(robot_, bounds, derivative),
       period_(checkedPeriod(period)),
       stack_(robot_.nv(), factory ? std::move(factory) : solverFactory(defaultSolverName())) {
   stack_.setHardRows(hardRows, hardName);
@@ -163,13 +163,13 @@ SolveStatus Formulation::assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd
   for (std::size_t id = 0; id < tasks_.size(); ++id) {
     if (stack_.phase(static_cast<int>(id)) == TaskPhase::Absent) continue;
     Task& task = *tasks_[id];
-    task.compute(robot_, data_, t, order_);
+    task.compute(robot_, data_, t, derivative_);
     if (task.stateDriven() && stack_.phase(static_cast<int>(id)) == TaskPhase::StateDriven)
       stack_.setBeta(static_cast<int>(id), task.activation(robot_, data_));
     const TaskRows& tr = task.rows();
     Level& rows = stack_.taskRows(static_cast<int>(id));
     rows.A = tr.J;
-    if (order_ == Order::Velocity) {
+    if (derivative_ == Derivative::Velocity) {
       rows.lower = tr.lower;
       rows.upper = tr.upper;
     } else {

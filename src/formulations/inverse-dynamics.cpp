@@ -15,7 +15,7 @@ int hardRowsOf(const RobotModel& robot, const IdSettings& s) {
 
 InverseDynamics::InverseDynamics(RobotModel robot, const std::vector<StackLevel>& levels,
                                  TransitionStack::SolverFactory solver, IdSettings settings)
-    : Formulation(robot, levels, std::move(solver), Order::Acceleration, hardRowsOf(robot, settings),
+    : Formulation(robot, levels, std::move(solver), Derivative::Acceleration, hardRowsOf(robot, settings),
                   "torque_limits", settings.jointBounds, settings.period),
       settings_(std::move(settings)),
       tau_(Eigen::VectorXd::Zero(robot_.nv())) {

@@ -4,7 +4,7 @@ namespace hqp {
 
 InverseKinematics::InverseKinematics(RobotModel robot, const std::vector<StackLevel>& levels,
                                      TransitionStack::SolverFactory solver, IkSettings settings)
-    : Formulation(robot, levels, std::move(solver), Order::Velocity, 0, "hard", settings.jointBounds,
+    : Formulation(robot, levels, std::move(solver), Derivative::Velocity, 0, "hard", settings.jointBounds,
                   settings.period),
       settings_(settings) {}
 

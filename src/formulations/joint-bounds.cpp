@@ -38,8 +38,8 @@ void brakingOf(const RobotModel& robot, const RobotData& d, int j, double& up, d
 
 }  // namespace
 
-JointBounds::JointBounds(const RobotModel& robot, const JointBoundSettings& s, Order order)
-    : settings_(s), order_(order) {
+JointBounds::JointBounds(const RobotModel& robot, const JointBoundSettings& s, Derivative derivative)
+    : settings_(s), derivative_(derivative) {
   const auto need = [](bool ok, const char* name, double value, const char* range) {
     if (!ok) throw std::invalid_argument(std::string("JointBoundSettings.") + name + " must be " + range + ", got " +
                                          std::to_string(value));
@@ -90,15 +90,15 @@ void JointBounds::fill(const RobotModel& robot, const RobotData& d, double dt, L
     double lo = -kInf, up = kInf;
     if (r.vmax > 0.0) {
       const double T = std::max(dt, settings_.velocityHorizon);
-      lo = order_ == Order::Velocity ? -r.vmax : (-r.vmax - v) / T;
-      up = order_ == Order::Velocity ? r.vmax : (r.vmax - v) / T;
+      lo = derivative_ == Derivative::Velocity ? -r.vmax : (-r.vmax - v) / T;
+      up = derivative_ == Derivative::Velocity ? r.vmax : (r.vmax - v) / T;
     }
     if (r.position) {
       // Beyond a limit: relaxed to the joint's position, closing in again.
       r.relaxedUpper = std::max(r.upper, std::min(r.relaxedUpper - ret, q));
       r.relaxedLower = std::min(r.lower, std::max(r.relaxedLower + ret, q));
       const double roomUp = std::max(0.0, r.relaxedUpper - q), roomDown = std::max(0.0, q - r.relaxedLower);
-      if (order_ == Order::Velocity) {
+      if (derivative_ == Derivative::Velocity) {
         up = std::min(up, roomUp / dt);
         lo = std::max(lo, -roomDown / dt);
       } else {

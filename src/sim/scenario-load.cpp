@@ -225,7 +225,7 @@ void loadJointBounds(const Doc& doc, const YAML::Node& jb, const RobotModel& rob
   b.positionMargin = doc.num(jb, "position_margin_deg", b.positionMargin / kDeg, "joint_bounds") * kDeg;
   b.returnSpeed = doc.num(jb, "return_speed", b.returnSpeed, "joint_bounds");
   try {
-    JointBounds(robot, b, Order::Acceleration);
+    JointBounds(robot, b, Derivative::Acceleration);
   } catch (const std::invalid_argument& e) {
     doc.fail(jb, "joint_bounds", e.what());
   }

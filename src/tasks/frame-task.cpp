@@ -39,14 +39,14 @@ FrameReference FrameTask::currentAsReference(const RobotModel& robot, const Robo
   return r;
 }
 
-void FrameTask::compute(const RobotModel& robot, const RobotData& d, double, Order order) {
+void FrameTask::compute(const RobotModel& robot, const RobotData& d, double, Derivative derivative) {
   robot.frameJacobian(d, frame_, J6_);
   const FramePose X = robot.framePose(d, frame_);
   Vector6d e;
   e.head<3>() = ref_.position - X.translation;
   e.tail<3>() = logRotation(ref_.rotation * X.rotation.transpose());
   Vector6d desired;
-  if (order == Order::Velocity) {
+  if (derivative == Derivative::Velocity) {
     desired = ref_.velocity + kp_.cwiseProduct(e);
     rows_.drift.setZero();
   } else {

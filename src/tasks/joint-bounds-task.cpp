@@ -29,12 +29,12 @@ JointBoundsTask::JointBoundsTask(std::string name, const RobotModel& robot, doub
   rows_.J.setIdentity();
 }
 
-void JointBoundsTask::compute(const RobotModel&, const RobotData& d, double, Order order) {
+void JointBoundsTask::compute(const RobotModel&, const RobotData& d, double, Derivative derivative) {
   const double T = horizon_;
   for (int i = 0; i < dim(); ++i) {
     const double q = d.q[i], v = d.v[i];
     double lo, up;
-    if (order == Order::Velocity) {
+    if (derivative == Derivative::Velocity) {
       lo = std::max(-vmax_[i], (qmin_[i] - q) / T);
       up = std::min(vmax_[i], (qmax_[i] - q) / T);
     } else {

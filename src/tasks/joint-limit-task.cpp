@@ -28,11 +28,11 @@ JointLimitTask::JointLimitTask(std::string name, const RobotModel& robot, const 
   rows_.J(0, iv_) = 1.0;
 }
 
-void JointLimitTask::compute(const RobotModel&, const RobotData& d, double, Order order) {
+void JointLimitTask::compute(const RobotModel&, const RobotData& d, double, Derivative derivative) {
   const double q = d.q[iq_], v = d.v[iv_];
   const double lowEdge = qmin_ + s_.buffer, highEdge = qmax_ - s_.buffer;
   double lo, up;
-  if (order == Order::Acceleration) {
+  if (derivative == Derivative::Acceleration) {
     const double amax = taumax_ / d.M(iv_, iv_);
     lo = q < lowEdge ? s_.kp * (lowEdge - q) - s_.kv * v : -amax;
     up = q > highEdge ? s_.kp * (highEdge - q) - s_.kv * v : amax;

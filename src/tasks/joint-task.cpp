@@ -65,13 +65,13 @@ void JointTask::setReference(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
   if (a.size()) aref_ = a; else aref_.setZero();
 }
 
-void JointTask::compute(const RobotModel&, const RobotData& d, double, Order order) {
+void JointTask::compute(const RobotModel&, const RobotData& d, double, Derivative derivative) {
   const int m = dim();
   for (int i = 0; i < m; ++i) {
     double e = qref_[i] - angleOf(d.q, iq_[i], continuous_[i]);
     if (continuous_[i]) e = std::remainder(e, 2.0 * 3.14159265358979323846);  // the short way round
     error_[i] = e;
-    rows_.lower[i] = order == Order::Velocity ? vref_[i] + kp_ * e
+    rows_.lower[i] = derivative == Derivative::Velocity ? vref_[i] + kp_ * e
                                               : aref_[i] + kd_ * (vref_[i] - d.v[iv_[i]]) + kp_ * e;
   }
   rows_.upper = rows_.lower;

@@ -25,7 +25,7 @@ ObstacleTask::ObstacleTask(std::string name, const RobotModel& robot, std::share
   rows_.upper.setConstant(std::numeric_limits<double>::infinity());
 }
 
-void ObstacleTask::compute(const RobotModel& robot, const RobotData& d, double t, Order order) {
+void ObstacleTask::compute(const RobotModel& robot, const RobotData& d, double t, Derivative derivative) {
   prox_ = query_.compute(d, t);
   const Eigen::Vector3d& u = prox_.normal;
   const FramePose X = robot.framePose(d, frame_);
@@ -37,7 +37,7 @@ void ObstacleTask::compute(const RobotModel& robot, const RobotData& d, double t
   const Eigen::Vector3d vObstacle = obstacle_->velocity(t);
   const double ddot = rows_.J.row(0).dot(d.v) - u.dot(vObstacle);
   const double edge = s_.dRef + s_.buffer;
-  if (order == Order::Acceleration) {
+  if (derivative == Derivative::Acceleration) {
     const Vector6d a = robot.frameDrift(d, frame_);
     const Vector6d v = robot.frameVelocity(d, frame_);
     const Eigen::Vector3d w = v.tail<3>();

@@ -36,9 +36,9 @@ void SingularitySplit::prepare(const RobotModel& robot) {
   if (lastV_.size() != robot.nv()) lastV_.setZero(robot.nv());
 }
 
-void SingularitySplit::update(const RobotModel& robot, const RobotData& d, double t, Order order) {
+void SingularitySplit::update(const RobotModel& robot, const RobotData& d, double t, Derivative derivative) {
   if (havePrev_ && t == lastT_ && d.q == lastQ_ && d.v == lastV_) return;  // the other part asked already
-  base_->compute(robot, d, t, order);
+  base_->compute(robot, d, t, derivative);
   const auto& J = base_->rows().J;
   const int m = dim();
   JJt_.noalias() = J * J.transpose();
@@ -92,8 +92,8 @@ SingularityPartTask::SingularityPartTask(std::string name, const RobotModel& rob
   split_->prepare(robot);
 }
 
-void SingularityPartTask::compute(const RobotModel& robot, const RobotData& d, double t, Order order) {
-  split_->update(robot, d, t, order);
+void SingularityPartTask::compute(const RobotModel& robot, const RobotData& d, double t, Derivative derivative) {
+  split_->update(robot, d, t, derivative);
   const TaskRows& b = split_->base().rows();
   const int m = split_->dim();
   const auto Q = singular_ ? split_->basis().rightCols(1) : split_->basis().leftCols(m - 1);

@@ -73,7 +73,7 @@ class Formulation {
  protected:
   /// Throws std::invalid_argument for a period that is not finite and > 0.
   Formulation(RobotModel robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory factory,
-              Order order, int hardRows, const std::string& hardName, const JointBoundSettings& bounds,
+              Derivative derivative, int hardRows, const std::string& hardName, const JointBoundSettings& bounds,
               double period);
   /// Updates the robot, fills every task's rows, solves. Allocation-free.
   SolveStatus assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
@@ -84,7 +84,7 @@ class Formulation {
 
   RobotModel robot_;
   RobotData data_;
-  Order order_;
+  Derivative derivative_;
   JointBounds bounds_;
   double period_;
   TransitionStack stack_;

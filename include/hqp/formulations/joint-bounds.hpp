@@ -52,7 +52,7 @@ struct JointBoundSettings {
 class JointBounds {
  public:
   /// Throws std::invalid_argument for a setting out of range.
-  JointBounds(const RobotModel& robot, const JointBoundSettings& settings, Order order);
+  JointBounds(const RobotModel& robot, const JointBoundSettings& settings, Derivative derivative);
   int rows() const { return static_cast<int>(rows_.size()); }
   const JointBoundSettings& settings() const { return settings_; }
   /// The joints that have no position bound here (continuous, or limits
@@ -75,7 +75,7 @@ class JointBounds {
     double relaxedLower = 0.0, relaxedUpper = 0.0;
   };
   JointBoundSettings settings_;
-  Order order_;
+  Derivative derivative_;
   std::vector<Row> rows_;
   std::vector<std::string> noPosition_, noVelocity_;
 };

@@ -35,7 +35,7 @@ class FrameTask final : public Task {
   /// The current placement as a reference (to hold the frame where it is).
   FrameReference currentAsReference(const RobotModel& robot, const RobotData& d) const;
 
-  void compute(const RobotModel& robot, const RobotData& d, double t, Order order) override;
+  void compute(const RobotModel& robot, const RobotData& d, double t, Derivative derivative) override;
 
  private:
   int frame_;

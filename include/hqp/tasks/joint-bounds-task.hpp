@@ -18,7 +18,7 @@ class JointBoundsTask final : public Task {
   /// horizon T (s) > 0; accelerationLimit (nv, rad/s^2) empty = unbounded.
   JointBoundsTask(std::string name, const RobotModel& robot, double horizon = 0.05,
                   const Eigen::VectorXd& accelerationLimit = {});
-  void compute(const RobotModel& robot, const RobotData& d, double t, Order order) override;
+  void compute(const RobotModel& robot, const RobotData& d, double t, Derivative derivative) override;
 
  private:
   double horizon_;

@@ -36,7 +36,7 @@ class JointLimitTask final : public Task {
   JointLimitTask(std::string name, const RobotModel& robot, const std::string& joint,
                  JointLimitSettings settings = {}, double lower = kInfinity, double upper = kInfinity);
 
-  void compute(const RobotModel& robot, const RobotData& d, double t, Order order) override;
+  void compute(const RobotModel& robot, const RobotData& d, double t, Derivative derivative) override;
   bool stateDriven() const override { return true; }
   double activation(const RobotModel& robot, const RobotData& d) const override;
 

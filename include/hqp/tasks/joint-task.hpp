@@ -25,7 +25,7 @@ class JointTask final : public Task {
   const std::vector<int>& indicesQ() const { return iq_; }
   const std::vector<int>& indicesV() const { return iv_; }
 
-  void compute(const RobotModel& robot, const RobotData& d, double t, Order order) override;
+  void compute(const RobotModel& robot, const RobotData& d, double t, Derivative derivative) override;
 
  private:
   std::vector<int> iq_, iv_;

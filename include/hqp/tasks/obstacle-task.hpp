@@ -38,7 +38,7 @@ class ObstacleTask final : public Task {
   ObstacleTask(std::string name, const RobotModel& robot, std::shared_ptr<const CollisionModel> collision,
                int geometry, std::shared_ptr<const Obstacle> obstacle, ObstacleSettings settings = {});
 
-  void compute(const RobotModel& robot, const RobotData& d, double t, Order order) override;
+  void compute(const RobotModel& robot, const RobotData& d, double t, Derivative derivative) override;
   bool stateDriven() const override { return true; }
   /// From the distance of the last compute() (a Formulation calls compute first).
   double activation(const RobotModel& robot, const RobotData& d) const override;

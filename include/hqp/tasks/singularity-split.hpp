@@ -34,7 +34,7 @@ class SingularitySplit {
   SingularitySplit(std::shared_ptr<Task> base, SingularitySettings settings = {});
   /// Computes the base task and the basis at the state of `d` (once per
   /// state: repeated calls with the same q, v and t reuse it).
-  void update(const RobotModel& robot, const RobotData& d, double t, Order order);
+  void update(const RobotModel& robot, const RobotData& d, double t, Derivative derivative);
   /// Sizes the state it remembers for `robot` (nq may differ from nv), so
   /// that update() allocates nothing; the parts call it.
   void prepare(const RobotModel& robot);
@@ -63,7 +63,7 @@ class SingularityPartTask final : public Task {
  public:
   SingularityPartTask(std::string name, const RobotModel& robot, std::shared_ptr<SingularitySplit> split,
                       bool singular);
-  void compute(const RobotModel& robot, const RobotData& d, double t, Order order) override;
+  void compute(const RobotModel& robot, const RobotData& d, double t, Derivative derivative) override;
   bool stateDriven() const override { return singular_; }
   double activation(const RobotModel& robot, const RobotData& d) const override;
 

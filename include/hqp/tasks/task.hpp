@@ -11,12 +11,12 @@
 namespace hqp {
 
 /// Which derivative the formulation solves for: q̇ (IK) or q̈ (ID).
-enum class Order { Velocity = 1, Acceleration = 2 };
+enum class Derivative { Velocity = 1, Acceleration = 2 };
 
 /// What a task computes each tick (sized once, at construction).
 struct TaskRows {
   Eigen::MatrixXd J;      ///< (dim x nv) task Jacobian
-  Eigen::VectorXd drift;  ///< (dim) J̇q̇; zero for Order::Velocity
+  Eigen::VectorXd drift;  ///< (dim) J̇q̇; zero for Derivative::Velocity
   Eigen::VectorXd lower;  ///< (dim) desired task velocity / acceleration, lower bound
   Eigen::VectorXd upper;  ///< (dim) upper bound (== lower for an equality task)
 
@@ -34,7 +34,7 @@ class Task {
   int dim() const { return static_cast<int>(rows_.J.rows()); }
   /// Fills rows() at the state of `d` (after RobotModel::update) and time t (s).
   /// Allocation-free.
-  virtual void compute(const RobotModel& robot, const RobotData& d, double t, Order order) = 0;
+  virtual void compute(const RobotModel& robot, const RobotData& d, double t, Derivative derivative) = 0;
   const TaskRows& rows() const { return rows_; }
   /// Whether the task's activation β follows the state (avoidance tasks);
   /// a Formulation then sets it from activation() every tick.
