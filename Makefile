@@ -14,7 +14,7 @@ CMAKE      := cmake
 export CCACHE_BASEDIR   := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps apt-deps fuzz-deps bench-deps configure build test test-sanitize fuzz demo bench stress scenarios-stress soak clean
+.PHONY: all deps apt-deps fuzz-deps bench-deps format-deps configure build test test-sanitize fuzz demo bench stress scenarios-stress soak format format-check clean
 
 all: build
 
@@ -25,6 +25,18 @@ apt-deps:
 	  echo "[hqp] installing Debian packages:" $$missing; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
 	fi
+
+# C++ formatting (.clang-format): `make format` rewrites the tracked C++
+# files, `make format-check` (run by .ci/run) fails on any that differ.
+CLANG_FORMAT := clang-format-14
+FORMAT_FILES  = $$(git ls-files '*.cpp' '*.hpp')
+format-deps:
+	@dpkg -s $(CLANG_FORMAT) >/dev/null 2>&1 || { echo "[hqp] installing Debian packages: $(CLANG_FORMAT)"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(CLANG_FORMAT); }
+format: format-deps
+	$(CLANG_FORMAT) -i $(FORMAT_FILES)
+format-check: format-deps
+	$(CLANG_FORMAT) --dry-run --Werror $(FORMAT_FILES)
 
 # The Python environment: rebuilt only when requirements.txt changes.
 $(PIP_STAMP): requirements.txt

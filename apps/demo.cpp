@@ -8,8 +8,8 @@
 #include <iostream>
 #include <vector>
 
-#include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/diagnostics/percentile.hpp"
+#include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/sim/plant.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "hqp/tasks/frame-task.hpp"
@@ -20,7 +20,6 @@ namespace hqp::apps {
 
 namespace {
 using diagnostics::percentile;
-
 
 }  // namespace
 
@@ -38,8 +37,7 @@ int runDemo(const DemoOptions& opt) {
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
   posture->setReference(q);
 
-  InverseDynamics id(robot, {{bounds}, {ee}, {posture}},
-                     solverFactory(opt.solver));
+  InverseDynamics id(robot, {{bounds}, {ee}, {posture}}, solverFactory(opt.solver));
   RobotData sim = robot.createData();
   robot.update(sim, q, v);
   const FrameReference start = ee->currentAsReference(robot, sim);
@@ -101,8 +99,7 @@ int runDemo(const DemoOptions& opt) {
     for (int j = 0; j < 7; ++j) csv << ',' << tau[j];
     csv << ',' << e.x() << ',' << e.y() << ',' << e.z() << ',' << us << ',' << toString(st) << '\n';
     if (k % 500 == 0 || k == opt.ticks - 1)
-      std::printf("%8.3f %12.3f %12.3f %12.1f %10s\n", t, 1000 * e.norm(), tau.cwiseAbs().maxCoeff(), us,
-                  toString(st));
+      std::printf("%8.3f %12.3f %12.3f %12.1f %10s\n", t, 1000 * e.norm(), tau.cwiseAbs().maxCoeff(), us, toString(st));
 
     plant.step(tau);
     q = plant.q();
@@ -110,10 +107,11 @@ int runDemo(const DemoOptions& opt) {
   }
   std::printf("solve time: median %.1f us, p99 %.1f us, max %.1f us over %d ticks; non-optimal ticks: %d\n",
               percentile(times, 0.5), percentile(times, 0.99), percentile(times, 1.0), opt.ticks, failures);
-  std::printf("  steady ticks: median %.1f us, p99 %.1f us (%zu ticks); during swaps: median %.1f us, p99 %.1f us "
-              "(%zu ticks, up to %d hierarchies a tick)\n",
-              percentile(steadyTimes, 0.5), percentile(steadyTimes, 0.99), steadyTimes.size(),
-              percentile(transitionTimes, 0.5), percentile(transitionTimes, 0.99), transitionTimes.size(), maxHqp);
+  std::printf(
+      "  steady ticks: median %.1f us, p99 %.1f us (%zu ticks); during swaps: median %.1f us, p99 %.1f us "
+      "(%zu ticks, up to %d hierarchies a tick)\n",
+      percentile(steadyTimes, 0.5), percentile(steadyTimes, 0.99), steadyTimes.size(), percentile(transitionTimes, 0.5),
+      percentile(transitionTimes, 0.99), transitionTimes.size(), maxHqp);
   std::printf("max torque step between ticks: %.4f N m\n", maxStep);
   std::printf("max |tau| %.2f N m; tracking error after the move: max %.3f mm; log: %s\n", maxTau, 1000 * maxErrAfter,
               csvPath.c_str());

@@ -55,17 +55,20 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
                       {"status", hqp::toString(sol.levels[k].status)}});
   std::vector<double> x(sol.x.data(), sol.x.data() + sol.x.size());
   if (asJson) {
-    nlohmann::json out = {{"status", hqp::toString(status)}, {"solver", solver->name()},
-                          {"x", x},           {"levels", levels},
-                          {"solve_time_us", us}, {"qp_solves", sol.qpSolves}};
+    nlohmann::json out = {{"status", hqp::toString(status)},
+                          {"solver", solver->name()},
+                          {"x", x},
+                          {"levels", levels},
+                          {"solve_time_us", us},
+                          {"qp_solves", sol.qpSolves}};
     std::cout << out.dump(2) << "\n";
   } else {
-    std::printf("status: %s  (solver %s, %d QP solves, %.1f us)\n", hqp::toString(status),
-                solver->name().c_str(), sol.qpSolves, us);
+    std::printf("status: %s  (solver %s, %d QP solves, %.1f us)\n", hqp::toString(status), solver->name().c_str(),
+                sol.qpSolves, us);
     std::printf("%-20s %14s %6s  %s\n", "level", "residual", "rank", "status");
     for (std::size_t k = 0; k < h.levels.size(); ++k)
-      std::printf("%-20s %14.6g %6d  %s%s\n", h.levels[k].name.c_str(), sol.levels[k].residual,
-                  sol.levels[k].rank, hqp::toString(sol.levels[k].status), h.levels[k].hard ? " (hard)" : "");
+      std::printf("%-20s %14.6g %6d  %s%s\n", h.levels[k].name.c_str(), sol.levels[k].residual, sol.levels[k].rank,
+                  hqp::toString(sol.levels[k].status), h.levels[k].hard ? " (hard)" : "");
     std::printf("x =");
     for (double v : x) std::printf(" %.9g", v);
     std::printf("\n");
@@ -90,8 +93,8 @@ std::string findScenario(const std::string& arg) {
   return arg;  // the runner reports that it cannot open it
 }
 
-int runRun(const std::string& scenario, const std::string& out, bool noTransition, bool noAvoidance,
-           bool noJointBounds, bool plots, double duration, const std::vector<double>& dumpAt) {
+int runRun(const std::string& scenario, const std::string& out, bool noTransition, bool noAvoidance, bool noJointBounds,
+           bool plots, double duration, const std::vector<double>& dumpAt) {
   hqp::RunOptions opt;
   opt.noJointBounds = noJointBounds;
   opt.outDir = out;
@@ -108,10 +111,11 @@ int runRun(const std::string& scenario, const std::string& out, bool noTransitio
     std::printf("hqp run %s%s%s%s -> %s\n", path.c_str(), noTransition ? " (no transition)" : "",
                 noAvoidance ? " (no obstacle avoidance)" : "", noJointBounds ? " (no joint bounds)" : "", out.c_str());
     const hqp::RunSummary s = hqp::runScenario(path, opt);
-    std::printf("%s: %ld ticks, max torque step %.4f N m, max |tau| %.2f N m, solve median %.1f us p99 %.1f us, "
-                "%.3f allocations per tick, %d non-optimal ticks\n",
-                s.scenario.c_str(), s.ticks, s.maxTorqueStep, s.maxAbsTorque, s.solveMedianUs, s.solveP99Us,
-                s.heapAllocationsPerTick, s.nonOptimalTicks);
+    std::printf(
+        "%s: %ld ticks, max torque step %.4f N m, max |tau| %.2f N m, solve median %.1f us p99 %.1f us, "
+        "%.3f allocations per tick, %d non-optimal ticks\n",
+        s.scenario.c_str(), s.ticks, s.maxTorqueStep, s.maxAbsTorque, s.solveMedianUs, s.solveP99Us,
+        s.heapAllocationsPerTick, s.nonOptimalTicks);
     if (std::isfinite(s.minObstacleDistance))
       std::printf("%s: min obstacle distance %.4f m%s\n", s.scenario.c_str(), s.minObstacleDistance,
                   s.minObstacleDistance < 0 ? " (collision)" : "");
@@ -152,17 +156,21 @@ int main(int argc, char** argv) {
   int maxIterations = 0;
   solve->add_option("FILE", file, "problem file (hqp-problem/1 JSON)")->required();
   solve->add_option("--solver", solverName, "native | proxqp | eiquadprog | qpoases")->capture_default_str();
-  solve->add_option("--max-iterations", maxIterations,
-                    "bound on working-set changes (native) or backend iterations per level (cascade); 0: the solver's default")
+  solve
+      ->add_option(
+          "--max-iterations", maxIterations,
+          "bound on working-set changes (native) or backend iterations per level (cascade); 0: the solver's default")
       ->check(CLI::NonNegativeNumber);
   double timeBudget = 0.0;
-  solve->add_option("--time-budget", timeBudget,
-                    "seconds the native solve may take; on running out, the levels solved so far are kept "
-                    "(status time_limit); 0: none")
+  solve
+      ->add_option("--time-budget", timeBudget,
+                   "seconds the native solve may take; on running out, the levels solved so far are kept "
+                   "(status time_limit); 0: none")
       ->check(CLI::NonNegativeNumber);
   double damping = 0.0;
-  solve->add_option("--damping", damping,
-                    "λ of damped least squares (every solver): soft levels minimise |w|² + λ²|x|²; 0: none")
+  solve
+      ->add_option("--damping", damping,
+                   "λ of damped least squares (every solver): soft levels minimise |w|² + λ²|x|²; 0: none")
       ->check(CLI::NonNegativeNumber);
   solve->add_flag("--json", asJson, "print the result as JSON");
 
@@ -184,8 +192,9 @@ int main(int argc, char** argv) {
   double runDuration = 0.0;
   run->add_option("--duration", runDuration, "simulate only this long (s; 0: the scenario's duration)");
   std::vector<double> dumpAt;
-  run->add_option("--dump-at", dumpAt,
-                  "write the problems of the tick at this time (s) to OUT/problems/t=TIME/ for `hqp solve`; repeatable");
+  run->add_option(
+      "--dump-at", dumpAt,
+      "write the problems of the tick at this time (s) to OUT/problems/t=TIME/ for `hqp solve`; repeatable");
 
   auto* bench = app.add_subcommand("bench", "Time every solver on the benchmark cases (median, p99, ratio to native)");
   bool benchJson = false, benchQuick = false;

@@ -141,7 +141,8 @@ Runner pandaRunner(const std::string& solver, bool swap, int ticks) {
   rig->posture = std::make_shared<JointTask>("T1_posture", robot);
   rig->posture->setGains(25.0, 10.0);
   rig->posture->setReference(q0);
-  rig->joints = std::make_shared<JointTask>("T3_joints", robot, std::vector<std::string>{"panda_joint1", "panda_joint4"});
+  rig->joints =
+      std::make_shared<JointTask>("T3_joints", robot, std::vector<std::string>{"panda_joint1", "panda_joint4"});
   rig->joints->setGains(100.0, 20.0);
   Eigen::VectorXd j0(2);
   j0 << q0[0], q0[3];
@@ -175,9 +176,8 @@ Runner pandaRunner(const std::string& solver, bool swap, int ticks) {
     const int half = std::max(4, ticks / 2);
     if (swap && g.k % half == 0) {
       StackLevel top(g.limits.begin(), g.limits.end());
-      std::vector<StackLevel> order = g.swapped
-                                          ? std::vector<StackLevel>{top, {g.posture}, {g.joints}, {g.ee}}
-                                          : std::vector<StackLevel>{top, {g.ee}, {g.joints}, {g.posture}};
+      std::vector<StackLevel> order = g.swapped ? std::vector<StackLevel>{top, {g.posture}, {g.joints}, {g.ee}}
+                                                : std::vector<StackLevel>{top, {g.ee}, {g.joints}, {g.posture}};
       g.id->reorder(order, t, (half - 2) * 5e-4);
       g.swapped = !g.swapped;
     }
@@ -204,7 +204,12 @@ struct TalosRig {
 Runner talosRunner(const std::string& solver, int ticks) {
   auto rig = std::make_shared<TalosRig>(TalosRig{
       RobotModel::fromUrdf(RobotModel::exampleRobotDataDir() + "/talos_data/robots/talos_reduced.urdf", {}, "talos"),
-      {}, nullptr, nullptr, {}, {}, 0});
+      {},
+      nullptr,
+      nullptr,
+      {},
+      {},
+      0});
   const RobotModel& robot = rig->robot;
   rig->q = robot.neutral();
   for (const auto& j : {"leg_left_4_joint", "leg_right_4_joint"}) rig->q[robot.jointIndexQ(j)] = 0.6;
@@ -212,8 +217,10 @@ Runner talosRunner(const std::string& solver, int ticks) {
   RobotData d = robot.createData();
   robot.update(d, rig->q, Eigen::VectorXd::Zero(robot.nv()));
   const std::vector<std::pair<const char*, FrameTaskMode>> frames = {
-      {"left_sole_link", FrameTaskMode::Full},     {"right_sole_link", FrameTaskMode::Full},
-      {"gripper_left_base_link", FrameTaskMode::Full}, {"gripper_right_base_link", FrameTaskMode::Position},
+      {"left_sole_link", FrameTaskMode::Full},
+      {"right_sole_link", FrameTaskMode::Full},
+      {"gripper_left_base_link", FrameTaskMode::Full},
+      {"gripper_right_base_link", FrameTaskMode::Position},
       {"head_2_link", FrameTaskMode::Orientation}};
   for (const auto& [name, mode] : frames) {
     auto t = std::make_shared<FrameTask>(name, robot, name, mode);
@@ -246,7 +253,6 @@ Runner talosRunner(const std::string& solver, int ticks) {
 }
 
 }  // namespace
-
 
 std::vector<Case> allCases(bool quick) {
   const int ticks = quick ? 100 : 2000;
@@ -311,8 +317,8 @@ std::string table(const std::vector<Result>& results) {
 std::string json(const std::vector<Result>& results) {
   nlohmann::json js = nlohmann::json::array();
   for (const auto& r : results)
-    js.push_back({{"case", r.bench}, {"solver", r.solver}, {"median_us", r.medianUs}, {"p99_us", r.p99Us},
-                  {"ticks", r.ticks}});
+    js.push_back(
+        {{"case", r.bench}, {"solver", r.solver}, {"median_us", r.medianUs}, {"p99_us", r.p99Us}, {"ticks", r.ticks}});
   return js.dump(2);
 }
 

@@ -46,7 +46,7 @@ struct Runner {
 struct Case {
   std::string name;
   std::function<Runner(const std::string& solver)> make;
-  int ticks = 2000;  ///< the ticks its runners are defined for
+  int ticks = 2000;   ///< the ticks its runners are defined for
   bool tsid = false;  ///< whether it has a TSID version (the others run hqp's solvers only)
   bool accepts(const std::string& solver) const { return solver != "tsid" || tsid; }
 };

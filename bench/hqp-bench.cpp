@@ -19,22 +19,28 @@ int main(int argc, char** argv) {
   for (const auto& c : allCases())
     for (const auto& s : benchSolvers()) {
       if (!c.accepts(s)) continue;
-      benchmark::RegisterBenchmark((c.name + "/" + s).c_str(), [c, s](benchmark::State& state) {
-        Runner r = c.make(s);
-        std::vector<double> us;
-        for (auto _ : state) {
-          if (r.prepare) r.prepare();
-          const auto t0 = std::chrono::steady_clock::now();
-          r.tick();
-          const double dt = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-          us.push_back(dt);
-          state.SetIterationTime(dt * 1e-6);
-        }
-        const double med = percentile(us, 0.5), p99 = percentile(us, 0.99);
-        state.counters["median_us"] = med;
-        state.counters["p99_us"] = p99;
-        results.push_back({c.name, s, med, p99, static_cast<int>(us.size())});
-      })->UseManualTime()->Iterations(c.ticks)->Unit(benchmark::kMicrosecond);
+      benchmark::RegisterBenchmark(
+          (c.name + "/" + s).c_str(),
+          [c, s](benchmark::State& state) {
+            Runner r = c.make(s);
+            std::vector<double> us;
+            for (auto _ : state) {
+              if (r.prepare) r.prepare();
+              const auto t0 = std::chrono::steady_clock::now();
+              r.tick();
+              const double dt =
+                  std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+              us.push_back(dt);
+              state.SetIterationTime(dt * 1e-6);
+            }
+            const double med = percentile(us, 0.5), p99 = percentile(us, 0.99);
+            state.counters["median_us"] = med;
+            state.counters["p99_us"] = p99;
+            results.push_back({c.name, s, med, p99, static_cast<int>(us.size())});
+          })
+          ->UseManualTime()
+          ->Iterations(c.ticks)
+          ->Unit(benchmark::kMicrosecond);
     }
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();

@@ -103,8 +103,8 @@ Runner tsidPandaRunner(int ticks) {
   rig->id->addMotionTask(*rig->posture, 1e4, 1);
   rig->id->addMotionTask(*rig->joints, 1e2, 1);
   rig->id->addMotionTask(*rig->ee, 1.0, 1);
-  rig->solver.reset(tsid::solvers::SolverHQPFactory::createNewSolver(tsid::solvers::SOLVER_HQP_EIQUADPROG_FAST,
-                                                                     "eiquadprog-fast"));
+  rig->solver.reset(
+      tsid::solvers::SolverHQPFactory::createNewSolver(tsid::solvers::SOLVER_HQP_EIQUADPROG_FAST, "eiquadprog-fast"));
   rig->solver->resize(rig->id->nVar(), rig->id->nEq(), rig->id->nIn());
   rig->plant = std::make_unique<Plant>(rig->model, q0, v0);
   rig->tau = Eigen::VectorXd::Zero(7);

@@ -2,10 +2,10 @@
 // Shared by the fuzz targets: reading values out of the fuzzer's bytes
 // (past the end every read gives 0, so any input is a valid one), and a
 // small temporary file for the targets whose code under test reads files.
+#include <unistd.h>
 #include <cstddef>
 #include <cstdint>
 #include <string>
-#include <unistd.h>
 
 namespace hqp::fuzz {
 

@@ -7,10 +7,9 @@
 //  - strict priority: level k's residual is no worse than what the same
 //    solver reaches on levels 0..k alone (lower levels never cost a higher
 //    one), to 1e-6 of the level's scale (1e-4 where the hard level cannot
-//    hold and x grows to the size its conflicting rows ask for). Not asserted the other way: on ill-conditioned levels (rows 1e-3
-//    beside 1e3 in one level) the rank decision, and with it what a prefix
-//    reaches, may differ with the active set; the fuzzer found such a case
-//    (native, a rank-4-vs-3 level; kept in fuzz/regressions/solvers/), the
+//    hold and x grows to the size its conflicting rows ask for). Not asserted the other way: on ill-conditioned levels
+//    (rows 1e-3 beside 1e3 in one level) the rank decision, and with it what a prefix reaches, may differ with the
+//    active set; the fuzzer found such a case (native, a rank-4-vs-3 level; kept in fuzz/regressions/solvers/), the
 //    remedy being damping or rank hysteresis.
 // HQP_FUZZ_SOLVERS (comma-separated) picks the solvers ("native-damped": the
 // native solver with damping 0.05; the strict-priority check holds there as
@@ -66,10 +65,22 @@ Hierarchy problemFrom(hqp::fuzz::Bytes& in) {
       const double b = std::pow(10.0, in.below(5) - 2) * in.unit(), w = std::abs(in.unit()) * scale;
       switch (in.below(6)) {
         case 0: l.lower[i] = l.upper[i] = b; break;
-        case 1: l.lower[i] = b - w; l.upper[i] = b + w; break;
-        case 2: l.lower[i] = -kInf; l.upper[i] = b; break;
-        case 3: l.lower[i] = b; l.upper[i] = kInf; break;
-        case 4: l.lower[i] = -kInf; l.upper[i] = kInf; break;
+        case 1:
+          l.lower[i] = b - w;
+          l.upper[i] = b + w;
+          break;
+        case 2:
+          l.lower[i] = -kInf;
+          l.upper[i] = b;
+          break;
+        case 3:
+          l.lower[i] = b;
+          l.upper[i] = kInf;
+          break;
+        case 4:
+          l.lower[i] = -kInf;
+          l.upper[i] = kInf;
+          break;
         default: l.lower[i] = l.upper[i] = -b; break;
       }
     }
@@ -144,8 +155,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const double rel = st == SolveStatus::HardInfeasible ? 1e-4 : 1e-6;
       const double tol = rel * std::max(levelScale(h.levels[k], sol.x), levelScale(h.levels[k], part.x));
       if (full > alone + tol)
-        bug(name, "level " + std::to_string(k) + " residual " + std::to_string(full) + " with the lower levels, " +
-                      std::to_string(alone) + " without them",
+        bug(name,
+            "level " + std::to_string(k) + " residual " + std::to_string(full) + " with the lower levels, " +
+                std::to_string(alone) + " without them",
             h);
     }
   }

@@ -38,8 +38,8 @@ void walk(const YAML::Node& n, Walk& w, int depth) {
   }
 }
 
-const char* const kEdges[] = {"0",   "-1",    "1",    "2",    "7",      "-0.5", "1e-9", "1e9",  "1e12",
-                              ".nan", ".inf", "-.inf", "true", "false", "",     "[]",   "{}",   "null"};
+const char* const kEdges[] = {"0",    "-1",   "1",     "2",    "7",     "-0.5", "1e-9", "1e9", "1e12",
+                              ".nan", ".inf", "-.inf", "true", "false", "",     "[]",   "{}",  "null"};
 
 }  // namespace
 
@@ -49,8 +49,10 @@ std::size_t mutateScenario(std::uint8_t* data, std::size_t size, std::size_t max
   // Deep bracket nesting would take yaml-cpp's recursive parser down: bytes.
   int depth = 0, deepest = 0;
   for (std::size_t i = 0; i < size; ++i) {
-    if (data[i] == '[' || data[i] == '{') deepest = std::max(deepest, ++depth);
-    else if ((data[i] == ']' || data[i] == '}') && depth > 0) --depth;
+    if (data[i] == '[' || data[i] == '{')
+      deepest = std::max(deepest, ++depth);
+    else if ((data[i] == ']' || data[i] == '}') && depth > 0)
+      --depth;
   }
   if (deepest > 16) return 0;
   YAML::Node root;
@@ -65,15 +67,19 @@ std::size_t mutateScenario(std::uint8_t* data, std::size_t size, std::size_t max
   auto pick = [&](std::size_t n) { return static_cast<std::size_t>(rng() % n); };
   try {
     switch (rng() % 5) {
-      case 0: case 1: {  // a scalar: an edge value, a nearby number or another of the file's words
+      case 0:
+      case 1: {  // a scalar: an edge value, a nearby number or another of the file's words
         if (w.scalars.empty()) return 0;
         YAML::Node s = w.scalars[pick(w.scalars.size())];
         const int how = static_cast<int>(rng() % 3);
         if (how == 0) {
           const std::string e = kEdges[pick(sizeof(kEdges) / sizeof(*kEdges))];
-          if (e == "[]") s = YAML::Node(YAML::NodeType::Sequence);
-          else if (e == "{}") s = YAML::Node(YAML::NodeType::Map);
-          else s = e;
+          if (e == "[]")
+            s = YAML::Node(YAML::NodeType::Sequence);
+          else if (e == "{}")
+            s = YAML::Node(YAML::NodeType::Map);
+          else
+            s = e;
         } else if (how == 1) {
           double v = 0.0;
           try {

@@ -17,7 +17,7 @@ struct RandomProblemSettings {
   int maxN = 12;
   int maxLevels = 5;
   int maxRows = 6;
-  double maxLogScale = 3.0;   ///< rows scaled by 10^u, u uniform in [-maxLogScale, maxLogScale]
+  double maxLogScale = 3.0;     ///< rows scaled by 10^u, u uniform in [-maxLogScale, maxLogScale]
   double infeasibleHard = 0.0;  ///< probability of a hard level that cannot hold
 };
 
@@ -101,7 +101,10 @@ inline Hierarchy randomProblem(std::mt19937& rng, const RandomProblemSettings& s
       switch (pick(rng) % 5) {
         case 0:
         case 1: l.lower[i] = l.upper[i] = c; break;
-        case 2: l.lower[i] = c - 0.2 * std::abs(U(rng)); l.upper[i] = c + 0.2 * std::abs(U(rng)); break;
+        case 2:
+          l.lower[i] = c - 0.2 * std::abs(U(rng));
+          l.upper[i] = c + 0.2 * std::abs(U(rng));
+          break;
         case 3: l.lower[i] = c; break;
         default: l.upper[i] = c; break;
       }

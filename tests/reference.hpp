@@ -30,8 +30,7 @@ inline Eigen::VectorXd pinvSolve(const Eigen::MatrixXd& M, const Eigen::VectorXd
 }
 
 /// One step of the recursion: x += N (A N)^+ (b - A x), N <- N null(A N).
-inline void nullspaceStep(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, Eigen::VectorXd& x,
-                          Eigen::MatrixXd& N) {
+inline void nullspaceStep(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, Eigen::VectorXd& x, Eigen::MatrixXd& N) {
   if (A.rows() == 0 || N.cols() == 0) return;
   const Eigen::MatrixXd AN = A * N;
   x += N * pinvSolve(AN, b - A * x);
@@ -41,8 +40,8 @@ inline void nullspaceStep(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, Ei
 /// Least-norm solution of an equality hierarchy (targets b_k) by recursion.
 /// With lambda > 0 every level is damped: x += N (MᵀM + λ²I)⁻¹ Mᵀ (b − A x),
 /// M = A N, then N <- N null(M) (the minimiser of ‖M y − c‖² + λ²‖y‖²).
-inline Eigen::VectorXd nullspaceHierarchy(const std::vector<Eigen::MatrixXd>& A,
-                                          const std::vector<Eigen::VectorXd>& b, int n, double lambda = 0.0) {
+inline Eigen::VectorXd nullspaceHierarchy(const std::vector<Eigen::MatrixXd>& A, const std::vector<Eigen::VectorXd>& b,
+                                          int n, double lambda = 0.0) {
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
   Eigen::MatrixXd N = Eigen::MatrixXd::Identity(n, n);
   for (std::size_t k = 0; k < A.size(); ++k) {
@@ -72,7 +71,9 @@ struct BruteForceResult {
 /// that satisfy the hard level, the lexicographically smallest residual
 /// vector wins, then the smallest norm.
 inline BruteForceResult bruteForce(const Hierarchy& h, double tol = 1e-8) {
-  struct RowRef { int level, row; };
+  struct RowRef {
+    int level, row;
+  };
   std::vector<RowRef> rows;
   for (int k = 0; k < static_cast<int>(h.levels.size()); ++k)
     for (int i = 0; i < h.levels[k].rows(); ++i) rows.push_back({k, i});

@@ -7,8 +7,8 @@
 // ends (no error), every log.csv row has the header's columns, every request
 // done (none queued, none running, none dropped), every tick optimal, no
 // allocation per tick, no joint past a URDF limit by more than 0.5° (of
-// those that start inside), no joint faster than 1.05 x its URDF limit. Reported: the distribution of the worst torque step
-// at 2R / at R, limit excess, speed ratio, requests queued and their waits.
+// those that start inside), no joint faster than 1.05 x its URDF limit. Reported: the distribution of the worst torque
+// step at 2R / at R, limit excess, speed ratio, requests queued and their waits.
 //
 //   hqp-scenario-stress [--scenarios N] [--seed S] [--keep DIR] [--quiet] [--damping L]
 // (--damping: every scenario with damping L, the strict hierarchy otherwise)
@@ -120,8 +120,9 @@ std::string drawScenario(std::mt19937& rng, int index, double rate, double dampi
     << "  - {name: wrist, type: joints, joints: [" << info.wrist[0] << ", " << info.wrist[1]
     << "], kp: 100, kd: 20, offset_deg: " << list({60.0 * u(rng) - 30.0, 60.0 * u(rng) - 30.0}) << "}\n"
     << "  - {name: elbow, type: frame, frame: " << info.tip2 << ", mode: position, kp: 100, kd: 20}\n";
-  std::vector<std::vector<std::string>> stack = u(rng) < 0.5 ? std::vector<std::vector<std::string>>{{"ee"}, {"posture"}}
-                                                             : std::vector<std::vector<std::string>>{{"ee", "posture"}};
+  std::vector<std::vector<std::string>> stack = u(rng) < 0.5
+                                                    ? std::vector<std::vector<std::string>>{{"ee"}, {"posture"}}
+                                                    : std::vector<std::vector<std::string>>{{"ee", "posture"}};
   if (u(rng) < 0.3) std::swap(stack.front(), stack.back());
   std::vector<std::string> out = {"wrist", "elbow"};
   y << "stack: " << levels(stack) << "\n";
@@ -167,9 +168,12 @@ std::string drawScenario(std::mt19937& rng, int index, double rate, double dampi
       const bool newLevel = u(rng) < 0.6;
       const int level = static_cast<int>(u(rng) * (stack.size() + (newLevel ? 1 : 0))) %
                         static_cast<int>(stack.size() + (newLevel ? 1 : 0));
-      if (newLevel) stack.insert(stack.begin() + level, std::vector<std::string>{x});
-      else stack[level].push_back(x);
-      tr << "type: insert, task: " << x << ", level: " << level << ", new_level: " << (newLevel ? "true" : "false") << "}\n";
+      if (newLevel)
+        stack.insert(stack.begin() + level, std::vector<std::string>{x});
+      else
+        stack[level].push_back(x);
+      tr << "type: insert, task: " << x << ", level: " << level << ", new_level: " << (newLevel ? "true" : "false")
+         << "}\n";
     } else if (kind == 1 || kind == 2) {  // remove, or replace by one from outside
       std::vector<std::pair<int, int>> where;
       for (std::size_t l = 0; l < stack.size(); ++l)
@@ -263,7 +267,8 @@ Metrics runOne(const std::string& yaml, const std::string& dir, bool counted) {
   if (s["transitions_running_at_end"].get<bool>()) fail("a transition still running at the end");
   if (s["requests_queued_at_end"].get<int>() != 0) fail("requests still queued at the end");
   if (!s["requests_dropped"].empty()) fail("requests dropped: " + s["requests_dropped"].dump());
-  if (s["non_optimal_ticks"].get<long>() != 0) fail(std::to_string(s["non_optimal_ticks"].get<long>()) + " ticks not optimal");
+  if (s["non_optimal_ticks"].get<long>() != 0)
+    fail(std::to_string(s["non_optimal_ticks"].get<long>()) + " ticks not optimal");
   if (counted && !(s["heap_allocations_per_tick"].get<double>() == 0.0))
     fail("heap allocations per tick: " + std::to_string(s["heap_allocations_per_tick"].get<double>()));
   // Limits and speeds from the log, against the URDF.
@@ -309,19 +314,25 @@ int main(int argc, char** argv) {
   double damping = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--scenarios" && i + 1 < argc) count = std::atoi(argv[++i]);
-    else if (a == "--seed" && i + 1 < argc) seed = static_cast<unsigned>(std::atoi(argv[++i]));
-    else if (a == "--keep" && i + 1 < argc) keep = argv[++i];
-    else if (a == "--quiet") quiet = true;
-    else if (a == "--damping" && i + 1 < argc) damping = std::atof(argv[++i]);
+    if (a == "--scenarios" && i + 1 < argc)
+      count = std::atoi(argv[++i]);
+    else if (a == "--seed" && i + 1 < argc)
+      seed = static_cast<unsigned>(std::atoi(argv[++i]));
+    else if (a == "--keep" && i + 1 < argc)
+      keep = argv[++i];
+    else if (a == "--quiet")
+      quiet = true;
+    else if (a == "--damping" && i + 1 < argc)
+      damping = std::atof(argv[++i]);
     else {
       std::fprintf(stderr, "usage: %s [--scenarios N] [--seed S] [--keep DIR] [--quiet] [--damping L]\n", argv[0]);
       return 2;
     }
   }
-  const std::string root = keep.empty() ? (std::filesystem::temp_directory_path() /
-                                           ("hqp-scenario-stress-" + std::to_string(::getpid()))).string()
-                                        : keep;
+  const std::string root =
+      keep.empty()
+          ? (std::filesystem::temp_directory_path() / ("hqp-scenario-stress-" + std::to_string(::getpid()))).string()
+          : keep;
   std::mt19937 rng(seed);
   int failures = 0;
   long requests = 0, queued = 0;
@@ -351,10 +362,11 @@ int main(int argc, char** argv) {
                     m->failure.c_str());
       }
     if (!quiet)
-      std::printf("scenario %3d %-6s: %d requests, %ld waited, torque step %.3f N m (1 kHz %.3f, ratio %.2f), "
-                  "excess %.3f deg, speed %.3f\n",
-                  i, robots()[i % 3].name.c_str(), n, b.queued, b.torqueStep, a.torqueStep, ratio, b.excess,
-                  std::max(a.speed, b.speed));
+      std::printf(
+          "scenario %3d %-6s: %d requests, %ld waited, torque step %.3f N m (1 kHz %.3f, ratio %.2f), "
+          "excess %.3f deg, speed %.3f\n",
+          i, robots()[i % 3].name.c_str(), n, b.queued, b.torqueStep, a.torqueStep, ratio, b.excess,
+          std::max(a.speed, b.speed));
   }
   auto dist = [](const char* what, const std::vector<double>& v, const char* unit) {
     std::printf("  %-34s median %8.3f  p90 %8.3f  max %8.3f %s\n", what, percentile(v, 0.5), percentile(v, 0.9),

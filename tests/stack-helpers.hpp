@@ -17,8 +17,14 @@ inline void randomTaskRows(std::mt19937& rng, Level& rows, int kind) {
   const Eigen::VectorXd c = randomVector(rng, m);
   switch (kind % 3) {
     case 0: rows.lower = rows.upper = c; break;
-    case 1: rows.lower = c.array() - 0.2; rows.upper = c.array() + 0.2; break;
-    default: rows.lower = c; rows.upper.setConstant(kInf); break;
+    case 1:
+      rows.lower = c.array() - 0.2;
+      rows.upper = c.array() + 0.2;
+      break;
+    default:
+      rows.lower = c;
+      rows.upper.setConstant(kInf);
+      break;
   }
 }
 

@@ -26,13 +26,13 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <stdexcept>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -83,7 +83,12 @@ test::RandomProblemSettings settingsFor(long p) {
     HierarchySolution sol;
     const auto t0 = std::chrono::steady_clock::now();
     const SolveStatus st = solver->solve(h, sol);
-    Record r{p, static_cast<int>(st), h.n, 0, 0, 0,
+    Record r{p,
+             static_cast<int>(st),
+             h.n,
+             0,
+             0,
+             0,
              std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count()};
     if (st == SolveStatus::Optimal && !refs.empty()) {
       r.worse = 1;
@@ -113,16 +118,22 @@ int main(int argc, char** argv) {
   SolverSettings settings;
   std::vector<std::string> solvers, references;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--problems") && i + 1 < argc) problems = std::atol(argv[++i]);
-    else if (!std::strcmp(argv[i], "--solver") && i + 1 < argc) solvers.push_back(argv[++i]);
-    else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) seed = static_cast<unsigned>(std::atol(argv[++i]));
-    else if (!std::strcmp(argv[i], "--timeout") && i + 1 < argc) timeout = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--reference") && i + 1 < argc) references.push_back(argv[++i]);
+    if (!std::strcmp(argv[i], "--problems") && i + 1 < argc)
+      problems = std::atol(argv[++i]);
+    else if (!std::strcmp(argv[i], "--solver") && i + 1 < argc)
+      solvers.push_back(argv[++i]);
+    else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc)
+      seed = static_cast<unsigned>(std::atol(argv[++i]));
+    else if (!std::strcmp(argv[i], "--timeout") && i + 1 < argc)
+      timeout = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--reference") && i + 1 < argc)
+      references.push_back(argv[++i]);
     else if (!std::strcmp(argv[i], "--damping") && i + 1 < argc)
       settings.setDamping(std::atof(argv[++i]));
     else {
-      std::fprintf(stderr, "usage: hqp-stress [--problems N] [--solver NAME]... [--seed S] [--timeout SECONDS] "
-                           "[--damping LAMBDA] [--reference NAME]...\n");
+      std::fprintf(stderr,
+                   "usage: hqp-stress [--problems N] [--solver NAME]... [--seed S] [--timeout SECONDS] "
+                   "[--damping LAMBDA] [--reference NAME]...\n");
       return 2;
     }
   }
@@ -156,8 +167,8 @@ int main(int argc, char** argv) {
         const int ready = poll(&pfd, 1, static_cast<int>(timeout * 1000));
         if (ready == 0) {  // no record in time: problem `next` hangs
           kill(child, SIGKILL);
-          std::fprintf(stderr, "%s: problem %ld hangs (> %.0f s%s; HQP_STRESS_DUMP=%ld writes it)\n", name.c_str(), next,
-                       timeout, references.empty() ? "" : ", it or a reference", next);
+          std::fprintf(stderr, "%s: problem %ld hangs (> %.0f s%s; HQP_STRESS_DUMP=%ld writes it)\n", name.c_str(),
+                       next, timeout, references.empty() ? "" : ", it or a reference", next);
           hangs.push_back(next++);
           break;
         }
@@ -188,17 +199,21 @@ int main(int argc, char** argv) {
       waitpid(child, &wstatus, 0);
       if (ended && next < problems) {  // died before its last problem
         std::fprintf(stderr, "%s: problem %ld crashed the solver (%s %d)\n", name.c_str(), next,
-                     WIFSIGNALED(wstatus) ? "signal" : "exit", WIFSIGNALED(wstatus) ? WTERMSIG(wstatus) : WEXITSTATUS(wstatus));
+                     WIFSIGNALED(wstatus) ? "signal" : "exit",
+                     WIFSIGNALED(wstatus) ? WTERMSIG(wstatus) : WEXITSTATUS(wstatus));
         crashes.push_back(next++);
       }
     }
-    std::printf("%-11s %ld problems: optimal %ld, hard_infeasible %ld, iteration_limit %ld, numerical_failure %ld, time_limit %ld; "
-                "hangs %zu, crashes %zu; non-finite x %ld, 'optimal' with the hard level violated %ld; "
-                "mean %.1f us, worst %.0f us (n = %d)\n",
-                name.c_str(), problems, counts[0], counts[1], counts[2], counts[3], counts[4], hangs.size(), crashes.size(),
-                nonFinite, dishonest, done ? totalUs / static_cast<double>(done) : 0.0, worstUs, worstN);
+    std::printf(
+        "%-11s %ld problems: optimal %ld, hard_infeasible %ld, iteration_limit %ld, numerical_failure %ld, time_limit "
+        "%ld; "
+        "hangs %zu, crashes %zu; non-finite x %ld, 'optimal' with the hard level violated %ld; "
+        "mean %.1f us, worst %.0f us (n = %d)\n",
+        name.c_str(), problems, counts[0], counts[1], counts[2], counts[3], counts[4], hangs.size(), crashes.size(),
+        nonFinite, dishonest, done ? totalUs / static_cast<double>(done) : 0.0, worstUs, worstN);
     if (!references.empty()) {
-      std::printf("%-11s optimal, yet lexicographically worse than every reference beyond 1e-4: %ld", name.c_str(), worse);
+      std::printf("%-11s optimal, yet lexicographically worse than every reference beyond 1e-4: %ld", name.c_str(),
+                  worse);
       for (std::size_t i = 0; i < worseFirst.size(); ++i) std::printf("%s%ld", i ? ", " : " (problems ", worseFirst[i]);
       std::printf("%s\n", worseFirst.empty() ? "" : worse > 5 ? ", ...)" : ")");
     }

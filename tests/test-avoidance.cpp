@@ -10,8 +10,8 @@
 #include "hqp/sim/plant.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "hqp/tasks/frame-task.hpp"
-#include "hqp/tasks/joint-limit-task.hpp"
 #include "hqp/tasks/joint-bounds-task.hpp"
+#include "hqp/tasks/joint-limit-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
 
 using namespace hqp;
@@ -106,8 +106,8 @@ LimitRun jointLimitRun(bool abrupt, double seconds) {
   s.abrupt = abrupt;
   const auto names = r.jointNames();
   for (std::size_t j = 0; j < names.size(); ++j) {
-    auto lim = j == 0 ? std::make_shared<JointLimitTask>("limit" + std::to_string(j + 1), r, names[j], s,
-                                                          -10 * kDeg, 10 * kDeg)
+    auto lim = j == 0 ? std::make_shared<JointLimitTask>("limit" + std::to_string(j + 1), r, names[j], s, -10 * kDeg,
+                                                         10 * kDeg)
                       : std::make_shared<JointLimitTask>("limit" + std::to_string(j + 1), r, names[j], s);
     id.insertStateDriven(lim, 0, j == 0);
   }
@@ -172,16 +172,16 @@ TEST(SingularitySplit, PartsRebuildTheTaskAndTheBasisIsContinuous) {
     b << ns.rows().lower, sg.rows().lower;
     EXPECT_LT((split->basis() * b - ee->rows().lower).norm(), 1e-10);
     // While the singular part is (partly) off, the basis moves continuously.
-    if (prevU.size() && near) worstBasisStep = std::max(worstBasisStep, (Eigen::MatrixXd(split->basis()) - prevU).norm());
+    if (prevU.size() && near)
+      worstBasisStep = std::max(worstBasisStep, (Eigen::MatrixXd(split->basis()) - prevU).norm());
     near = sg.activation(r, d) < 1.0;
     prevU = split->basis();
   }
-  EXPECT_LT(worstBasisStep, 0.1);            // no sign flip or reordering
+  EXPECT_LT(worstBasisStep, 0.1);             // no sign flip or reordering
   EXPECT_LT(split->manipulability(), 0.005);  // the sweep ends near the singularity
   EXPECT_LT(sg.activation(r, d), 0.5);
   EXPECT_THROW(SingularitySplit(std::make_shared<JointBoundsTask>("b", r)), std::invalid_argument);
 }
-
 
 TEST(SingularitySplit, FullyOnItChangesNothing) {
   const RobotModel& r = panda();

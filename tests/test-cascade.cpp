@@ -23,8 +23,7 @@ class CascadeTest : public ::testing::TestWithParam<std::string> {
 std::string paramName(const ::testing::TestParamInfo<std::string>& info) { return info.param; }
 
 // Equality hierarchy with given row counts and ranks.
-Hierarchy equalityHierarchy(std::mt19937& rng, int n, const std::vector<int>& rows,
-                            const std::vector<int>& ranks) {
+Hierarchy equalityHierarchy(std::mt19937& rng, int n, const std::vector<int>& rows, const std::vector<int>& ranks) {
   Hierarchy h(n);
   for (std::size_t k = 0; k < rows.size(); ++k) {
     Level& l = h.addLevel("eq" + std::to_string(k), rows[k]);
@@ -53,11 +52,14 @@ RowsAndTargets rowsAndTargets(const Hierarchy& h) {
 
 TEST_P(CascadeTest, EqualityHierarchyMatchesNullspaceProjection) {
   std::mt19937 rng(42);
-  struct Case { int n; std::vector<int> rows, ranks; };
+  struct Case {
+    int n;
+    std::vector<int> rows, ranks;
+  };
   const std::vector<Case> cases = {
-      {7, {3, 3, 7}, {3, 3, 7}},        // well-conditioned, full rank
-      {7, {6, 4}, {6, 4}},              // second level conflicts with the first
-      {7, {4, 3, 7}, {2, 2, 7}},        // rank-deficient levels
+      {7, {3, 3, 7}, {3, 3, 7}},  // well-conditioned, full rank
+      {7, {6, 4}, {6, 4}},        // second level conflicts with the first
+      {7, {4, 3, 7}, {2, 2, 7}},  // rank-deficient levels
       {12, {6, 3, 3, 3, 12}, {6, 3, 2, 3, 12}},
       {5, {2, 2, 2}, {2, 1, 2}},
       {3, {1, 1, 1, 1}, {1, 1, 1, 1}},  // more levels than freedom
@@ -83,7 +85,10 @@ TEST_P(CascadeTest, EqualityHierarchyMatchesNullspaceProjection) {
 TEST(Damping, MatchesTheDampedProjection) {
   for (const std::string backend : {"native", "proxqp", "eiquadprog", "qpoases"}) {
     std::mt19937 rng(43);
-    struct Case { int n; std::vector<int> rows, ranks; };
+    struct Case {
+      int n;
+      std::vector<int> rows, ranks;
+    };
     const std::vector<Case> cases = {
         {7, {3, 3, 7}, {3, 3, 7}}, {7, {6, 4}, {6, 4}}, {7, {4, 3, 7}, {2, 2, 7}}, {5, {2, 2, 2}, {2, 1, 2}}};
     for (double lambda : {0.1, 0.5}) {
@@ -154,10 +159,13 @@ TEST_P(CascadeTest, InequalityHierarchyMatchesBruteForce) {
       for (int i = 0; i < m; ++i) {
         const double c = randomVector(rng, 1)[0];
         switch (kindDist(rng)) {
-          case 0: l.lower[i] = l.upper[i] = c; break;                  // equality
-          case 1: l.lower[i] = c - 0.3; l.upper[i] = c + 0.3; break;   // box
-          case 2: l.lower[i] = c; break;                               // one-sided below
-          default: l.upper[i] = c; break;                              // one-sided above
+          case 0: l.lower[i] = l.upper[i] = c; break;  // equality
+          case 1:
+            l.lower[i] = c - 0.3;
+            l.upper[i] = c + 0.3;
+            break;                         // box
+          case 2: l.lower[i] = c; break;   // one-sided below
+          default: l.upper[i] = c; break;  // one-sided above
         }
         if (l.hard) {  // keep the hard level feasible: an interval around a reachable value
           l.lower[i] = std::min(l.lower[i], c - 0.5);
@@ -276,7 +284,9 @@ TEST(BackendsAgree, RandomMixedHierarchies) {
     post.lower = post.upper = randomVector(rng, n);
     std::vector<HierarchySolution> sols(solvers.size());
     for (std::size_t i = 0; i < solvers.size(); ++i)
-      ASSERT_EQ(solvers[i]->solve(h, sols[i]), SolveStatus::Optimal) << solvers[i]->name() << " trial " << trial << " " << toString(sols[i].levels[1].status) << toString(sols[i].levels[2].status) << toString(sols[i].levels[3].status);
+      ASSERT_EQ(solvers[i]->solve(h, sols[i]), SolveStatus::Optimal)
+          << solvers[i]->name() << " trial " << trial << " " << toString(sols[i].levels[1].status)
+          << toString(sols[i].levels[2].status) << toString(sols[i].levels[3].status);
     for (std::size_t i = 1; i < solvers.size(); ++i) {
       EXPECT_LT((sols[i].x - sols[0].x).norm(), 1e-5 * (1 + sols[0].x.norm()))
           << solvers[i]->name() << " vs " << solvers[0]->name() << " trial " << trial;
@@ -354,7 +364,8 @@ TEST(Hierarchy, ValidateNamesTheProblem) {
 
 TEST(Solvers, Names) {
   EXPECT_THROW(makeSolver("gurobi"), std::invalid_argument);
-  for (const auto& name : solverNames()) EXPECT_EQ(makeSolver(name)->name().find(name) != std::string::npos, true) << name;
+  for (const auto& name : solverNames())
+    EXPECT_EQ(makeSolver(name)->name().find(name) != std::string::npos, true) << name;
 }
 
 TEST(Solvers, SettingsReachEverySolver) {

@@ -95,7 +95,7 @@ TEST(Impossible, TorqueLimitsThatCannotHoldGravityAreReported) {
   InverseDynamics id(r, {{posture(r, q0)}});
   EXPECT_EQ(id.step(q0, Eigen::VectorXd::Zero(7), 0.0), SolveStatus::Optimal);
   EXPECT_LE((id.torque().cwiseAbs() - r.effortLimit()).maxCoeff(), 1e-6);  // joints 1-4: 1 N m now
-  EXPECT_GT(id.solution().levels.back().residual, 1.0);  // the posture (hold still) is given up
+  EXPECT_GT(id.solution().levels.back().residual, 1.0);                    // the posture (hold still) is given up
   IdSettings bounded;
   bounded.accelerationLimit = Eigen::VectorXd::Constant(7, 0.1);
   InverseDynamics stiff(r, {{posture(r, q0)}}, {}, bounded);

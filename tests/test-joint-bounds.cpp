@@ -38,10 +38,10 @@ const RobotModel& robot(int k) {
 const char* tip(int k) { return k == 0 ? "panda_hand_tcp" : k == 1 ? "tool0" : "j2s6s200_end_effector"; }
 
 struct Outcome {
-  double excess = 0.0;      // deg: the largest excess over a URDF limit of a joint that started inside
-  double speed = 0.0;       // the largest |q̇_j| / v_max,j
-  double outward = 0.0;     // deg: how far a joint that started beyond a limit went further out
-  double comeBack = 0.0;    // deg: how far such a joint came back (the largest over joints)
+  double excess = 0.0;    // deg: the largest excess over a URDF limit of a joint that started inside
+  double speed = 0.0;     // the largest |q̇_j| / v_max,j
+  double outward = 0.0;   // deg: how far a joint that started beyond a limit went further out
+  double comeBack = 0.0;  // deg: how far such a joint came back (the largest over joints)
   bool startsBeyond = false;
   bool finite = true;
 };
@@ -107,7 +107,8 @@ Outcome simulate(int robotIndex, unsigned seed, bool beyond, bool boundsOn, doub
   Eigen::VectorXd target(posture->dim());
   Eigen::VectorXd angles(r.nv());
   r.anglesOf(q0, angles);
-  for (int i = 0; i < target.size(); ++i) target[i] = angles[posture->indicesV()[i]] + (2.0 * u(rng) - 1.0) * 120.0 * kDeg;
+  for (int i = 0; i < target.size(); ++i)
+    target[i] = angles[posture->indicesV()[i]] + (2.0 * u(rng) - 1.0) * 120.0 * kDeg;
   posture->setReference(target);
   std::vector<StackLevel> levels;
   std::shared_ptr<FrameTask> ee;
@@ -158,8 +159,7 @@ Outcome simulate(int robotIndex, unsigned seed, bool beyond, bool boundsOn, doub
         out.excess = std::max(out.excess, e);
       }
     }
-    for (int i = 0; i < r.nv(); ++i)
-      out.speed = std::max(out.speed, std::abs(plant.v()[i]) / r.velocityLimit()[i]);
+    for (int i = 0; i < r.nv(); ++i) out.speed = std::max(out.speed, std::abs(plant.v()[i]) / r.velocityLimit()[i]);
   }
   for (std::size_t i = 0; i < joints.size(); ++i)
     if (startExcess[i] > 0.0) {
@@ -202,9 +202,10 @@ TEST(JointBounds, HoldUnderDemandsBeyondTheTorques) {
   EXPECT_GT(offSpeed, 1.5);
   // Most starts beyond a limit come back by more than 0.1° within 1.5 s.
   EXPECT_GE(cameBack, beyondTrials / 2);
-  std::printf("[ bounds ] %d trials: worst excess %.3f deg (off: %.1f), worst speed %.3f x v_max (off: %.2f), "
-              "%d of %d starts beyond a limit came back, worst outward %.3f deg; without the bounds %d runs diverged\n",
-              trials, worstExcess, offExcess, worstSpeed, offSpeed, cameBack, beyondTrials, worstOutward, offDiverged);
+  std::printf(
+      "[ bounds ] %d trials: worst excess %.3f deg (off: %.1f), worst speed %.3f x v_max (off: %.2f), "
+      "%d of %d starts beyond a limit came back, worst outward %.3f deg; without the bounds %d runs diverged\n",
+      trials, worstExcess, offExcess, worstSpeed, offSpeed, cameBack, beyondTrials, worstOutward, offDiverged);
 }
 
 TEST(JointBounds, InverseKinematicsHoldsThemExactly) {

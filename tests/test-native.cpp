@@ -8,8 +8,8 @@
 #include "hqp/io/problem-file.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "hqp/solvers/native-solver.hpp"
-#include "random-problems.hpp"
 #include "lex-compare.hpp"
+#include "random-problems.hpp"
 #include "reference.hpp"
 
 using namespace hqp;
@@ -80,11 +80,14 @@ TEST(NativeSolver, AgreesWithTheCascadeOnRandomProblems) {
     }
     ++compared;
   }
-  std::printf("native vs cascade: %d problems, %d compared, %d where the references disagree, %d hard-infeasible, "
-              "%d where native is lexicographically better (beyond 1e-7), %d where worse by 1e-7..1e-4; where equal: worst residual gap %.2e, "
-              "worst x gap %.2e\n",
-              problems, compared, refsDisagree, hardInfeasible, better, borderline, worstResidual, worstX);
-  std::printf("native: %.1f us per problem on average (cold, Debug or Release as built)\n", 1e6 * nativeSeconds / problems);
+  std::printf(
+      "native vs cascade: %d problems, %d compared, %d where the references disagree, %d hard-infeasible, "
+      "%d where native is lexicographically better (beyond 1e-7), %d where worse by 1e-7..1e-4; where equal: worst "
+      "residual gap %.2e, "
+      "worst x gap %.2e\n",
+      problems, compared, refsDisagree, hardInfeasible, better, borderline, worstResidual, worstX);
+  std::printf("native: %.1f us per problem on average (cold, Debug or Release as built)\n",
+              1e6 * nativeSeconds / problems);
   EXPECT_GT(compared, problems * 8 / 10);
   EXPECT_LE(borderline, compared / 200 + 1);
 }
@@ -435,9 +438,10 @@ TEST(NativeDamping, AgreesWithTheDampedCascade) {
           io::writeProblemFile(h, std::string(dir) + "/damped-" + std::to_string(p) + ".json");
       }
     }
-    std::printf("damped native vs damped cascade, lambda %.2f: %d problems, %d compared, %d where the references "
-                "disagree, %d iteration limits, %d beyond 1e-7; worst x gap %.2e, worst residual gap %.2e\n",
-                lambda, problems, compared, refsDisagree, limits, far, worstX, worstR);
+    std::printf(
+        "damped native vs damped cascade, lambda %.2f: %d problems, %d compared, %d where the references "
+        "disagree, %d iteration limits, %d beyond 1e-7; worst x gap %.2e, worst residual gap %.2e\n",
+        lambda, problems, compared, refsDisagree, limits, far, worstX, worstR);
     EXPECT_EQ(limits, 0);
     EXPECT_EQ(far, 0);
     EXPECT_GT(compared, problems * 8 / 10);

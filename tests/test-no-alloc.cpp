@@ -32,8 +32,7 @@ Counts countIdTicks(const std::string& solver, int ticks) {
   auto bounds = std::make_shared<JointBoundsTask>("bounds", robot, 0.05);
   auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp");
   auto posture = std::make_shared<JointTask>("posture", robot);
-  InverseDynamics id(robot, {{bounds}, {ee}, {posture}},
-                     solverFactory(solver));
+  InverseDynamics id(robot, {{bounds}, {ee}, {posture}}, solverFactory(solver));
   RobotData sim = robot.createData();
   Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7);
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;

@@ -99,7 +99,8 @@ TEST(CollisionModel, DistancesMatchAnalyticSphereAndCapsuleCases) {
       }
       // A capsule obstacle, tilted and moving: distance to its axis segment.
       Obstacle cap = Obstacle::capsule("rod", 0.02, 0.4);
-      const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(U(rng), U(rng), U(rng)).normalized()).toRotationMatrix();
+      const Eigen::Matrix3d R =
+          Eigen::AngleAxisd(0.7, Eigen::Vector3d(U(rng), U(rng), U(rng)).normalized()).toRotationMatrix();
       const Eigen::Vector3d p0 = center + Eigen::Vector3d(U(rng), U(rng), U(rng)) * 0.4, vel(0.1, -0.2, 0.05);
       cap.setPose(p0, R);
       cap.setVelocity(vel);
@@ -160,7 +161,8 @@ TEST(ObstacleTask, JacobianAndDriftMatchFiniteDifferences) {
     EXPECT_TRUE(std::isinf(task.rows().upper[0]));
     task.compute(r, d, 0.0, Derivative::Velocity);
     EXPECT_EQ(task.rows().drift[0], 0.0);
-    EXPECT_NEAR(task.rows().lower[0], s.kp * (s.dRef + s.buffer - p0.distance) + p0.normal.dot(ball->velocity(0.0)), 1e-9);
+    EXPECT_NEAR(task.rows().lower[0], s.kp * (s.dRef + s.buffer - p0.distance) + p0.normal.dot(ball->velocity(0.0)),
+                1e-9);
   }
 }
 

@@ -87,7 +87,8 @@ TEST(ProblemFile, BrokenInputNamesTheField) {
        "levels[0].hard: expected true or false"},
       {R"({"format": "hqp-problem/1", "n": 1, "levels": [{"name": 3, "A": [[1]], "lower": [0], "upper": [0]}]})",
        "levels[0].name: expected a string"},
-      {R"({"format": "hqp-problem/1", "n": 1, "levels": [{"A": [[1]], "lower": NaN, "upper": [0]}]})", "malformed JSON"},
+      {R"({"format": "hqp-problem/1", "n": 1, "levels": [{"A": [[1]], "lower": NaN, "upper": [0]}]})",
+       "malformed JSON"},
   };
   for (const auto& c : cases) {
     const std::string msg = errorOf(c.text);
@@ -95,6 +96,4 @@ TEST(ProblemFile, BrokenInputNamesTheField) {
   }
 }
 
-TEST(ProblemFile, MissingFile) {
-  EXPECT_THROW(io::readProblemFile("/no/such/problem.json"), ProblemFileError);
-}
+TEST(ProblemFile, MissingFile) { EXPECT_THROW(io::readProblemFile("/no/such/problem.json"), ProblemFileError); }

@@ -6,9 +6,9 @@
 #include "panda.hpp"
 
 #include "hqp/formulations/inverse-dynamics.hpp"
-#include "hqp/sim/plant.hpp"
 #include "hqp/formulations/inverse-kinematics.hpp"
 #include "hqp/io/problem-file.hpp"
+#include "hqp/sim/plant.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
@@ -18,8 +18,6 @@ using hqp::test::panda;
 using hqp::test::ready;
 
 namespace {
-
-
 
 enum class Change { Swap, Insert, Replace };
 

@@ -20,7 +20,6 @@ using hqp::test::ready;
 
 namespace {
 
-
 Eigen::VectorXd randomConfiguration(std::mt19937& rng, const RobotModel& r) {
   std::uniform_real_distribution<double> U(0.1, 0.9);
   Eigen::VectorXd q(r.nq());
@@ -139,9 +138,12 @@ TEST(Tasks, JacobiansAndDriftsMatchFiniteDifferences) {
       const Eigen::MatrixXd J = task->rows().J;
       const Eigen::VectorXd drift = task->rows().drift;
       Eigen::VectorXd rate;  // finite-difference rate of the controlled quantity
-      if (task->name() == "full") rate = fr;
-      else if (task->name() == "pos") rate = fr.head<3>();
-      else if (task->name() == "rot") rate = fr.tail<3>();
+      if (task->name() == "full")
+        rate = fr;
+      else if (task->name() == "pos")
+        rate = fr.head<3>();
+      else if (task->name() == "rot")
+        rate = fr.tail<3>();
       else {
         auto* jt = dynamic_cast<JointTask*>(task.get());
         rate.resize(task->dim());

@@ -10,11 +10,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <map>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <random>
 #include <string>
 
@@ -71,9 +71,9 @@ double median(std::vector<double> v) {
 
 struct Soak {
   long ticks = 0, requests = 0, refused = 0, allocations = 0;
-  long queued = 0;            // requests that waited before they started
+  long queued = 0;                            // requests that waited before they started
   long startTicks = 0, startAllocations = 0;  // ticks that started a queued request, their allocations
-  std::map<std::string, int> refusedBy;  // reason (task names left out) -> count
+  std::map<std::string, int> refusedBy;       // reason (task names left out) -> count
   std::vector<std::string> dropped;
   double worstStep = 0.0, firstQuarterUs = 0.0, lastQuarterUs = 0.0;
   int nonOptimal = 0;
@@ -183,7 +183,7 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
         if (trace) std::printf("t=%.4f request %d %s %s ok\n", t, what, task->name().c_str(), other->name().c_str());
         out.queued += id.transitions().queuedRequests() > waitingBefore;
       } catch (const std::logic_error& e) {  // and invalid_argument: a clear refusal
-        ++out.refused;                        // (not present, already present, ...)
+        ++out.refused;                       // (not present, already present, ...)
         ++out.refusedBy[withoutNames(e.what())];
         if (trace) std::printf("t=%.4f request %d refused: %s\n", t, what, e.what());
       }
@@ -217,14 +217,15 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
       }
       std::printf("\n");
       for (const auto& pr : id.transitions().progress(t))
-        if (pr.level >= 0) std::printf("    %s level %d beta %.6f %s\n", pr.name.c_str(), pr.level, pr.beta, toString(pr.phase));
+        if (pr.level >= 0)
+          std::printf("    %s level %d beta %.6f %s\n", pr.name.c_str(), pr.level, pr.beta, toString(pr.phase));
       for (const auto& pb : id.transitions().problems()) std::printf("    problem %s\n", pb.name.c_str());
       std::printf("    tau before %s\n    tau now    %s\n", fmt(prevTau).c_str(), fmt(tau).c_str());
     }
     // HQP_SOAK_DUMP=dir: the main problem of every tick whose torque step is above 1 N·m.
     if (const char* dir = std::getenv("HQP_SOAK_DUMP"); dir && change > 1.0)
-      io::writeProblemFile(id.transitions().mainProblem(), std::string(dir) + "/" + solver + "-tick-" +
-                                                               std::to_string(k) + ".json");
+      io::writeProblemFile(id.transitions().mainProblem(),
+                           std::string(dir) + "/" + solver + "-tick-" + std::to_string(k) + ".json");
     out.worstStep = std::max(out.worstStep, change);
     prevTau = tau;
     if (!plant.step(tau)) {
@@ -255,18 +256,20 @@ TEST(Soak, RandomRequestsStayContinuousFiniteAndAllocationFree) {
     if (const char* only = std::getenv("HQP_SOAK_SOLVER"); only && solver != only) continue;
     for (const double damping : {0.0, soakDamping()}) {
       const Soak s = soak(solver, seconds, 2026, damping);
-      std::printf("[ soak ] %-10s damping %.3g: %.0f s simulated, %ld ticks, %ld requests (%ld refused), worst torque "
-                  "step %.3f N m, non-optimal ticks %d, allocations in step() %ld, tick median first quarter %.1f us, "
-                  "last %.1f us\n",
-                  solver.c_str(), damping, seconds, s.ticks, s.requests, s.refused, s.worstStep, s.nonOptimal,
-                  s.allocations, s.firstQuarterUs, s.lastQuarterUs);
+      std::printf(
+          "[ soak ] %-10s damping %.3g: %.0f s simulated, %ld ticks, %ld requests (%ld refused), worst torque "
+          "step %.3f N m, non-optimal ticks %d, allocations in step() %ld, tick median first quarter %.1f us, "
+          "last %.1f us\n",
+          solver.c_str(), damping, seconds, s.ticks, s.requests, s.refused, s.worstStep, s.nonOptimal, s.allocations,
+          s.firstQuarterUs, s.lastQuarterUs);
       EXPECT_EQ(s.ticks, std::lround(seconds / soakDt()));
       if (damping > 0.0) {
         EXPECT_LT(s.worstStep, 2.0) << solver;  // continuity: transitions of >= 0.2 s, 2 kHz
       }
-      std::printf("[ soak ]   %ld requests waited (queued); %ld ticks started one (%ld allocations there); %zu "
-                  "dropped at their turn\n",
-                  s.queued, s.startTicks, s.startAllocations, s.dropped.size());
+      std::printf(
+          "[ soak ]   %ld requests waited (queued); %ld ticks started one (%ld allocations there); %zu "
+          "dropped at their turn\n",
+          s.queued, s.startTicks, s.startAllocations, s.dropped.size());
       for (const auto& [reason, n] : s.refusedBy) {
         std::printf("[ soak ]   refused %4d x %s\n", n, reason.c_str());
         // Never refused only because something else is running: those wait.

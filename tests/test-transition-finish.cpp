@@ -56,9 +56,9 @@ struct Episode {
 };
 
 struct RunResult {
-  std::vector<double> steps;                   // |Δx| per tick
-  std::vector<int> events;                     // ticks of an event (below)
-  std::vector<bool> optimal;                   // per tick
+  std::vector<double> steps;  // |Δx| per tick
+  std::vector<int> events;    // ticks of an event (below)
+  std::vector<bool> optimal;  // per tick
   int notOptimal = 0;
   std::size_t allocations = 0;  // in ticks without a request (none expected)
   int accepted = 0, refused = 0, queued = 0;
@@ -173,8 +173,8 @@ RunResult run(const Case& c, double dt, const std::string& solver) {
         std::vector<int> in, outside;
         const auto order = s.order();
         for (int id : regular) {
-          const bool there =
-              std::any_of(order.begin(), order.end(), [&](const auto& lv) { return std::count(lv.begin(), lv.end(), id); });
+          const bool there = std::any_of(order.begin(), order.end(),
+                                         [&](const auto& lv) { return std::count(lv.begin(), lv.end(), id); });
           (there ? in : outside).push_back(id);
         }
         const auto pickFrom = [](const std::vector<int>& v, int k) { return v.empty() ? 0 : v[k % v.size()]; };
@@ -297,19 +297,21 @@ TEST_P(TransitionFinish, EveryTimedTransitionEndsInBoundedTimeAndContinuously) {
       double around = 0.0;
       for (int j = std::max(1, e - 3); j < std::min<int>(fine.steps.size(), e + 5); ++j)
         if (j < e || j > e + 1) around = std::max(around, fine.steps[j]);
-      const double step = std::max(fine.steps[e], e + 1 < static_cast<int>(fine.steps.size()) ? fine.steps[e + 1] : 0.0);
+      const double step =
+          std::max(fine.steps[e], e + 1 < static_cast<int>(fine.steps.size()) ? fine.steps[e + 1] : 0.0);
       ++events;
       worstEvent = std::max(worstEvent, step / (around + 1e-9));
-      EXPECT_LE(step, 3.0 * around + 1e-6) << what << ": a jump of " << step << " at " << e * 1e-3 << " s (around: "
-                                           << around << ")";
+      EXPECT_LE(step, 3.0 * around + 1e-6)
+          << what << ": a jump of " << step << " at " << e * 1e-3 << " s (around: " << around << ")";
     }
     episodes += static_cast<int>(fine.episodes.size());
     queued += fine.queued;
     refused += fine.refused;
   }
-  std::printf("[ finish ] %s: %d trials, %d timed episodes, %d requests queued, %d refused, %d events, "
-              "worst step at an event %.2f times the steps around it, %d ticks not optimal\n",
-              solver.c_str(), trials, episodes, queued, refused, events, worstEvent, notOptimal);
+  std::printf(
+      "[ finish ] %s: %d trials, %d timed episodes, %d requests queued, %d refused, %d events, "
+      "worst step at an event %.2f times the steps around it, %d ticks not optimal\n",
+      solver.c_str(), trials, episodes, queued, refused, events, worstEvent, notOptimal);
 }
 
 INSTANTIATE_TEST_SUITE_P(Solvers, TransitionFinish, ::testing::Values("native", "eiquadprog"),

@@ -118,8 +118,10 @@ Trial makeTrial(std::mt19937& rng, const std::string& solver, int n, int tasks, 
   for (int i = 0; i <= tasks; ++i) {
     const int id = tr.stack->addTask("t" + std::to_string(i), rows(rng));
     randomTaskRows(rng, tr.stack->taskRows(id), kind(rng));
-    if (i < tasks) tr.ids.push_back(id);
-    else tr.spare = id;
+    if (i < tasks)
+      tr.ids.push_back(id);
+    else
+      tr.spare = id;
   }
   if (hard) {  // a box on x that cuts some tasks in half
     tr.stack->setHardRows(n);
@@ -172,8 +174,10 @@ double maxStep(Trial& tr, bool reorder, double dt) {
   const int old = reorder ? -1 : replaced(tr, after);
   s.solve(-dt);
   Eigen::VectorXd prev = s.x();
-  if (reorder) s.reorder(tr.after, 0.0, 1.0);
-  else s.replace(old, tr.spare, 0.0, 1.0);
+  if (reorder)
+    s.reorder(tr.after, 0.0, 1.0);
+  else
+    s.replace(old, tr.spare, 0.0, 1.0);
   double worst = 0.0;
   const int ticks = static_cast<int>(std::lround(1.0 / dt)) + 2;
   for (int k = 0; k <= ticks; ++k) {
@@ -195,7 +199,8 @@ void checkTick(TransitionStack& s, double t, const Reference& ref, const std::st
                int trial, Tally& tally) {
   const auto start = std::chrono::steady_clock::now();
   const SolveStatus status = s.solve(t);
-  tally.slowest = std::max(tally.slowest, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  tally.slowest =
+      std::max(tally.slowest, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   ++tally.ticks;
   if (status != SolveStatus::Optimal) {
     ++tally.notOptimal;
@@ -258,10 +263,10 @@ TEST_P(TransitionProperties, ReordersWithSharedLevelsHaveExactEndpoints) {
   EXPECT_GE(t.nonAdjacent, count(60));
   EXPECT_GE(t.hard, count(80));
   expectClaimHeld(GetParam(), t);
-  std::printf("%s: %d reorders (%d split, %d merge, %d non-adjacent, %d with a hard level), %d of %d ticks not "
-              "optimal, slowest tick %.3g s\n",
-              GetParam().c_str(), t.checked, t.splits, t.merges, t.nonAdjacent, t.hard, t.notOptimal, t.ticks,
-              t.slowest);
+  std::printf(
+      "%s: %d reorders (%d split, %d merge, %d non-adjacent, %d with a hard level), %d of %d ticks not "
+      "optimal, slowest tick %.3g s\n",
+      GetParam().c_str(), t.checked, t.splits, t.merges, t.nonAdjacent, t.hard, t.notOptimal, t.ticks, t.slowest);
 }
 
 TEST_P(TransitionProperties, ReplacesInSharedLevelsEndInTheReplacedPlace) {
@@ -303,8 +308,8 @@ TEST_P(TransitionContinuity, HalvesWithTheTick) {
       const double coarse = maxStep(tr, reorder, 2e-3);
       const double fine = maxStep(tr, reorder, 1e-3);
       if (coarse < 1e-6) continue;  // nothing moves
-      EXPECT_LE(fine, 0.75 * coarse + 1e-5) << (reorder ? "reorder" : "replace") << ", trial " << i << ": " << fine
-                                     << " vs " << coarse;
+      EXPECT_LE(fine, 0.75 * coarse + 1e-5)
+          << (reorder ? "reorder" : "replace") << ", trial " << i << ": " << fine << " vs " << coarse;
     }
   }
 }

@@ -93,8 +93,8 @@ TEST(Transitions, SkippingIdleReferencesGivesTheSameCommand) {
         settings.skipIdleReferences = skip;
         auto s = std::make_unique<TransitionStack>(n, make, settings);
         // big: n equality rows (fixes x); a + d: n equality rows together.
-        const int big = s->addTask("big", n), a = s->addTask("a", 2), b = s->addTask("b", 3),
-                  c = s->addTask("c", 2), d = s->addTask("d", 4);
+        const int big = s->addTask("big", n), a = s->addTask("a", 2), b = s->addTask("b", 3), c = s->addTask("c", 2),
+                  d = s->addTask("d", 4);
         for (int id : {big, a, b, c, d}) randomTask(r2, s->taskRows(id), id == b ? 1 : 0);
         switch (scenario) {
           case 0:  // the old order's rising tasks sit below big: its problem is idle
@@ -204,9 +204,21 @@ TEST(Transitions, BadRowsAreRefusedAndChangeNothing) {
       {"Inf in A", "task 't1': A[1][0] is not finite", [](Level& L) { L.A(1, 0) = kInf; }},
       {"NaN lower", "task 't1': bound of row 1 is NaN", [&](Level& L) { L.lower[1] = nan; }},
       {"NaN upper", "task 't1': bound of row 0 is NaN", [&](Level& L) { L.upper[0] = nan; }},
-      {"lower > upper", "task 't1': lower[0] = 2 > upper[0] = 1", [](Level& L) { L.lower[0] = 2; L.upper[0] = 1; }},
-      {"lower +inf", "task 't1': lower[1] is +inf", [](Level& L) { L.lower[1] = kInf; L.upper[1] = kInf; }},
-      {"upper -inf", "task 't1': upper[0] is -inf", [](Level& L) { L.lower[0] = -kInf; L.upper[0] = -kInf; }},
+      {"lower > upper", "task 't1': lower[0] = 2 > upper[0] = 1",
+       [](Level& L) {
+         L.lower[0] = 2;
+         L.upper[0] = 1;
+       }},
+      {"lower +inf", "task 't1': lower[1] is +inf",
+       [](Level& L) {
+         L.lower[1] = kInf;
+         L.upper[1] = kInf;
+       }},
+      {"upper -inf", "task 't1': upper[0] is -inf",
+       [](Level& L) {
+         L.lower[0] = -kInf;
+         L.upper[0] = -kInf;
+       }},
       {"rows", "task 't1': A has 3 rows, expected 2", [](Level& L) { L.A.setOnes(3, L.A.cols()); }},
       {"columns", "task 't1': A has 4 columns, expected n = 5", [](Level& L) { L.A.setOnes(L.A.rows(), 4); }},
       {"bounds size", "task 't1': A has 2 rows but lower has 3", [](Level& L) { L.lower.setZero(3); }},
@@ -281,16 +293,16 @@ TEST(Transitions, BadRequestsAreRefusedClearly) {
   EXPECT_THROW(s.setOrder({{r.ids[0]}, {r.ids[0]}}), std::invalid_argument);
   EXPECT_THROW(s.setOrder({{99}}), std::invalid_argument);
   s.setOrder({{r.ids[0]}, {r.ids[1]}});
-  EXPECT_THROW(s.insert(r.ids[0], 0, true, 0, 1), std::logic_error);   // already in
+  EXPECT_THROW(s.insert(r.ids[0], 0, true, 0, 1), std::logic_error);       // already in
   EXPECT_THROW(s.insert(r.ids[2], 5, true, 0, 1), std::invalid_argument);  // level out of range
   EXPECT_THROW(s.insert(r.ids[2], 0, true, 0, -1), std::invalid_argument);
-  EXPECT_THROW(s.remove(r.ids[2], 0, 1), std::logic_error);  // not in the stack
-  EXPECT_THROW(s.reorder({{r.ids[0]}}, 0, 1), std::invalid_argument);  // different tasks
-  EXPECT_THROW(s.setBeta(r.ids[0], 0.5), std::logic_error);  // not state-driven
+  EXPECT_THROW(s.remove(r.ids[2], 0, 1), std::logic_error);                  // not in the stack
+  EXPECT_THROW(s.reorder({{r.ids[0]}}, 0, 1), std::invalid_argument);        // different tasks
+  EXPECT_THROW(s.setBeta(r.ids[0], 0.5), std::logic_error);                  // not state-driven
   EXPECT_THROW(s.replace(r.ids[0], r.ids[0], 0, 1), std::invalid_argument);  // itself
   s.reorder({{r.ids[1]}, {r.ids[0]}}, 0, 1);
   // Valid, but not now: queued, started in order once they can.
-  s.remove(r.ids[1], 0, 1);            // rising: waits for the reorder's end
+  s.remove(r.ids[1], 0, 1);             // rising: waits for the reorder's end
   s.insert(r.ids[2], 0, true, 0, 0.5);  // behind it
   EXPECT_EQ(s.queuedRequests(), 2);
   const auto waiting = s.progress(0.0);

@@ -84,8 +84,10 @@ TEST(Transitions, InsertAtEveryLevelHasExactEndpoints) {
         if (join && level == L) continue;
         r.stack->setOrder(old);
         auto next = old;
-        if (join) next[level].push_back(T);
-        else next.insert(next.begin() + level, std::vector<int>{T});
+        if (join)
+          next[level].push_back(T);
+        else
+          next.insert(next.begin() + level, std::vector<int>{T});
         r.stack->insert(T, level, !join, 0.0, 1.0);
         const Eigen::VectorXd x0 = plainSolution(*r.stack, old), x1 = plainSolution(*r.stack, next);
         r.stack->solve(0.0);
@@ -264,9 +266,15 @@ struct Drifting {
       Level& L = s.taskRows(ids[i]);
       L.A = A0[i] + 0.3 * std::sin(t) * A1[i];
       const Eigen::VectorXd c = c0[i] + 0.3 * std::cos(1.3 * t) * c1[i];
-      if (kinds[i] == 0) L.lower = L.upper = c;
-      else if (kinds[i] == 1) { L.lower = c.array() - 0.2; L.upper = c.array() + 0.2; }
-      else { L.lower = c; L.upper.setConstant(kInf); }
+      if (kinds[i] == 0)
+        L.lower = L.upper = c;
+      else if (kinds[i] == 1) {
+        L.lower = c.array() - 0.2;
+        L.upper = c.array() + 0.2;
+      } else {
+        L.lower = c;
+        L.upper.setConstant(kInf);
+      }
     }
   }
 };

@@ -2,12 +2,12 @@
 // torque limits (hard) ≺ the URDF's joint position and velocity bounds (the
 // formulation's own level) ≺ end-effector 6-D ≺ posture, simulated for one
 // second at 2 kHz.
+#include <cstdio>
 #include <hqp/formulations/inverse-dynamics.hpp>
 #include <hqp/sim/plant.hpp>
 #include <hqp/solvers/backends.hpp>
 #include <hqp/tasks/frame-task.hpp>
 #include <hqp/tasks/joint-task.hpp>
-#include <cstdio>
 #include <iostream>
 
 int main() {

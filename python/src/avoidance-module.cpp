@@ -42,8 +42,9 @@ void bindAvoidance(nb::module_& m) {
             o.setPose(vec3("position", p), R);
           },
           "position"_a, "rotation"_a = Mat(Mat::Identity(3, 3)), "Pose at t = 0: position (3) in W, R_WO (3 x 3).")
-      .def("setVelocity", [](Obstacle& o, const VecIn& v) { o.setVelocity(vec3("velocity", v)); }, "velocity"_a,
-           "Constant velocity (3) in W, m/s.")
+      .def(
+          "setVelocity", [](Obstacle& o, const VecIn& v) { o.setVelocity(vec3("velocity", v)); }, "velocity"_a,
+          "Constant velocity (3) in W, m/s.")
       .def(
           "setMove",
           [](Obstacle& o, const VecIn& offset, double start, double duration, Profile p) {
@@ -52,22 +53,27 @@ void bindAvoidance(nb::module_& m) {
           "offset"_a, "start"_a, "duration"_a, "profile"_a = Profile::Quintic)
       .def("name", &Obstacle::name)
       .def("shape", &Obstacle::shape)
-      .def("position", [](const Obstacle& o, double t) { return Vec(o.position(t)); }, "t"_a)
-      .def("velocity", [](const Obstacle& o, double t) { return Vec(o.velocity(t)); }, "t"_a)
-      .def("acceleration", [](const Obstacle& o, double t) { return Vec(o.acceleration(t)); }, "t"_a);
+      .def(
+          "position", [](const Obstacle& o, double t) { return Vec(o.position(t)); }, "t"_a)
+      .def(
+          "velocity", [](const Obstacle& o, double t) { return Vec(o.velocity(t)); }, "t"_a)
+      .def(
+          "acceleration", [](const Obstacle& o, double t) { return Vec(o.acceleration(t)); }, "t"_a);
   nb::class_<Proximity>(m, "Proximity", "Closest points between a robot geometry and an obstacle (W, m).")
       .def_ro("distance", &Proximity::distance, "surface to surface; < 0 when penetrating")
       .def_prop_ro("robotPoint", [](const Proximity& p) { return Vec(p.robotPoint); })
       .def_prop_ro("obstaclePoint", [](const Proximity& p) { return Vec(p.obstaclePoint); })
-      .def_prop_ro("normal", [](const Proximity& p) { return Vec(p.normal); }, "unit, from the obstacle toward the robot");
+      .def_prop_ro(
+          "normal", [](const Proximity& p) { return Vec(p.normal); }, "unit, from the obstacle toward the robot");
   nb::class_<CollisionModel>(m, "CollisionModel",
                              "The robot's collision geometry from its URDF (the Panda: spheres and cylinders), "
                              "optionally only some links'.")
-      .def("__init__",
-           [](CollisionModel* c, const RobotModel& robot, const std::vector<std::string>& links) {
-             new (c) CollisionModel(robot, links);
-           },
-           "robot"_a, "links"_a = std::vector<std::string>{})
+      .def(
+          "__init__",
+          [](CollisionModel* c, const RobotModel& robot, const std::vector<std::string>& links) {
+            new (c) CollisionModel(robot, links);
+          },
+          "robot"_a, "links"_a = std::vector<std::string>{})
       .def("size", &CollisionModel::size)
       .def("name", &CollisionModel::name, "geometry"_a)
       .def("link", &CollisionModel::link, "geometry"_a)
@@ -78,7 +84,8 @@ void bindAvoidance(nb::module_& m) {
       .def(
           "distance",
           [](const CollisionModel& c, const RobotData& d, int g, const Obstacle& o, double t) {
-            if (g < 0 || g >= c.size()) throw nb::index_error(("geometry " + std::to_string(g) + " out of range").c_str());
+            if (g < 0 || g >= c.size())
+              throw nb::index_error(("geometry " + std::to_string(g) + " out of range").c_str());
             return c.distance(d, g, o, t);
           },
           "data"_a, "geometry"_a, "obstacle"_a, "t"_a = 0.0, "After RobotModel.update(data, q, v).");
@@ -110,7 +117,8 @@ void bindAvoidance(nb::module_& m) {
       .def(nb::init<std::shared_ptr<Task>, SingularitySettings>(), "base"_a, "settings"_a = SingularitySettings{})
       .def("manipulability", &SingularitySplit::manipulability)
       .def("activation", &SingularitySplit::activation)
-      .def("basis", [](const SingularitySplit& s) { return Mat(s.basis()); }, "(m x m), strongest direction first");
+      .def(
+          "basis", [](const SingularitySplit& s) { return Mat(s.basis()); }, "(m x m), strongest direction first");
   nb::class_<SingularityPartTask, Task>(m, "SingularityPartTask",
                                         "The non-singular rows (m - 1) or the singular row (state-driven) of a split.")
       .def(nb::init<std::string, const RobotModel&, std::shared_ptr<SingularitySplit>, bool>(), "name"_a, "robot"_a,

@@ -25,14 +25,14 @@ inline std::string shapeOf(Eigen::Index r, Eigen::Index c = -1) {
 template <class V>
 void checkVec(const char* name, const V& v, Eigen::Index n) {
   if (v.size() != n)
-    throw nb::value_error((std::string(name) + ": expected shape " + shapeOf(n) + ", got " + shapeOf(v.size())).c_str());
+    throw nb::value_error(
+        (std::string(name) + ": expected shape " + shapeOf(n) + ", got " + shapeOf(v.size())).c_str());
 }
 
 inline void checkMat(const char* name, const Mat& m, Eigen::Index r, Eigen::Index c) {
   if (m.rows() != r || m.cols() != c)
-    throw nb::value_error((std::string(name) + ": expected shape " + shapeOf(r, c) + ", got " +
-                           shapeOf(m.rows(), m.cols()))
-                              .c_str());
+    throw nb::value_error(
+        (std::string(name) + ": expected shape " + shapeOf(r, c) + ", got " + shapeOf(m.rows(), m.cols())).c_str());
 }
 
 /// Registered after the tasks: collision geometry, obstacles, the obstacle

@@ -16,9 +16,9 @@
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/formulations/inverse-kinematics.hpp"
 #include "hqp/io/problem-file.hpp"
+#include "hqp/sim/plant.hpp"
 #include "hqp/solvers/backends.hpp"
 #include "hqp/tasks/frame-task.hpp"
-#include "hqp/sim/plant.hpp"
 #include "hqp/tasks/joint-bounds-task.hpp"
 #include "hqp/tasks/joint-limit-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
@@ -47,10 +47,11 @@ auto levelSetter(const char* name, F get) {
 template <class F, class Settings>
 nb::class_<F, Formulation> bindFormulation(nb::module_& m, const char* name, const char* doc) {
   return nb::class_<F, Formulation>(m, name, doc)
-      .def("__init__",
-           [](F* f, const RobotModel& robot, const std::vector<StackLevel>& levels, const std::string& solver,
-              const Settings& settings) { new (f) F(robot, levels, solverFactory(solver), settings); },
-           "robot"_a, "levels"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = Settings{})
+      .def(
+          "__init__",
+          [](F* f, const RobotModel& robot, const std::vector<StackLevel>& levels, const std::string& solver,
+             const Settings& settings) { new (f) F(robot, levels, solverFactory(solver), settings); },
+          "robot"_a, "levels"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = Settings{})
       .def(
           "step",
           [](F& f, const VecIn& q, const VecIn& v, double t) {
@@ -116,8 +117,9 @@ NB_MODULE(_hqp, m) {
       .def_rw("name", &Level::name)
       .def_rw("hard", &Level::hard)
       .def("rows", &Level::rows)
-      .def_prop_rw("A", [](const Level& l) { return l.A; },
-                   levelSetter("Level.A", [](Level& l) -> Mat& { return l.A; }), "(m x n) rows")
+      .def_prop_rw(
+          "A", [](const Level& l) { return l.A; }, levelSetter("Level.A", [](Level& l) -> Mat& { return l.A; }),
+          "(m x n) rows")
       .def_prop_rw(
           "lower", [](const Level& l) { return l.lower; },
           [](Level& l, const Vec& v) {
@@ -138,7 +140,8 @@ NB_MODULE(_hqp, m) {
       .def_rw("n", &Hierarchy::n)
       .def("levelCount", [](const Hierarchy& h) { return h.levels.size(); })
       .def(
-          "level", [](Hierarchy& h, std::size_t k) -> Level& {
+          "level",
+          [](Hierarchy& h, std::size_t k) -> Level& {
             if (k >= h.levels.size()) throw nb::index_error(("level " + std::to_string(k) + " out of range").c_str());
             return h.levels[k];
           },
@@ -159,10 +162,13 @@ NB_MODULE(_hqp, m) {
           "Appends a level (A: m x n; lower, upper: m, use -inf/+inf for no bound).")
       .def("validate", &Hierarchy::validate, "Raises ValueError naming the level and field that is wrong.")
       .def("totalRows", &Hierarchy::totalRows);
-  m.def("residual", [](const Level& l, const Vec& x) {
-    checkVec("x", x, l.A.cols());
-    return residual(l, x);
-  }, "level"_a, "x"_a, "||max(0, lower - A x, A x - upper)||_2");
+  m.def(
+      "residual",
+      [](const Level& l, const Vec& x) {
+        checkVec("x", x, l.A.cols());
+        return residual(l, x);
+      },
+      "level"_a, "x"_a, "||max(0, lower - A x, A x - upper)||_2");
 
   nb::class_<LevelResult>(m, "LevelResult")
       .def_ro("residual", &LevelResult::residual)
@@ -170,7 +176,8 @@ NB_MODULE(_hqp, m) {
       .def_ro("status", &LevelResult::status);
   nb::class_<HierarchySolution>(m, "HierarchySolution")
       .def_ro("status", &HierarchySolution::status)
-      .def_prop_ro("x", [](const HierarchySolution& s) { return s.x; }, "(n) the least-norm solution")
+      .def_prop_ro(
+          "x", [](const HierarchySolution& s) { return s.x; }, "(n) the least-norm solution")
       .def_ro("levels", &HierarchySolution::levels)
       .def_ro("qpSolves", &HierarchySolution::qpSolves)
       .def_ro("levelSolves", &HierarchySolution::levelSolves)
@@ -209,7 +216,8 @@ NB_MODULE(_hqp, m) {
   m.def("solverNames", &solverNames);
   m.def("defaultSolverName", [] { return std::string(defaultSolverName()); });
 
-  m.def("parseProblem", [](const std::string& text) { return io::parseProblem(text); }, "text"_a);
+  m.def(
+      "parseProblem", [](const std::string& text) { return io::parseProblem(text); }, "text"_a);
   m.def("readProblemFile", &io::readProblemFile, "path"_a);
   m.def("writeProblem", &io::writeProblem, "problem"_a);
   m.def("writeProblemFile", &io::writeProblemFile, "problem"_a, "path"_a);
@@ -218,11 +226,12 @@ NB_MODULE(_hqp, m) {
   m.def("shape", &shape, "profile"_a, "s"_a, "The profile's value at s in [0, 1].");
   nb::class_<TimedActivation>(m, "TimedActivation", "beta from `from` to `to` over [start, start + duration] s.")
       .def(nb::init<>())
-      .def("__init__",
-           [](TimedActivation* a, double start, double duration, double from, double to, Profile p) {
-             new (a) TimedActivation{start, duration, from, to, p};
-           },
-           "start"_a, "duration"_a, "from_"_a = 0.0, "to"_a = 1.0, "profile"_a = Profile::Cubic)
+      .def(
+          "__init__",
+          [](TimedActivation* a, double start, double duration, double from, double to, Profile p) {
+            new (a) TimedActivation{start, duration, from, to, p};
+          },
+          "start"_a, "duration"_a, "from_"_a = 0.0, "to"_a = 1.0, "profile"_a = Profile::Cubic)
       .def_rw("start", &TimedActivation::start)
       .def_rw("duration", &TimedActivation::duration)
       .def_rw("profile", &TimedActivation::profile)
@@ -230,8 +239,12 @@ NB_MODULE(_hqp, m) {
       .def("finished", &TimedActivation::finished, "t"_a)
       .def("remaining", &TimedActivation::remaining, "t"_a);
   nb::class_<BufferActivation>(m, "BufferActivation", "State-driven beta: 0 at `off`, 1 at `on`.")
-      .def("__init__", [](BufferActivation* a, double off, double on, Profile p) { new (a) BufferActivation{off, on, p}; },
-           "off"_a, "on"_a, "profile"_a = Profile::Cubic)
+      .def(
+          "__init__",
+          [](BufferActivation* a, double off, double on, Profile p) {
+            new (a) BufferActivation{off, on, p};
+          },
+          "off"_a, "on"_a, "profile"_a = Profile::Cubic)
       .def_rw("off", &BufferActivation::off)
       .def_rw("on", &BufferActivation::on)
       .def_rw("profile", &BufferActivation::profile)
@@ -262,11 +275,12 @@ NB_MODULE(_hqp, m) {
               "s: how long a state-driven task's rebase takes (a timed transition's takes its own duration)");
   nb::class_<TransitionStack>(m, "TransitionStack",
                               "Tasks as rows whose stack changes while it runs, continuously (DESIGN.md §3).")
-      .def("__init__",
-           [](TransitionStack* s, int n, const std::string& solver, const TransitionSettings& settings) {
-             new (s) TransitionStack(n, solverFactory(solver), settings);
-           },
-           "n"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = TransitionSettings{})
+      .def(
+          "__init__",
+          [](TransitionStack* s, int n, const std::string& solver, const TransitionSettings& settings) {
+            new (s) TransitionStack(n, solverFactory(solver), settings);
+          },
+          "n"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = TransitionSettings{})
       .def("addTask", &TransitionStack::addTask, "name"_a, "rows"_a)
       .def("taskCount", &TransitionStack::taskCount)
       .def("findTask", &TransitionStack::findTask, "name"_a)
@@ -300,21 +314,28 @@ NB_MODULE(_hqp, m) {
       .def("beta", &TransitionStack::beta, "id"_a)
       .def("phase", &TransitionStack::phase, "id"_a)
       .def("progress", &TransitionStack::progress, "t"_a)
-      .def("problems", [](const TransitionStack& s) {
-        std::vector<std::pair<std::string, Hierarchy>> out;
-        for (const auto& p : s.problems()) out.emplace_back(p.name, *p.hierarchy);
-        return out;
-      }, "(name, Hierarchy) of the last solve: main first, then the auxiliary problems.");
+      .def(
+          "problems",
+          [](const TransitionStack& s) {
+            std::vector<std::pair<std::string, Hierarchy>> out;
+            for (const auto& p : s.problems()) out.emplace_back(p.name, *p.hierarchy);
+            return out;
+          },
+          "(name, Hierarchy) of the last solve: main first, then the auxiliary problems.");
 
   // ------------------------------------------------------------ robot
   nb::class_<RobotData>(m, "RobotData", "Workspace of a RobotModel (create with RobotModel.createData()).")
-      .def_prop_ro("M", [](const RobotData& d) { return d.M; }, "(nv x nv) joint-space inertia")
-      .def_prop_ro("h", [](const RobotData& d) { return d.h; }, "(nv) nonlinear effects, N m")
+      .def_prop_ro(
+          "M", [](const RobotData& d) { return d.M; }, "(nv x nv) joint-space inertia")
+      .def_prop_ro(
+          "h", [](const RobotData& d) { return d.h; }, "(nv) nonlinear effects, N m")
       .def_prop_ro("q", [](const RobotData& d) { return d.q; })
       .def_prop_ro("v", [](const RobotData& d) { return d.v; });
   nb::class_<FramePose>(m, "FramePose")
-      .def_prop_ro("translation", [](const FramePose& p) { return Vec(p.translation); }, "(3) origin in W, m")
-      .def_prop_ro("rotation", [](const FramePose& p) { return Mat(p.rotation); }, "(3 x 3) R_WF");
+      .def_prop_ro(
+          "translation", [](const FramePose& p) { return Vec(p.translation); }, "(3) origin in W, m")
+      .def_prop_ro(
+          "rotation", [](const FramePose& p) { return Mat(p.rotation); }, "(3 x 3) R_WF");
   nb::class_<RobotModel>(m, "RobotModel",
                          "A robot from URDF through Pinocchio. Jacobians LOCAL_WORLD_ALIGNED, linear rows first.")
       .def_static("load", &RobotModel::load, "nameOrPath"_a, "'panda', 'ur5', or a URDF path")
@@ -356,10 +377,12 @@ NB_MODULE(_hqp, m) {
             return J;
           },
           "data"_a, "frame"_a, "(6 x nv), after update()")
-      .def("frameDrift", [](const RobotModel& r, const RobotData& d, int f) { return Vec(r.frameDrift(d, f)); },
-           "data"_a, "frame"_a, "J̇q̇ (6), after update()")
-      .def("frameVelocity", [](const RobotModel& r, const RobotData& d, int f) { return Vec(r.frameVelocity(d, f)); },
-           "data"_a, "frame"_a)
+      .def(
+          "frameDrift", [](const RobotModel& r, const RobotData& d, int f) { return Vec(r.frameDrift(d, f)); },
+          "data"_a, "frame"_a, "J̇q̇ (6), after update()")
+      .def(
+          "frameVelocity", [](const RobotModel& r, const RobotData& d, int f) { return Vec(r.frameVelocity(d, f)); },
+          "data"_a, "frame"_a)
       .def("framePose", &RobotModel::framePose, "data"_a, "frame"_a)
       .def(
           "forwardDynamics",
@@ -377,7 +400,8 @@ NB_MODULE(_hqp, m) {
   nb::class_<Task>(m, "Task", "A task: Jacobian, drift and the interval of its task velocity/acceleration.")
       .def("name", &Task::name)
       .def("dim", &Task::dim)
-      .def_prop_ro("error", [](const Task& t) { return Vec(t.error()); }, "(dim) reference minus current")
+      .def_prop_ro(
+          "error", [](const Task& t) { return Vec(t.error()); }, "(dim) reference minus current")
       .def_prop_ro("J", [](const Task& t) { return Mat(t.rows().J); })
       .def_prop_ro("drift", [](const Task& t) { return Vec(t.rows().drift); })
       .def_prop_ro("lower", [](const Task& t) { return Vec(t.rows().lower); })
@@ -385,14 +409,30 @@ NB_MODULE(_hqp, m) {
       .def("compute", &Task::compute, "robot"_a, "data"_a, "t"_a, "order"_a);
   nb::class_<FrameReference>(m, "FrameReference")
       .def(nb::init<>())
-      .def_prop_rw("position", [](const FrameReference& r) { return Vec(r.position); },
-                   [](FrameReference& r, const Vec& v) { checkVec("position", v, 3); r.position = v; })
-      .def_prop_rw("rotation", [](const FrameReference& r) { return Mat(r.rotation); },
-                   [](FrameReference& r, const Mat& R) { checkMat("rotation", R, 3, 3); r.rotation = R; })
-      .def_prop_rw("velocity", [](const FrameReference& r) { return Vec(r.velocity); },
-                   [](FrameReference& r, const Vec& v) { checkVec("velocity", v, 6); r.velocity = v; })
-      .def_prop_rw("acceleration", [](const FrameReference& r) { return Vec(r.acceleration); },
-                   [](FrameReference& r, const Vec& v) { checkVec("acceleration", v, 6); r.acceleration = v; });
+      .def_prop_rw(
+          "position", [](const FrameReference& r) { return Vec(r.position); },
+          [](FrameReference& r, const Vec& v) {
+            checkVec("position", v, 3);
+            r.position = v;
+          })
+      .def_prop_rw(
+          "rotation", [](const FrameReference& r) { return Mat(r.rotation); },
+          [](FrameReference& r, const Mat& R) {
+            checkMat("rotation", R, 3, 3);
+            r.rotation = R;
+          })
+      .def_prop_rw(
+          "velocity", [](const FrameReference& r) { return Vec(r.velocity); },
+          [](FrameReference& r, const Vec& v) {
+            checkVec("velocity", v, 6);
+            r.velocity = v;
+          })
+      .def_prop_rw(
+          "acceleration", [](const FrameReference& r) { return Vec(r.acceleration); },
+          [](FrameReference& r, const Vec& v) {
+            checkVec("acceleration", v, 6);
+            r.acceleration = v;
+          });
   nb::class_<FrameTask, Task>(m, "FrameTask", "Frame placement (6-D), position or orientation, with PD gains.")
       .def(nb::init<std::string, const RobotModel&, const std::string&, FrameTaskMode>(), "name"_a, "robot"_a,
            "frame"_a, "mode"_a = FrameTaskMode::Full)
@@ -418,10 +458,9 @@ NB_MODULE(_hqp, m) {
       .def_rw("abrupt", &JointLimitSettings::abrupt);
   nb::class_<JointLimitTask, Task>(m, "JointLimitTask",
                                    "Joint-limit avoidance for one joint (paper eq. 19), state-driven.")
-      .def(nb::init<std::string, const RobotModel&, const std::string&, JointLimitSettings, double, double>(),
-           "name"_a, "robot"_a, "joint"_a, "settings"_a = JointLimitSettings{},
-           "lower"_a = JointLimitTask::kInfinity, "upper"_a = JointLimitTask::kInfinity,
-           "lower/upper (rad) narrow the URDF limits; infinity keeps them.")
+      .def(nb::init<std::string, const RobotModel&, const std::string&, JointLimitSettings, double, double>(), "name"_a,
+           "robot"_a, "joint"_a, "settings"_a = JointLimitSettings{}, "lower"_a = JointLimitTask::kInfinity,
+           "upper"_a = JointLimitTask::kInfinity, "lower/upper (rad) narrow the URDF limits; infinity keeps them.")
       .def("activation", &JointLimitTask::activation, "robot"_a, "data"_a)
       .def("lowerLimit", &JointLimitTask::lowerLimit)
       .def("upperLimit", &JointLimitTask::upperLimit);
@@ -438,10 +477,13 @@ NB_MODULE(_hqp, m) {
   nb::class_<Plant>(m, "Plant", "ABA forward dynamics, semi-implicit Euler at the control rate.")
       .def(nb::init<RobotModel, const Vec&, const Vec&, PlantSettings>(), "robot"_a, "q0"_a, "v0"_a,
            "settings"_a = PlantSettings{})
-      .def("step", [](Plant& p, const VecIn& tau) {
-        checkVec("tau", tau, p.robot().nv());
-        return p.step(tau);
-      }, "tau"_a, "Applies tau for one step; False if it or the state is not finite.")
+      .def(
+          "step",
+          [](Plant& p, const VecIn& tau) {
+            checkVec("tau", tau, p.robot().nv());
+            return p.step(tau);
+          },
+          "tau"_a, "Applies tau for one step; False if it or the state is not finite.")
       .def_prop_ro("q", [](const Plant& p) { return Vec(p.q()); })
       .def_prop_ro("v", [](const Plant& p) { return Vec(p.v()); })
       .def_prop_ro("a", [](const Plant& p) { return Vec(p.a()); })
@@ -494,9 +536,12 @@ NB_MODULE(_hqp, m) {
       .def("order", &Formulation::order)
       .def("dumpProblems", &Formulation::dumpProblems, "dir"_a);
   bindFormulation<InverseKinematics, IkSettings>(m, "InverseKinematics", "x = dq; first level: joint bounds.")
-      .def_prop_ro("velocity", [](const InverseKinematics& f) { return Vec(f.velocity()); }, "(nv) rad/s (a copy)");
-  bindFormulation<InverseDynamics, IdSettings>(m, "InverseDynamics",
-                                               "x = ddq, tau = M ddq + h; hard level: torque limits; then joint bounds.")
-      .def_prop_ro("acceleration", [](const InverseDynamics& f) { return Vec(f.acceleration()); }, "(nv) rad/s^2 (a copy)")
-      .def_prop_ro("torque", [](const InverseDynamics& f) { return Vec(f.torque()); }, "(nv) N m (a copy)");
+      .def_prop_ro(
+          "velocity", [](const InverseKinematics& f) { return Vec(f.velocity()); }, "(nv) rad/s (a copy)");
+  bindFormulation<InverseDynamics, IdSettings>(
+      m, "InverseDynamics", "x = ddq, tau = M ddq + h; hard level: torque limits; then joint bounds.")
+      .def_prop_ro(
+          "acceleration", [](const InverseDynamics& f) { return Vec(f.acceleration()); }, "(nv) rad/s^2 (a copy)")
+      .def_prop_ro(
+          "torque", [](const InverseDynamics& f) { return Vec(f.torque()); }, "(nv) N m (a copy)");
 }

@@ -18,8 +18,8 @@ double checkedPeriod(double period) {
 }  // namespace
 
 Formulation::Formulation(RobotModel robot, const std::vector<StackLevel>& levels,
-                         TransitionStack::SolverFactory factory, Derivative derivative, int hardRows, const std::string& hardName,
-                         const JointBoundSettings& bounds, double period)
+                         TransitionStack::SolverFactory factory, Derivative derivative, int hardRows,
+                         const std::string& hardName, const JointBoundSettings& bounds, double period)
     : robot_(std::move(robot)),
       data_(robot_.createData()),
       derivative_(derivative),

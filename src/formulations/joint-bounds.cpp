@@ -41,15 +41,15 @@ void brakingOf(const RobotModel& robot, const RobotData& d, int j, double& up, d
 JointBounds::JointBounds(const RobotModel& robot, const JointBoundSettings& s, Derivative derivative)
     : settings_(s), derivative_(derivative) {
   const auto need = [](bool ok, const char* name, double value, const char* range) {
-    if (!ok) throw std::invalid_argument(std::string("JointBoundSettings.") + name + " must be " + range + ", got " +
-                                         std::to_string(value));
+    if (!ok)
+      throw std::invalid_argument(std::string("JointBoundSettings.") + name + " must be " + range + ", got " +
+                                  std::to_string(value));
   };
   need(s.brakingShare > 0.0 && s.brakingShare <= 1.0, "brakingShare", s.brakingShare, "in (0, 1]");
   need(s.minBraking > 0.0 && std::isfinite(s.minBraking), "minBraking", s.minBraking, "finite and > 0");
-  for (const auto& [name, value] : {std::pair{"velocityHorizon", s.velocityHorizon},
-                                    std::pair{"positionHorizon", s.positionHorizon},
-                                    std::pair{"positionMargin", s.positionMargin},
-                                    std::pair{"returnSpeed", s.returnSpeed}})
+  for (const auto& [name, value] :
+       {std::pair{"velocityHorizon", s.velocityHorizon}, std::pair{"positionHorizon", s.positionHorizon},
+        std::pair{"positionMargin", s.positionMargin}, std::pair{"returnSpeed", s.returnSpeed}})
     need(value >= 0.0 && std::isfinite(value), name, value, "finite and >= 0");
   for (const JointInfo& j : robot.joints()) {
     if (j.nv != 1) continue;
@@ -105,7 +105,8 @@ void JointBounds::fill(const RobotModel& robot, const RobotData& d, double dt, L
         double brakeUp = kInf, brakeDown = kInf;  // toward +q̈ (stops a fall to q_min), toward −q̈
         brakingOf(robot, d, r.v, brakeUp, brakeDown);
         const auto counted = [&](double a) {
-          return std::clamp(settings_.brakingShare * a, settings_.minBraking, std::max(kMaxBraking, settings_.minBraking));
+          return std::clamp(settings_.brakingShare * a, settings_.minBraking,
+                            std::max(kMaxBraking, settings_.minBraking));
         };
         const double T = std::max(dt, settings_.positionHorizon);
         up = std::min(up, viableUpper(roomUp, v, counted(brakeDown), T));

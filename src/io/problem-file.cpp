@@ -23,8 +23,7 @@ double number(const json& j, const std::string& where) {
   return v;
 }
 
-void bounds(const json& lv, const char* key, int m, double infValue, Eigen::VectorXd& out,
-            const std::string& where) {
+void bounds(const json& lv, const char* key, int m, double infValue, Eigen::VectorXd& out, const std::string& where) {
   const std::string w = where + "." + key;
   if (!lv.contains(key)) fail(w, "missing");
   const json& b = lv.at(key);

@@ -86,8 +86,7 @@ void Hierarchy::validate() const {
   }
 }
 
-void violation(const Level& level, const Eigen::Ref<const Eigen::VectorXd>& x,
-               Eigen::Ref<Eigen::VectorXd> v) {
+void violation(const Level& level, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> v) {
   for (Eigen::Index i = 0; i < level.A.rows(); ++i) {
     v[i] = rowViolation(level.lower[i], level.upper[i], level.A.row(i).dot(x));
   }

@@ -128,7 +128,8 @@ CollisionModel::CollisionModel(const RobotModel& robot, const std::vector<std::s
     if (std::find(impl_->allLinks.begin(), impl_->allLinks.end(), link) == impl_->allLinks.end())
       impl_->allLinks.push_back(link);
   }
-  if (all.ngeoms == 0) throw std::invalid_argument("robot '" + robot.name() + "' has no collision geometry in '" + urdf + "'");
+  if (all.ngeoms == 0)
+    throw std::invalid_argument("robot '" + robot.name() + "' has no collision geometry in '" + urdf + "'");
   auto list = [&] {
     std::string s;
     for (const auto& l : impl_->allLinks) s += (s.empty() ? "" : ", ") + l;
@@ -214,9 +215,9 @@ DistanceQuery::DistanceQuery(std::shared_ptr<const CollisionModel> model, int ge
   if (geometry < 0 || geometry >= model_->size())
     throw std::invalid_argument("geometry " + std::to_string(geometry) + " out of range [0, " +
                                 std::to_string(model_->size()) + ")");
-  impl_ = std::make_unique<Impl>(Impl{coal::ComputeDistance(
-      model_->impl_->geom.geometryObjects[static_cast<std::size_t>(geometry)].geometry.get(),
-      obstacle_->geometry_->shape.get())});
+  impl_ = std::make_unique<Impl>(
+      Impl{coal::ComputeDistance(model_->impl_->geom.geometryObjects[static_cast<std::size_t>(geometry)].geometry.get(),
+                                 obstacle_->geometry_->shape.get())});
 }
 
 DistanceQuery::DistanceQuery(DistanceQuery&&) noexcept = default;
@@ -237,7 +238,8 @@ DistanceQuery CollisionModel::query(int geometry, std::shared_ptr<const Obstacle
   return DistanceQuery(std::move(self), geometry, std::move(obstacle));
 }
 
-Proximity CollisionModel::run(const RobotData& d, int g, const Obstacle& o, double t, const void* computeDistance) const {
+Proximity CollisionModel::run(const RobotData& d, int g, const Obstacle& o, double t,
+                              const void* computeDistance) const {
   const pin::GeometryObject& obj = impl_->geom.geometryObjects[static_cast<std::size_t>(g)];
   const pin::SE3 oMg = d.impl_->data.oMi[obj.parentJoint] * obj.placement;
   const coal::Transform3s tfRobot(oMg.rotation(), oMg.translation());

@@ -14,7 +14,7 @@ namespace pin = pinocchio;
 
 struct RobotModel::Impl {
   pin::Model model;
-  Eigen::VectorXd neutral;    ///< pin::neutral(model)
+  Eigen::VectorXd neutral;  ///< pin::neutral(model)
   std::string name;
   std::string urdf;           ///< the file the model came from
   std::string collisionUrdf;  ///< where its collision geometry is (may differ: the Panda's primitives)

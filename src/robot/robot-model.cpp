@@ -35,8 +35,7 @@ RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::
 
 RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::string>& lockedJoints,
                                 const std::string& name, const std::string& collisionUrdf) {
-  if (!std::filesystem::is_regular_file(path))
-    throw std::invalid_argument("URDF file not found: '" + path + "'");
+  if (!std::filesystem::is_regular_file(path)) throw std::invalid_argument("URDF file not found: '" + path + "'");
   pin::Model full;
   try {
     pin::urdf::buildModel(path, full);
@@ -50,7 +49,8 @@ RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::
     std::vector<pin::JointIndex> ids;
     Eigen::VectorXd qref = pin::neutral(full);
     for (const auto& j : lockedJoints) {
-      if (!full.existJointName(j)) throw std::invalid_argument("cannot lock unknown joint '" + j + "' in '" + path + "'");
+      if (!full.existJointName(j))
+        throw std::invalid_argument("cannot lock unknown joint '" + j + "' in '" + path + "'");
       const auto id = full.getJointId(j);
       ids.push_back(id);
       const int iq = full.idx_qs[id];
@@ -71,13 +71,14 @@ std::vector<std::string> RobotModel::knownRobots() { return {"panda", "ur5", "ki
 RobotModel RobotModel::load(const std::string& nameOrPath) {
   const std::string dir = exampleRobotDataDir();
   if (nameOrPath == "panda")
-    return fromUrdf(dir + "/panda_description/urdf/panda.urdf", {"panda_finger_joint1", "panda_finger_joint2"},
-                    "panda", dir + "/panda_description/urdf/panda_collision.urdf");
+    return fromUrdf(dir + "/panda_description/urdf/panda.urdf", {"panda_finger_joint1", "panda_finger_joint2"}, "panda",
+                    dir + "/panda_description/urdf/panda_collision.urdf");
   if (nameOrPath == "ur5") return fromUrdf(dir + "/ur_description/urdf/ur5_robot.urdf", {}, "ur5");
   if (nameOrPath == "kinova")  // Kinova Jaco j2s6s200: 6 DoF, joints 1, 4 and 6 continuous
     return fromUrdf(dir + "/kinova_description/robots/kinova.urdf", {}, "kinova");
   if (nameOrPath.find('/') == std::string::npos && nameOrPath.find(".urdf") == std::string::npos)
-    throw std::invalid_argument("unknown robot '" + nameOrPath + "' (known: panda, ur5, kinova; or give a path to a URDF file)");
+    throw std::invalid_argument("unknown robot '" + nameOrPath +
+                                "' (known: panda, ur5, kinova; or give a path to a URDF file)");
   return fromUrdf(nameOrPath);
 }
 
@@ -110,8 +111,8 @@ int RobotModel::frameId(const std::string& frame) const {
       if (m.frames[i].type == pin::BODY || m.frames[i].type == pin::OP_FRAME) {
         some += (shown++ ? ", " : "") + m.frames[i].name;
       }
-    throw std::invalid_argument("unknown frame '" + frame + "' in robot '" + impl_->name + "' (frames include: " +
-                                some + ")");
+    throw std::invalid_argument("unknown frame '" + frame + "' in robot '" + impl_->name +
+                                "' (frames include: " + some + ")");
   }
   return static_cast<int>(m.getFrameId(frame));
 }
@@ -138,7 +139,8 @@ namespace {
 pin::JointIndex oneDofJoint(const pin::Model& m, const std::string& robot, const std::string& joint) {
   if (!m.existJointName(joint)) {
     std::string all;
-    for (pin::JointIndex j = 1; j < static_cast<pin::JointIndex>(m.njoints); ++j) all += (j > 1 ? ", " : "") + m.names[j];
+    for (pin::JointIndex j = 1; j < static_cast<pin::JointIndex>(m.njoints); ++j)
+      all += (j > 1 ? ", " : "") + m.names[j];
     throw std::invalid_argument("unknown joint '" + joint + "' in robot '" + robot + "' (joints: " + all + ")");
   }
   const auto id = m.getJointId(joint);

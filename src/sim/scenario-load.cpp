@@ -63,18 +63,20 @@ Obstacles loadObstacles(const Doc& doc, const YAML::Node& root, const RobotModel
     for (const auto& other : out.list)
       if (other->name() == name) doc.fail(o, where + ".name", "obstacle '" + name + "' defined twice");
     const std::string type = doc.as<std::string>(doc.req(o, "shape", where), where + ".shape");
-    if (type == "sphere") doc.only(o, where, {"name", "shape", "radius_m", "position_m", "rpy_deg", "velocity_mps", "move"});
+    if (type == "sphere")
+      doc.only(o, where, {"name", "shape", "radius_m", "position_m", "rpy_deg", "velocity_mps", "move"});
     else if (type == "capsule")
       doc.only(o, where, {"name", "shape", "radius_m", "length_m", "position_m", "rpy_deg", "velocity_mps", "move"});
-    else if (type == "box") doc.only(o, where, {"name", "shape", "size_m", "position_m", "rpy_deg", "velocity_mps", "move"});
+    else if (type == "box")
+      doc.only(o, where, {"name", "shape", "size_m", "position_m", "rpy_deg", "velocity_mps", "move"});
     auto num = [&](const char* key) { return doc.number(doc.req(o, key, where), where + "." + key); };
     try {
       Obstacle ob = type == "sphere"    ? Obstacle::sphere(name, num("radius_m"))
                     : type == "capsule" ? Obstacle::capsule(name, num("radius_m"), num("length_m"))
-                    : type == "box"     ? Obstacle::box(name, doc.vector(doc.req(o, "size_m", where), where + ".size_m", 3))
-                                        : (doc.fail(o["shape"], where + ".shape",
-                                                    "unknown shape '" + type + "' (expected sphere, capsule or box)"),
-                                           Obstacle::sphere(name, 1.0));
+                    : type == "box" ? Obstacle::box(name, doc.vector(doc.req(o, "size_m", where), where + ".size_m", 3))
+                                    : (doc.fail(o["shape"], where + ".shape",
+                                                "unknown shape '" + type + "' (expected sphere, capsule or box)"),
+                                       Obstacle::sphere(name, 1.0));
       Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
       if (const YAML::Node rpy = o["rpy_deg"]) {
         const Eigen::VectorXd a = doc.vector(rpy, where + ".rpy_deg", 3) * kDeg;
@@ -139,18 +141,22 @@ TaskEntry loadTask(const Doc& doc, const YAML::Node& t, const std::string& where
   TaskEntry e;
   e.name = std::move(name);
   const std::string type = doc.as<std::string>(doc.req(t, "type", where), where + ".type");
-  if (type == "frame") doc.only(t, where, {"name", "type", "frame", "mode", "kp", "kd", "motion", "singularity"});
-  else if (type == "joints") doc.only(t, where, {"name", "type", "joints", "kp", "kd", "offset_deg", "singularity"});
+  if (type == "frame")
+    doc.only(t, where, {"name", "type", "frame", "mode", "kp", "kd", "motion", "singularity"});
+  else if (type == "joints")
+    doc.only(t, where, {"name", "type", "joints", "kp", "kd", "offset_deg", "singularity"});
   const double kp = doc.num(t, "kp", 100.0, where), kd = doc.num(t, "kd", 20.0, where);
   try {
     if (type == "frame") {
       const std::string mode = doc.get<std::string>(t, "mode", "full", where);
-      const FrameTaskMode m = mode == "full" ? FrameTaskMode::Full
-                              : mode == "position" ? FrameTaskMode::Position
-                              : mode == "orientation" ? FrameTaskMode::Orientation
-                              : (doc.fail(t["mode"], where + ".mode", "expected full, position or orientation"),
-                                 FrameTaskMode::Full);
-      e.frame = std::make_shared<FrameTask>(e.name, robot, doc.as<std::string>(doc.req(t, "frame", where), where + ".frame"), m);
+      const FrameTaskMode m =
+          mode == "full"       ? FrameTaskMode::Full
+          : mode == "position" ? FrameTaskMode::Position
+          : mode == "orientation"
+              ? FrameTaskMode::Orientation
+              : (doc.fail(t["mode"], where + ".mode", "expected full, position or orientation"), FrameTaskMode::Full);
+      e.frame = std::make_shared<FrameTask>(e.name, robot,
+                                            doc.as<std::string>(doc.req(t, "frame", where), where + ".frame"), m);
       e.frame->setGains(kp, kd);
       e.task = e.frame;
       if (const YAML::Node mv = t["motion"]) {
@@ -213,8 +219,9 @@ TaskEntry loadTask(const Doc& doc, const YAML::Node& t, const std::string& where
 // The file's joint_bounds (the URDF's position and velocity limits as the
 // level below the torque limits) into b.
 void loadJointBounds(const Doc& doc, const YAML::Node& jb, const RobotModel& robot, JointBoundSettings& b) {
-  doc.only(jb, "joint_bounds", {"enabled", "position", "velocity", "braking_share", "min_braking",
-                                "velocity_horizon", "position_horizon", "position_margin_deg", "return_speed"});
+  doc.only(jb, "joint_bounds",
+           {"enabled", "position", "velocity", "braking_share", "min_braking", "velocity_horizon", "position_horizon",
+            "position_margin_deg", "return_speed"});
   const bool enabled = doc.get<bool>(jb, "enabled", true, "joint_bounds");
   b.position = enabled && doc.get<bool>(jb, "position", true, "joint_bounds");
   b.velocity = enabled && doc.get<bool>(jb, "velocity", true, "joint_bounds");
@@ -233,8 +240,9 @@ void loadJointBounds(const Doc& doc, const YAML::Node& jb, const RobotModel& rob
 
 // The file's joint_limits: a joint-limit avoidance task per joint with
 // position limits (the others listed in `skipped`).
-std::vector<std::shared_ptr<JointLimitTask>> loadJointLimits(const Doc& doc, const YAML::Node& jl, const RobotModel& robot,
-                                                             const RunOptions& opt, std::vector<std::string>& skipped) {
+std::vector<std::shared_ptr<JointLimitTask>> loadJointLimits(const Doc& doc, const YAML::Node& jl,
+                                                             const RobotModel& robot, const RunOptions& opt,
+                                                             std::vector<std::string>& skipped) {
   std::vector<std::shared_ptr<JointLimitTask>> limits;
   doc.only(jl, "joint_limits", {"buffer_deg", "kp", "kv", "limits_deg"});
   JointLimitSettings s;
@@ -264,7 +272,7 @@ std::vector<std::shared_ptr<JointLimitTask>> loadJointLimits(const Doc& doc, con
       up = b[1] * kDeg;
     }
     if (j.nv != 1 || (!given && (j.continuous() || !std::isfinite(robot.positionLower()[j.idxQ]) ||
-                                  !std::isfinite(robot.positionUpper()[j.idxQ])))) {
+                                 !std::isfinite(robot.positionUpper()[j.idxQ])))) {
       skipped.push_back(j.name);
       continue;
     }
@@ -319,7 +327,8 @@ void checkLimits(const std::string& path, const std::string& text) {
       if (c == quote) quote = 0;
       continue;
     }
-    if (c == '"' || c == '\'') quote = c;
+    if (c == '"' || c == '\'')
+      quote = c;
     else if (c == '[' || c == '{') {
       if (++depth > kMaxNesting)
         throw ScenarioError(path + ":" + std::to_string(line) + ": nested deeper than " + std::to_string(kMaxNesting) +
@@ -342,9 +351,9 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
     throw ScenarioError(path + ":" + std::to_string(e.mark.line + 1) + ": malformed YAML: " + e.msg);
   }
   if (!root.IsMap()) throw ScenarioError(path + ": expected a mapping at the top level");
-  doc.only(root, "", {"name", "robot", "rate_hz", "duration", "initial_q_deg", "solver", "damping", "formulation",
-                      "tasks", "stack", "joint_limits", "joint_bounds", "obstacles", "obstacle_avoidance",
-                      "transitions"});
+  doc.only(root, "",
+           {"name", "robot", "rate_hz", "duration", "initial_q_deg", "solver", "damping", "formulation", "tasks",
+            "stack", "joint_limits", "joint_bounds", "obstacles", "obstacle_avoidance", "transitions"});
 
   const std::string scenarioName = doc.get<std::string>(root, "name", std::filesystem::path(path).stem().string(), "");
   const std::string robotName = doc.as<std::string>(doc.req(root, "robot", ""), "robot");
@@ -371,8 +380,9 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
   sc.joints = robot.joints();
   for (const JointInfo& j : sc.joints)
     if (j.nv != 1)
-      doc.fail(root["robot"], "robot", "joint '" + j.name + "' has " + std::to_string(j.nv) +
-                                           " degrees of freedom; `hqp run` takes robots with 1-dof joints only");
+      doc.fail(root["robot"], "robot",
+               "joint '" + j.name + "' has " + std::to_string(j.nv) +
+                   " degrees of freedom; `hqp run` takes robots with 1-dof joints only");
   Eigen::VectorXd& angles0 = sc.angles0;
   Eigen::VectorXd& q0 = sc.q0;
   angles0 = Eigen::VectorXd::Zero(nv);
@@ -382,9 +392,9 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
     robot.fromAngles(angles0, q0);
   }
   if (duration * rate > static_cast<double>(kMaxTicks))
-    doc.fail(root["duration"], "duration", "duration x rate_hz = " + std::to_string(std::llround(duration * rate)) +
-                                               " ticks; `hqp run` runs at most " + std::to_string(kMaxTicks) +
-                                               " (its log would not fit)");
+    doc.fail(root["duration"], "duration",
+             "duration x rate_hz = " + std::to_string(std::llround(duration * rate)) +
+                 " ticks; `hqp run` runs at most " + std::to_string(kMaxTicks) + " (its log would not fit)");
   const std::string solver = doc.get<std::string>(root, "solver", defaultSolverName(), "");
   sc.solver = solver;
   const double damping = doc.num(root, "damping", 0.0, "");

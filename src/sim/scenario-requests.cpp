@@ -30,11 +30,16 @@ std::vector<Request> loadRequests(const Doc& doc, const YAML::Node& root, Scenar
       q.line = r.Mark().line + 1;
       q.where = where;
       q.type = doc.as<std::string>(doc.req(r, "type", where), where + ".type");
-      if (q.type == "reorder") doc.only(r, where, {"at", "type", "duration", "profile", "order"});
-      else if (q.type == "insert") doc.only(r, where, {"at", "type", "duration", "profile", "task", "level", "new_level"});
-      else if (q.type == "remove") doc.only(r, where, {"at", "type", "duration", "profile", "task"});
-      else if (q.type == "replace") doc.only(r, where, {"at", "type", "duration", "profile", "task", "with"});
-      else doc.fail(r["type"], where + ".type", "unknown request '" + q.type + "' (insert, remove, replace, reorder)");
+      if (q.type == "reorder")
+        doc.only(r, where, {"at", "type", "duration", "profile", "order"});
+      else if (q.type == "insert")
+        doc.only(r, where, {"at", "type", "duration", "profile", "task", "level", "new_level"});
+      else if (q.type == "remove")
+        doc.only(r, where, {"at", "type", "duration", "profile", "task"});
+      else if (q.type == "replace")
+        doc.only(r, where, {"at", "type", "duration", "profile", "task", "with"});
+      else
+        doc.fail(r["type"], where + ".type", "unknown request '" + q.type + "' (insert, remove, replace, reorder)");
       q.at = doc.number(doc.req(r, "at", where), where + ".at");
       if (q.at < 0.0 || q.at >= duration)
         doc.fail(r["at"], where + ".at", "must be within [0, " + std::to_string(duration) + ") s, the run's duration");
@@ -99,8 +104,10 @@ std::vector<Request> loadRequests(const Doc& doc, const YAML::Node& root, Scenar
         if (q.level < 0 || q.level > top)
           doc.fail(r["level"] ? r["level"] : r, where + ".level",
                    "level " + std::to_string(q.level) + " out of range [0, " + std::to_string(top) + "]" + then);
-        if (q.newLevel) planStack.insert(planStack.begin() + q.level, std::vector<std::string>{q.task});
-        else planStack[q.level].push_back(q.task);
+        if (q.newLevel)
+          planStack.insert(planStack.begin() + q.level, std::vector<std::string>{q.task});
+        else
+          planStack[q.level].push_back(q.task);
       } else if (q.type == "remove" || q.type == "replace") {
         if (!holds(q.task)) doc.fail(r["task"], where + ".task", "task '" + q.task + "' is not in the stack" + then);
         if (q.type == "replace" && holds(q.other))
@@ -135,8 +142,10 @@ std::vector<Request> loadRequests(const Doc& doc, const YAML::Node& root, Scenar
                       after = levelOfName(q.order, a) - levelOfName(q.order, b);
             if ((before > 0) != (after > 0) || (before == 0) != (after == 0))
               doc.fail(r["order"], where + ".order",
-                       "task '" + a + "' is split against singularities and keeps its rank in a reorder; here it "
-                       "would move against '" + b + "'" + then);
+                       "task '" + a +
+                           "' is split against singularities and keeps its rank in a reorder; here it "
+                           "would move against '" +
+                           b + "'" + then);
           }
         }
         planStack = q.order;

@@ -46,11 +46,11 @@ struct Motion {
 
 struct TaskEntry {
   std::string name;
-  std::shared_ptr<Task> task;              // the task as written (its error is logged)
+  std::shared_ptr<Task> task;                // the task as written (its error is logged)
   std::vector<std::shared_ptr<Task>> parts;  // what the stack holds: the task, or its split parts
-  std::shared_ptr<Task> singular;          // the state-driven singular part of a split task
+  std::shared_ptr<Task> singular;            // the state-driven singular part of a split task
   std::shared_ptr<SingularitySplit> split;
-  std::shared_ptr<FrameTask> frame;        // set for frame tasks
+  std::shared_ptr<FrameTask> frame;  // set for frame tasks
   std::optional<Motion> motion;
   FrameReference startPose;
 };
@@ -68,8 +68,8 @@ struct Request {
   int level = 0;
   bool newLevel = true;
   long tick = 0;
-  int line = 0;           // in the file
-  std::string where;      // transitions[i]
+  int line = 0;       // in the file
+  std::string where;  // transitions[i]
 };
 
 // The obstacles of a scenario, the robot geometry they are watched from, and
@@ -106,7 +106,7 @@ struct Scenario {
   Eigen::VectorXd angles0, q0;  // the start: joint angles (rad) and q
   IdSettings settings;
   std::unique_ptr<InverseDynamics> controller;
-  std::vector<TaskEntry> tasks;           // as the file lists them
+  std::vector<TaskEntry> tasks;            // as the file lists them
   std::vector<std::shared_ptr<Task>> top;  // the avoidance tasks' level (joint limits, obstacles)
   std::vector<std::shared_ptr<JointLimitTask>> limits;
   std::vector<std::string> limitsSkipped;  // joints without position limits

@@ -10,13 +10,13 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <vector>
 
-#include "hqp/sim/plant.hpp"
 #include "hqp/diagnostics/percentile.hpp"
+#include "hqp/sim/plant.hpp"
 #include "scenario-setup.hpp"
 
 namespace hqp {
@@ -44,13 +44,13 @@ std::string readScenario(const std::string& path) {
 // What the ticks add up, for the summary.
 struct Totals {
   RunSummary sum;
-  Eigen::VectorXd peak;                 // deg, the largest |angle| per joint
-  std::vector<double> times, solves;    // per tick: solve time (us), problems solved
-  std::vector<double> errSq;            // per task: the sum of squared error norms
-  long waited = 0;                      // requests that had to wait
-  std::vector<double> waits;            // s, how long each request that waited did
-  std::size_t allocs = 0;               // in the control steps
-  std::size_t requestAllocs = 0;        // in ticks that started a queued request (requests allocate)
+  Eigen::VectorXd peak;               // deg, the largest |angle| per joint
+  std::vector<double> times, solves;  // per tick: solve time (us), problems solved
+  std::vector<double> errSq;          // per task: the sum of squared error norms
+  long waited = 0;                    // requests that had to wait
+  std::vector<double> waits;          // s, how long each request that waited did
+  std::size_t allocs = 0;             // in the control steps
+  std::size_t requestAllocs = 0;      // in ticks that started a queued request (requests allocate)
 };
 
 // Every frame task starts at the pose of q0.
@@ -120,8 +120,9 @@ void writeHeader(std::ostream& csv, const Scenario& sc) {
   for (const auto& t : sc.tasks)
     if (t.split) csv << ",manipulability_" << t.name;
   for (const auto& t : sc.tasks)
-    if (t.frame) csv << ",x_" << t.name << ",y_" << t.name << ",z_" << t.name << ",xd_" << t.name << ",yd_" << t.name
-                     << ",zd_" << t.name;
+    if (t.frame)
+      csv << ",x_" << t.name << ",y_" << t.name << ",z_" << t.name << ",xd_" << t.name << ",yd_" << t.name << ",zd_"
+          << t.name;
   if (!sc.obstacles.list.empty()) csv << ",obstacle_distance";
   csv << ",solve_us,qp_solves,status\n";
 }
@@ -186,7 +187,8 @@ void writeSummary(const Scenario& sc, const RunOptions& opt, const Totals& tot) 
   js["task_error_rms"] = rms;
   js["solve_time_us"] = {{"median", sum.solveMedianUs}, {"p99", sum.solveP99Us}, {"max", sum.solveMaxUs}};
   js["solves_per_tick"] = {{"median", percentile(tot.solves, 0.5)}, {"max", percentile(tot.solves, 1.0)}};
-  js["heap_allocations_per_tick"] = opt.allocations ? nlohmann::json(sum.heapAllocationsPerTick) : nlohmann::json(nullptr);
+  js["heap_allocations_per_tick"] =
+      opt.allocations ? nlohmann::json(sum.heapAllocationsPerTick) : nlohmann::json(nullptr);
   js["non_optimal_ticks"] = sum.nonOptimalTicks;
   js["requests_waited"] = tot.waited;  // queued: a request that could not start at once starts later, in order
   js["requests_dropped"] = sc.controller->transitions().droppedRequests();
@@ -195,7 +197,8 @@ void writeSummary(const Scenario& sc, const RunOptions& opt, const Totals& tot) 
   js["transitions_running_at_end"] = sc.controller->transitions().busy();
   js["request_start_allocations"] = opt.allocations ? nlohmann::json(tot.requestAllocs) : nlohmann::json(nullptr);
   // (a name from the file name may not be UTF-8: replaced, not thrown)
-  std::ofstream(opt.outDir + "/summary.json") << js.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+  std::ofstream(opt.outDir + "/summary.json")
+      << js.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
 }
 
 // The ticks: requests made at their time, the controller stepped, the plant

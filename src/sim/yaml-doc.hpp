@@ -49,7 +49,8 @@ struct Doc {
       for (int k = 1; k < len; ++k)
         if ((static_cast<unsigned char>(s[i + k]) >> 6) != 0x2) return false;
       const auto c1 = static_cast<unsigned char>(len > 1 ? s[i + 1] : 0);  // no overlong form, surrogate, > U+10FFFF
-      if ((c == 0xE0 && c1 < 0xA0) || (c == 0xED && c1 >= 0xA0) || (c == 0xF0 && c1 < 0x90) || (c == 0xF4 && c1 >= 0x90))
+      if ((c == 0xE0 && c1 < 0xA0) || (c == 0xED && c1 >= 0xA0) || (c == 0xF0 && c1 < 0x90) ||
+          (c == 0xF4 && c1 >= 0x90))
         return false;
       i += len;
     }
@@ -91,7 +92,8 @@ struct Doc {
       }
       const std::string field = where.empty() ? key : where + "." + key;
       fail(kv.first, field,
-           "unknown key" + (bestD <= std::max<std::size_t>(2, key.size() / 3) ? " (did you mean '" + best + "'?)" : "") +
+           "unknown key" +
+               (bestD <= std::max<std::size_t>(2, key.size() / 3) ? " (did you mean '" + best + "'?)" : "") +
                "; known here: " + all);
     }
   }

@@ -2,7 +2,6 @@
 
 #include <stdexcept>
 
-
 namespace hqp {
 
 std::unique_ptr<QpBackend> makeProxqpBackend();
@@ -52,7 +51,8 @@ SolverSettings SolverSettings::withMaxIterations(int n) {
 std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const SolverSettings& settings) {
   // Settings that only one kind of solver has are refused by the other, not ignored.
   const bool native = name == "native";
-  if (settings.cascade.damping != settings.native.damping && (native ? settings.cascade.damping : settings.native.damping) > 0.0)
+  if (settings.cascade.damping != settings.native.damping &&
+      (native ? settings.cascade.damping : settings.native.damping) > 0.0)
     throw std::invalid_argument(std::string("a damping is set for the ") + (native ? "cascade" : "native") +
                                 " solvers only, not for '" + std::string(name) +
                                 "' (SolverSettings::setDamping sets both)");
@@ -72,7 +72,7 @@ std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const Solv
 }
 
 std::function<std::unique_ptr<HierarchicalSolver>()> solverFactory(std::string_view name,
-                                                                  const SolverSettings& settings) {
+                                                                   const SolverSettings& settings) {
   makeSolver(name, settings);  // validates the name
   return [n = std::string(name), settings] { return makeSolver(n, settings); };
 }

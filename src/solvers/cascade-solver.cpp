@@ -86,7 +86,7 @@ void CascadeSolver::setup(const Hierarchy& shape) {
     st.qp.resize(vars, cons);
     const bool soft = !(hard_ && k == 0);
     st.qp.H.diagonal().head(n_).setConstant(soft && settings_.damping > 0.0 ? settings_.damping * settings_.damping
-                                                                         : settings_.regularization);
+                                                                            : settings_.regularization);
     st.qp.H.diagonal().tail(m).setOnes();
     st.qp.C.bottomRightCorner(m, m).setIdentity();
     st.backend = factory_();
@@ -140,15 +140,12 @@ void CascadeSolver::fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x
         fixedLower_[r] = -kInf;
         fixedUpper_[r] = kInf;
         break;
-      case RowKind::Equality:
-        fixEquality(lv, i, r, x);
-        break;
+      case RowKind::Equality: fixEquality(lv, i, r, x); break;
       case RowKind::Inequality: {
         const double a = lv.A.row(i).dot(x);
         const double below = lo - a, above = a - up;
-        const bool violated =
-            (below > settings_.fixTolerance * (1.0 + std::abs(lo))) ||
-            (above > settings_.fixTolerance * (1.0 + std::abs(up)));
+        const bool violated = (below > settings_.fixTolerance * (1.0 + std::abs(lo))) ||
+                              (above > settings_.fixTolerance * (1.0 + std::abs(up)));
         if (violated) {
           fixEquality(lv, i, r, x);
         } else {
@@ -252,8 +249,9 @@ SolveStatus CascadeSolver::run(const Hierarchy& h, HierarchySolution& out, int s
   const double hardTol = settings_.hardTolerance;
   auto hardResidualTooLarge = [&](const Eigen::Ref<const Eigen::VectorXd>& x) {
     const Level& l0 = h.levels[0];
-    const double scale = 1.0 + std::max(l0.lower.cwiseAbs().unaryExpr([](double v) { return std::isinf(v) ? 0.0 : v; }).maxCoeff(),
-                                        l0.upper.cwiseAbs().unaryExpr([](double v) { return std::isinf(v) ? 0.0 : v; }).maxCoeff());
+    const double scale =
+        1.0 + std::max(l0.lower.cwiseAbs().unaryExpr([](double v) { return std::isinf(v) ? 0.0 : v; }).maxCoeff(),
+                       l0.upper.cwiseAbs().unaryExpr([](double v) { return std::isinf(v) ? 0.0 : v; }).maxCoeff());
     return residual(l0, x) > hardTol * scale;
   };
 
@@ -345,16 +343,17 @@ SolveStatus CascadeSolver::run(const Hierarchy& h, HierarchySolution& out, int s
   if (determined) final_.z = xPrev_;
   if (hardImposed && (fs != QpStatus::Optimal || hardResidualTooLarge(final_.z))) {
     // Only a hard level with rows: it could not hold as constraints.
-    if (relaxHard()) fs = solveLeastNorm(h, levelsFixed, out);
-    else levelsFixed = 0;
+    if (relaxHard())
+      fs = solveLeastNorm(h, levelsFixed, out);
+    else
+      levelsFixed = 0;
   }
   if (fs == QpStatus::Optimal) {
     out.x = final_.z;
   } else {
     // Keep the last point that honours every level solved so far.
     out.x = xPrev_;
-    if (out.status == SolveStatus::Optimal || out.status == SolveStatus::HardInfeasible)
-      out.status = toSolveStatus(fs);
+    if (out.status == SolveStatus::Optimal || out.status == SolveStatus::HardInfeasible) out.status = toSolveStatus(fs);
   }
   for (int k = 0; k < L; ++k) out.levels[k].residual = residual(h.levels[k], out.x);
   // The answer is checked, not trusted: a backend's tolerance is relative to
@@ -380,8 +379,8 @@ void CascadeSolver::computeRanks(const Hierarchy& h, HierarchySolution& out) {
         const RowKind kind = rowKind(lo, up);
         if (kind == RowKind::Free) continue;
         const double a = lv.A.row(i).dot(out.x);
-        const bool active = kind == RowKind::Equality || a <= lo + tol * (1.0 + std::abs(lo)) ||
-                            a >= up - tol * (1.0 + std::abs(up));
+        const bool active =
+            kind == RowKind::Equality || a <= lo + tol * (1.0 + std::abs(lo)) || a >= up - tol * (1.0 + std::abs(up));
         if (active && basis_.add(lv.A.row(i).transpose(), settings_.rankTolerance)) ++added;
       }
     }

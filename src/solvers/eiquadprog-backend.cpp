@@ -41,7 +41,8 @@ class EiquadprogBackend final : public QpBackend {
     nl_.setZero(cons);
     nu_.setZero(cons);
     key_.setZero(cons);
-    probe_ = Eigen::VectorXd::LinSpaced(vars, 1.0, 2.0).cwiseSqrt();  // a fixed direction no row is likely orthogonal to
+    probe_ =
+        Eigen::VectorXd::LinSpaced(vars, 1.0, 2.0).cwiseSqrt();  // a fixed direction no row is likely orthogonal to
   }
 
   QpStatus solve(const DenseQp& qp, Eigen::VectorXd& x) override {
@@ -52,7 +53,8 @@ class EiquadprogBackend final : public QpBackend {
       if (std::isinf(lo) && std::isinf(up)) continue;
       const double norm = qp.C.row(i).norm();
       if (!(norm > 0.0)) {  // 0 x within [l, u], or no x is
-        const double tol = kMergeTol * (1.0 + std::max(std::isfinite(lo) ? std::abs(lo) : 0.0, std::isfinite(up) ? std::abs(up) : 0.0));
+        const double tol = kMergeTol * (1.0 + std::max(std::isfinite(lo) ? std::abs(lo) : 0.0,
+                                                       std::isfinite(up) ? std::abs(up) : 0.0));
         if (lo > tol || up < -tol) return QpStatus::Infeasible;
         continue;
       }
@@ -122,8 +124,8 @@ class EiquadprogBackend final : public QpBackend {
   eiquadprog::solvers::EiquadprogFast solver_;
   Eigen::MatrixXd CE_, CI_;
   Eigen::VectorXd ce0_, ci0_, xs_;
-  Eigen::MatrixXd N_;               // the cleaned rows, unit norm
-  Eigen::VectorXd nl_, nu_, key_;   // their bounds, and each row's product with probe_
+  Eigen::MatrixXd N_;              // the cleaned rows, unit norm
+  Eigen::VectorXd nl_, nu_, key_;  // their bounds, and each row's product with probe_
   Eigen::VectorXd probe_;
 };
 

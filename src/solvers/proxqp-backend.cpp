@@ -15,7 +15,7 @@
 namespace hqp {
 namespace {
 
-constexpr double kBig = 1e20;  // ProxQP's stand-in for an infinite bound
+constexpr double kBig = 1e20;              // ProxQP's stand-in for an infinite bound
 constexpr double kComplementarity = 1e-5;  // relative, on |z_i| x (distance to its bound)
 constexpr double kKktRegularization = 1e-13;
 constexpr double kPolishTolerance = 1e-9;  // feasibility and multiplier signs of a polished answer

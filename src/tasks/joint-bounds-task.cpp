@@ -11,8 +11,8 @@ JointBoundsTask::JointBoundsTask(std::string name, const RobotModel& robot, doub
                                  const Eigen::VectorXd& accelerationLimit)
     : Task(std::move(name), robot.nv(), robot.nv()), horizon_(horizon) {
   if (robot.nq() != robot.nv())
-    throw std::invalid_argument("JointBoundsTask needs nq == nv; robot '" + robot.name() + "' has nq = " +
-                                std::to_string(robot.nq()) + ", nv = " + std::to_string(robot.nv()));
+    throw std::invalid_argument("JointBoundsTask needs nq == nv; robot '" + robot.name() +
+                                "' has nq = " + std::to_string(robot.nq()) + ", nv = " + std::to_string(robot.nv()));
   if (!(horizon > 0) || !std::isfinite(horizon))
     throw std::invalid_argument("JointBoundsTask '" + this->name() + "': horizon must be > 0, got " +
                                 std::to_string(horizon));
@@ -25,7 +25,8 @@ JointBoundsTask::JointBoundsTask(std::string name, const RobotModel& robot, doub
   qmin_ = robot.positionLower();
   qmax_ = robot.positionUpper();
   vmax_ = robot.velocityLimit();
-  amax_ = accelerationLimit.size() ? accelerationLimit : Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+  amax_ = accelerationLimit.size() ? accelerationLimit
+                                   : Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
   rows_.J.setIdentity();
 }
 

@@ -30,8 +30,8 @@ JointTask::JointTask(std::string name, const RobotModel& robot, const std::vecto
       throw std::invalid_argument("JointTask '" + this->name() + "': joint '" + j + "' selected twice");
     iq_.push_back(robot.jointIndexQ(j));
     iv_.push_back(iv);
-    continuous_.push_back(std::any_of(info.begin(), info.end(),
-                                      [&](const JointInfo& ji) { return ji.name == j && ji.continuous(); }));
+    continuous_.push_back(
+        std::any_of(info.begin(), info.end(), [&](const JointInfo& ji) { return ji.name == j && ji.continuous(); }));
   }
   const int m = dim();
   for (int i = 0; i < m; ++i) rows_.J(i, iv_[i]) = 1.0;
@@ -61,8 +61,14 @@ void JointTask::setReference(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
   check(v, "velocity", true);
   check(a, "acceleration", true);
   qref_ = q;
-  if (v.size()) vref_ = v; else vref_.setZero();
-  if (a.size()) aref_ = a; else aref_.setZero();
+  if (v.size())
+    vref_ = v;
+  else
+    vref_.setZero();
+  if (a.size())
+    aref_ = a;
+  else
+    aref_.setZero();
 }
 
 void JointTask::compute(const RobotModel&, const RobotData& d, double, Derivative derivative) {
@@ -71,8 +77,8 @@ void JointTask::compute(const RobotModel&, const RobotData& d, double, Derivativ
     double e = qref_[i] - angleOf(d.q, iq_[i], continuous_[i]);
     if (continuous_[i]) e = std::remainder(e, 2.0 * 3.14159265358979323846);  // the short way round
     error_[i] = e;
-    rows_.lower[i] = derivative == Derivative::Velocity ? vref_[i] + kp_ * e
-                                              : aref_[i] + kd_ * (vref_[i] - d.v[iv_[i]]) + kp_ * e;
+    rows_.lower[i] =
+        derivative == Derivative::Velocity ? vref_[i] + kp_ * e : aref_[i] + kd_ * (vref_[i] - d.v[iv_[i]]) + kp_ * e;
   }
   rows_.upper = rows_.lower;
   rows_.drift.setZero();

@@ -51,8 +51,6 @@ void ObstacleTask::compute(const RobotModel& robot, const RobotData& d, double t
   error_[0] = std::max(0.0, s_.dRef - prox_.distance);
 }
 
-double ObstacleTask::activation(const RobotModel&, const RobotData&) const {
-  return act_.at(prox_.distance);
-}
+double ObstacleTask::activation(const RobotModel&, const RobotData&) const { return act_.at(prox_.distance); }
 
 }  // namespace hqp

@@ -2,10 +2,10 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "hqp/tasks/frame-task.hpp"
-#include "hqp/tasks/joint-task.hpp"
 #include <cmath>
 #include <stdexcept>
+#include "hqp/tasks/frame-task.hpp"
+#include "hqp/tasks/joint-task.hpp"
 
 namespace hqp {
 
@@ -21,8 +21,7 @@ SingularitySplit::SingularitySplit(std::shared_ptr<Task> base, SingularitySettin
   if (m < 2 || m > 6)
     throw std::invalid_argument("SingularitySplit: task '" + base_->name() + "' has " + std::to_string(m) +
                                 " rows; 2 to 6 can be split");
-  if (!(s_.wOff >= 0) || !(s_.wOn > s_.wOff))
-    throw std::invalid_argument("SingularitySplit: need 0 <= wOff < wOn");
+  if (!(s_.wOff >= 0) || !(s_.wOn > s_.wOff)) throw std::invalid_argument("SingularitySplit: need 0 <= wOff < wOn");
   U_.setIdentity(m, m);
   Uprev_.setIdentity(m, m);
   JJt_.setZero(m, m);
@@ -79,9 +78,7 @@ void SingularitySplit::update(const RobotModel& robot, const RobotData& d, doubl
   lastT_ = t;
 }
 
-double SingularitySplit::activation() const {
-  return act_.at(w_);
-}
+double SingularitySplit::activation() const { return act_.at(w_); }
 
 SingularityPartTask::SingularityPartTask(std::string name, const RobotModel& robot,
                                          std::shared_ptr<SingularitySplit> split, bool singular)

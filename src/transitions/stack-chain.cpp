@@ -2,11 +2,11 @@
 
 namespace hqp {
 
-TransitionStack::Impl::Impl(int n_, SolverFactory f, TransitionSettings s) : n(n_), factory(std::move(f)), settings(s), hard("hard", 0, n_, true), top("top", 0, n_) {
+TransitionStack::Impl::Impl(int n_, SolverFactory f, TransitionSettings s)
+    : n(n_), factory(std::move(f)), settings(s), hard("hard", 0, n_, true), top("top", 0, n_) {
   main.name = "main";
   fixBasis.setup(n_);
 }
-
 
 TaskState& TransitionStack::Impl::task(int id) {
   if (id < 0 || id >= static_cast<int>(tasks.size()))
@@ -31,7 +31,8 @@ void TransitionStack::Impl::joinChain(int mi) {
   chain.push_back(mi);  // capacity reserved in rebuildAll(): no allocation in a tick
 }
 
-View& TransitionStack::Impl::addView(const std::string& name, Role role, const Structure& st, int transition, int excluded, std::vector<int> plainTasks, std::vector<int> writes) {
+View& TransitionStack::Impl::addView(const std::string& name, Role role, const Structure& st, int transition,
+                                     int excluded, std::vector<int> plainTasks, std::vector<int> writes) {
   auto s = std::make_unique<View>();
   s->name = name;
   s->role = role;
@@ -41,13 +42,12 @@ View& TransitionStack::Impl::addView(const std::string& name, Role role, const S
   s->writes = std::move(writes);
   build(*s, st);
   s->afterView = afterViewOf(*s);
-  if (rebasing >= 0 && transitions[rebasing].kind != Transition::Reorder) s->afterView->seesAfter = rebasing;  // a rebase runs
+  if (rebasing >= 0 && transitions[rebasing].kind != Transition::Reorder)
+    s->afterView->seesAfter = rebasing;  // a rebase runs
   views.push_back(std::move(s));
   transitions[transition].views.push_back(static_cast<int>(views.size()) - 1);
   return *views.back();
 }
-
-
 
 void TransitionStack::Impl::startRebase(int b, double t) {
   Transition& B = transitions[b];
@@ -164,7 +164,8 @@ int TransitionStack::Impl::levelIndex(const Structure& st, int id) {
   return -1;
 }
 
-void TransitionStack::Impl::startAlone(int id, Transition::Kind kind, TaskPhase phase, double from, double to, Mode before, double t, double duration, Profile p) {
+void TransitionStack::Impl::startAlone(int id, Transition::Kind kind, TaskPhase phase, double from, double to,
+                                       Mode before, double t, double duration, Profile p) {
   TaskState& T = tasks[id];
   T.phase = phase;
   T.timed = true;
@@ -192,8 +193,8 @@ bool TransitionStack::Impl::samePlace(int id, int level, bool newLevel) const {
   const std::vector<int> staying = stayingLevels(vis);
   const auto at = std::find(staying.begin(), staying.end(), k);
   if (at == staying.end())  // alone in its level (with tasks leaving): a level of its own
-    return newLevel && level == static_cast<int>(std::count_if(staying.begin(), staying.end(),
-                                                                [k](int s) { return s < k; }));
+    return newLevel &&
+           level == static_cast<int>(std::count_if(staying.begin(), staying.end(), [k](int s) { return s < k; }));
   return !newLevel && level == static_cast<int>(at - staying.begin());
 }
 
@@ -220,7 +221,6 @@ void TransitionStack::Impl::noReorderRunning(const char* what) const {
     if (!m.retired && m.kind == Transition::Reorder)
       throw NotNow(std::string(what) + ": a reorder is running; structural requests wait for its end");
 }
-
 
 bool TransitionStack::Impl::canLeave(const Transition& m, bool front, bool alone) const {
   if (alone) return true;

@@ -47,7 +47,7 @@ struct TaskState {
   // While a rebase runs: the reference as the views after it give it (every
   // task seen as after the rebasing transition's end), read by those views.
   Eigen::VectorXd refAfter;
-  int transition = -1;   // index (in Impl::transitions) of the transition that drives it; -1: none
+  int transition = -1;        // index (in Impl::transitions) of the transition that drives it; -1: none
   Mode before = Mode::Plain;  // how it looked before its transition started
   bool afterPlain = true;     // how it will look after its end (fixed when a rebase starts)
 };
@@ -65,20 +65,20 @@ struct View {
   std::vector<int> levelOf, offsetOf;  // per task id, -1 if not in this problem
   std::unique_ptr<HierarchicalSolver> solver;
   HierarchySolution sol;
-  int transition = -1;               // index of its transition; -1 for main
-  int excluded = -1;             // left free
+  int transition = -1;          // index of its transition; -1 for main
+  int excluded = -1;            // left free
   std::vector<int> plainTasks;  // treated as plain (or scaled by scaledBy's β)
   int scaledBy = -1;
-  std::vector<int> writes;  // tasks whose reference this problem gives
-  int mirrors = -1;   // a reorder's new-order view: the view it mirrors
-  int seesAfter = -1;  // a new-order or after view sees this transition's tasks as after its end
+  std::vector<int> writes;          // tasks whose reference this problem gives
+  int mirrors = -1;                 // a reorder's new-order view: the view it mirrors
+  int seesAfter = -1;               // a new-order or after view sees this transition's tasks as after its end
   std::unique_ptr<View> afterView;  // the same problem for a rebase of a later transition
 };
 
 struct Transition {
   enum Kind { Insert, Remove, Replace, Reorder, State } kind = Insert;
   std::vector<int> tasks;
-  Structure after;         // reorder: the structure at its end
+  Structure after;  // reorder: the structure at its end
   // A reorder by ReorderRule::RiseFromOld: the main problem takes `after`
   // at once, `before` is the old order (its auxiliary problem's, and that of
   // the transitions before it in the chain, until it leaves or rebases).
@@ -126,11 +126,11 @@ struct TransitionStack::Request {
 };
 
 struct TransitionStack::Impl {
-  std::deque<Request> queue;             // requests waiting to start, in order
-  std::vector<std::string> dropped;      // queued requests that could no longer start, and why
-  bool queueTaken = false;               // the last solve() took up the queue (started, dropped, re-checked)
-  long version = 0;                      // counts changes of the chain and the structure
-  long checkedAt = -1;                   // the version at which the queue's head last had to wait
+  std::deque<Request> queue;         // requests waiting to start, in order
+  std::vector<std::string> dropped;  // queued requests that could no longer start, and why
+  bool queueTaken = false;           // the last solve() took up the queue (started, dropped, re-checked)
+  long version = 0;                  // counts changes of the chain and the structure
+  long checkedAt = -1;               // the version at which the queue's head last had to wait
   int n;
   SolverFactory factory;
   TransitionSettings settings;
@@ -147,10 +147,10 @@ struct TransitionStack::Impl {
   View* pendingMain = nullptr;  // its problem becomes main at the next solve() (a paper reorder's end)
   std::vector<std::unique_ptr<View>> views;
   std::vector<Transition> transitions;
-  std::vector<int> chain;  // transitions indices in the order they started
+  std::vector<int> chain;           // transitions indices in the order they started
   std::vector<const View*> solved;  // problems solved so far in this tick
-  int rebasing = -1;   // the transition whose rebase runs (-1: none)
-  double gamma = 0.0;  // its γ this tick
+  int rebasing = -1;                // the transition whose rebase runs (-1: none)
+  double gamma = 0.0;               // its γ this tick
   // The rebasing transition has tasks that end at β = 0 (pinned to their
   // reference): the transitions after it and the main problem move too.
   bool laterViews = false;
@@ -196,7 +196,7 @@ struct TransitionStack::Impl {
   void joinChain(int mi);
 
   View& addView(const std::string& name, Role role, const Structure& st, int transition, int excluded,
-               std::vector<int> plainTasks, std::vector<int> writes);
+                std::vector<int> plainTasks, std::vector<int> writes);
 
   // A copy of view o's problem (same rows, modes, writes), unsolved.
   std::unique_ptr<View> afterViewOf(const View& o, const Structure* st = nullptr);
@@ -350,7 +350,8 @@ inline View& TransitionStack::Impl::mainView() {
 
 inline int TransitionStack::Impl::liveNewRuleReorder() const {
   for (std::size_t mi = 0; mi < transitions.size(); ++mi)
-    if (!transitions[mi].retired && transitions[mi].kind == Transition::Reorder && transitions[mi].newRule) return static_cast<int>(mi);
+    if (!transitions[mi].retired && transitions[mi].kind == Transition::Reorder && transitions[mi].newRule)
+      return static_cast<int>(mi);
   return -1;
 }
 

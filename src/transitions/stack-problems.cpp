@@ -101,9 +101,7 @@ bool TransitionStack::Impl::referencesIdle(int si) {
   for (int id : s.writes) {
     const TaskState& T = tasks[id];
     if (T.beta >= 1.0) continue;
-    const auto levelIn = [id](const View& p) {
-      return id < static_cast<int>(p.levelOf.size()) ? p.levelOf[id] : -1;
-    };
+    const auto levelIn = [id](const View& p) { return id < static_cast<int>(p.levelOf.size()) ? p.levelOf[id] : -1; };
     for (std::size_t o = 0; o < views.size(); ++o) {
       const View& other = *views[o];
       if (static_cast<int>(o) == si || levelIn(other) < 0 || !viewNeeded(other)) continue;
@@ -167,11 +165,6 @@ void TransitionStack::Impl::addNewOrderViews(int b) {
     }
   }
 }
-
-
-
-
-
 
 const Structure& TransitionStack::Impl::structureFor(const View& s) const {
   const Transition& m = transitions[s.transition];
@@ -248,7 +241,8 @@ Mode TransitionStack::Impl::modeOf(const View& s, int id) const {
   // and after a paper reorder (a new-order view of a transition after a RiseFromOld
   // reorder is its problem, seeing the reorder blended).
   if (s.seesAfter >= 0 && mi == s.seesAfter &&
-      (s.role == Role::After || s.transition < 0 || transitions[s.transition].pos < transitions[mi].pos || !transitions[mi].newRule))
+      (s.role == Role::After || s.transition < 0 || transitions[s.transition].pos < transitions[mi].pos ||
+       !transitions[mi].newRule))
     return T.afterPlain ? Mode::Plain : Mode::Free;
   if (mi < 0 || !transitions[mi].inChain) {  // not in transition
     if (T.phase == TaskPhase::Settled) return Mode::Plain;
@@ -332,7 +326,6 @@ void TransitionStack::Impl::fill(View& s, bool afterRefs) {
       }
     }
 }
-
 
 void TransitionStack::Impl::swapProblem(View& a, View& b) {
   std::swap(a.structure, b.structure);

@@ -186,8 +186,10 @@ void TransitionStack::startReplace(int oldId, int newId, double t, double durati
   I.noReorderRunning("replace");
   I.purge();
   const int k = Impl::levelIndex(I.structure, oldId);
-  if (I.structure[k].size() > 1) I.structure[k].push_back(newId);  // ends sharing the level-mates' level
-  else I.structure.insert(I.structure.begin() + k + 1, std::vector<int>{newId});
+  if (I.structure[k].size() > 1)
+    I.structure[k].push_back(newId);  // ends sharing the level-mates' level
+  else
+    I.structure.insert(I.structure.begin() + k + 1, std::vector<int>{newId});
   N.inStructure = true;
   N.dormant = false;
   O.phase = TaskPhase::ReplacedOut;
@@ -254,10 +256,11 @@ void TransitionStack::startReorder(const std::vector<std::vector<int>>& newOrder
     if (T.stateDriven)  // its β is the caller's: it cannot also rise with the reorder's
       throw std::invalid_argument("reorder: task '" + T.name + "' is state-driven and cannot change rank");
     if (T.phase != TaskPhase::Settled)
-      throw NotNow("reorder: task '" + T.name + "' changes rank but is in a transition (" +
-                             toString(T.phase) + ")");
-    if (paper) (loses ? fallers : risers).push_back(x);
-    else if (gains) risers.push_back(x);
+      throw NotNow("reorder: task '" + T.name + "' changes rank but is in a transition (" + toString(T.phase) + ")");
+    if (paper)
+      (loses ? fallers : risers).push_back(x);
+    else if (gains)
+      risers.push_back(x);
   }
   I.purge();
   if (fallers.empty() && risers.empty()) {  // the same ranks: nothing moves

@@ -74,7 +74,8 @@ const std::string& TransitionStack::taskName(int id) const { return impl_->task(
 Level& TransitionStack::taskRows(int id) { return impl_->task(id).rows; }
 
 void TransitionStack::setHardRows(int rows, const std::string& name) {
-  if (rows < 0) throw std::invalid_argument("setHardRows '" + name + "': rows must be >= 0, got " + std::to_string(rows));
+  if (rows < 0)
+    throw std::invalid_argument("setHardRows '" + name + "': rows must be >= 0, got " + std::to_string(rows));
   impl_->hard = Level(name, rows, impl_->n, true);
   impl_->hardRowCount = rows;
   impl_->rebuildAll();
@@ -83,7 +84,8 @@ void TransitionStack::setHardRows(int rows, const std::string& name) {
 Level& TransitionStack::hardRows() { return impl_->hard; }
 
 void TransitionStack::setTopRows(int rows, const std::string& name) {
-  if (rows < 0) throw std::invalid_argument("setTopRows '" + name + "': rows must be >= 0, got " + std::to_string(rows));
+  if (rows < 0)
+    throw std::invalid_argument("setTopRows '" + name + "': rows must be >= 0, got " + std::to_string(rows));
   impl_->top = Level(name, rows, impl_->n);
   impl_->topRowCount = rows;
   impl_->rebuildAll();
@@ -124,10 +126,9 @@ void TransitionStack::setOrder(const std::vector<std::vector<int>>& levels) {
 
 std::vector<std::vector<int>> TransitionStack::order() const { return impl_->visibleOrder(); }
 
-
 SolveStatus TransitionStack::solve(double t) {
   Impl& I = *impl_;
-  I.checkInputs(t);  // before anything changes
+  I.checkInputs(t);     // before anything changes
   if (I.pendingMain) {  // a reorder ended in the last tick: main takes the new order now
     Impl::swapProblem(I.main, *I.pendingMain);
     I.pendingMain = nullptr;

@@ -18,12 +18,12 @@ struct IdSettings {
 
 class InverseDynamics final : public Formulation {
  public:
-  InverseDynamics(RobotModel robot, const std::vector<StackLevel>& levels,
-                  TransitionStack::SolverFactory solver = {}, IdSettings settings = {});
+  InverseDynamics(RobotModel robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory solver = {},
+                  IdSettings settings = {});
   /// Computes q̈ and τ at (q, v, t).
   SolveStatus step(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v, double t);
   const Eigen::VectorXd& acceleration() const { return stack_.x(); }  ///< (nv) rad/s^2
-  const Eigen::VectorXd& torque() const { return tau_; }               ///< (nv) N m
+  const Eigen::VectorXd& torque() const { return tau_; }              ///< (nv) N m
 
  private:
   void fillHard(Level& hard) override;

@@ -39,14 +39,14 @@
 namespace hqp {
 
 struct JointBoundSettings {
-  bool position = true;        ///< bound the joint positions (viable, see above)
-  bool velocity = true;        ///< bound the joint velocities
-  double brakingShare = 0.5;   ///< (0, 1]: share of the torque-limited deceleration counted on (ID)
-  double minBraking = 1.0;     ///< rad/s² (m/s²) > 0: the deceleration counted on at least (ID)
+  bool position = true;           ///< bound the joint positions (viable, see above)
+  bool velocity = true;           ///< bound the joint velocities
+  double brakingShare = 0.5;      ///< (0, 1]: share of the torque-limited deceleration counted on (ID)
+  double minBraking = 1.0;        ///< rad/s² (m/s²) > 0: the deceleration counted on at least (ID)
   double velocityHorizon = 0.05;  ///< s >= 0: how long the velocity takes to approach its limit (ID)
   double positionHorizon = 0.02;  ///< s >= 0: the step the position bound looks ahead over (ID)
   double positionMargin = 0.005;  ///< rad (m) >= 0: the position bound aims this far inside the limit (ID)
-  double returnSpeed = 0.2;    ///< rad/s (m/s) >= 0: how fast a relaxed limit closes in again
+  double returnSpeed = 0.2;       ///< rad/s (m/s) >= 0: how fast a relaxed limit closes in again
 };
 
 class JointBounds {

@@ -66,8 +66,7 @@ std::string rowsDefect(const Level& level, int n, int rows = -1);
 inline double rowViolation(double lower, double upper, double a) { return std::max({0.0, lower - a, a - upper}); }
 
 /// Componentwise violation v = max(0, lower - A x, A x - upper) of one level.
-void violation(const Level& level, const Eigen::Ref<const Eigen::VectorXd>& x,
-               Eigen::Ref<Eigen::VectorXd> v);
+void violation(const Level& level, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> v);
 /// r = ||v(x)||_2 of one level. Allocation-free.
 double residual(const Level& level, const Eigen::Ref<const Eigen::VectorXd>& x);
 

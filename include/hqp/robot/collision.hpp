@@ -72,10 +72,10 @@ class Obstacle {
 
 /// The closest points between one robot geometry and one obstacle.
 struct Proximity {
-  double distance = 0.0;             ///< m, surface to surface; < 0 when penetrating
-  Eigen::Vector3d robotPoint;        ///< on the robot's geometry, in W
-  Eigen::Vector3d obstaclePoint;     ///< on the obstacle, in W
-  Eigen::Vector3d normal;            ///< unit, from the obstacle toward the robot (the direction d grows)
+  double distance = 0.0;          ///< m, surface to surface; < 0 when penetrating
+  Eigen::Vector3d robotPoint;     ///< on the robot's geometry, in W
+  Eigen::Vector3d obstaclePoint;  ///< on the obstacle, in W
+  Eigen::Vector3d normal;         ///< unit, from the obstacle toward the robot (the direction d grows)
 };
 
 class CollisionModel;
@@ -114,10 +114,10 @@ class CollisionModel : public std::enable_shared_from_this<CollisionModel> {
   CollisionModel(CollisionModel&&) noexcept;
   ~CollisionModel();
 
-  int size() const;                              ///< geometry objects kept
-  const std::string& name(int geometry) const;   ///< e.g. panda_link3_0
-  const std::string& link(int geometry) const;   ///< the link (frame) it is attached to
-  int frame(int geometry) const;                 ///< that frame's id in the RobotModel
+  int size() const;                             ///< geometry objects kept
+  const std::string& name(int geometry) const;  ///< e.g. panda_link3_0
+  const std::string& link(int geometry) const;  ///< the link (frame) it is attached to
+  int frame(int geometry) const;                ///< that frame's id in the RobotModel
   /// The geometry's shape: "sphere", "capsule", "cylinder", "box", "mesh" or "other".
   std::string kind(int geometry) const;
   /// Its radius (sphere, capsule, cylinder; NaN for other shapes), m.

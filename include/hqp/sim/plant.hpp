@@ -11,10 +11,10 @@
 namespace hqp {
 
 struct PlantSettings {
-  double dt = 5e-4;             ///< s (2 kHz)
-  bool saturateTorque = true;   ///< clip τ to ± the effort limits before applying it
-  double torqueNoise = 0.0;     ///< standard deviation added to τ, N m
-  unsigned seed = 1;            ///< of the noise
+  double dt = 5e-4;            ///< s (2 kHz)
+  bool saturateTorque = true;  ///< clip τ to ± the effort limits before applying it
+  double torqueNoise = 0.0;    ///< standard deviation added to τ, N m
+  unsigned seed = 1;           ///< of the noise
 };
 
 class Plant {

@@ -43,7 +43,7 @@ struct RunOptions {
   /// The URDF's joint position and velocity bounds off (joint_bounds in the
   /// scenario: on by default); summary.json says which bounds held.
   bool noJointBounds = false;
-  bool progress = true;  ///< a line on stdout every simulated second
+  bool progress = true;   ///< a line on stdout every simulated second
   double duration = 0.0;  ///< > 0: simulate only this long (s), e.g. short test runs
   /// Simulated times (s) whose tick's problems are written, as hqp-problem/1
   /// files for `hqp solve`, to outDir/problems/t=<time>/ (the tick nearest

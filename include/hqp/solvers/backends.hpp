@@ -50,6 +50,6 @@ struct SolverSettings {
 std::unique_ptr<HierarchicalSolver> makeSolver(std::string_view name, const SolverSettings& settings = {});
 /// A function that makes such solvers (checked now: throws like makeSolver).
 std::function<std::unique_ptr<HierarchicalSolver>()> solverFactory(std::string_view name,
-                                                                  const SolverSettings& settings = {});
+                                                                   const SolverSettings& settings = {});
 
 }  // namespace hqp

@@ -36,18 +36,18 @@
 namespace hqp {
 
 struct CascadeSettings {
-  QpSettings qp;                     ///< passed to every backend instance
-  double regularization = 1e-10;     ///< eps on ||x||^2 in the level QPs
+  QpSettings qp;                  ///< passed to every backend instance
+  double regularization = 1e-10;  ///< eps on ||x||^2 in the level QPs
   /// λ > 0: every soft level's QP minimises ||w||^2 + λ^2 ||x||^2 instead
   /// (damped least squares: a near-singular task direction of singular value
   /// σ gets σ/(σ² + λ²) of its target, not 1/σ); its rows are then fixed at
   /// the values it reached, as always. 0: the strict hierarchy.
   /// (NativeSettings::damping has the same semantics.)
   double damping = 0.0;
-  double fixTolerance = 1e-6;        ///< a row violated by more than this (x (1 + |bound|)) is fixed as equality
-  double hardTolerance = 1e-7;       ///< hard level counts as feasible if its residual is below this (x scale)
-  double rankTolerance = 1e-8;       ///< relative tolerance of the rank count
-  double activeTolerance = 1e-7;     ///< a row within this of a bound counts as active for the rank
+  double fixTolerance = 1e-6;     ///< a row violated by more than this (x (1 + |bound|)) is fixed as equality
+  double hardTolerance = 1e-7;    ///< hard level counts as feasible if its residual is below this (x scale)
+  double rankTolerance = 1e-8;    ///< relative tolerance of the rank count
+  double activeTolerance = 1e-7;  ///< a row within this of a bound counts as active for the rank
 };
 
 using BackendFactory = std::function<std::unique_ptr<QpBackend>()>;

@@ -145,7 +145,7 @@ class NativeSolver final : public HierarchicalSolver {
  private:
   enum Status : signed char { Off = 0, Lower = 1, Upper = 2, Equal = 3 };
 
-  void collect(const Hierarchy& h);            // working set -> per-level active lists
+  void collect(const Hierarchy& h);  // working set -> per-level active lists
   // The working set's hierarchy -> xStar_, rank_; with factored, the
   // factorization (T_, tau_, perm_, rank_, Z_, zOf_, zStart_) is there already.
   void solveEquality(bool factored = false);
@@ -156,7 +156,7 @@ class NativeSolver final : public HierarchicalSolver {
   void nextBasis(int k, const double* Z, bool identity, int r, int rho);
   // Multipliers of the working rows of levels < k for the gradient g (n).
   void multipliers(int k, const Eigen::VectorXd& g);
-  bool release(const Hierarchy& h);            // drops one row if the optimum needs it
+  bool release(const Hierarchy& h);  // drops one row if the optimum needs it
   // Exact optimality test for level k when the rows above are dependent.
   bool coneTest(int k, const Eigen::VectorXd& grad);
   void coneExtend(int k);  // the cone test's basis of P up to level k
@@ -182,23 +182,23 @@ class NativeSolver final : public HierarchicalSolver {
   SolveStatus solveDamped(const Hierarchy& h, HierarchySolution& out, std::chrono::steady_clock::time_point start,
                           int first);
   bool fitsShape(const Hierarchy& h) const;
-  void loadRows(const Hierarchy& h);  // setup() if the shape is new; the rows into Ar_
-  int dampedNullSpace();                                   // QR of W in Z -> Y_; returns the freedom left
+  void loadRows(const Hierarchy& h);                                 // setup() if the shape is new; the rows into Ar_
+  int dampedNullSpace();                                             // QR of W in Z -> Y_; returns the freedom left
   void dampedStep(const Hierarchy& h, int k, double lambda, int q);  // -> p_
   void dampedStepFewRows(const Level& lv, int k, double lambda, int q);  // the same, fewer rows than freedom
-  bool dampedUpdateOwn(const Hierarchy& h, int k);         // level k's inequality rows in/out of its least squares
+  bool dampedUpdateOwn(const Hierarchy& h, int k);              // level k's inequality rows in/out of its least squares
   int dampedRelease(const Hierarchy& h, int k, double lambda);  // W position of a wrong-sign multiplier, or -1
-  void dampedFreeze(const Hierarchy& h, int k);            // level k done: fix or bound its rows
+  void dampedFreeze(const Hierarchy& h, int k);                 // level k done: fix or bound its rows
   double dampedTarget(const Level& lv, int row) const;
 
   NativeSettings s_;
   int n_ = -1, L_ = 0, M_ = 0;
-  std::vector<int> rows_, off_;      // per level; off_ has L_ + 1 entries
+  std::vector<int> rows_, off_;       // per level; off_ has L_ + 1 entries
   std::vector<int> levelOf_, local_;  // per stacked row
   std::vector<signed char> status_;
-  std::vector<char> keep_;    // rows not to release again until x makes progress
-  std::vector<char> recent_;  // rows released since x last made progress
-  std::vector<char> banned_;  // rows whose release led back to a working set seen before: kept to the end
+  std::vector<char> keep_;                 // rows not to release again until x makes progress
+  std::vector<char> recent_;               // rows released since x last made progress
+  std::vector<char> banned_;               // rows whose release led back to a working set seen before: kept to the end
   std::vector<std::uint64_t> visitedKey_;  // stateKey() at each release of this solve
   std::vector<int> visitedRow_;            // and the row released there (-1: none)
   int nVisited_ = 0;
@@ -208,29 +208,29 @@ class NativeSolver final : public HierarchicalSolver {
   std::uint64_t stateKey() const;  // a hash of status_, keep_, recent_
   void noteRelease(int row);       // release() is about to change row: remember it, mark it recent
   int maxIterations() const { return s_.maxIterations > 0 ? s_.maxIterations : 50 + 4 * (M_ + n_); }
-  std::vector<int> act_, nAct_;      // working rows of each level (stacked row ids), counts
+  std::vector<int> act_, nAct_;  // working rows of each level (stacked row ids), counts
   std::vector<int> perm_, rank_, lastRank_, rdim_, zOf_, zStart_;
-  Eigen::MatrixXd T_;                // n x M: per level, (A_act Z)ᵀ and its QR in place
-  Eigen::VectorXd tau_;              // M Householder coefficients
-  std::vector<Eigen::MatrixXd> Z_;   // L_ + 1 bases (n x n, from column zStart_), Z_[0] = I
-  Eigen::MatrixXd qTrail_;           // n x n: Q's trailing columns, for nextBasis()
-  Eigen::MatrixXd S_;                // M x n workspace
+  Eigen::MatrixXd T_;               // n x M: per level, (A_act Z)ᵀ and its QR in place
+  Eigen::VectorXd tau_;             // M Householder coefficients
+  std::vector<Eigen::MatrixXd> Z_;  // L_ + 1 bases (n x n, from column zStart_), Z_[0] = I
+  Eigen::MatrixXd qTrail_;          // n x n: Q's trailing columns, for nextBasis()
+  Eigen::MatrixXd S_;               // M x n workspace
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ar_;  // M x n: every level's rows, contiguous
-  Eigen::VectorXd ax_;               // M: A x at the end
-  OrthogonalBasis basisB_;           // determines(): the rank of a level
-  Eigen::MatrixXd coneE_, coneW_;    // the cone test: tight rows in P's coordinates (dim x tight), a QR workspace
-  Eigen::MatrixXd coneBt_, coneV_;   // the cone test: B's rows as columns (and their QR), P's basis
+  Eigen::VectorXd ax_;                                                         // M: A x at the end
+  OrthogonalBasis basisB_;                                                     // determines(): the rank of a level
+  Eigen::MatrixXd coneE_, coneW_;   // the cone test: tight rows in P's coordinates (dim x tight), a QR workspace
+  Eigen::MatrixXd coneBt_, coneV_;  // the cone test: B's rows as columns (and their QR), P's basis
   Eigen::VectorXd coneQ_, coneR_, coneB_, coneMu_, coneZ_, coneTau_, coneTauB_;
   std::vector<int> coneIdx_, conePerm_;
   std::vector<char> conePassive_;
-  bool coneFixed_ = false;             // the last cone test found P = {0}: x fixed by the rows above
-  int coneK_ = -1, coneRho_ = 0;       // B's QR (coneBt_, coneTauB_) covers levels < coneK_ (-1: none yet), rank coneRho_
-  double coneBig_ = 0.0;               // the largest norm of its rows
-  std::vector<signed char> fullRank_;  // per level: -1 unknown, else whether its rows have rank n
+  bool coneFixed_ = false;        // the last cone test found P = {0}: x fixed by the rows above
+  int coneK_ = -1, coneRho_ = 0;  // B's QR (coneBt_, coneTauB_) covers levels < coneK_ (-1: none yet), rank coneRho_
+  double coneBig_ = 0.0;          // the largest norm of its rows
+  std::vector<signed char> fullRank_;   // per level: -1 unknown, else whether its rows have rank n
   std::vector<Eigen::MatrixXd> seenA_;  // the rows fullRank_ was decided for
-  int determined_ = 0;                 // the first level that fixes x, or L_
-  double roundoff_ = 0.0;  // release(): 1e-14 |x|, the rounding of A x per unit of |a|
-  int verified_ = 0, doubt_ = 0;       // release(): leading levels found optimal; first level relying on keep_
+  int determined_ = 0;                  // the first level that fixes x, or L_
+  double roundoff_ = 0.0;               // release(): 1e-14 |x|, the rounding of A x per unit of |a|
+  int verified_ = 0, doubt_ = 0;        // release(): leading levels found optimal; first level relying on keep_
   Eigen::VectorXd x_, xStar_, d_, target_, w_, mu_, g_, h_, c_, work_, scale_;
   bool warm_ = false;
   int lastIterations_ = 0;
@@ -239,18 +239,18 @@ class NativeSolver final : public HierarchicalSolver {
   bool factorsFinal_ = false, reusedFactors_ = false;
   std::vector<int> rankHint_;
   // Damped mode's state.
-  Eigen::MatrixXd U_;              // n x n orthogonal: columns [0, nF_) span the frozen rows, the rest Z
-  int nF_ = 0, nW_ = 0;            // frozen directions; constraint rows in the working set
-  std::vector<signed char> role_;  // per row: Role
-  std::vector<char> wasFrozen_;    // per row: added a frozen direction in the last solve (rank hysteresis)
+  Eigen::MatrixXd U_;                // n x n orthogonal: columns [0, nF_) span the frozen rows, the rest Z
+  int nF_ = 0, nW_ = 0;              // frozen directions; constraint rows in the working set
+  std::vector<signed char> role_;    // per row: Role
+  std::vector<char> wasFrozen_;      // per row: added a frozen direction in the last solve (rank hysteresis)
   std::vector<int> frozen_, wList_;  // per level: frozen directions added (its rank); W's rows
-  Eigen::VectorXd cLo_, cUp_;      // per row: a constraint row's bounds
-  Eigen::MatrixXd Bt_, Y_, G_;     // Zᵀ C_Wᵀ and its QR; Z Q; the level's stacked least squares and its QR
+  Eigen::VectorXd cLo_, cUp_;        // per row: a constraint row's bounds
+  Eigen::MatrixXd Bt_, Y_, G_;       // Zᵀ C_Wᵀ and its QR; Z Q; the level's stacked least squares and its QR
   Eigen::VectorXd tauW_, rhs_, e_, p_, tauG_, u_;
-  Eigen::MatrixXd Sm_;             // 2n x n: the few-rows step's small least squares
-  Eigen::MatrixXd ckX_;            // n x L: x after each level of the last damped solve
-  int ckLevels_ = 0;               // levels of the last damped solve with a checkpoint
-  bool ckReusable_ = false;        // the last solve left a checkpoint a later solve may start from
+  Eigen::MatrixXd Sm_;       // 2n x n: the few-rows step's small least squares
+  Eigen::MatrixXd ckX_;      // n x L: x after each level of the last damped solve
+  int ckLevels_ = 0;         // levels of the last damped solve with a checkpoint
+  bool ckReusable_ = false;  // the last solve left a checkpoint a later solve may start from
 };
 
 // Row `row` of the copied rows (Ar_) times x: inline, it is the inner loop.

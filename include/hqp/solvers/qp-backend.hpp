@@ -26,12 +26,12 @@ struct DenseQp {
 };
 
 struct QpSettings {
-  double tolerance = 1e-9;   ///< primal/dual feasibility tolerance passed to the backend
+  double tolerance = 1e-9;  ///< primal/dual feasibility tolerance passed to the backend
   /// Backend iteration bound: working-set changes (eiquadprog, qpOASES) or
   /// outer ALM iterations, each of at most 200 inner ones (ProxQP). <= 0:
   /// the backend's default, 10 000 changes or 300 outer iterations.
   int maxIterations = 0;
-  bool warmStart = true;      ///< start from the previous solve of this instance where supported
+  bool warmStart = true;  ///< start from the previous solve of this instance where supported
 };
 
 /// What a backend can do, stated by the backend itself.

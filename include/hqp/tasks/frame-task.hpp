@@ -13,10 +13,10 @@ namespace hqp {
 enum class FrameTaskMode { Full, Position, Orientation };
 
 struct FrameReference {
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();     ///< in W (m)
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();      ///< in W (m)
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  ///< R_WF
-  Vector6d velocity = Vector6d::Zero();      ///< linear (m/s), angular (rad/s), W axes
-  Vector6d acceleration = Vector6d::Zero();  ///< m/s^2, rad/s^2, W axes
+  Vector6d velocity = Vector6d::Zero();                    ///< linear (m/s), angular (rad/s), W axes
+  Vector6d acceleration = Vector6d::Zero();                ///< m/s^2, rad/s^2, W axes
 };
 
 class FrameTask final : public Task {

@@ -33,8 +33,8 @@ class JointLimitTask final : public Task {
   /// Limits default to the URDF's; pass lower/upper (rad) to narrow them.
   /// Throws std::invalid_argument for an unknown joint, lower >= upper, a
   /// buffer wider than half the range, or negative gains.
-  JointLimitTask(std::string name, const RobotModel& robot, const std::string& joint,
-                 JointLimitSettings settings = {}, double lower = kInfinity, double upper = kInfinity);
+  JointLimitTask(std::string name, const RobotModel& robot, const std::string& joint, JointLimitSettings settings = {},
+                 double lower = kInfinity, double upper = kInfinity);
 
   void compute(const RobotModel& robot, const RobotData& d, double t, Derivative derivative) override;
   bool stateDriven() const override { return true; }

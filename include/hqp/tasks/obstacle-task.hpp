@@ -35,8 +35,8 @@ class ObstacleTask final : public Task {
  public:
   /// `geometry` indexes `collision`. Throws std::invalid_argument for an index
   /// out of range, d_ref < 0, buffer <= 0 or negative gains.
-  ObstacleTask(std::string name, const RobotModel& robot, std::shared_ptr<const CollisionModel> collision,
-               int geometry, std::shared_ptr<const Obstacle> obstacle, ObstacleSettings settings = {});
+  ObstacleTask(std::string name, const RobotModel& robot, std::shared_ptr<const CollisionModel> collision, int geometry,
+               std::shared_ptr<const Obstacle> obstacle, ObstacleSettings settings = {});
 
   void compute(const RobotModel& robot, const RobotData& d, double t, Derivative derivative) override;
   bool stateDriven() const override { return true; }

@@ -127,8 +127,8 @@ const char* toString(TaskPhase p);
 
 struct TaskProgress {
   std::string name;
-  int level = -1;        ///< index in order(), -1 when absent
-  double beta = 0.0;     ///< 0 .. 1
+  int level = -1;     ///< index in order(), -1 when absent
+  double beta = 0.0;  ///< 0 .. 1
   TaskPhase phase = TaskPhase::Absent;
   double remaining = 0;  ///< s left in its transition, 0 if none
   int queued = 0;        ///< queued requests that name it
@@ -192,8 +192,7 @@ class TransitionStack {
   void replace(int oldId, int newId, double t, double duration, Profile p = Profile::Cubic);
   /// Moves to `newOrder`: the same tasks as order(), any permutation; a
   /// state-driven task keeps its rank (std::invalid_argument otherwise).
-  void reorder(const std::vector<std::vector<int>>& newOrder, double t, double duration,
-               Profile p = Profile::Cubic);
+  void reorder(const std::vector<std::vector<int>>& newOrder, double t, double duration, Profile p = Profile::Cubic);
   /// Puts `id` in the stack at `level` with β set by the caller through
   /// setBeta() every tick (e.g. a BufferActivation of the state).
   void insertStateDriven(int id, int level, bool newLevel, double initialBeta = 0.0);

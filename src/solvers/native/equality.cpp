@@ -34,8 +34,7 @@ bool NativeSolver::determines(const Hierarchy& h, int k) {
   for (int i = 0; i < rows_[k]; ++i)
     if (status_[off_[k] + i] != Equal) return false;
   Eigen::MatrixXd& seen = seenA_[k];
-  if (fullRank_[k] >= 0 && std::equal(seen.data(), seen.data() + seen.size(), lv.A.data()))
-    return fullRank_[k] == 1;
+  if (fullRank_[k] >= 0 && std::equal(seen.data(), seen.data() + seen.size(), lv.A.data())) return fullRank_[k] == 1;
   seen = lv.A;
   basisB_.clear();
   for (int i = 0; i < rows_[k] && basisB_.rank() < n_; ++i) basisB_.add(lv.A.row(i).transpose(), s_.rankTolerance, 0.0);
@@ -72,7 +71,7 @@ void NativeSolver::solveEquality(bool factored) {
     const int a = nAct_[k];
     if (a == 0 || r == 0) continue;
     const double* Z = basis(k);
-    const bool identity = zOf_[k] == 0;  // no level above took freedom: Z = I
+    const bool identity = zOf_[k] == 0;                         // no level above took freedom: Z = I
     double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;  // r x a: (A_act Z)ᵀ
     const int* perm = &perm_[off_[k]];
     const double* tau = &tau_[off_[k]];
@@ -126,7 +125,8 @@ void NativeSolver::solveEquality(bool factored) {
       hh::solveUpper(S, ldS, rho, c_.data(), y);  // R_S y1 = (Qᵀ c)_1
     }
     for (int i = rho; i < r; ++i) y[i] = 0.0;
-    for (int j = rho - 1; j >= 0; --j) hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
+    for (int j = rho - 1; j >= 0; --j)
+      hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
     if (identity) {
       for (int i = 0; i < r; ++i) xStar_[i] += y[i];
     } else {

@@ -125,14 +125,14 @@ void NativeSolver::loadRows(const Hierarchy& h) {
 
 SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) { return solveStrict(h, out, nullptr); }
 
-SolveStatus NativeSolver::solveSameRows(const Hierarchy& h, const HierarchicalSolver& donorBase, HierarchySolution& out) {
+SolveStatus NativeSolver::solveSameRows(const Hierarchy& h, const HierarchicalSolver& donorBase,
+                                        HierarchySolution& out) {
   const auto* d = dynamic_cast<const NativeSolver*>(&donorBase);
-  const bool fits = s_.damping == 0.0 && d && d != this && d->n_ == h.n && d->rows_.size() == h.levels.size() &&
-                    [&] {
-                      for (std::size_t k = 0; k < h.levels.size(); ++k)
-                        if (d->rows_[k] != h.levels[k].rows()) return false;
-                      return true;
-                    }();
+  const bool fits = s_.damping == 0.0 && d && d != this && d->n_ == h.n && d->rows_.size() == h.levels.size() && [&] {
+    for (std::size_t k = 0; k < h.levels.size(); ++k)
+      if (d->rows_[k] != h.levels[k].rows()) return false;
+    return true;
+  }();
   return solveStrict(h, out, fits ? d : nullptr);
 }
 
@@ -306,8 +306,7 @@ SolveStatus NativeSolver::solveStrict(const Hierarchy& h, HierarchySolution& out
       status = SolveStatus::IterationLimit;
       break;
     }
-    if (s_.timeBudget > 0.0 &&
-        std::chrono::duration<double>(Clock::now() - start).count() > s_.timeBudget) {
+    if (s_.timeBudget > 0.0 && std::chrono::duration<double>(Clock::now() - start).count() > s_.timeBudget) {
       status = SolveStatus::TimeLimit;
       break;
     }

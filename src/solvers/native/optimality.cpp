@@ -29,7 +29,8 @@ void NativeSolver::multipliers(int k, const Eigen::VectorXd& g) {
       std::copy(g_.data(), g_.data() + n_, hv);
     else
       for (int i = 0; i < r; ++i) hv[i] = hh::dot(Z + static_cast<long>(i) * n_, g_.data(), n_);
-    for (int i = 0; i < rho; ++i) hh::applyLeft(hv + i, r, r - i, 1, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
+    for (int i = 0; i < rho; ++i)
+      hh::applyLeft(hv + i, r, r - i, 1, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
     for (int i = rho - 1; i >= 0; --i) {  // R μ = (Qᵀ Zᵀ g)_1
       double v = hv[i];
       for (int l = i + 1; l < rho; ++l) v -= Mt[i + static_cast<long>(l) * ldT] * hv[l];
@@ -187,7 +188,8 @@ void NativeSolver::coneExtend(int k) {
       const double* a = Ar_.data() + static_cast<long>(row) * n_;
       double* col = Bt + static_cast<long>(rho + nb) * ld;
       std::copy(a, a + n_, col);
-      for (int r = 0; r < rho; ++r) hh::applyLeft(col + r, ld, n_ - r, 1, Bt + static_cast<long>(r) * ld + r + 1, coneTauB_[r]);
+      for (int r = 0; r < rho; ++r)
+        hh::applyLeft(col + r, ld, n_ - r, 1, Bt + static_cast<long>(r) * ld + r + 1, coneTauB_[r]);
       coneBig_ = std::max(coneBig_, scale_[row]);
       ++nb;
     }
@@ -260,8 +262,8 @@ bool NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
           ++p;
         }
       const int ldW = static_cast<int>(coneW_.rows());
-      const int rk = householder::qrcp(coneW_.data(), ldW, dim, p, 1e-12 * (1.0 + gnorm), conePerm_.data(),
-                                       coneTau_.data());
+      const int rk =
+          householder::qrcp(coneW_.data(), ldW, dim, p, 1e-12 * (1.0 + gnorm), conePerm_.data(), coneTau_.data());
       auto b = coneB_.head(dim);
       b = q;
       for (int j = 0; j < rk; ++j)
