@@ -9,8 +9,8 @@ path = sys.argv[1] if len(sys.argv) > 1 else os.path.join(here, "..", "problems"
 problem = hqp.readProblemFile(path)
 for name in ["native", "eiquadprog", "proxqp", "qpoases"]:
     sol = hqp.makeSolver(name).solve(problem)
-    print(f"{name:>10}: {hqp.toString(sol.status)}, {sol.qpSolves} QPs")
+    print(f"{name:>10}: {sol.status}, {sol.qpSolves} QPs")
     for k, lv in enumerate(sol.levels):
         level = problem.level(k)
-        print(f"    {level.name:<14} residual {lv.residual:.3e}  rank {lv.rank}  {hqp.toString(lv.status)}")
+        print(f"    {level.name:<14} residual {lv.residual:.3e}  rank {lv.rank}  {lv.status}")
 print("x =", " ".join(f"{v:+.4f}" for v in sol.x))

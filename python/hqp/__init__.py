@@ -12,6 +12,8 @@ from ._hqp import RunOptions as _RunOptions
 from ._hqp import runScenario as _runScenario
 from ._hqp import runScenarioText as _runScenarioText
 
+del runScenario, runScenarioText  # noqa: F821 (run_scenario below is the one entry point)
+
 
 def _yaml_number(x):
     # JSON has no NaN or infinities; YAML spells them .nan, .inf (then refused, named).

@@ -23,15 +23,16 @@ Eigen::Vector3d vec3(const char* name, const VecIn& v) {
 
 void bindAvoidance(nb::module_& m) {
   // ------------------------------------------------------------ obstacles and distances
-  nb::enum_<ObstacleShape>(m, "ObstacleShape")
+  nb::enum_<ObstacleShape>(m, "ObstacleShape", "An obstacle's shape: Sphere, Capsule or Box.")
       .value("Sphere", ObstacleShape::Sphere)
       .value("Capsule", ObstacleShape::Capsule)
       .value("Box", ObstacleShape::Box);
   nb::class_<Obstacle>(m, "Obstacle",
                        "A sphere, capsule (axis z) or box at a pose, optionally moving: "
                        "p(t) = p0 + v t + offset * shape((t - start) / duration). Metres, seconds.")
-      .def_static("sphere", &Obstacle::sphere, "name"_a, "radius"_a)
-      .def_static("capsule", &Obstacle::capsule, "name"_a, "radius"_a, "length"_a)
+      .def_static("sphere", &Obstacle::sphere, "name"_a, "radius"_a, "A sphere of radius r (m).")
+      .def_static("capsule", &Obstacle::capsule, "name"_a, "radius"_a, "length"_a,
+                  "A capsule of radius r and length l (m) along its frame's z axis, hemispherical ends.")
       .def_static(
           "box", [](std::string name, const VecIn& size) { return Obstacle::box(std::move(name), vec3("size", size)); },
           "name"_a, "size"_a, "Full edge lengths (3), m.")
@@ -50,15 +51,19 @@ void bindAvoidance(nb::module_& m) {
           [](Obstacle& o, const VecIn& offset, double start, double duration, Profile p) {
             o.setMove(vec3("offset", offset), start, duration, p);
           },
-          "offset"_a, "start"_a, "duration"_a, "profile"_a = Profile::Quintic)
-      .def("name", &Obstacle::name)
-      .def("shape", &Obstacle::shape)
+          "offset"_a, "start"_a, "duration"_a, "profile"_a = Profile::Quintic,
+          "Moves the obstacle by offset (m) from start over duration (s) along a profile.")
+      .def_prop_ro("name", &Obstacle::name)
+      .def_prop_ro("shape", &Obstacle::shape)
       .def(
-          "position", [](const Obstacle& o, double t) { return Vec(o.position(t)); }, "t"_a)
+          "position", [](const Obstacle& o, double t) { return Vec(o.position(t)); }, "t"_a,
+          "Its position at time t (m).")
       .def(
-          "velocity", [](const Obstacle& o, double t) { return Vec(o.velocity(t)); }, "t"_a)
+          "velocity", [](const Obstacle& o, double t) { return Vec(o.velocity(t)); }, "t"_a,
+          "Its velocity at time t (m/s).")
       .def(
-          "acceleration", [](const Obstacle& o, double t) { return Vec(o.acceleration(t)); }, "t"_a);
+          "acceleration", [](const Obstacle& o, double t) { return Vec(o.acceleration(t)); }, "t"_a,
+          "Its acceleration at time t (m/s^2).");
   nb::class_<Proximity>(m, "Proximity", "Closest points between a robot geometry and an obstacle (W, m).")
       .def_ro("distance", &Proximity::distance, "surface to surface; < 0 when penetrating")
       .def_prop_ro("robotPoint", [](const Proximity& p) { return Vec(p.robotPoint); })
@@ -74,13 +79,16 @@ void bindAvoidance(nb::module_& m) {
             new (c) CollisionModel(robot, links);
           },
           "robot"_a, "links"_a = std::vector<std::string>{})
-      .def("size", &CollisionModel::size)
-      .def("name", &CollisionModel::name, "geometry"_a)
-      .def("link", &CollisionModel::link, "geometry"_a)
-      .def("kind", &CollisionModel::kind, "geometry"_a)
-      .def("radius", &CollisionModel::radius, "geometry"_a)
-      .def("links", &CollisionModel::links)
-      .def("placement", &CollisionModel::placement, "data"_a, "geometry"_a)
+      .def_prop_ro("size", &CollisionModel::size, "number of link geometries")
+      .def("name", &CollisionModel::name, "geometry"_a, "The name of geometry i (link and index).")
+      .def("link", &CollisionModel::link, "geometry"_a, "The link geometry i belongs to.")
+      .def("kind", &CollisionModel::kind, "geometry"_a,
+           "The shape of geometry i: sphere, capsule, cylinder, box, mesh (watched through its convex hull) or other.")
+      .def("radius", &CollisionModel::radius, "geometry"_a,
+           "The radius of geometry i (m; sphere, capsule, cylinder; NaN otherwise).")
+      .def("links", &CollisionModel::links, "The links whose geometry is watched.")
+      .def("placement", &CollisionModel::placement, "data"_a, "geometry"_a,
+           "Geometry i's placement in the world at the data's state.")
       .def(
           "distance",
           [](const CollisionModel& c, const RobotData& d, int g, const Obstacle& o, double t) {
@@ -104,8 +112,9 @@ void bindAvoidance(nb::module_& m) {
       .def(nb::init<std::string, const RobotModel&, std::shared_ptr<const CollisionModel>, int,
                     std::shared_ptr<const Obstacle>, ObstacleSettings>(),
            "name"_a, "robot"_a, "collision"_a, "geometry"_a, "obstacle"_a, "settings"_a = ObstacleSettings{})
-      .def("activation", &ObstacleTask::activation, "robot"_a, "data"_a)
-      .def("proximity", &ObstacleTask::proximity);
+      .def("activation", &ObstacleTask::activation, "robot"_a, "data"_a,
+           "beta at the last compute(): 0 at d_ref + buffer, 1 at d_ref.")
+      .def("proximity", &ObstacleTask::proximity, "The last compute()'s closest points, normal and distance (m).");
   nb::class_<SingularitySettings>(m, "SingularitySettings",
                                   "Paper eq. 20-22: the singular part is off below wOff, on above wOn.")
       .def(nb::init<>())
@@ -115,20 +124,28 @@ void bindAvoidance(nb::module_& m) {
       .def_rw("abrupt", &SingularitySettings::abrupt);
   nb::class_<SingularitySplit>(m, "SingularitySplit", "Splits an equality task by the eigenvectors of J J^T.")
       .def(nb::init<std::shared_ptr<Task>, SingularitySettings>(), "base"_a, "settings"_a = SingularitySettings{})
-      .def("manipulability", &SingularitySplit::manipulability)
-      .def("activation", &SingularitySplit::activation)
+      .def("manipulability", &SingularitySplit::manipulability, "sqrt(det(J J^T)) at the last update.")
+      .def("activation", &SingularitySplit::activation, "beta of the singular part: 0 at w_off, 1 at w_on.")
       .def(
           "basis", [](const SingularitySplit& s) { return Mat(s.basis()); }, "(m x m), strongest direction first");
   nb::class_<SingularityPartTask, Task>(m, "SingularityPartTask",
                                         "The non-singular rows (m - 1) or the singular row (state-driven) of a split.")
       .def(nb::init<std::string, const RobotModel&, std::shared_ptr<SingularitySplit>, bool>(), "name"_a, "robot"_a,
            "split"_a, "singular"_a)
-      .def("activation", &SingularityPartTask::activation, "robot"_a, "data"_a);
+      .def("activation", &SingularityPartTask::activation, "robot"_a, "data"_a,
+           "beta of the split's singular part (from the manipulability).");
 
   // ------------------------------------------------------------ scenarios
   nb::exception<ScenarioError>(m, "ScenarioError", PyExc_ValueError);
+  m.attr("ScenarioError").attr("__doc__") =
+      "A scenario that cannot be used: the message names the file, the line and the field (a ValueError).";
   nb::exception<RunError>(m, "RunError", PyExc_RuntimeError);
-  nb::class_<RunOptions>(m, "RunOptions")
+  m.attr("RunError").attr("__doc__") =
+      "A scenario run that failed on the way (the simulation diverged, a control step failed): names the file and the "
+      "time (a RuntimeError).";
+  nb::class_<RunOptions>(m, "RunOptions",
+                         "Options of a scenario run (run_scenario wraps them): output directory, abrupt changes, "
+                         "avoidance, joint bounds, duration, dumps.")
       .def(nb::init<>())
       .def_rw("outDir", &RunOptions::outDir)
       .def_rw("noTransition", &RunOptions::noTransition)
@@ -137,7 +154,9 @@ void bindAvoidance(nb::module_& m) {
       .def_rw("progress", &RunOptions::progress)
       .def_rw("duration", &RunOptions::duration, "> 0: simulate only this long (s)")
       .def_rw("dumpAt", &RunOptions::dumpAt, "times (s) whose tick's problems go to outDir/problems/t=TIME/");
-  nb::class_<RunSummary>(m, "RunSummary")
+  nb::class_<RunSummary>(m, "RunSummary",
+                         "What a scenario run measured: ticks, torque steps, solve times, allocations, obstacle "
+                         "distance, non-optimal ticks.")
       .def_ro("scenario", &RunSummary::scenario)
       .def_ro("ticks", &RunSummary::ticks)
       .def_ro("maxTorqueStep", &RunSummary::maxTorqueStep)

@@ -61,4 +61,4 @@ def test_wrong_count_is_refused(tmp_path):
 def test_joint_task_on_continuous_joints():
     robot = hqp.RobotModel.load("kinova")
     posture = hqp.JointTask("posture", robot)  # every joint, continuous ones included
-    assert posture.dim() == 6
+    assert posture.dim == 6

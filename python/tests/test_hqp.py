@@ -141,7 +141,7 @@ def test_bad_times_and_row_counts_raise():
         s.solve(float("nan"))
     with pytest.raises(ValueError, match="rows must be >= 0"):
         s.setHardRows(-1)
-    assert s.hardRows().rows() == 0
+    assert s.hardRows().rows == 0
     assert np.array_equal(s.x, x)
 
 
@@ -342,7 +342,7 @@ def test_obstacle_distance_and_task_through_python():
     data = robot.createData()
     robot.update(data, READY, np.zeros(7))
     collision = hqp.CollisionModel(robot, ["panda_link0"])
-    g = next(i for i in range(collision.size()) if collision.kind(i) == "sphere")
+    g = next(i for i in range(collision.size) if collision.kind(i) == "sphere")
     centre, radius = collision.placement(data, g).translation, collision.radius(g)
     ball = hqp.Obstacle.sphere("ball", 0.05)
     ball.setPose(centre + np.array([0.0, 0.0, radius + 0.05 + 0.17]))

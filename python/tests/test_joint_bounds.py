@@ -68,7 +68,7 @@ def test_settings_reach_the_formulations():
     s.period = 0.002
     posture = hqp.JointTask("posture", robot)
     idc = hqp.InverseDynamics(robot, [[posture]], settings=s)
-    assert idc.jointBounds().rows() == 7  # the velocity bounds
-    assert idc.period() == pytest.approx(0.002)
+    assert idc.jointBounds().rows == 7  # the velocity bounds
+    assert idc.period == pytest.approx(0.002)
     s.jointBounds.velocity = False
-    assert hqp.InverseDynamics(robot, [[posture]], settings=s).jointBounds().rows() == 0
+    assert hqp.InverseDynamics(robot, [[posture]], settings=s).jointBounds().rows == 0
