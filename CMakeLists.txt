@@ -73,27 +73,17 @@ target_link_libraries(hqp_io PUBLIC hqp_core PRIVATE nlohmann_json::nlohmann_jso
 set_target_properties(hqp_io PROPERTIES EXPORT_NAME io OUTPUT_NAME hqp_io)
 add_library(hqp::io ALIAS hqp_io)
 
-# ---------------------------------------------------------------- robot, tasks, formulations
+# ---------------------------------------------------------------- robot model, tasks, formulations, plant
 # Only src/robot/robot-model.cpp (algorithms) and src/robot/collision.cpp
-# (geometry, coal) include Pinocchio: they are slow to compile.
+# (geometry, coal) include Pinocchio: they are slow to compile. A controller
+# links hqp::formulations (tasks, robot, transitions, the native solver with
+# them); the cascade's QP backends are hqp::backends, the plant hqp::sim.
 get_filename_component(HQP_ERD_PREFIX "${example-robot-data_DIR}/../../.." ABSOLUTE)
 add_library(hqp_robot
   src/robot/robot-model.cpp
   src/robot/robot-data-dir.cpp
-  src/robot/collision.cpp
-  src/tasks/task.cpp
-  src/tasks/frame-task.cpp
-  src/tasks/joint-task.cpp
-  src/tasks/joint-bounds-task.cpp
-  src/tasks/joint-limit-task.cpp
-  src/tasks/singularity-split.cpp
-  src/tasks/obstacle-task.cpp
-  src/sim/plant.cpp
-  src/formulations/formulation.cpp
-  src/formulations/inverse-kinematics.cpp
-  src/formulations/inverse-dynamics.cpp
-  src/formulations/joint-bounds.cpp)
-target_link_libraries(hqp_robot PUBLIC hqp_core hqp_transitions hqp_backends PRIVATE hqp_io pinocchio::pinocchio)
+  src/robot/collision.cpp)
+target_link_libraries(hqp_robot PUBLIC hqp_core PRIVATE pinocchio::pinocchio)
 if(HQP_FUZZ)  # the Pinocchio TUs are robot model code, not what the fuzzers explore: build them plain and fast
   set_source_files_properties(src/robot/robot-model.cpp src/robot/collision.cpp PROPERTIES
     COMPILE_OPTIONS "-g0;-fno-sanitize=fuzzer-no-link;-fno-sanitize=address,undefined")
@@ -105,10 +95,36 @@ set_source_files_properties(src/robot/robot-data-dir.cpp PROPERTIES COMPILE_DEFI
 set_target_properties(hqp_robot PROPERTIES EXPORT_NAME robot OUTPUT_NAME hqp_robot)
 add_library(hqp::robot ALIAS hqp_robot)
 
+add_library(hqp_tasks
+  src/tasks/task.cpp
+  src/tasks/frame-task.cpp
+  src/tasks/joint-task.cpp
+  src/tasks/joint-bounds-task.cpp
+  src/tasks/joint-limit-task.cpp
+  src/tasks/singularity-split.cpp
+  src/tasks/obstacle-task.cpp)
+target_link_libraries(hqp_tasks PUBLIC hqp_robot hqp_transitions)
+set_target_properties(hqp_tasks PROPERTIES EXPORT_NAME tasks OUTPUT_NAME hqp_tasks)
+add_library(hqp::tasks ALIAS hqp_tasks)
+
+add_library(hqp_formulations
+  src/formulations/formulation.cpp
+  src/formulations/inverse-kinematics.cpp
+  src/formulations/inverse-dynamics.cpp
+  src/formulations/joint-bounds.cpp)
+target_link_libraries(hqp_formulations PUBLIC hqp_tasks hqp_transitions hqp_core PRIVATE hqp_io)
+set_target_properties(hqp_formulations PROPERTIES EXPORT_NAME formulations OUTPUT_NAME hqp_formulations)
+add_library(hqp::formulations ALIAS hqp_formulations)
+
+add_library(hqp_sim src/sim/plant.cpp)
+target_link_libraries(hqp_sim PUBLIC hqp_robot)
+set_target_properties(hqp_sim PROPERTIES EXPORT_NAME sim OUTPUT_NAME hqp_sim)
+add_library(hqp::sim ALIAS hqp_sim)
+
 # ---------------------------------------------------------------- scenarios (YAML) and the allocation counter
 find_package(yaml-cpp REQUIRED)
 add_library(hqp_scenario src/sim/scenario.cpp src/sim/scenario-load.cpp src/sim/scenario-requests.cpp)
-target_link_libraries(hqp_scenario PUBLIC hqp_robot PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
+target_link_libraries(hqp_scenario PUBLIC hqp_formulations hqp_sim PRIVATE hqp_backends yaml-cpp nlohmann_json::nlohmann_json)
 set_target_properties(hqp_scenario PROPERTIES EXPORT_NAME scenario OUTPUT_NAME hqp_scenario)
 add_library(hqp::scenario ALIAS hqp_scenario)
 # Interposes malloc for the whole process: executables that measure only.
@@ -117,7 +133,7 @@ target_include_directories(hqp_alloc_counter PUBLIC $<BUILD_INTERFACE:${CMAKE_CU
 
 # ---------------------------------------------------------------- benchmark cases (hqp bench, make bench)
 add_library(hqp_bench_cases STATIC bench/bench-cases.cpp)
-target_link_libraries(hqp_bench_cases PUBLIC hqp_robot PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(hqp_bench_cases PUBLIC hqp_formulations hqp_sim hqp_backends PRIVATE nlohmann_json::nlohmann_json)
 # TSID (optional, `make bench-deps`): its version of the Panda tick, side by side.
 find_package(tsid CONFIG QUIET)
 if(tsid_FOUND)
@@ -138,7 +154,7 @@ endif()
 if(HQP_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   add_executable(hqp apps/hqp.cpp apps/demo.cpp)
-  target_link_libraries(hqp PRIVATE hqp_io hqp_backends hqp_robot hqp_scenario hqp_bench_cases CLI11::CLI11
+  target_link_libraries(hqp PRIVATE hqp_io hqp_backends hqp_formulations hqp_sim hqp_scenario hqp_bench_cases CLI11::CLI11
                                     nlohmann_json::nlohmann_json)
   target_include_directories(hqp PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/bench)
   target_compile_definitions(hqp PRIVATE HQP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
@@ -151,7 +167,8 @@ endif()
 
 # ---------------------------------------------------------------- install / export
 set(HQP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/hqp)
-install(TARGETS hqp_core hqp_transitions hqp_backends hqp_io hqp_robot EXPORT hqpTargets
+install(TARGETS hqp_core hqp_transitions hqp_backends hqp_io hqp_robot hqp_tasks hqp_formulations hqp_sim
+  EXPORT hqpTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -183,7 +200,7 @@ if(HQP_BUILD_PYTHON)
                   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
   find_package(nanobind CONFIG REQUIRED)
   nanobind_add_module(_hqp NB_STATIC python/src/hqp-module.cpp python/src/avoidance-module.cpp)
-  target_link_libraries(_hqp PRIVATE hqp_robot hqp_io hqp_backends hqp_transitions hqp_scenario)
+  target_link_libraries(_hqp PRIVATE hqp_formulations hqp_sim hqp_io hqp_backends hqp_transitions hqp_scenario)
   set_target_properties(_hqp PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/hqp)
   foreach(py __init__.py plot.py report.py bench.py)
     configure_file(python/hqp/${py} ${CMAKE_BINARY_DIR}/python/hqp/${py} COPYONLY)
@@ -195,4 +212,4 @@ endif()
 
 # ---------------------------------------------------------------- examples
 add_executable(example-id-controller examples/cpp/id-controller.cpp)
-target_link_libraries(example-id-controller PRIVATE hqp_robot)
+target_link_libraries(example-id-controller PRIVATE hqp_formulations hqp_sim hqp_backends)

@@ -17,15 +17,15 @@ target_link_libraries(hqp-stress PRIVATE hqp_backends hqp_io)
 # Random scenarios through the runner (`make scenarios-stress`: 200; make test: 20).
 if(HQP_ALLOCATION_TESTS)
   add_executable(hqp-scenario-stress scenario-stress.cpp)
-  target_link_libraries(hqp-scenario-stress PRIVATE hqp_scenario hqp_robot hqp_alloc_counter nlohmann_json::nlohmann_json)
+  target_link_libraries(hqp-scenario-stress PRIVATE hqp_scenario hqp_formulations hqp_sim hqp_backends hqp_alloc_counter nlohmann_json::nlohmann_json)
   add_test(NAME scenarios.stress COMMAND hqp-scenario-stress --scenarios 20 --seed 7 --quiet)
 endif()
 
 hqp_test(test-impossible test-impossible.cpp)
-target_link_libraries(test-impossible PRIVATE hqp_robot)
+target_link_libraries(test-impossible PRIVATE hqp_formulations hqp_sim hqp_backends)
 
 hqp_test(test-soak test-soak.cpp)
-target_link_libraries(test-soak PRIVATE hqp_robot hqp_io)
+target_link_libraries(test-soak PRIVATE hqp_formulations hqp_sim hqp_backends hqp_io)
 if(HQP_ALLOCATION_TESTS)
   target_link_libraries(test-soak PRIVATE hqp_alloc_counter)
   target_compile_definitions(test-soak PRIVATE HQP_COUNT_ALLOCATIONS)
@@ -36,11 +36,11 @@ target_link_libraries(test-native PRIVATE hqp_backends hqp_io)
 target_compile_definitions(test-native PRIVATE HQP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 hqp_test(test-robot test-robot.cpp)
-target_link_libraries(test-robot PRIVATE hqp_robot)
+target_link_libraries(test-robot PRIVATE hqp_formulations hqp_sim hqp_backends)
 
 if(HQP_ALLOCATION_TESTS)
   hqp_test(test-no-alloc test-no-alloc.cpp)
-  target_link_libraries(test-no-alloc PRIVATE hqp_robot hqp_transitions hqp_alloc_counter)
+  target_link_libraries(test-no-alloc PRIVATE hqp_formulations hqp_sim hqp_backends hqp_transitions hqp_alloc_counter)
 endif()
 
 hqp_test(test-problem-file test-problem-file.cpp)
@@ -99,12 +99,12 @@ target_link_libraries(test-transition-requests PRIVATE hqp_transitions hqp_backe
 target_link_libraries(test-transitions PRIVATE hqp_transitions hqp_backends hqp_io)
 
 hqp_test(test-robot-transitions test-robot-transitions.cpp)
-target_link_libraries(test-robot-transitions PRIVATE hqp_robot hqp_io)
+target_link_libraries(test-robot-transitions PRIVATE hqp_formulations hqp_sim hqp_backends hqp_io)
 
 hqp_test(test-avoidance test-avoidance.cpp)
-target_link_libraries(test-avoidance PRIVATE hqp_robot)
+target_link_libraries(test-avoidance PRIVATE hqp_formulations hqp_sim hqp_backends)
 hqp_test(test-obstacle test-obstacle.cpp)
-target_link_libraries(test-obstacle PRIVATE hqp_robot)
+target_link_libraries(test-obstacle PRIVATE hqp_formulations hqp_sim hqp_backends)
 
 # ---------------------------------------------------------------- scenario runs (shortened)
 # Each scenario shortened, with and without transitions, then checked by
@@ -206,4 +206,4 @@ if(HQP_ALLOCATION_TESTS)
 endif()
 
 hqp_test(test-joint-bounds test-joint-bounds.cpp)
-target_link_libraries(test-joint-bounds PRIVATE hqp_robot)
+target_link_libraries(test-joint-bounds PRIVATE hqp_formulations hqp_sim hqp_backends)
