@@ -25,7 +25,8 @@ Formulation::Formulation(RobotModel robot, const std::vector<StackLevel>& levels
       derivative_(derivative),
       bounds_(robot_, bounds, derivative),
       period_(checkedPeriod(period)),
-      stack_(robot_.nv(), factory ? std::move(factory) : [] { return std::make_unique<NativeSolver>(); }) {
+      stack_(
+          robot_.nv(), factory ? std::move(factory) : [] { return std::make_unique<NativeSolver>(); }) {
   stack_.setHardRows(hardRows, hardName);
   stack_.setTopRows(bounds_.rows(), "joint_bounds");
   bounds_.setRows(stack_.topRows(), 0);
