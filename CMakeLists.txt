@@ -153,7 +153,7 @@ endif()
 # ---------------------------------------------------------------- command-line tool
 if(HQP_BUILD_APPS)
   find_package(CLI11 REQUIRED)
-  add_executable(hqp apps/hqp.cpp apps/demo.cpp)
+  add_executable(hqp apps/hqp.cpp)
   target_link_libraries(hqp PRIVATE hqp_io hqp_backends hqp_formulations hqp_sim hqp_scenario hqp_bench_cases CLI11::CLI11
                                     nlohmann_json::nlohmann_json)
   target_include_directories(hqp PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/bench)

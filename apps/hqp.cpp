@@ -1,6 +1,8 @@
 // The hqp command-line tool.
 //   hqp solve FILE [--solver NAME] [--json]
-//   hqp demo [--out DIR] [--ticks N] [--solver NAME]
+//   hqp demo [--out DIR] [--ticks N] [--solver NAME] [--no-plots]   (hqp run scenarios/reach.yaml)
+//   hqp run SCENARIO [options]
+//   hqp bench [--json] [--quick] [--filter S]
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
@@ -12,7 +14,6 @@
 #include <nlohmann/json.hpp>
 
 #include "bench-cases.hpp"
-#include "demo.hpp"
 #include "hqp/io/problem-file.hpp"
 #include "hqp/sim/scenario.hpp"
 #ifdef HQP_COUNT_ALLOCATIONS
@@ -94,12 +95,13 @@ std::string findScenario(const std::string& arg) {
 }
 
 int runRun(const std::string& scenario, const std::string& out, bool noTransition, bool noAvoidance, bool noJointBounds,
-           bool plots, double duration, const std::vector<double>& dumpAt) {
+           bool plots, double duration, const std::vector<double>& dumpAt, const std::string& solver) {
   hqp::RunOptions opt;
   opt.noJointBounds = noJointBounds;
   opt.outDir = out;
   opt.duration = duration;
   opt.dumpAt = dumpAt;
+  opt.solver = solver;
   opt.noTransition = noTransition;
   opt.noAvoidance = noAvoidance;
 #ifdef HQP_COUNT_ALLOCATIONS
@@ -174,11 +176,17 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   solve->add_flag("--json", asJson, "print the result as JSON");
 
-  auto* demo = app.add_subcommand("demo", "Panda reaching with a 3-level inverse-dynamics stack");
-  hqp::apps::DemoOptions demoOpt;
-  demo->add_option("--out", demoOpt.outDir, "output directory (log.csv)")->capture_default_str();
-  demo->add_option("--ticks", demoOpt.ticks, "control ticks at 2 kHz")->capture_default_str();
-  demo->add_option("--solver", demoOpt.solver, "native | eiquadprog | proxqp | qpoases")->capture_default_str();
+  auto* demo =
+      app.add_subcommand("demo", "The Panda reaching, then swapping its tasks twice (hqp run scenarios/reach.yaml)");
+  std::string demoOut = "out/demo", demoSolver;
+  int demoTicks = 11000;
+  bool demoNoPlots = false;
+  demo->add_option("--out", demoOut, "output directory")->capture_default_str();
+  demo->add_option("--ticks", demoTicks, "control ticks at 2 kHz (11000: the whole 5.5 s)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  demo->add_option("--solver", demoSolver, "native | eiquadprog | proxqp | qpoases (default: the file's, native)");
+  demo->add_flag("--no-plots", demoNoPlots, "skip the PNG plots");
 
   auto* run = app.add_subcommand("run", "Run a scenario file: log.csv, summary.json and plots in --out");
   std::string scenario, runOut = "out/run";
@@ -191,6 +199,8 @@ int main(int argc, char** argv) {
   run->add_flag("--no-plots", noPlots, "skip the PNG plots");
   double runDuration = 0.0;
   run->add_option("--duration", runDuration, "simulate only this long (s; 0: the scenario's duration)");
+  std::string runSolver;
+  run->add_option("--solver", runSolver, "a solver instead of the scenario's: native | eiquadprog | proxqp | qpoases");
   std::vector<double> dumpAt;
   run->add_option(
       "--dump-at", dumpAt,
@@ -212,8 +222,12 @@ int main(int argc, char** argv) {
   // No exception leaves the tool: bad input exits 2, a run that fails 3.
   try {
     if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, damping, asJson);
-    if (*demo) return hqp::apps::runDemo(demoOpt);
-    if (*run) return runRun(scenario, runOut, noTransition, noAvoidance, noJointBounds, !noPlots, runDuration, dumpAt);
+    if (*demo)
+      return runRun(findScenario("reach"), demoOut, false, false, false, !demoNoPlots, demoTicks / 2000.0, {},
+                    demoSolver);
+    if (*run)
+      return runRun(scenario, runOut, noTransition, noAvoidance, noJointBounds, !noPlots, runDuration, dumpAt,
+                    runSolver);
     if (*bench) {
       const auto results = hqp::bench::runAll(benchQuick, benchFilter);
       std::printf("%s\n", benchJson ? hqp::bench::json(results).c_str() : hqp::bench::table(results).c_str());

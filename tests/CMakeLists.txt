@@ -83,8 +83,8 @@ add_test(NAME example.id-controller COMMAND $<TARGET_FILE:example-id-controller>
 set_tests_properties(example.id-controller PROPERTIES PASS_REGULAR_EXPRESSION "position error after 1 s: 0\\.[0-9]+ mm")
 add_test(NAME cli.bench.quick COMMAND ${HQP_BIN} bench --quick --filter panda-id --json)
 set_tests_properties(cli.bench.quick PROPERTIES PASS_REGULAR_EXPRESSION "\"solver\": \"native\".*\"solver\": \"qpoases-cold\"")
-add_test(NAME cli.demo.short COMMAND ${HQP_BIN} demo --ticks 400 --out ${CMAKE_CURRENT_BINARY_DIR}/demo-out)
-set_tests_properties(cli.demo.short PROPERTIES PASS_REGULAR_EXPRESSION "non-optimal ticks: 0")
+add_test(NAME cli.demo.short COMMAND ${HQP_BIN} demo --ticks 400 --no-plots --out ${CMAKE_CURRENT_BINARY_DIR}/demo-out)
+set_tests_properties(cli.demo.short PROPERTIES PASS_REGULAR_EXPRESSION " 0 non-optimal ticks")
 
 # ---------------------------------------------------------------- find_package(hqp) on the installed tree
 add_test(NAME package.find_package COMMAND ${CMAKE_COMMAND}

@@ -33,7 +33,7 @@ def _to_text(value):
 
 
 def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False, duration=0.0, progress=False,
-                 plots=False, no_joint_bounds=False, dump_at=()):
+                 plots=False, no_joint_bounds=False, dump_at=(), solver=None):
     """Runs a scenario and returns (log, summary).
 
     scenario: a path to a scenario file (YAML, see the README), or a dict
@@ -42,7 +42,8 @@ def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False
     simulates only that long (s). log maps every log.csv column (time, q1..,
     dq1.., tau1.., beta_<task>, err_<task>, ...) to a numpy array; summary is
     summary.json as a dict. plots=True also writes the PNGs (hqp.plot).
-    no_joint_bounds turns the URDF's joint bounds off. dump_at: times (s)
+    no_joint_bounds turns the URDF's joint bounds off. solver: a solver name
+    instead of the scenario's. dump_at: times (s)
     whose tick's problems are written to out_dir/problems/t=TIME/ (files
     for `hqp solve` and hqp.readProblemFile). A dict is checked as
     a file is (no temporary file is written). Raises hqp.ScenarioError (a
@@ -61,6 +62,7 @@ def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False
     opt.duration = duration
     opt.progress = progress
     opt.dumpAt = [float(t) for t in dump_at]
+    opt.solver = solver or ""
     if isinstance(scenario, dict):
         _runScenarioText(_to_text(scenario), "<scenario dict>", opt)
     else:

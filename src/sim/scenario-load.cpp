@@ -395,7 +395,8 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
     doc.fail(root["duration"], "duration",
              "duration x rate_hz = " + std::to_string(std::llround(duration * rate)) +
                  " ticks; `hqp run` runs at most " + std::to_string(kMaxTicks) + " (its log would not fit)");
-  const std::string solver = doc.get<std::string>(root, "solver", defaultSolverName(), "");
+  const std::string solver =
+      opt.solver.empty() ? doc.get<std::string>(root, "solver", defaultSolverName(), "") : opt.solver;
   sc.solver = solver;
   const double damping = doc.num(root, "damping", 0.0, "");
   if (!(damping >= 0.0) || !std::isfinite(damping)) doc.fail(root["damping"], "damping", "must be finite and >= 0");
@@ -405,6 +406,7 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
     settings.setDamping(damping);
     factory = solverFactory(solver, settings);
   } catch (const std::invalid_argument& e) {
+    if (!opt.solver.empty()) throw ScenarioError(path + ": --solver " + opt.solver + ": " + e.what());
     doc.fail(root["solver"], "solver", e.what());
   }
   const std::string formulation = doc.get<std::string>(root, "formulation", "inverse_dynamics", "");

@@ -43,6 +43,8 @@ struct RunOptions {
   /// The URDF's joint position and velocity bounds off (joint_bounds in the
   /// scenario: on by default); summary.json says which bounds held.
   bool noJointBounds = false;
+  /// A solver name instead of the file's `solver` (empty: the file's).
+  std::string solver;
   bool progress = true;   ///< a line on stdout every simulated second
   double duration = 0.0;  ///< > 0: simulate only this long (s), e.g. short test runs
   /// Simulated times (s) whose tick's problems are written, as hqp-problem/1
