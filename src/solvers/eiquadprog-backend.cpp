@@ -10,9 +10,8 @@
 //
 // Those rows are first cleaned: eiquadprog counts only primal steps against
 // its iteration limit, and its dual-step loop can cycle without end on
-// degenerate input (found by `make stress`: a hard level with a duplicated
-// row). Each row is scaled to unit norm, rows parallel to an earlier row are
-// merged into it (bounds intersected), zero rows are checked and dropped.
+// degenerate input (a hard level with a duplicated row, for one). Each row is scaled to unit norm, rows parallel to an
+// earlier row are merged into it (bounds intersected), zero rows are checked and dropped.
 #include <eiquadprog/eiquadprog-fast.hpp>
 
 #include <algorithm>

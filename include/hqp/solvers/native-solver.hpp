@@ -26,9 +26,8 @@
 // outward, i.e. (Farkas) iff the gradient projected on P is no nonnegative
 // combination of the tight rows there, which a small nonnegative least-squares
 // problem settles. Optimal: no release. Not: a release by the basic
-// multipliers, the step deciding as before. (Releasing on the basic sign alone
-// cost the random n = 7 benchmark 4 working-set changes per tick and n = 20,
-// 8 levels 10, each blocked again at once; now 0.) Within one optimality
+// multipliers, the step deciding as before (a release on the basic sign alone
+// would often be blocked again at once). Within one optimality
 // check the QR of those non-tight rows grows level by level, and once they
 // fix x (P = {0}) no level below is checked. Below a level of equality
 // rows with full column rank, x is fixed and no level is checked.
@@ -39,11 +38,10 @@
 // earlier release of the same solve: rounding in a conflicting or
 // degenerate level, e.g. a released row's slack of 3e-7 within the least
 // squares' error on rows of norm 1e5) would repeat forever: the row released
-// there is kept for the rest of the solve. (This ended 41 of the 42
-// iteration limits in `make stress`'s first 40 000 problems; one of them,
-// 6489, then stops short of its last level's optimum, as in the stall
-// below: when every tight row above a level is kept, release() does not
-// even test their multipliers, so doubt_ does not record it.)
+// there is kept for the rest of the solve. (Such a solve can stop short of
+// a lower level's optimum, as in the stall below: when every tight row
+// above a level is kept, release() does not test their multipliers, so
+// doubt_ does not record it.)
 //
 // Warm start: the next solve starts from the last working set and x (a tick
 // changes 0-2 rows typically). Bounded: at most maxIterations working-set
@@ -70,8 +68,7 @@
 // that the levels from there are unproven though the status says optimal);
 // rows whose norms differ by many decades
 // (1e9 and more in one problem) can end a level where its tolerances allow,
-// not where the exact optimum is (README: 0.14 % of `make stress` problems
-// worse than both cascades beyond 1e-4).
+// not where the exact optimum is (docs/solvers.md gives how often).
 //
 // The dense kernels (Householder QR with column pivoting, reflections) are
 // written on raw storage (src/solvers/householder.hpp): at these sizes
