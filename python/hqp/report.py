@@ -72,7 +72,7 @@ def write_report(out):
         allocs = w.get("heap_allocations_per_tick")
         details.append(
             f"- **{name}**: {w['ticks']} ticks at {w['rate_hz']:.0f} Hz, solver {w.get('solver', '?')}, "
-            f"QP solves per tick median {w['solves_per_tick']['median']:.0f} max {w['solves_per_tick']['max']:.0f}, "
+            f"problems solved per tick median {w['solves_per_tick']['median']:.0f} max {w['solves_per_tick']['max']:.0f}, "
             f"heap allocations per tick {fmt(allocs)}, non-optimal ticks {w.get('non_optimal_ticks', '?')}. "
             f"Plots: {figs}")
     if not rows:

@@ -19,7 +19,7 @@ def test_dump_at_writes_every_problem_of_the_tick(tmp_path):
     for at in ("1.5", "0.2"):
         files = sorted(glob.glob(os.path.join(tmp_path, "problems", "t=" + at, "*.json")))
         row = next(x for x in rows if abs(float(x["time"]) - float(at)) < 1e-9)
-        assert len(files) == int(row["qp_solves"]) and len(files) > 1, (files, row["qp_solves"])
+        assert len(files) == int(row["problems"]) and len(files) > 1, (files, row["problems"])
         names = [os.path.basename(f) for f in files]
         assert "main.json" in names
         for f in files:

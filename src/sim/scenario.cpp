@@ -124,7 +124,7 @@ void writeHeader(std::ostream& csv, const Scenario& sc) {
       csv << ",x_" << t.name << ",y_" << t.name << ",z_" << t.name << ",xd_" << t.name << ",yd_" << t.name << ",zd_"
           << t.name;
   if (!sc.obstacles.list.empty()) csv << ",obstacle_distance";
-  csv << ",solve_us,qp_solves,status\n";
+  csv << ",solve_us,problems,status\n";
 }
 
 // The ticks of --dump-at, sorted; a time outside the run is refused.
@@ -265,7 +265,7 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
       id.dumpProblems(dir.str());
     }
     tot.times.push_back(us);
-    tot.solves.push_back(stack.qpSolves());
+    tot.solves.push_back(stack.hqpSolves());  // problems solved: the same count for every solver
     if (st != SolveStatus::Optimal) ++sum.nonOptimalTicks;
     const Eigen::VectorXd& tau = id.torque();
     if (k > 0) sum.maxTorqueStep = std::max(sum.maxTorqueStep, (tau - prevTau).cwiseAbs().maxCoeff());
@@ -298,7 +298,7 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
       minDistance = std::min(minDistance, dist);
       csv << ',' << dist;
     }
-    csv << ',' << us << ',' << stack.qpSolves() << ',' << toString(st) << '\n';
+    csv << ',' << us << ',' << stack.hqpSolves() << ',' << toString(st) << '\n';
     if (!plant.step(tau)) throw RunError(path + ": the simulation diverged at t = " + std::to_string(t) + " s");
     if (opt.progress && k % static_cast<long>(rate) == 0)
       std::printf("  %s t = %5.2f s  max|tau| %7.2f N m  solve %6.1f us\n", sc.name.c_str(), t,
