@@ -59,6 +59,7 @@ add_library(hqp::transitions ALIAS hqp_transitions)
 # ---------------------------------------------------------------- QP backends
 add_library(hqp_backends
   src/solvers/backends.cpp
+  src/solvers/make-solver.cpp
   src/solvers/proxqp-backend.cpp
   src/solvers/eiquadprog-backend.cpp
   src/solvers/qpoases-backend.cpp)

@@ -19,7 +19,7 @@
 #ifdef HQP_COUNT_ALLOCATIONS
 #include "hqp/diagnostics/alloc-counter.hpp"
 #endif
-#include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/make-solver.hpp"
 
 namespace {
 

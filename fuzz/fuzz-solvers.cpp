@@ -33,7 +33,7 @@
 
 #include "fuzz-input.hpp"
 #include "hqp/io/problem-file.hpp"
-#include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/make-solver.hpp"
 
 namespace {
 

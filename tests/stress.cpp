@@ -37,7 +37,7 @@
 #include <vector>
 
 #include "hqp/io/problem-file.hpp"
-#include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/make-solver.hpp"
 #include "lex-compare.hpp"
 #include "random-problems.hpp"
 

@@ -8,7 +8,7 @@
 
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/sim/plant.hpp"
-#include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/make-solver.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-bounds-task.hpp"
 #include "hqp/tasks/joint-limit-task.hpp"

@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "hqp/io/problem-file.hpp"
-#include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/make-solver.hpp"
 #include "lex-compare.hpp"
 #include "random-problems.hpp"
 #include "reference.hpp"

@@ -6,7 +6,7 @@
 #include <cstdlib>
 
 #include "hqp/io/problem-file.hpp"
-#include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/make-solver.hpp"
 #include "hqp/solvers/native-solver.hpp"
 #include "lex-compare.hpp"
 #include "random-problems.hpp"

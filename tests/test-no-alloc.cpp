@@ -11,6 +11,7 @@
 #include "hqp/formulations/inverse-kinematics.hpp"
 #include "hqp/sim/plant.hpp"
 #include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/make-solver.hpp"
 #include "hqp/solvers/native-solver.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-bounds-task.hpp"

@@ -18,7 +18,7 @@
 #ifdef HQP_COUNT_ALLOCATIONS
 #include "hqp/diagnostics/alloc-counter.hpp"
 #endif
-#include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/make-solver.hpp"
 #include "hqp/transitions/transition-stack.hpp"
 #include "stack-helpers.hpp"
 

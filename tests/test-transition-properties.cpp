@@ -14,7 +14,7 @@
 #include <numeric>
 #include <random>
 
-#include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/make-solver.hpp"
 #include "hqp/transitions/transition-stack.hpp"
 #include "reference.hpp"
 #include "stack-helpers.hpp"

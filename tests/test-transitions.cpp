@@ -9,7 +9,7 @@
 #include <numeric>
 
 #include "hqp/io/problem-file.hpp"
-#include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/make-solver.hpp"
 #include "hqp/transitions/transition-stack.hpp"
 #include "reference.hpp"
 #include "stack-helpers.hpp"

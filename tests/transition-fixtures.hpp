@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/make-solver.hpp"
 #include "hqp/transitions/transition-stack.hpp"
 #include "stack-helpers.hpp"
 

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <hqp/formulations/inverse-dynamics.hpp>
 #include <hqp/sim/plant.hpp>
-#include <hqp/solvers/backends.hpp>
+#include <hqp/solvers/make-solver.hpp>
 #include <hqp/tasks/frame-task.hpp>
 #include <hqp/tasks/joint-task.hpp>
 #include <iostream>

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "hqp/solvers/backends.hpp"
+#include "hqp/solvers/make-solver.hpp"
 #include "hqp/tasks/joint-task.hpp"
 #include "scenario-setup.hpp"
 #include "yaml-doc.hpp"

@@ -2,7 +2,7 @@
 // the installed library.
 #include <hqp/formulations/inverse-dynamics.hpp>
 #include <hqp/io/problem-file.hpp>
-#include <hqp/solvers/backends.hpp>
+#include <hqp/solvers/make-solver.hpp>
 #include <hqp/tasks/joint-task.hpp>
 #include <iostream>
 

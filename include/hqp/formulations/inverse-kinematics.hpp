@@ -16,7 +16,7 @@ struct IkSettings {
 class InverseKinematics final : public Formulation {
  public:
   /// solver empty: the native solver (the default; solverFactory() in
-  /// hqp/solvers/backends.hpp names the others).
+  /// hqp/solvers/make-solver.hpp names the others).
   /// Throws std::invalid_argument for an empty level or a null task.
   InverseKinematics(RobotModel robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory solver = {},
                     IkSettings settings = {});
