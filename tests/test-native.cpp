@@ -171,7 +171,7 @@ TEST(NativeSolver, WarmStartMatchesColdOnDriftingProblems) {
 }
 
 // A transition's main problem and its old-order auxiliary have the same rows
-// and different bounds: solveSameRows() takes the donor's rows and, when the
+// and different bounds: solveReusing(Reuse::rows) takes the donor's rows and, when the
 // working sets match, its factorization. Bitwise the result of solve().
 TEST(NativeSolver, SameRowsReuseIsBitwiseTheFullSolve) {
   std::mt19937 rng(2024);
@@ -203,7 +203,7 @@ TEST(NativeSolver, SameRowsReuseIsBitwiseTheFullSolve) {
         }
       HierarchySolution so, sr, sp;
       donor.solve(old, so);
-      const SolveStatus st = reuser.solveSameRows(main, donor, sr);
+      const SolveStatus st = reuser.solveReusing(main, Reuse::rows(donor), sr);
       EXPECT_EQ(st, plain.solve(main, sp)) << "series " << sIdx << " tick " << tick;
       ASSERT_EQ(sr.x.size(), sp.x.size());
       for (int j = 0; j < sp.x.size(); ++j)
@@ -477,7 +477,7 @@ TEST(NativeDamping, ReusingASharedPrefixGivesTheFullSolve) {
     HierarchySolution sa, sb, sf;
     const SolveStatus st = donor.solve(a, sa);
     if (st != SolveStatus::Optimal && st != SolveStatus::HardInfeasible) continue;
-    const SolveStatus sr = reuser.solveReusing(b, donor, shared, sb);
+    const SolveStatus sr = reuser.solveReusing(b, Reuse::levels(donor, shared), sb);
     full.reset();
     EXPECT_EQ(sr, full.solve(b, sf)) << "problem " << p;
     const double gap = (sb.x - sf.x).norm() / (1.0 + sf.x.norm());

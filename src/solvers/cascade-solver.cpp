@@ -200,8 +200,14 @@ SolveStatus CascadeSolver::solve(const Hierarchy& h, HierarchySolution& out) {
   return run(h, out, 0);
 }
 
-SolveStatus CascadeSolver::solveReusing(const Hierarchy& h, const HierarchicalSolver& donorBase, int sharedLevels,
-                                        HierarchySolution& out) {
+SolveStatus CascadeSolver::solveReusing(const Hierarchy& h, const Reuse& hint, HierarchySolution& out) {
+  if (hint.kind == Reuse::Kind::SharedLevels && hint.donor)
+    return solveSharedLevels(h, *hint.donor, hint.sharedLevels, out);
+  return solve(h, out);
+}
+
+SolveStatus CascadeSolver::solveSharedLevels(const Hierarchy& h, const HierarchicalSolver& donorBase, int sharedLevels,
+                                             HierarchySolution& out) {
   if (!shapeMatches(h)) setup(h);
   const auto* donor = dynamic_cast<const CascadeSolver*>(&donorBase);
   if (!donor || donor == this || sharedLevels <= 0 || donor->n_ != n_ || donor->hard_ != hard_ ||

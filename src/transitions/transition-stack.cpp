@@ -148,7 +148,7 @@ SolveStatus TransitionStack::solve(double t) {
     const View* donor = nullptr;
     int shared = 0;
     for (const View* d : I.solved) {
-      if (!I.settings.shareLevels || !s.solver->reusesLevels()) break;
+      if (!I.settings.shareLevels || !s.solver->capabilities().sharedLevels) break;
       const int k = Impl::sharedPrefix(d->h, s.h);
       if (k > shared) {
         shared = k;
@@ -158,11 +158,11 @@ SolveStatus TransitionStack::solve(double t) {
     // Else a problem with the same rows (the same structure: only bounds
     // differ, as between the main problem and a reorder's old order).
     const View* same = nullptr;
-    if (!donor && s.solver->reusesRows())
+    if (!donor && s.solver->capabilities().sameRows)
       for (const View* d : I.solved)
         if (d->structure == s.structure) same = d;
-    const SolveStatus st = donor  ? s.solver->solveReusing(s.h, *donor->solver, shared, s.sol)
-                           : same ? s.solver->solveSameRows(s.h, *same->solver, s.sol)
+    const SolveStatus st = donor  ? s.solver->solveReusing(s.h, Reuse::levels(*donor->solver, shared), s.sol)
+                           : same ? s.solver->solveReusing(s.h, Reuse::rows(*same->solver), s.sol)
                                   : s.solver->solve(s.h, s.sol);
     I.solved.push_back(&s);  // capacity reserved: no allocation
     ++hqpSolves_;

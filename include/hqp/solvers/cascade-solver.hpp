@@ -58,15 +58,18 @@ class CascadeSolver final : public HierarchicalSolver {
   std::string name() const override;
   void setup(const Hierarchy& shape) override;
   SolveStatus solve(const Hierarchy& h, HierarchySolution& out) override;
-  SolveStatus solveReusing(const Hierarchy& h, const HierarchicalSolver& donor, int sharedLevels,
-                           HierarchySolution& out) override;
-  bool reusesLevels() const override { return true; }
+  /// SharedLevels: the shared levels' QPs are not solved again (the
+  /// donor's slacks and active sets are taken over); SameRows: a full solve.
+  SolveStatus solveReusing(const Hierarchy& h, const Reuse& hint, HierarchySolution& out) override;
+  SolverCapabilities capabilities() const override { return {true, false}; }
 
   const CascadeSettings& settings() const { return settings_; }
   /// The backend's traits (from one instance).
   BackendTraits backendTraits() const;
 
  private:
+  SolveStatus solveSharedLevels(const Hierarchy& h, const HierarchicalSolver& donor, int sharedLevels,
+                                HierarchySolution& out);
   struct Stage {
     DenseQp qp;
     std::unique_ptr<QpBackend> backend;

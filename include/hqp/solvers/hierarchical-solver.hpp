@@ -30,6 +30,25 @@ struct HierarchySolution {
   int solvedLevels() const;
 };
 
+/// What a solver can take over from another instance's last solve.
+struct SolverCapabilities {
+  bool sharedLevels = false;  ///< leading levels identical to the donor's (rows and bounds)
+  bool sameRows = false;      ///< every level's rows equal to the donor's, only bounds differ
+};
+
+/// A hint for a solve: what the problem shares with the one `donor` solved
+/// last. The result is that of a plain solve whatever the hint.
+struct Reuse {
+  enum class Kind { SharedLevels, SameRows } kind = Kind::SharedLevels;
+  const class HierarchicalSolver* donor = nullptr;
+  int sharedLevels = 0;  ///< SharedLevels: how many leading levels
+
+  static Reuse levels(const HierarchicalSolver& donor, int sharedLevels) {
+    return {Kind::SharedLevels, &donor, sharedLevels};
+  }
+  static Reuse rows(const HierarchicalSolver& donor) { return {Kind::SameRows, &donor, 0}; }
+};
+
 class HierarchicalSolver {
  public:
   virtual ~HierarchicalSolver() = default;
@@ -40,30 +59,20 @@ class HierarchicalSolver {
   /// Solves h. Allocation-free when h has the shape given to setup(); a new
   /// shape triggers setup() first. Does not validate h (call h.validate()).
   virtual SolveStatus solve(const Hierarchy& h, HierarchySolution& out) = 0;
-  /// Solves h, whose first `sharedLevels` levels are identical (rows and
-  /// bounds) to those of the problem `donor` solved last: their work is
-  /// reused, not repeated. A solver that cannot reuse (another type, or the
-  /// donor's state does not fit) solves h in full, with the same result.
-  virtual SolveStatus solveReusing(const Hierarchy& h, const HierarchicalSolver& donor, int sharedLevels,
-                                   HierarchySolution& out) {
-    (void)donor;
-    (void)sharedLevels;
+  /// Which hints solveReusing() can use (a caller may skip looking for
+  /// what a problem shares with another when nothing would be used).
+  virtual SolverCapabilities capabilities() const { return {}; }
+  /// Solves h using what it shares with the problem hint.donor solved last:
+  /// SharedLevels, its first hint.sharedLevels levels identical (their work
+  /// is taken over, not repeated); SameRows, every level's rows equal and
+  /// only bounds different (the rows, and the factorization where the
+  /// working set comes out the same, are taken over). A solver that cannot
+  /// use the hint (another type, the donor's state does not fit) solves h in
+  /// full; the result is solve(h, out)'s either way.
+  virtual SolveStatus solveReusing(const Hierarchy& h, const Reuse& hint, HierarchySolution& out) {
+    (void)hint;
     return solve(h, out);
   }
-  /// Whether solveReusing() can reuse anything at all (its caller may then
-  /// skip looking for a shared prefix).
-  virtual bool reusesLevels() const { return false; }
-  /// Solves h, whose rows (every level's A, the same shape) equal those of
-  /// the problem `donor` solved last; only bounds differ (a transition's main
-  /// problem and its old-order auxiliary). A solver may take the donor's copy
-  /// of the rows and, where its working set comes out the same, the donor's
-  /// factorization. The result is the same as solve(h, out)'s.
-  virtual SolveStatus solveSameRows(const Hierarchy& h, const HierarchicalSolver& donor, HierarchySolution& out) {
-    (void)donor;
-    return solve(h, out);
-  }
-  /// Whether solveSameRows() can reuse anything.
-  virtual bool reusesRows() const { return false; }
 };
 
 }  // namespace hqp

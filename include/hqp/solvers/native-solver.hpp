@@ -62,7 +62,7 @@
 // change refactors the levels; in the damped mode, the level's stacked least
 // squares); in the strict mode, reuse of a shared prefix across the
 // auxiliary problems of a transition (solveReusing solves in full there,
-// reusesLevels() says so; the damped mode reuses); a pivoting rule that
+// capabilities() says so; the damped mode reuses); a pivoting rule that
 // leaves degenerate points for sure (when only rows kept against cycling
 // would leave, the solve forgets them and looks again, twice at most; after
 // that the levels from there are unproven though the status says optimal);
@@ -116,22 +116,20 @@ class NativeSolver final : public HierarchicalSolver {
   std::string name() const override { return "native"; }
   void setup(const Hierarchy& shape) override;
   SolveStatus solve(const Hierarchy& h, HierarchySolution& out) override;
-  /// Damped mode: the first sharedLevels levels are taken from the donor (a
-  /// NativeSolver with the same settings) as its last solve left them (x,
-  /// the frozen rows' basis, the constraint rows), and only the levels below
-  /// are solved. The strict mode solves in full (its working set couples the
-  /// levels: a row of a shared level may be active for a lower level's sake).
-  SolveStatus solveReusing(const Hierarchy& h, const HierarchicalSolver& donor, int sharedLevels,
-                           HierarchySolution& out) override;
-  bool reusesLevels() const override { return s_.damping > 0.0; }
-  /// Strict mode: the donor's rows (and norms) are copied instead of
-  /// loaded, and when the first working set equals the one the donor ended
-  /// with (same rank hints, same settings), its factorization is taken and
-  /// only the right-hand sides are solved; bitwise the result of solve().
-  /// The damped mode solves in full.
-  SolveStatus solveSameRows(const Hierarchy& h, const HierarchicalSolver& donor, HierarchySolution& out) override;
-  bool reusesRows() const override { return s_.damping == 0.0; }
-  /// Whether the last solve took a donor's factorization (solveSameRows).
+  /// SharedLevels, damped mode: the first sharedLevels levels are taken
+  /// from the donor (a NativeSolver with the same settings) as its last
+  /// solve left them (x, the frozen rows' basis, the constraint rows), and
+  /// only the levels below are solved. The strict mode solves in full (its
+  /// working set couples the levels: a row of a shared level may be active
+  /// for a lower level's sake).
+  /// SameRows, strict mode: the donor's rows (and norms) are copied instead
+  /// of loaded, and when the first working set equals the one the donor
+  /// ended with (same rank hints, same settings), its factorization is taken
+  /// and only the right-hand sides are solved; bitwise the result of
+  /// solve(). The damped mode solves in full.
+  SolveStatus solveReusing(const Hierarchy& h, const Reuse& hint, HierarchySolution& out) override;
+  SolverCapabilities capabilities() const override { return {s_.damping > 0.0, s_.damping == 0.0}; }
+  /// Whether the last solve took a donor's factorization (a SameRows hint).
   bool lastReusedFactorization() const { return reusedFactors_; }
   /// The next solve starts cold (empty working set, x = 0).
   void reset();
@@ -140,6 +138,9 @@ class NativeSolver final : public HierarchicalSolver {
   int lastIterations() const { return lastIterations_; }
 
  private:
+  SolveStatus solveSharedLevels(const Hierarchy& h, const HierarchicalSolver& donor, int sharedLevels,
+                                HierarchySolution& out);
+  SolveStatus solveSameRows(const Hierarchy& h, const HierarchicalSolver& donor, HierarchySolution& out);
   enum Status : signed char { Off = 0, Lower = 1, Upper = 2, Equal = 3 };
 
   void collect(const Hierarchy& h);  // working set -> per-level active lists

@@ -30,7 +30,7 @@
 //
 // Cost: a problem's levels shared with one solved earlier in the tick are
 // reused (shareLevels); a problem with the same rows as one solved earlier
-// takes that one's factorization where it fits (solveSameRows); an auxiliary
+// takes that one's factorization where it fits (Reuse::rows); an auxiliary
 // problem whose references are read only below rows that fix x in the main
 // problem is not solved (skipIdleReferences).
 //

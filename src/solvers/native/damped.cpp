@@ -303,8 +303,8 @@ void NativeSolver::dampedFreeze(const Hierarchy& h, int k) {
   }
 }
 
-SolveStatus NativeSolver::solveReusing(const Hierarchy& h, const HierarchicalSolver& donorBase, int shared,
-                                       HierarchySolution& out) {
+SolveStatus NativeSolver::solveSharedLevels(const Hierarchy& h, const HierarchicalSolver& donorBase, int shared,
+                                            HierarchySolution& out) {
   const auto* d = dynamic_cast<const NativeSolver*>(&donorBase);
   const int L = static_cast<int>(h.levels.size());
   bool fits = s_.damping > 0.0 && d && d != this && shared > 0 && shared <= L && d->ckReusable_ &&

@@ -125,6 +125,12 @@ void NativeSolver::loadRows(const Hierarchy& h) {
 
 SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) { return solveStrict(h, out, nullptr); }
 
+SolveStatus NativeSolver::solveReusing(const Hierarchy& h, const Reuse& hint, HierarchySolution& out) {
+  if (!hint.donor) return solve(h, out);
+  return hint.kind == Reuse::Kind::SameRows ? solveSameRows(h, *hint.donor, out)
+                                            : solveSharedLevels(h, *hint.donor, hint.sharedLevels, out);
+}
+
 SolveStatus NativeSolver::solveSameRows(const Hierarchy& h, const HierarchicalSolver& donorBase,
                                         HierarchySolution& out) {
   const auto* d = dynamic_cast<const NativeSolver*>(&donorBase);
