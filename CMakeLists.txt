@@ -100,7 +100,6 @@ add_library(hqp_tasks
   src/tasks/task.cpp
   src/tasks/frame-task.cpp
   src/tasks/joint-task.cpp
-  src/tasks/joint-bounds-task.cpp
   src/tasks/joint-limit-task.cpp
   src/tasks/singularity-split.cpp
   src/tasks/obstacle-task.cpp)

@@ -10,7 +10,6 @@
 #include "hqp/sim/plant.hpp"
 #include "hqp/solvers/make-solver.hpp"
 #include "hqp/tasks/frame-task.hpp"
-#include "hqp/tasks/joint-bounds-task.hpp"
 #include "hqp/tasks/joint-limit-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
 
@@ -180,7 +179,7 @@ TEST(SingularitySplit, PartsRebuildTheTaskAndTheBasisIsContinuous) {
   EXPECT_LT(worstBasisStep, 0.1);             // no sign flip or reordering
   EXPECT_LT(split->manipulability(), 0.005);  // the sweep ends near the singularity
   EXPECT_LT(sg.activation(r, d), 0.5);
-  EXPECT_THROW(SingularitySplit(std::make_shared<JointBoundsTask>("b", r)), std::invalid_argument);
+  EXPECT_THROW(SingularitySplit(std::make_shared<JointLimitTask>("b", r, "panda_joint1")), std::invalid_argument);
 }
 
 TEST(SingularitySplit, FullyOnItChangesNothing) {

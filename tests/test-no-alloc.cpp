@@ -14,7 +14,6 @@
 #include "hqp/solvers/make-solver.hpp"
 #include "hqp/solvers/native-solver.hpp"
 #include "hqp/tasks/frame-task.hpp"
-#include "hqp/tasks/joint-bounds-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
 #include "hqp/transitions/transition-stack.hpp"
 
@@ -30,10 +29,9 @@ struct Counts {
 
 Counts countIdTicks(const std::string& solver, int ticks) {
   const RobotModel robot = RobotModel::load("panda");
-  auto bounds = std::make_shared<JointBoundsTask>("bounds", robot, 0.05);
   auto ee = std::make_shared<FrameTask>("ee", robot, "panda_hand_tcp");
   auto posture = std::make_shared<JointTask>("posture", robot);
-  InverseDynamics id(robot, {{bounds}, {ee}, {posture}}, solverFactory(solver));
+  InverseDynamics id(robot, {{ee}, {posture}}, solverFactory(solver));
   RobotData sim = robot.createData();
   Eigen::VectorXd q(7), v = Eigen::VectorXd::Zero(7);
   q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;

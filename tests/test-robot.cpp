@@ -11,7 +11,6 @@
 #include "hqp/formulations/inverse-kinematics.hpp"
 #include "hqp/solvers/make-solver.hpp"
 #include "hqp/tasks/frame-task.hpp"
-#include "hqp/tasks/joint-bounds-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
 
 using namespace hqp;
@@ -85,7 +84,6 @@ TEST(Robot, ClearErrors) {
   expectMessage([] { FrameTask("t", panda(), "nope"); }, "'nope'");
   expectMessage([] { JointTask("t", panda(), {"panda_joint1", "panda_joint1"}); }, "twice");
   expectMessage([] { JointTask("t", panda(), {"panda_joint1"}).setReference(Eigen::VectorXd::Zero(2)); }, "size 2");
-  expectMessage([] { JointBoundsTask("b", panda(), 0.0); }, "horizon");
 }
 
 TEST(Robot, FrameJacobianAndDriftMatchFiniteDifferences) {
@@ -125,8 +123,7 @@ TEST(Tasks, JacobiansAndDriftsMatchFiniteDifferences) {
       std::make_shared<FrameTask>("pos", r, "panda_hand_tcp", FrameTaskMode::Position),
       std::make_shared<FrameTask>("rot", r, "panda_hand_tcp", FrameTaskMode::Orientation),
       std::make_shared<JointTask>("posture", r),
-      std::make_shared<JointTask>("subset", r, std::vector<std::string>{"panda_joint1", "panda_joint4"}),
-      std::make_shared<JointBoundsTask>("bounds", r)};
+      std::make_shared<JointTask>("subset", r, std::vector<std::string>{"panda_joint1", "panda_joint4"})};
   RobotData d = r.createData(), dp = r.createData(), dm = r.createData();
   for (int trial = 0; trial < 4; ++trial) {
     const Eigen::VectorXd q = randomConfiguration(rng, r), v = randomVelocity(rng, r.nv());

@@ -19,7 +19,6 @@
 #include "hqp/sim/plant.hpp"
 #include "hqp/solvers/make-solver.hpp"
 #include "hqp/tasks/frame-task.hpp"
-#include "hqp/tasks/joint-bounds-task.hpp"
 #include "hqp/tasks/joint-limit-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
 #include "hqp/transitions/transition-stack.hpp"
@@ -504,9 +503,6 @@ NB_MODULE(_hqp, m) {
       .def("setGains", &JointTask::setGains, "kp"_a, "kd"_a, "kp (1/s^2) and kd (1/s) of the task's PD law.")
       .def("setReference", &JointTask::setReference, "q"_a, "v"_a = Vec(), "a"_a = Vec(),
            "The target joint angles (dim), rad.");
-  nb::class_<JointBoundsTask, Task>(m, "JointBoundsTask", "Position/velocity(/acceleration) bounds over a horizon.")
-      .def(nb::init<std::string, const RobotModel&, double, const Vec&>(), "name"_a, "robot"_a, "horizon"_a = 0.05,
-           "acceleration_limit"_a = Vec());
 
   nb::class_<JointLimitSettings>(m, "JointLimitSettings", "Paper eq. 19: buffer (rad), kp, kv, profile, abrupt.")
       .def(nb::init<>())
