@@ -94,24 +94,17 @@ std::string findScenario(const std::string& arg) {
   return arg;  // the runner reports that it cannot open it
 }
 
-int runRun(const std::string& scenario, const std::string& out, bool noTransition, bool noAvoidance, bool noJointBounds,
-           bool plots, double duration, const std::vector<double>& dumpAt, const std::string& solver) {
-  hqp::RunOptions opt;
-  opt.noJointBounds = noJointBounds;
-  opt.outDir = out;
-  opt.duration = duration;
-  opt.dumpAt = dumpAt;
-  opt.solver = solver;
-  opt.noTransition = noTransition;
-  opt.noAvoidance = noAvoidance;
+int runRun(const std::string& scenario, hqp::RunOptions opt, bool plots) {
+  const std::string& out = opt.outDir;
 #ifdef HQP_COUNT_ALLOCATIONS
   CountingProbe probe;
   opt.allocations = &probe;
 #endif
   const std::string path = findScenario(scenario);
   try {
-    std::printf("hqp run %s%s%s%s -> %s\n", path.c_str(), noTransition ? " (no transition)" : "",
-                noAvoidance ? " (no obstacle avoidance)" : "", noJointBounds ? " (no joint bounds)" : "", out.c_str());
+    std::printf("hqp run %s%s%s%s -> %s\n", path.c_str(), opt.noTransition ? " (no transition)" : "",
+                opt.noAvoidance ? " (no obstacle avoidance)" : "", opt.noJointBounds ? " (no joint bounds)" : "",
+                out.c_str());
     const hqp::RunSummary s = hqp::runScenario(path, opt);
     std::printf(
         "%s: %ld ticks, max torque step %.4f N m, max |tau| %.2f N m, solve median %.1f us p99 %.1f us, "
@@ -178,32 +171,32 @@ int main(int argc, char** argv) {
 
   auto* demo =
       app.add_subcommand("demo", "The Panda reaching, then swapping its tasks twice (hqp run scenarios/reach.yaml)");
-  std::string demoOut = "out/demo", demoSolver;
+  hqp::RunOptions demoOpt;
+  demoOpt.outDir = "out/demo";
   int demoTicks = 11000;
   bool demoNoPlots = false;
-  demo->add_option("--out", demoOut, "output directory")->capture_default_str();
+  demo->add_option("--out", demoOpt.outDir, "output directory")->capture_default_str();
   demo->add_option("--ticks", demoTicks, "control ticks at 2 kHz (11000: the whole 5.5 s)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  demo->add_option("--solver", demoSolver, "native | eiquadprog | proxqp | qpoases (default: the file's, native)");
+  demo->add_option("--solver", demoOpt.solver, "native | eiquadprog | proxqp | qpoases (default: the file's, native)");
   demo->add_flag("--no-plots", demoNoPlots, "skip the PNG plots");
 
   auto* run = app.add_subcommand("run", "Run a scenario file: log.csv, summary.json and plots in --out");
-  std::string scenario, runOut = "out/run";
-  bool noTransition = false, noAvoidance = false, noJointBounds = false, noPlots = false;
+  std::string scenario;
+  hqp::RunOptions runOpt;
+  bool noPlots = false;
   run->add_option("SCENARIO", scenario, "scenario file, or a name from scenarios/")->required();
-  run->add_option("--out", runOut, "output directory")->capture_default_str();
-  run->add_flag("--no-transition", noTransition, "the same changes, abruptly");
-  run->add_flag("--no-avoidance", noAvoidance, "obstacles only watched: no avoidance task");
-  run->add_flag("--no-joint-bounds", noJointBounds, "the URDF's joint position and velocity bounds off");
+  run->add_option("--out", runOpt.outDir, "output directory")->capture_default_str();
+  run->add_flag("--no-transition", runOpt.noTransition, "the same changes, abruptly");
+  run->add_flag("--no-avoidance", runOpt.noAvoidance, "obstacles only watched: no avoidance task");
+  run->add_flag("--no-joint-bounds", runOpt.noJointBounds, "the URDF's joint position and velocity bounds off");
   run->add_flag("--no-plots", noPlots, "skip the PNG plots");
-  double runDuration = 0.0;
-  run->add_option("--duration", runDuration, "simulate only this long (s; 0: the scenario's duration)");
-  std::string runSolver;
-  run->add_option("--solver", runSolver, "a solver instead of the scenario's: native | eiquadprog | proxqp | qpoases");
-  std::vector<double> dumpAt;
+  run->add_option("--duration", runOpt.duration, "simulate only this long (s; 0: the scenario's duration)");
+  run->add_option("--solver", runOpt.solver,
+                  "a solver instead of the scenario's: native | eiquadprog | proxqp | qpoases");
   run->add_option(
-      "--dump-at", dumpAt,
+      "--dump-at", runOpt.dumpAt,
       "write the problems of the tick at this time (s) to OUT/problems/t=TIME/ for `hqp solve`; repeatable");
 
   auto* bench = app.add_subcommand("bench", "Time every solver on the benchmark cases (median, p99, ratio to native)");
@@ -222,12 +215,11 @@ int main(int argc, char** argv) {
   // No exception leaves the tool: bad input exits 2, a run that fails 3.
   try {
     if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, damping, asJson);
-    if (*demo)
-      return runRun(findScenario("reach"), demoOut, false, false, false, !demoNoPlots, demoTicks / 2000.0, {},
-                    demoSolver);
-    if (*run)
-      return runRun(scenario, runOut, noTransition, noAvoidance, noJointBounds, !noPlots, runDuration, dumpAt,
-                    runSolver);
+    if (*demo) {
+      demoOpt.duration = demoTicks / 2000.0;  // reach.yaml runs at 2 kHz
+      return runRun("reach", demoOpt, !demoNoPlots);
+    }
+    if (*run) return runRun(scenario, runOpt, !noPlots);
     if (*bench) {
       const auto results = hqp::bench::runAll(benchQuick, benchFilter);
       std::printf("%s\n", benchJson ? hqp::bench::json(results).c_str() : hqp::bench::table(results).c_str());

@@ -46,8 +46,7 @@ Formulation::Formulation(RobotModel robot, const std::vector<StackLevel>& levels
 
 void Formulation::addTask(const std::shared_ptr<Task>& task) {
   if (!task) throw std::invalid_argument("addTask: null task");
-  for (const auto& t : tasks_)
-    if (t == task) return;
+  if (isKnown(task)) return;
   if (task->rows().J.cols() != robot_.nv())
     throw std::invalid_argument("task '" + task->name() + "' was made for a robot with " +
                                 std::to_string(task->rows().J.cols()) + " dofs, this one has " +
@@ -64,8 +63,16 @@ bool Formulation::isKnown(const std::shared_ptr<Task>& task) const {
   return false;
 }
 
-void Formulation::forgetLast() {
-  if (stack_.forgetLastTask()) tasks_.pop_back();
+template <class Request>
+void Formulation::requestWith(const std::shared_ptr<Task>& task, Request&& request) {
+  const bool known = isKnown(task);
+  addTask(task);
+  try {
+    request();
+  } catch (...) {
+    if (!known && stack_.forgetLastTask()) tasks_.pop_back();
+    throw;
+  }
 }
 
 int Formulation::idOf(const Task& task) const {
@@ -76,14 +83,7 @@ int Formulation::idOf(const Task& task) const {
 
 void Formulation::insert(const std::shared_ptr<Task>& task, int level, bool newLevel, double t, double duration,
                          Profile p) {
-  const bool known = isKnown(task);
-  addTask(task);
-  try {
-    stack_.insert(idOf(*task), level, newLevel, t, duration, p);
-  } catch (...) {
-    if (!known) forgetLast();
-    throw;
-  }
+  requestWith(task, [&] { stack_.insert(idOf(*task), level, newLevel, t, duration, p); });
 }
 
 void Formulation::remove(const Task& task, double t, double duration, Profile p) {
@@ -92,14 +92,7 @@ void Formulation::remove(const Task& task, double t, double duration, Profile p)
 
 void Formulation::replace(const Task& oldTask, const std::shared_ptr<Task>& newTask, double t, double duration,
                           Profile p) {
-  const bool known = isKnown(newTask);
-  addTask(newTask);
-  try {
-    stack_.replace(idOf(oldTask), idOf(*newTask), t, duration, p);
-  } catch (...) {
-    if (!known) forgetLast();
-    throw;
-  }
+  requestWith(newTask, [&] { stack_.replace(idOf(oldTask), idOf(*newTask), t, duration, p); });
 }
 
 void Formulation::reorder(const std::vector<StackLevel>& newOrder, double t, double duration, Profile p) {
@@ -116,14 +109,7 @@ void Formulation::reorder(const std::vector<StackLevel>& newOrder, double t, dou
 }
 
 void Formulation::insertStateDriven(const std::shared_ptr<Task>& task, int level, bool newLevel) {
-  const bool known = isKnown(task);
-  addTask(task);
-  try {
-    stack_.insertStateDriven(idOf(*task), level, newLevel);
-  } catch (...) {
-    if (!known) forgetLast();
-    throw;
-  }
+  requestWith(task, [&] { stack_.insertStateDriven(idOf(*task), level, newLevel); });
 }
 
 void Formulation::setBeta(const Task& task, double beta) { stack_.setBeta(idOf(task), beta); }

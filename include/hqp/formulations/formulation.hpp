@@ -92,7 +92,10 @@ class Formulation {
 
  private:
   bool isKnown(const std::shared_ptr<Task>& task) const;
-  void forgetLast();  // a request refused: the task it registered is unknown again
+  // Registers task, then makes the stack request; a request that throws
+  // leaves the task unknown again if it registered it.
+  template <class Request>
+  void requestWith(const std::shared_ptr<Task>& task, Request&& request);
 };
 
 }  // namespace hqp
