@@ -130,6 +130,65 @@ TEST(Damping, MatchesTheDampedProjection) {
   }
 }
 
+// A damped level's inequality row that crosses its bound changes nothing
+// abruptly below it: random hierarchies whose first level is one inequality
+// row a x <= b, b swept through the value the damped level reaches (0) and
+// back, with random equality and inequality levels below and sometimes a
+// hard box. The largest per-step change of x halves when the step halves
+// (every solver). Pinning a violated row at its value instead of keeping it
+// as a bound jumps there.
+TEST(Damping, AnInequalityRowCrossingItsBoundIsContinuous) {
+  for (const std::string backend : {"native", "eiquadprog", "qpoases"}) {
+    std::mt19937 rng(2024);
+    std::uniform_int_distribution<int> dim(2, 7), coin(0, 1);
+    SolverSettings cs;
+    cs.setDamping(0.1);
+    auto s = makeSolver(backend, cs);
+    int trials = 0, halved = 0;
+    for (int trial = 0; trial < 20; ++trial) {
+      const int n = dim(rng);
+      Hierarchy h(n);
+      const bool box = coin(rng);
+      if (box) {
+        Level& hard = h.addLevel("box", n);
+        hard.A.setIdentity();
+        hard.lower.setConstant(-3.0);
+        hard.upper.setConstant(3.0);
+      }
+      Level& cross = h.addLevel("cross", 1);
+      cross.A = randomMatrix(rng, 1, n, 1);
+      cross.lower.setConstant(-kInf);
+      const int below = 1 + coin(rng);
+      for (int k = 0; k < below; ++k) {
+        const int m = 1 + coin(rng) * (n - 1);
+        Level& l = h.addLevel("below" + std::to_string(k), m);
+        l.A = randomMatrix(rng, m, n, m);
+        l.lower = 2.0 * randomVector(rng, m);
+        l.upper = l.lower;
+        if (k > 0) l.upper.array() += 0.5;  // an inequality level
+      }
+      const auto largestStep = [&](int steps) {
+        HierarchySolution sol;
+        Eigen::VectorXd prev;
+        double worst = 0.0;
+        for (int i = 0; i <= steps; ++i) {
+          h.levels[box ? 1 : 0].upper.setConstant(1.0 - 2.0 * i / steps);
+          EXPECT_EQ(s->solve(h, sol), SolveStatus::Optimal) << backend << " trial " << trial;
+          if (i > 0) worst = std::max(worst, (sol.x - prev).norm());
+          prev = sol.x;
+        }
+        return worst;
+      };
+      const double coarse = largestStep(200), fine = largestStep(400);
+      ++trials;
+      if (fine <= 0.6 * coarse + 1e-7) ++halved;
+      EXPECT_LE(fine, 0.6 * coarse + 1e-7) << backend << " trial " << trial << " n " << n << ": largest step " << coarse
+                                           << " at 1/200, " << fine << " at 1/400";
+    }
+    std::printf("%s, damped: largest step halves with the step in %d of %d sweeps\n", backend.c_str(), halved, trials);
+  }
+}
+
 TEST_P(CascadeTest, EqualityRanksAreReported) {
   std::mt19937 rng(7);
   Hierarchy h = equalityHierarchy(rng, 7, {4, 3, 7}, {2, 3, 7});

@@ -224,7 +224,10 @@ TEST(NativeSolver, SameRowsReuseIsBitwiseTheFullSolve) {
 
 // An early exit (iteration limit, time budget) keeps the priorities of the
 // levels it calls solved: each level with status Optimal has the residual of
-// the full solve; the others carry the limit's status.
+// the full solve (damped: at most the residual its own solve left, that of
+// the problem cut after it, since the levels below may lessen a violated
+// inequality row of a level above but not add to it); the others carry the
+// limit's status.
 void expectHonestEarlyExits(const NativeSettings& settings, SolveStatus expected) {
   std::mt19937 rng(5);
   NativeSettings unlimited;
@@ -248,7 +251,14 @@ void expectHonestEarlyExits(const NativeSettings& settings, SolveStatus expected
     if (solved > 0) ++partial;
     for (int k = 0; k < static_cast<int>(h.levels.size()); ++k) {
       const LevelStatus ls = sol.levels[k].status;
-      if (k < solved) {
+      if (k < solved && settings.damping > 0.0) {
+        Hierarchy cut = h;
+        cut.levels.resize(k + 1);
+        HierarchySolution own;
+        NativeSolver(unlimited).solve(cut, own);
+        EXPECT_LE(sol.levels[k].residual, own.levels[k].residual + 1e-7 * scaleOf(h, k))
+            << "problem " << p << " level " << k << " is called solved";
+      } else if (k < solved) {
         EXPECT_NEAR(sol.levels[k].residual, ref.levels[k].residual, 1e-7 * scaleOf(h, k))
             << "problem " << p << " level " << k << " is called solved";
       } else {

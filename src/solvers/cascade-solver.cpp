@@ -146,7 +146,10 @@ void CascadeSolver::fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x
         const double below = lo - a, above = a - up;
         const bool violated = (below > settings_.fixTolerance * (1.0 + std::abs(lo))) ||
                               (above > settings_.fixTolerance * (1.0 + std::abs(up)));
-        if (violated) {
+        // Strict: the violation of every optimal point is the same, so the
+        // row is pinned there. Damped: the levels below may lessen it but not
+        // add to it (continuous as the row crosses its bound).
+        if (violated && settings_.damping <= 0.0) {
           fixEquality(lv, i, r, x);
         } else {
           fixedLower_[r] = std::min(lo, a);

@@ -15,7 +15,10 @@
 //
 // With CascadeSettings::damping = λ, the soft levels' QPs use λ² for eps
 // (damped least squares, the levels below keeping the null space of the
-// values reached).
+// equality values reached). A damped level's inequality rows keep their
+// bounds widened to the value reached, violated or not: a lower level may
+// lessen a violation above it but not add to it, so the command does not
+// jump as a row crosses its bound.
 //
 // Tolerance: residuals agree with the exact definition to ~1e-7 (relative to
 // the data's scale) for well-conditioned problems; the eps regularisation
@@ -40,8 +43,9 @@ struct CascadeSettings {
   double regularization = 1e-10;  ///< eps on ||x||^2 in the level QPs
   /// λ > 0: every soft level's QP minimises ||w||^2 + λ^2 ||x||^2 instead
   /// (damped least squares: a near-singular task direction of singular value
-  /// σ gets σ/(σ² + λ²) of its target, not 1/σ); its rows are then fixed at
-  /// the values it reached, as always. 0: the strict hierarchy.
+  /// σ gets σ/(σ² + λ²) of its target, not 1/σ); its equality rows are then
+  /// fixed at the values it reached, its inequality rows keep their bounds
+  /// widened to the value reached. 0: the strict hierarchy.
   /// (NativeSettings::damping has the same semantics.)
   double damping = 0.0;
   double fixTolerance = 1e-6;     ///< a row violated by more than this (x (1 + |bound|)) is fixed as equality

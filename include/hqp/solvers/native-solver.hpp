@@ -102,8 +102,9 @@ struct NativeSettings {
   /// budget. When it runs out: status TimeLimit, see the header comment.
   double timeBudget = 0.0;
   /// λ > 0: damped levels, with the damped cascade's semantics (every soft
-  /// level minimises ½‖w‖² + ½λ²‖x‖², its equality and violated rows then
-  /// keep the values reached, its satisfied rows their bounds): a near-
+  /// level minimises ½‖w‖² + ½λ²‖x‖², its equality rows then keep the
+  /// values reached, its inequality rows their bounds widened to the value
+  /// reached): a near-
   /// singular direction of singular value σ gets σ/(σ² + λ²) of its target,
   /// not 1/σ, and no rank decision is needed within a level. Solved level by
   /// level (src/solvers/native/damped.cpp). 0: the strict hierarchy.

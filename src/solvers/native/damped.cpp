@@ -3,12 +3,13 @@
 // solved level by level in the null space of what the levels above fixed.
 //
 // Level k minimises  ½ Σ_i dist(a_i x, [l_i, u_i])² + ½ λ² ‖x‖²  (its rows
-// soft) subject to the levels above: their equality rows and violated
-// inequality rows are fixed at the values they reached (the frozen rows:
-// x = x₀ + Z d with Z an orthonormal basis of their null space, grown by one
-// Householder reflection per independent row), their satisfied inequality
-// rows and the hard level's inequality rows keep their bounds (the constraint
-// rows). A damped level's solution is a single point, so (unlike the plain
+// soft) subject to the levels above: their equality rows are fixed at the
+// values they reached (the frozen rows: x = x₀ + Z d with Z an orthonormal
+// basis of their null space, grown by one Householder reflection per
+// independent row); their inequality rows keep their bounds, widened to hold
+// the value reached (the constraint rows): a lower level may lessen a
+// violation above it but not add to it, and nothing jumps as a row crosses
+// its bound. A damped level's solution is a single point, so (unlike the plain
 // hierarchy) a constraint row that holds level k at its bound is level k's
 // active constraint, never part of a higher level's least squares.
 //
@@ -26,7 +27,8 @@
 // the wrong sign; none: the level is optimal and freezes. Every iteration
 // lowers the level's objective (the least-squares surrogate equals it at the
 // start of each step and bounds it above along the step), so levels finished
-// are final: lower levels never change their rows' values or bounds.
+// are final: lower levels never change their equality rows' values nor add
+// to the violation of their inequality rows.
 //
 // The hard level is solved the same way with a tiny damping (1e-9 of its
 // largest row norm): it only has to reach a point of least violation, from
@@ -275,9 +277,9 @@ void NativeSolver::dampedFreeze(const Hierarchy& h, int k) {
     const int row = off_[k] + i;
     if (role_[row] != RoleOwn) continue;
     const double lo = lv.lower[i], up = lv.upper[i], v = rowValue(row, x_);
-    const bool violated = status_[row] == Equal || (status_[row] != Off && violatedSide(lo, up, v) == status_[row]);
+    const bool equality = status_[row] == Equal;
     status_[row] = Off;
-    if (!violated) {  // satisfied: keeps its bounds (widened to hold v) for the levels below
+    if (!equality) {  // an inequality keeps its bounds, widened to hold v, for the levels below
       role_[row] = RoleConstraint;
       wasFrozen_[row] = 0;
       cLo_[row] = std::min(lo, v);
