@@ -50,13 +50,13 @@
 #include <cmath>
 
 #include "../householder.hpp"
-#include "hqp/solvers/native-solver.hpp"
+#include "native-impl.hpp"
 
 namespace hqp {
 
 namespace hh = householder;
 
-void NativeSolver::setupDamped() {
+void NativeSolver::Impl::setupDamped() {
   const int n1 = std::max(n_, 1);
   int maxRows = 0;
   for (int k = 0; k < L_; ++k) maxRows = std::max(maxRows, rows_[k]);
@@ -84,7 +84,7 @@ void NativeSolver::setupDamped() {
   ckReusable_ = false;
 }
 
-int NativeSolver::dampedNullSpace() {
+int NativeSolver::Impl::dampedNullSpace() {
   // Bt = Zᵀ C_Wᵀ = Q R (Householder, in place); a W row whose column is
   // (numerically) in the span of the ones before it is implied by them and
   // leaves W. Y = Z Q: its columns from nW_ on span the null space of C_W in Z.
@@ -114,12 +114,12 @@ int NativeSolver::dampedNullSpace() {
   return nz - j;
 }
 
-double NativeSolver::dampedTarget(const Level& lv, int row) const {
+double NativeSolver::Impl::dampedTarget(const Level& lv, int row) const {
   const int i = local_[row];
   return status_[row] == Upper ? lv.upper[i] : lv.lower[i];
 }
 
-void NativeSolver::dampedStep(const Hierarchy& h, int k, double lambda, int q) {
+void NativeSolver::Impl::dampedStep(const Hierarchy& h, int k, double lambda, int q) {
   p_.setZero();
   if (q == 0) return;
   const Level& lv = h.levels[k];
@@ -164,7 +164,7 @@ void NativeSolver::dampedStep(const Hierarchy& h, int k, double lambda, int q) {
   }
 }
 
-void NativeSolver::dampedStepFewRows(const Level& lv, int k, double lambda, int q) {
+void NativeSolver::Impl::dampedStepFewRows(const Level& lv, int k, double lambda, int q) {
   // Fewer rows m in the least squares than freedom q (a task below a box):
   // with f = e + Yᵀx the problem is min ‖G f − b‖² + λ²‖f‖², b = r + G Yᵀx;
   // Gᵀ = Q₁ R₁ (Householder, q x m) gives f = Q₁ u, u the m x m damped least
@@ -214,7 +214,7 @@ void NativeSolver::dampedStepFewRows(const Level& lv, int k, double lambda, int 
   }
 }
 
-bool NativeSolver::dampedUpdateOwn(const Hierarchy& h, int k) {
+bool NativeSolver::Impl::dampedUpdateOwn(const Hierarchy& h, int k) {
   // Inequality rows of level k in the least squares when violated, out of it
   // when the step took them inside (by more than the tolerance).
   const Level& lv = h.levels[k];
@@ -235,7 +235,7 @@ bool NativeSolver::dampedUpdateOwn(const Hierarchy& h, int k) {
   return changed;
 }
 
-int NativeSolver::dampedRelease(const Hierarchy& h, int k, double lambda) {
+int NativeSolver::Impl::dampedRelease(const Hierarchy& h, int k, double lambda) {
   // KKT of level k on the working set: Zᵀ (g + C_Wᵀ μ) = 0, g the gradient
   // of its objective; a row at its upper bound needs μ >= 0, at its lower μ <= 0.
   if (nW_ == 0) return -1;
@@ -270,7 +270,7 @@ int NativeSolver::dampedRelease(const Hierarchy& h, int k, double lambda) {
   return worst;
 }
 
-void NativeSolver::dampedFreeze(const Hierarchy& h, int k) {
+void NativeSolver::Impl::dampedFreeze(const Hierarchy& h, int k) {
   const Level& lv = h.levels[k];
   const double hyst = std::max(1.0, s_.rankHysteresis);
   for (int i = 0; i < rows_[k]; ++i) {
@@ -305,9 +305,9 @@ void NativeSolver::dampedFreeze(const Hierarchy& h, int k) {
   }
 }
 
-SolveStatus NativeSolver::solveSharedLevels(const Hierarchy& h, const HierarchicalSolver& donorBase, int shared,
-                                            HierarchySolution& out) {
-  const auto* d = dynamic_cast<const NativeSolver*>(&donorBase);
+SolveStatus NativeSolver::Impl::solveSharedLevels(const Hierarchy& h, const HierarchicalSolver& donorBase, int shared,
+                                                  HierarchySolution& out) {
+  const Impl* d = of(donorBase);
   const int L = static_cast<int>(h.levels.size());
   bool fits = s_.damping > 0.0 && d && d != this && shared > 0 && shared <= L && d->ckReusable_ &&
               d->ckLevels_ >= shared && d->n_ == h.n && d->s_.damping == s_.damping &&
@@ -338,8 +338,8 @@ SolveStatus NativeSolver::solveSharedLevels(const Hierarchy& h, const Hierarchic
   return solveDamped(h, out, start, shared);
 }
 
-SolveStatus NativeSolver::solveDamped(const Hierarchy& h, HierarchySolution& out,
-                                      std::chrono::steady_clock::time_point start, int first) {
+SolveStatus NativeSolver::Impl::solveDamped(const Hierarchy& h, HierarchySolution& out,
+                                            std::chrono::steady_clock::time_point start, int first) {
   using Clock = std::chrono::steady_clock;
   if (first == 0) {
     const bool warm = warm_ && s_.warmStart && x_.allFinite();

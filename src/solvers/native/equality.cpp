@@ -1,7 +1,7 @@
 // The native solver's equality hierarchy of a working set: level by level
 // in the null space left above (Householder QR with column pivoting: rank,
 // least-squares least-norm step, the next basis).
-#include "hqp/solvers/native-solver.hpp"
+#include "native-impl.hpp"
 
 #include "../householder.hpp"
 
@@ -11,7 +11,7 @@
 #include <stdexcept>
 
 namespace hqp {
-void NativeSolver::collect(const Hierarchy& h) {
+void NativeSolver::Impl::collect(const Hierarchy& h) {
   for (int k = 0; k < L_; ++k) {
     const Level& lv = h.levels[k];
     int cnt = 0;
@@ -25,7 +25,7 @@ void NativeSolver::collect(const Hierarchy& h) {
   }
 }
 
-bool NativeSolver::determines(const Hierarchy& h, int k) {
+bool NativeSolver::Impl::determines(const Hierarchy& h, int k) {
   // Equality rows of full column rank: a strictly convex level, whose
   // minimiser over what the levels above leave is a single point. The rank
   // is kept while the rows stay the same (a posture task's usually do).
@@ -42,7 +42,7 @@ bool NativeSolver::determines(const Hierarchy& h, int k) {
   return fullRank_[k] == 1;
 }
 
-std::uint64_t NativeSolver::stateKey() const {
+std::uint64_t NativeSolver::Impl::stateKey() const {
   std::uint64_t key = 1469598103934665603ull;  // FNV-1a over the row states
   for (int row = 0; row < M_; ++row) {
     const unsigned v = static_cast<unsigned>(status_[row] + 4) | (keep_[row] ? 16u : 0u) | (recent_[row] ? 32u : 0u);
@@ -51,12 +51,12 @@ std::uint64_t NativeSolver::stateKey() const {
   return key;
 }
 
-const double* NativeSolver::basis(int k) const {
+const double* NativeSolver::Impl::basis(int k) const {
   const int b = zOf_[k];
   return Z_[b].data() + static_cast<long>(zStart_[b]) * n_;
 }
 
-void NativeSolver::solveEquality(bool factored) {
+void NativeSolver::Impl::solveEquality(bool factored) {
   namespace hh = householder;
   xStar_.setZero();
   const int ldT = static_cast<int>(T_.rows());
@@ -143,7 +143,7 @@ void NativeSolver::solveEquality(bool factored) {
   rdim_[L_] = r;
 }
 
-void NativeSolver::nextBasis(int k, const double* Z, bool identity, int r, int rho) {
+void NativeSolver::Impl::nextBasis(int k, const double* Z, bool identity, int r, int rho) {
   // The basis of what level k leaves: Z Q(:, rho..r−1), into Z_[k+1]'s
   // columns rho..r−1. Either Q's q = r − rho trailing columns, formed by the
   // reflections backwards on (0, I_q) (4 q S flops, S = Σ_{j<rho} (r − j)),

@@ -3,7 +3,7 @@
 // and its result. The equality solves are in equality.cpp, the optimality
 // checks (multipliers, the cone test) in optimality.cpp, the damped mode in
 // damped.cpp.
-#include "hqp/solvers/native-solver.hpp"
+#include "native-impl.hpp"
 
 #include "../householder.hpp"
 
@@ -14,17 +14,17 @@
 
 namespace hqp {
 
-NativeSolver::NativeSolver(NativeSettings settings) : s_(settings) {
+NativeSolver::Impl::Impl(NativeSettings settings) : s_(settings) {
   if (!(s_.damping >= 0.0) || !std::isfinite(s_.damping))
     throw std::invalid_argument("NativeSettings::damping must be finite and >= 0");
 }
 
-void NativeSolver::reset() {
+void NativeSolver::Impl::reset() {
   warm_ = false;
   std::fill(lastRank_.begin(), lastRank_.end(), 0);
 }
 
-void NativeSolver::setup(const Hierarchy& shape) {
+void NativeSolver::Impl::setup(const Hierarchy& shape) {
   n_ = shape.n;
   L_ = static_cast<int>(shape.levels.size());
   rows_.assign(L_, 0);
@@ -86,7 +86,7 @@ void NativeSolver::setup(const Hierarchy& shape) {
   warm_ = false;
 }
 
-bool NativeSolver::fitsShape(const Hierarchy& h) const {
+bool NativeSolver::Impl::fitsShape(const Hierarchy& h) const {
   bool same = h.n == n_ && static_cast<int>(h.levels.size()) == L_;
   for (int k = 0; same && k < L_; ++k) same = h.levels[k].rows() == rows_[k];
   return same;
@@ -110,7 +110,7 @@ void copyRowsWithNorms(const double* src, int m, int n, double* dst, double* nor
 }
 }  // namespace
 
-void NativeSolver::loadRows(const Hierarchy& h) {
+void NativeSolver::Impl::loadRows(const Hierarchy& h) {
   if (!fitsShape(h)) setup(h);
   // Plain loops: for a few columns Eigen's block assignment costs more in
   // dispatch; a 7-joint arm's n unrolled.
@@ -123,17 +123,15 @@ void NativeSolver::loadRows(const Hierarchy& h) {
   }
 }
 
-SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) { return solveStrict(h, out, nullptr); }
-
-SolveStatus NativeSolver::solveReusing(const Hierarchy& h, const Reuse& hint, HierarchySolution& out) {
+SolveStatus NativeSolver::Impl::solveReusing(const Hierarchy& h, const Reuse& hint, HierarchySolution& out) {
   if (!hint.donor) return solve(h, out);
   return hint.kind == Reuse::Kind::SameRows ? solveSameRows(h, *hint.donor, out)
                                             : solveSharedLevels(h, *hint.donor, hint.sharedLevels, out);
 }
 
-SolveStatus NativeSolver::solveSameRows(const Hierarchy& h, const HierarchicalSolver& donorBase,
-                                        HierarchySolution& out) {
-  const auto* d = dynamic_cast<const NativeSolver*>(&donorBase);
+SolveStatus NativeSolver::Impl::solveSameRows(const Hierarchy& h, const HierarchicalSolver& donorBase,
+                                              HierarchySolution& out) {
+  const Impl* d = of(donorBase);
   const bool fits = s_.damping == 0.0 && d && d != this && d->n_ == h.n && d->rows_.size() == h.levels.size() && [&] {
     for (std::size_t k = 0; k < h.levels.size(); ++k)
       if (d->rows_[k] != h.levels[k].rows()) return false;
@@ -142,7 +140,7 @@ SolveStatus NativeSolver::solveSameRows(const Hierarchy& h, const HierarchicalSo
   return solveStrict(h, out, fits ? d : nullptr);
 }
 
-SolveStatus NativeSolver::solveStrict(const Hierarchy& h, HierarchySolution& out, const NativeSolver* rowsFrom) {
+SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolution& out, const Impl* rowsFrom) {
   using Clock = std::chrono::steady_clock;
   const Clock::time_point start = s_.timeBudget > 0.0 ? Clock::now() : Clock::time_point{};
   reusedFactors_ = false;
@@ -321,7 +319,8 @@ SolveStatus NativeSolver::solveStrict(const Hierarchy& h, HierarchySolution& out
   return finish(h, out, status, solved, it);
 }
 
-SolveStatus NativeSolver::finish(const Hierarchy& h, HierarchySolution& out, SolveStatus status, int solved, int it) {
+SolveStatus NativeSolver::Impl::finish(const Hierarchy& h, HierarchySolution& out, SolveStatus status, int solved,
+                                       int it) {
   std::copy(rank_.begin(), rank_.end(), lastRank_.begin());
   if (!x_.allFinite()) {
     status = SolveStatus::NumericalFailure;
@@ -363,5 +362,29 @@ SolveStatus NativeSolver::finish(const Hierarchy& h, HierarchySolution& out, Sol
   out.iterations = it;
   return status;
 }
+
+const NativeSolver::Impl* NativeSolver::Impl::of(const HierarchicalSolver& solver) {
+  const auto* native = dynamic_cast<const NativeSolver*>(&solver);
+  return native ? native->impl_.get() : nullptr;
+}
+
+// The public facade.
+NativeSolver::NativeSolver(NativeSettings settings) : impl_(std::make_unique<Impl>(settings)) {}
+NativeSolver::~NativeSolver() = default;
+NativeSolver::NativeSolver(NativeSolver&&) noexcept = default;
+NativeSolver& NativeSolver::operator=(NativeSolver&&) noexcept = default;
+void NativeSolver::setup(const Hierarchy& shape) { impl_->setup(shape); }
+SolveStatus NativeSolver::solve(const Hierarchy& h, HierarchySolution& out) { return impl_->solve(h, out); }
+SolveStatus NativeSolver::solveReusing(const Hierarchy& h, const Reuse& hint, HierarchySolution& out) {
+  return impl_->solveReusing(h, hint, out);
+}
+SolverCapabilities NativeSolver::capabilities() const {
+  const double damping = impl_->s_.damping;
+  return {damping > 0.0, damping == 0.0};
+}
+bool NativeSolver::lastReusedFactorization() const { return impl_->reusedFactors_; }
+void NativeSolver::reset() { impl_->reset(); }
+const NativeSettings& NativeSolver::settings() const { return impl_->s_; }
+int NativeSolver::lastIterations() const { return impl_->lastIterations_; }
 
 }  // namespace hqp

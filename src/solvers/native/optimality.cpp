@@ -1,7 +1,7 @@
 // The native solver's optimality check at a full step: rows that leave
 // (over-satisfied, or a wrong-signed multiplier below), and the cone test
 // where the multipliers are not unique.
-#include "hqp/solvers/native-solver.hpp"
+#include "native-impl.hpp"
 
 #include "../householder.hpp"
 
@@ -11,7 +11,7 @@
 #include <stdexcept>
 
 namespace hqp {
-void NativeSolver::multipliers(int k, const Eigen::VectorXd& g) {
+void NativeSolver::Impl::multipliers(int k, const Eigen::VectorXd& g) {
   // Σ_{j<k} A_jᵀ μ_j = g, level by level from k − 1 up: the part of g in
   // span(Z_{j−1}) is level j's (rows above vanish there), μ_j = R⁻¹ Qᵀ Zᵀ g
   // through level j's factorization (the basic solution: dependent rows get 0).
@@ -44,14 +44,14 @@ void NativeSolver::multipliers(int k, const Eigen::VectorXd& g) {
   }
 }
 
-void NativeSolver::noteRelease(int row) {
+void NativeSolver::Impl::noteRelease(int row) {
   releasedRow_ = row;
   releasedFrom_ = status_[row];
   releasedRecent_ = recent_[row];
   recent_[row] = 1;
 }
 
-bool NativeSolver::release(const Hierarchy& h) {
+bool NativeSolver::Impl::release(const Hierarchy& h) {
   for (int k = 0; k < L_; ++k)
     for (int j = 0; j < nAct_[k]; ++j) {
       const int row = act_[off_[k] + j];
@@ -165,7 +165,7 @@ bool NativeSolver::release(const Hierarchy& h) {
   return false;
 }
 
-void NativeSolver::coneExtend(int k) {
+void NativeSolver::Impl::coneExtend(int k) {
   // B(k): the non-tight working rows of levels < k, as columns of Bᵀ in a
   // Householder QR with column pivoting, grown level by level over one
   // release() pass (the levels above k' < k are a prefix of those above k):
@@ -199,7 +199,7 @@ void NativeSolver::coneExtend(int k) {
   }
 }
 
-bool NativeSolver::coneTest(int k, const Eigen::VectorXd& grad) {
+bool NativeSolver::Impl::coneTest(int k, const Eigen::VectorXd& grad) {
   // The directions that keep every level < k as it is, apart from tight
   // inequality rows moving inward: P = null(B), B the other working rows of
   // levels < k (equalities, and rows held at a nonzero slack, which a lexicographic
