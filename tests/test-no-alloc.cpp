@@ -195,7 +195,7 @@ TEST(NoAlloc, TransitionStackTicks) {
       diagnostics::startCountingAllocations();
       s.setBeta(lim, 0.5 + 0.5 * std::sin(3.0 * t));
       s.taskRows(a).lower[0] = s.taskRows(a).upper[0] = std::cos(t);
-      s.solve(t);
+      s.tick(t);
       counted += diagnostics::stopCountingAllocations();
       ++ticks;
     }

@@ -202,7 +202,7 @@ RunResult run(const Case& c, double dt, const std::string& solver) {
 #ifdef HQP_COUNT_ALLOCATIONS
     diagnostics::startCountingAllocations();
 #endif
-    const SolveStatus status = s.solve(t);
+    const SolveStatus status = s.tick(t);
 #ifdef HQP_COUNT_ALLOCATIONS
     const std::size_t allocated = diagnostics::stopCountingAllocations();
     if (!s.tookUpQueue() && !requested) out.allocations += allocated;  // a request's tick may allocate

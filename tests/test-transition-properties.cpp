@@ -172,7 +172,7 @@ double maxStep(Trial& tr, bool reorder, double dt) {
   s.setOrder(tr.before);
   Structure after;
   const int old = reorder ? -1 : replaced(tr, after);
-  s.solve(-dt);
+  s.tick(-dt);
   Eigen::VectorXd prev = s.x();
   if (reorder)
     s.reorder(tr.after, 0.0, 1.0);
@@ -181,7 +181,7 @@ double maxStep(Trial& tr, bool reorder, double dt) {
   double worst = 0.0;
   const int ticks = static_cast<int>(std::lround(1.0 / dt)) + 2;
   for (int k = 0; k <= ticks; ++k) {
-    s.solve(k * dt);
+    s.tick(k * dt);
     worst = std::max(worst, (s.x() - prev).norm());
     prev = s.x();
   }
@@ -198,7 +198,7 @@ struct Tally {
 void checkTick(TransitionStack& s, double t, const Reference& ref, const std::string& solver, const char* when,
                int trial, Tally& tally) {
   const auto start = std::chrono::steady_clock::now();
-  const SolveStatus status = s.solve(t);
+  const SolveStatus status = s.tick(t);
   tally.slowest =
       std::max(tally.slowest, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   ++tally.ticks;
@@ -226,7 +226,7 @@ void runReorders(const std::string& solver, int trials, unsigned seed, Tally& ta
     if (!x0.ok || !x1.ok) continue;
     s.reorder(tr.after, 0.0, 1.0, Profile::Quintic);
     checkTick(s, 0.0, x0, solver, "start", i, tally);
-    s.solve(0.5);
+    s.tick(0.5);
     checkTick(s, 1.0, x1, solver, "end", i, tally);
     EXPECT_EQ(sorted(s.order()), sorted(tr.after)) << solver << " trial " << i;
     checkTick(s, 1.001, x1, solver, "after the end", i, tally);
@@ -283,7 +283,7 @@ TEST_P(TransitionProperties, ReplacesInSharedLevelsEndInTheReplacedPlace) {
     if (!x0.ok || !x1.ok) continue;
     s.replace(old, tr.spare, 0.0, 1.0);
     checkTick(s, 0.0, x0, solver, "start", i, t);
-    s.solve(0.5);
+    s.tick(0.5);
     checkTick(s, 1.0, x1, solver, "end", i, t);
     EXPECT_EQ(sorted(s.order()), sorted(after)) << "trial " << i;
     checkTick(s, 1.001, x1, solver, "after the end", i, t);

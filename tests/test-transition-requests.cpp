@@ -56,7 +56,7 @@ TEST(Transitions, SolveCounts) {
         s.reorder({{ids[0]}, {ids[2]}, {ids[1]}}, 0.0, 1.0);
         break;
     }
-    s.solve(0.5);
+    s.tick(0.5);
     return Count{s.hqpSolves(), s.levelSolves()};
   };
   const char* names[] = {"insert below", "insert above", "replace", "swap 2", "swap lower 2 of 3"};
@@ -121,7 +121,7 @@ TEST(Transitions, SkippingIdleReferencesGivesTheSameCommand) {
         stacks.push_back(std::move(s));
       }
       for (double t : {0.0, 0.2, 0.5, 0.8, 1.0, 1.1}) {
-        for (auto& s : stacks) ASSERT_NE(s->solve(t), SolveStatus::NumericalFailure);
+        for (auto& s : stacks) ASSERT_NE(s->tick(t), SolveStatus::NumericalFailure);
         EXPECT_LT((stacks[0]->x() - stacks[1]->x()).norm(), 1e-7 * (1 + stacks[0]->x().norm()))
             << "scenario " << scenario << " t=" << t;
         solves[0] += stacks[0]->hqpSolves();
@@ -159,8 +159,8 @@ TEST(Transitions, SharingGivesTheSameCommand) {
         s->reorder({{0}, {1}, {4}, {3}, {2}}, 0.0, 1.0);
       }
       for (double t : {0.0, 0.3, 0.7, 1.0}) {
-        stacks[0]->solve(t);
-        stacks[1]->solve(t);
+        stacks[0]->tick(t);
+        stacks[1]->tick(t);
         EXPECT_LT((stacks[0]->x() - stacks[1]->x()).norm(), 1e-7 * (1 + stacks[0]->x().norm())) << "t=" << t;
         levelSolves[0] += stacks[0]->levelSolves();
         levelSolves[1] += stacks[1]->levelSolves();
@@ -175,16 +175,16 @@ TEST(Transitions, ReversalContinuesFromTheCurrentBeta) {
   RandomStack r = makeStack(rng, 5, 2, false);
   r.stack->setOrder({{r.ids[0]}});
   r.stack->insert(r.ids[1], 0, true, 0.0, 1.0, Profile::Linear);
-  r.stack->solve(0.6);
+  r.stack->tick(0.6);
   const double b = r.stack->beta(r.ids[1]);
   EXPECT_NEAR(b, 0.6, 1e-12);
   r.stack->remove(r.ids[1], 0.6, 1.0, Profile::Linear);
   EXPECT_EQ(r.stack->phase(r.ids[1]), TaskPhase::Removing);
-  r.stack->solve(0.6);
+  r.stack->tick(0.6);
   EXPECT_NEAR(r.stack->beta(r.ids[1]), b, 1e-12);  // no jump
-  r.stack->solve(1.1);
+  r.stack->tick(1.1);
   EXPECT_NEAR(r.stack->beta(r.ids[1]), 0.3, 1e-12);
-  r.stack->solve(1.6);
+  r.stack->tick(1.6);
   EXPECT_EQ(r.stack->phase(r.ids[1]), TaskPhase::Absent);
   EXPECT_EQ(r.stack->order().size(), 1u);
 }
@@ -232,9 +232,9 @@ TEST(Transitions, BadRowsAreRefusedAndChangeNothing) {
     s->hardRows().lower.setConstant(-1.0);
     s->hardRows().upper.setConstant(1.0);
     s->setOrder({{0}, {1}, {2}});
-    s->solve(0.0);
+    s->tick(0.0);
     s->reorder({{2}, {0}, {1}}, 0.0, 1.0);
-    s->solve(0.2);
+    s->tick(0.2);
     return s;
   };
   for (const Case& c : cases) {
@@ -242,14 +242,14 @@ TEST(Transitions, BadRowsAreRefusedAndChangeNothing) {
     const Level good = a->taskRows(1);
     c.spoil(a->taskRows(1));
     try {
-      a->solve(0.4);
+      a->tick(0.4);
       ADD_FAILURE() << c.what << ": accepted";
     } catch (const std::invalid_argument& e) {
       EXPECT_NE(std::string(e.what()).find(c.expect), std::string::npos) << c.what << ": " << e.what();
     }
     a->taskRows(1) = good;
     for (double t : {0.4, 0.6, 1.2}) {
-      ASSERT_EQ(a->solve(t), b->solve(t)) << c.what;
+      ASSERT_EQ(a->tick(t), b->tick(t)) << c.what;
       for (int i = 0; i < 5; ++i) EXPECT_EQ(a->x()[i], b->x()[i]) << c.what << " t = " << t;
       EXPECT_EQ(a->beta(2), b->beta(2));
     }
@@ -257,31 +257,31 @@ TEST(Transitions, BadRowsAreRefusedAndChangeNothing) {
   // The hard rows, the time, the row counts.
   auto a = make(), b = make();
   a->hardRows().lower[3] = std::nan("");
-  EXPECT_THROW(a->solve(0.4), std::invalid_argument);
+  EXPECT_THROW(a->tick(0.4), std::invalid_argument);
   a->hardRows().lower[3] = -1.0;
   a->hardRows().upper[2] = -2.0;
   try {
-    a->solve(0.4);
+    a->tick(0.4);
     ADD_FAILURE() << "hard lower > upper accepted";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("hard rows 'box': lower[2] = -1 > upper[2] = -2"), std::string::npos)
         << e.what();
   }
   a->hardRows().upper[2] = 1.0;
-  EXPECT_THROW(a->solve(std::nan("")), std::invalid_argument);
-  EXPECT_THROW(a->solve(kInf), std::invalid_argument);
+  EXPECT_THROW(a->tick(std::nan("")), std::invalid_argument);
+  EXPECT_THROW(a->tick(kInf), std::invalid_argument);
   EXPECT_THROW(a->setHardRows(-1), std::invalid_argument);
   EXPECT_EQ(a->hardRows().rows(), 5);
   EXPECT_THROW(a->insert(0, 0, true, std::nan(""), 1.0), std::invalid_argument);
   EXPECT_THROW(a->addTask("neg", -1), std::invalid_argument);
-  EXPECT_EQ(a->solve(0.4), b->solve(0.4));
+  EXPECT_EQ(a->tick(0.4), b->tick(0.4));
   EXPECT_EQ(a->x(), b->x());
   // A removed task's rows are no longer read.
-  a->solve(1.5);
+  a->tick(1.5);
   a->remove(1, 1.5, 0.0);
-  a->solve(1.5);
+  a->tick(1.5);
   a->taskRows(1).A(0, 0) = std::nan("");
-  EXPECT_EQ(a->solve(1.6), SolveStatus::Optimal);
+  EXPECT_EQ(a->tick(1.6), SolveStatus::Optimal);
   EXPECT_TRUE(a->x().allFinite());
 }
 
@@ -311,7 +311,7 @@ TEST(Transitions, BadRequestsAreRefusedClearly) {
   EXPECT_THROW(s.replace(r.ids[0], r.ids[0], 0, 1), std::invalid_argument);  // still refused at once
   double started = -1.0;
   for (double t = 0.0; t < 4.0 && started < 0; t += 1e-3) {
-    s.solve(t);
+    s.tick(t);
     if (s.tookUpQueue()) started = t;
   }
   EXPECT_GE(started, 1.0);  // not before the reorder's end
@@ -330,7 +330,7 @@ TEST(Transitions, AReorderThatMovesAStateDrivenTaskIsRefused) {
   const int limit = r.ids[0], a = r.ids[1], b = r.ids[2];
   s.setOrder({{a}, {b}});
   s.insertStateDriven(limit, 0, true, 0.5);
-  s.solve(0.0);
+  s.tick(0.0);
   EXPECT_THROW(s.reorder({{a}, {limit}, {b}}, 0.0, 1.0), std::invalid_argument);
   EXPECT_EQ(s.queuedRequests(), 0);
   s.reorder({{limit}, {b}, {a}}, 0.0, 1.0);  // it keeps its rank: fine
@@ -342,7 +342,7 @@ TEST(Transitions, ZeroDurationIsAnImmediateSwitch) {
   RandomStack r = makeStack(rng, 5, 2, false);
   r.stack->setOrder({{r.ids[0]}});
   r.stack->insert(r.ids[1], 0, true, 1.0, 0.0);
-  r.stack->solve(1.0);
+  r.stack->tick(1.0);
   const Eigen::VectorXd x1 = plainSolution(*r.stack, {{r.ids[1]}, {r.ids[0]}});
   EXPECT_LT((r.stack->x() - x1).norm(), tol(x1));
   EXPECT_EQ(r.stack->phase(r.ids[1]), TaskPhase::Settled);
@@ -353,7 +353,7 @@ TEST(Transitions, ProblemsCanBeDumpedAndReplayed) {
   RandomStack r = makeStack(rng, 6, 3, true);
   r.stack->setOrder({{r.ids[0]}, {r.ids[1]}});
   r.stack->insert(r.ids[2], 1, true, 0.0, 1.0);
-  r.stack->solve(0.5);
+  r.stack->tick(0.5);
   const auto problems = r.stack->problems();
   ASSERT_EQ(problems.size(), 2u);
   EXPECT_EQ(problems[0].name, "main");
@@ -387,7 +387,7 @@ double idleThroughAReorder(double dt) {
   for (double t = 0.0; t <= 1.2 + 1e-12; t += dt) {
     if (std::abs(t - 0.1) < dt / 2) s.reorder({{lim}, {b}, {a}}, t, 0.3);
     s.setBeta(lim, shape(Profile::Cubic, (t - 0.6) / 0.4));
-    EXPECT_EQ(s.solve(t), SolveStatus::Optimal);
+    EXPECT_EQ(s.tick(t), SolveStatus::Optimal);
     if (prev.size()) worst = std::max(worst, (s.x() - prev).norm());
     prev = s.x();
   }
@@ -428,8 +428,8 @@ TEST(Transitions, ARefusedRequestChangesNothing) {
       EXPECT_ANY_THROW(two.stack->replace(two.ids[1], two.ids[1], t, 0.3));  // never valid: at once
       refused += 1;
     }
-    one.stack->solve(t);
-    two.stack->solve(t);
+    one.stack->tick(t);
+    two.stack->tick(t);
     ASSERT_LT((one.stack->x() - two.stack->x()).norm(), 1e-12) << "t = " << t;
   }
   EXPECT_EQ(refused, 1);
@@ -447,11 +447,11 @@ TEST(Transitions, SetOrderDuringARebaseStartsClean) {
   r.stack->setOrder({{r.ids[0]}, {r.ids[1]}, {r.ids[2]}});
   r.stack->remove(r.ids[0], 0.0, 0.3);
   r.stack->insert(r.ids[3], 1, true, 0.1, 0.3);
-  for (double t = 0.0; t < 0.5; t += 1e-3) r.stack->solve(t);  // the insertion rebases from 0.4 on
+  for (double t = 0.0; t < 0.5; t += 1e-3) r.stack->tick(t);  // the insertion rebases from 0.4 on
   EXPECT_TRUE(r.stack->busy());
   r.stack->setOrder({{r.ids[1]}, {r.ids[2]}});
   EXPECT_FALSE(r.stack->busy());
-  EXPECT_EQ(r.stack->solve(0.5), SolveStatus::Optimal);
+  EXPECT_EQ(r.stack->tick(0.5), SolveStatus::Optimal);
   EXPECT_LT((r.stack->x() - plainSolution(*r.stack, {{r.ids[1]}, {r.ids[2]}})).norm(), tol(r.stack->x()));
 }
 
@@ -475,7 +475,7 @@ TEST(Transitions, TheCommandSolvesTheMainProblemWhenAReorderEnds) {
     if (std::abs(t - 0.0) < 5e-4) r.stack->reorder({{b}, {a}, {c}}, t, 0.3);
     if (std::abs(t - 0.1) < 5e-4) r.stack->remove(c, t, 0.4);  // behind the reorder in the chain
     const bool busy = r.stack->busy();
-    ASSERT_EQ(r.stack->solve(t), SolveStatus::Optimal);
+    ASSERT_EQ(r.stack->tick(t), SolveStatus::Optimal);
     const double step = prev.size() ? (r.stack->x() - prev).norm() : 0.0;
     prev = r.stack->x();
     worstStep = std::max(worstStep, step);

@@ -90,14 +90,14 @@ TEST(Transitions, InsertAtEveryLevelHasExactEndpoints) {
           next.insert(next.begin() + level, std::vector<int>{T});
         r.stack->insert(T, level, !join, 0.0, 1.0);
         const Eigen::VectorXd x0 = plainSolution(*r.stack, old), x1 = plainSolution(*r.stack, next);
-        r.stack->solve(0.0);
+        r.stack->tick(0.0);
         EXPECT_LT((r.stack->x() - x0).norm(), tol(x0)) << "trial " << trial << " level " << level;
-        r.stack->solve(0.5);
-        r.stack->solve(1.0);
+        r.stack->tick(0.5);
+        r.stack->tick(1.0);
         EXPECT_LT((r.stack->x() - x1).norm(), tol(x1)) << "trial " << trial << " level " << level;
         EXPECT_EQ(r.stack->order(), next);
         EXPECT_EQ(r.stack->phase(T), TaskPhase::Settled);
-        r.stack->solve(1.1);  // after the switch: the new stack itself
+        r.stack->tick(1.1);  // after the switch: the new stack itself
         EXPECT_LT((r.stack->x() - x1).norm(), tol(x1));
         ++checked;
       }
@@ -119,10 +119,10 @@ TEST(Transitions, RemoveAndReplaceHaveExactEndpoints) {
     auto without = old;
     without.erase(without.begin() + k);
     r.stack->remove(r.ids[k], 0.0, 0.8);
-    r.stack->solve(0.0);
+    r.stack->tick(0.0);
     Eigen::VectorXd x0 = plainSolution(*r.stack, old), x1 = plainSolution(*r.stack, without);
     EXPECT_LT((r.stack->x() - x0).norm(), tol(x0)) << "remove, trial " << trial;
-    r.stack->solve(0.8);
+    r.stack->tick(0.8);
     EXPECT_LT((r.stack->x() - x1).norm(), tol(x1)) << "remove, trial " << trial;
     EXPECT_EQ(r.stack->order(), without);
     // Replace level k by the spare task.
@@ -130,11 +130,11 @@ TEST(Transitions, RemoveAndReplaceHaveExactEndpoints) {
     auto replaced = old;
     replaced[k] = {r.ids[L]};
     r.stack->replace(r.ids[k], r.ids[L], 1.0, 0.5);
-    r.stack->solve(1.0);
+    r.stack->tick(1.0);
     x1 = plainSolution(*r.stack, replaced);
     EXPECT_LT((r.stack->x() - x0).norm(), tol(x0)) << "replace, trial " << trial;
-    r.stack->solve(1.25);
-    r.stack->solve(1.5);
+    r.stack->tick(1.25);
+    r.stack->tick(1.5);
     EXPECT_LT((r.stack->x() - x1).norm(), tol(x1)) << "replace, trial " << trial;
     EXPECT_EQ(r.stack->order(), replaced);
   }
@@ -155,9 +155,9 @@ TEST(Transitions, PaperScaledAuxiliaryKeepsEndpoints) {
     const Eigen::VectorXd x0 = plainSolution(*view.stack, {{ids[0]}, {ids[1]}});
     const Eigen::VectorXd x1 = plainSolution(*view.stack, {{ids[2]}, {ids[1]}});
     view.stack->replace(ids[0], ids[2], 0.0, 1.0);
-    view.stack->solve(0.0);
+    view.stack->tick(0.0);
     EXPECT_LT((view.stack->x() - x0).norm(), tol(x0));
-    view.stack->solve(1.0);
+    view.stack->tick(1.0);
     EXPECT_LT((view.stack->x() - x1).norm(), tol(x1));
   }
 }
@@ -191,13 +191,13 @@ TEST(Transitions, RandomReordersHaveExactEndpoints) {
     }
     mixed += fall > 1 || rise > 1;
     const Eigen::VectorXd x0 = plainSolution(*r.stack, old), x1 = plainSolution(*r.stack, next);
-    r.stack->solve(0.0);
+    r.stack->tick(0.0);
     EXPECT_LT((r.stack->x() - x0).norm(), tol(x0)) << "trial " << trial;
-    r.stack->solve(0.5);
-    r.stack->solve(1.0);
+    r.stack->tick(0.5);
+    r.stack->tick(1.0);
     EXPECT_LT((r.stack->x() - x1).norm(), tol(x1)) << "trial " << trial;
     EXPECT_EQ(r.stack->order(), next);
-    r.stack->solve(1.001);
+    r.stack->tick(1.001);
     EXPECT_LT((r.stack->x() - x1).norm(), tol(x1)) << "after the switch, trial " << trial;
   }
   EXPECT_GT(nonAdjacent, 10);
@@ -223,11 +223,11 @@ TEST(Transitions, PaperFigure10NonAdjacentReorder) {
     EXPECT_EQ(s.phase(T1), paper ? TaskPhase::Falling : TaskPhase::Settled);
     EXPECT_EQ(s.phase(T2), TaskPhase::Rising);
     EXPECT_EQ(s.phase(T3), paper ? TaskPhase::Falling : TaskPhase::Rising);
-    s.solve(0.0);
+    s.tick(0.0);
     EXPECT_LT((s.x() - x0).norm(), tol(x0)) << toString(rule);
-    s.solve(2.5);
+    s.tick(2.5);
     EXPECT_EQ(s.hqpSolves(), paper ? 3 : 2);
-    s.solve(5.0);
+    s.tick(5.0);
     EXPECT_LT((s.x() - x1).norm(), tol(x1)) << toString(rule);
   }
 }
@@ -305,7 +305,7 @@ double maxStep(double dt, double duration, unsigned seed) {
     if (std::abs(t - 0.1) < dt / 2) s.insert(ids[2], 0, true, t, duration);
     if (std::abs(t - 0.2) < dt / 2) s.reorder({{ids[2]}, {ids[1]}, {ids[0]}, {ids[3]}}, t, duration);
     d.apply(s, ids, t);
-    EXPECT_EQ(s.solve(t), SolveStatus::Optimal);
+    EXPECT_EQ(s.tick(t), SolveStatus::Optimal);
     if (prev.size() && t > 0.05 && t < 0.75) worst = std::max(worst, (s.x() - prev).norm());
     prev = s.x();
   }
@@ -329,7 +329,7 @@ TEST(Transitions, StrictPriorityInsideTheTransitionProblem) {
     RandomStack r = makeStack(rng, 8, 4, true);
     r.stack->setOrder({{r.ids[0]}, {r.ids[1]}, {r.ids[2]}});
     r.stack->insert(r.ids[3], 2, true, 0.0, 1.0);  // between t1 and t2
-    r.stack->solve(0.4);
+    r.stack->tick(0.4);
     std::vector<double> before;
     for (const auto& l : r.stack->solution().levels) before.push_back(l.residual);
     // (a) The transition problem is a strict hierarchy: perturbing its last
@@ -344,7 +344,7 @@ TEST(Transitions, StrictPriorityInsideTheTransitionProblem) {
     // task only through its reference; levels above it are untouched.
     randomTask(rng, r.stack->taskRows(r.ids[2]), trial);
     r.stack->taskRows(r.ids[2]).A *= 5.0;
-    r.stack->solve(0.4);
+    r.stack->tick(0.4);
     const auto& after = r.stack->solution().levels;  // [hard, t0, t1, t3 (inserting), t2]
     for (std::size_t k = 0; k < 3; ++k)
       EXPECT_NEAR(after[k].residual, before[k], 1e-6) << "trial " << trial << " level " << k;
@@ -390,7 +390,7 @@ SevenResult sevenLimitsAndASwap(double dt, double swapAt, double signalsFrom, do
       s.setBeta(limits[j], buf.at(sig));
     }
     if (std::abs(t - swapAt) < dt / 2) s.reorder({s.order()[0], {post}, {ee}}, t, 1.0);
-    EXPECT_EQ(s.solve(t), SolveStatus::Optimal) << "t = " << t;
+    EXPECT_EQ(s.tick(t), SolveStatus::Optimal) << "t = " << t;
     if (prev.size()) res.worst = std::max(res.worst, (s.x() - prev).norm());
     prev = s.x();
   }

@@ -344,21 +344,21 @@ NB_MODULE(_hqp, m) {
            "initial_beta"_a = 0.0, "Inserts a task whose beta the caller sets every tick (setBeta).")
       .def("setBeta", &TransitionStack::setBeta, "id"_a, "beta"_a,
            "Sets a state-driven task's beta for the next solve.")
-      .def("solve", &TransitionStack::solve, "t"_a,
+      .def("tick", &TransitionStack::tick, "t"_a,
            "The tick at time t: advances beta, starts queued requests, solves every problem, retires finished "
            "transitions.")
       .def_prop_ro("x", [](const TransitionStack& s) { return Vec(s.x()); })
       .def("solution", &TransitionStack::solution, nb::rv_policy::reference_internal,
-           "The main problem's solution of the last solve.")
+           "The main problem's solution of the last tick.")
       .def("mainProblem", &TransitionStack::mainProblem, nb::rv_policy::reference_internal,
-           "The main problem of the last solve.")
-      .def("hqpSolves", &TransitionStack::hqpSolves, "Hierarchies solved in the last solve (main and auxiliary).")
+           "The main problem of the last tick.")
+      .def("hqpSolves", &TransitionStack::hqpSolves, "Hierarchies solved in the last tick (main and auxiliary).")
       .def("qpSolves", &TransitionStack::qpSolves,
-           "QPs solved in the last solve, as the solvers count them (1 per hierarchy for native).")
-      .def("levelSolves", &TransitionStack::levelSolves, "Level QPs solved in the last solve (the paper's count).")
+           "QPs solved in the last tick, as the solvers count them (1 per hierarchy for native).")
+      .def("levelSolves", &TransitionStack::levelSolves, "Level QPs solved in the last tick (the paper's count).")
       .def("queuedRequests", &TransitionStack::queuedRequests, "requests waiting to start")
       .def("tookUpQueue", &TransitionStack::tookUpQueue,
-           "the last solve() started, dropped or re-checked a queued request (that tick may allocate)")
+           "the last tick() started, dropped or re-checked a queued request (that tick may allocate)")
       .def("droppedRequests", &TransitionStack::droppedRequests,
            "queued requests that could no longer start at their turn, with the reason")
       .def("busy", &TransitionStack::busy, "Whether a timed transition is running.")
@@ -372,7 +372,7 @@ NB_MODULE(_hqp, m) {
             for (const auto& p : s.problems()) out.emplace_back(p.name, *p.hierarchy);
             return out;
           },
-          "(name, Hierarchy) of the last solve: main first, then the auxiliary problems.");
+          "(name, Hierarchy) of the last tick: main first, then the auxiliary problems.");
 
   // ------------------------------------------------------------ robot
   nb::class_<RobotData>(m, "RobotData", "Workspace of a RobotModel (create with RobotModel.createData()).")

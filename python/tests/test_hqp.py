@@ -75,10 +75,10 @@ def test_transition_endpoints_are_exact():
         L.lower, L.upper = c, c
     s.setOrder([[ids[0]], [ids[1]]])
     s.insert(ids[2], 0, True, 0.0, 1.0, hqp.Profile.Quintic)
-    s.solve(0.0)
+    s.tick(0.0)
     x0 = plain(s, [[ids[0]], [ids[1]]], n)
     assert np.linalg.norm(s.x - x0) < 1e-5 * (1 + np.linalg.norm(x0))
-    s.solve(1.0)
+    s.tick(1.0)
     x1 = plain(s, [[ids[2]], [ids[0]], [ids[1]]], n)
     assert np.linalg.norm(s.x - x1) < 1e-5 * (1 + np.linalg.norm(x1))
     assert s.order() == [[ids[2]], [ids[0]], [ids[1]]]
@@ -89,9 +89,9 @@ def test_transition_endpoints_are_exact():
     assert phases["t2"] == hqp.TaskPhase.Settled
     assert s.order() == [[ids[1]], [ids[0]], [ids[2]]]
     x_old = s.x.copy()
-    s.solve(1.0)
+    s.tick(1.0)
     assert np.linalg.norm(s.x - x_old) < 1e-5 * (1 + np.linalg.norm(x_old))
-    s.solve(1.5)
+    s.tick(1.5)
     x2 = plain(s, [[ids[1]], [ids[0]], [ids[2]]], n)
     assert np.linalg.norm(s.x - x2) < 1e-5 * (1 + np.linalg.norm(x2))
 
@@ -105,9 +105,9 @@ def _stack_mid_reorder():
         c = rng.normal(size=2)
         L.lower, L.upper = c - 0.1, c + 0.1
     s.setOrder([[0], [1], [2]])
-    s.solve(0.0)
+    s.tick(0.0)
     s.reorder([[2], [0], [1]], 0.0, 1.0)
-    s.solve(0.2)
+    s.tick(0.2)
     return s
 
 
@@ -127,10 +127,10 @@ def test_bad_rows_raise_and_leave_the_stack_as_it_was(spoil, message):
     good = (L.A.copy(), L.lower.copy(), L.upper.copy())
     spoil(L)
     with pytest.raises(ValueError, match=re.escape(message)):
-        a.solve(0.4)
+        a.tick(0.4)
     L.A, L.lower, L.upper = good
     for t in (0.4, 0.7, 1.2):
-        assert a.solve(t) == b.solve(t)
+        assert a.tick(t) == b.tick(t)
         assert np.array_equal(a.x, b.x)
 
 
@@ -138,7 +138,7 @@ def test_bad_times_and_row_counts_raise():
     s = _stack_mid_reorder()
     x = s.x.copy()
     with pytest.raises(ValueError, match="t is not finite"):
-        s.solve(float("nan"))
+        s.tick(float("nan"))
     with pytest.raises(ValueError, match="rows must be >= 0"):
         s.setHardRows(-1)
     assert s.hardRows().rows == 0
@@ -154,7 +154,7 @@ def test_requests_that_cannot_start_yet_wait():
     t = 0.2
     while started is None and t < 3.0:
         t += 1e-3
-        s.solve(t)
+        s.tick(t)
         if s.tookUpQueue():
             started = t
     assert started is not None and started >= 1.0

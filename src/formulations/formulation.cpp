@@ -164,7 +164,7 @@ SolveStatus Formulation::assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd
       rows.upper = tr.upper - tr.drift;
     }
   }
-  return stack_.solve(t);
+  return stack_.tick(t);
 }
 
 }  // namespace hqp

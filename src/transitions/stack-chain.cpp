@@ -27,7 +27,7 @@ int TransitionStack::Impl::newTransition(Transition::Kind kind, std::vector<int>
 void TransitionStack::Impl::joinChain(int mi) {
   ++version;
   transitions[mi].inChain = true;
-  transitions[mi].joinGamma = rebasing >= 0 && laterViews ? -1.0 : 0.0;  // -1: set to this tick's γ in solve()
+  transitions[mi].joinGamma = rebasing >= 0 && laterViews ? -1.0 : 0.0;  // -1: set to this tick's γ in tick()
   chain.push_back(mi);  // capacity reserved in rebuildAll(): no allocation in a tick
 }
 

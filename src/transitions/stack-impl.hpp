@@ -128,7 +128,7 @@ struct TransitionStack::Request {
 struct TransitionStack::Impl {
   std::deque<Request> queue;         // requests waiting to start, in order
   std::vector<std::string> dropped;  // queued requests that could no longer start, and why
-  bool queueTaken = false;           // the last solve() took up the queue (started, dropped, re-checked)
+  bool queueTaken = false;           // the last tick() took up the queue (started, dropped, re-checked)
   long version = 0;                  // counts changes of the chain and the structure
   long checkedAt = -1;               // the version at which the queue's head last had to wait
   int n;
@@ -142,9 +142,9 @@ struct TransitionStack::Impl {
   Structure structure;  // of the main problem, dormant tasks included
   View main;
   // The main problem seeing the rebasing transition as after its end (its
-  // tasks that end at β = 0 then blend toward its answer): see solve().
+  // tasks that end at β = 0 then blend toward its answer): see tick().
   View mainAfter;
-  View* pendingMain = nullptr;  // its problem becomes main at the next solve() (a paper reorder's end)
+  View* pendingMain = nullptr;  // its problem becomes main at the next tick() (a paper reorder's end)
   std::vector<std::unique_ptr<View>> views;
   std::vector<Transition> transitions;
   std::vector<int> chain;           // transitions indices in the order they started
@@ -307,7 +307,7 @@ struct TransitionStack::Impl {
   void leave(int mi);
 };
 
-// Called every tick from solve(): defined here to be inlined there.
+// Called every tick from tick(): defined here to be inlined there.
 inline bool TransitionStack::Impl::viewNeeded(const View& s) const {
   if (s.transition < 0 || !transitions[s.transition].inChain) return false;
   for (int id : s.writes)

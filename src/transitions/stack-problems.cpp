@@ -219,7 +219,7 @@ Structure TransitionStack::Impl::present(const Structure& st) const {
 }
 
 void TransitionStack::Impl::checkInputs(double t) const {
-  if (!std::isfinite(t)) throw std::invalid_argument("TransitionStack::solve: t is not finite");
+  if (!std::isfinite(t)) throw std::invalid_argument("TransitionStack::tick: t is not finite");
   if (hard.rows() > 0 || hardRowCount > 0)
     if (std::string d = rowsDefect(hard, n, hardRowCount); !d.empty())
       throw std::invalid_argument("hard rows '" + hard.name + "': " + d);

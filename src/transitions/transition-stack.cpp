@@ -126,7 +126,7 @@ void TransitionStack::setOrder(const std::vector<std::vector<int>>& levels) {
 
 std::vector<std::vector<int>> TransitionStack::order() const { return impl_->visibleOrder(); }
 
-SolveStatus TransitionStack::solve(double t) {
+SolveStatus TransitionStack::tick(double t) {
   Impl& I = *impl_;
   I.checkInputs(t);     // before anything changes
   if (I.pendingMain) {  // a reorder ended in the last tick: main takes the new order now

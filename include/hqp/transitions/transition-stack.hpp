@@ -151,7 +151,7 @@ class TransitionStack {
   int taskCount() const;
   int findTask(const std::string& name) const;  ///< -1 if unknown
   const std::string& taskName(int id) const;
-  /// The task's rows, rewritten by the caller before every solve().
+  /// The task's rows, rewritten by the caller before every tick().
   Level& taskRows(int id);
   /// Rows of the hard level shared by every problem (0 rows: none; < 0 throws).
   void setHardRows(int rows, const std::string& name = "hard");
@@ -175,7 +175,7 @@ class TransitionStack {
   // than a reversal; valid once tasks leaving the stack are gone: an insert
   // of a task being replaced, a replace by a task being removed, a reorder
   // that leaves out tasks leaving) is queued, and so is every request made while others
-  // wait: queued requests start in order, in the first solve() whose state
+  // wait: queued requests start in order, in the first tick() whose state
   // lets them, at that tick's t and with their own duration (their end is
   // that start plus the duration). A queued request waits for the tasks it
   // names to leave their transitions (a queued remove of a task being
@@ -199,27 +199,29 @@ class TransitionStack {
   void setBeta(int id, double beta);
 
   // ---- the tick (allocation-free) -------------------------------------------
-  /// Updates every β at time t, solves the auxiliary problems, then the main.
+  /// Advances to time t: starts the queued requests that can start, moves
+  /// every β, solves the auxiliary problems, then the main, and retires the
+  /// transitions that ended.
   /// First checks t and the rows (hard rows and every task in the stack: the
   /// registered shape, finite A, no NaN bound, lower <= upper, lower < +inf,
   /// upper > -inf): std::invalid_argument naming the task and the field, and
   /// nothing changed. A removed task's rows are not read. Returns the main
   /// problem's status, or, when that is Optimal, the first failure of an
   /// auxiliary problem (its reference, and so the command, is then not exact).
-  SolveStatus solve(double t);
+  SolveStatus tick(double t);
   const Eigen::VectorXd& x() const;
   const HierarchySolution& solution() const;
-  /// The main problem of the last solve().
+  /// The main problem of the last tick().
   const Hierarchy& mainProblem() const;
   /// Hierarchies (main + auxiliary), QPs, and QPs for levels (without the
-  /// least-norm steps) solved by the last solve(). Levels shared with a
+  /// least-norm steps) solved by the last tick(). Levels shared with a
   /// problem solved earlier in the tick are reused, not counted.
   int hqpSolves() const { return hqpSolves_; }
   int qpSolves() const { return qpSolves_; }
   int levelSolves() const { return levelSolves_; }
   /// Requests waiting to start.
   int queuedRequests() const;
-  /// The last solve() took up the queue: it started or dropped a queued
+  /// The last tick() took up the queue: it started or dropped a queued
   /// request, or checked the head again after the chain changed. Such a tick
   /// may allocate, as a request does; every other tick allocates nothing.
   bool tookUpQueue() const;
@@ -231,7 +233,7 @@ class TransitionStack {
   TaskPhase phase(int id) const;
   std::vector<TaskProgress> progress(double t) const;
 
-  /// The problems of the last solve(): "main" first, then the auxiliary ones
+  /// The problems of the last tick(): "main" first, then the auxiliary ones
   /// it solved (not those skipped, see skipIdleReferences).
   struct Problem {
     std::string name;

@@ -136,7 +136,6 @@ class NativeSolver::Impl {
   bool ckReusable_ = false;  // the last solve left a checkpoint a later solve may start from
 };
 
-
 // Row `row` of the copied rows (Ar_) times x: inline, it is the inner loop.
 // A 7-joint arm's n unrolled (the same sum, in the same order).
 inline double NativeSolver::Impl::rowValue(int row, const Eigen::VectorXd& x) const {
