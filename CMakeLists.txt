@@ -32,8 +32,16 @@ add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
 # Real-time: no OpenMP threads inside Eigen products (Pinocchio's target enables OpenMP).
 add_compile_definitions(EIGEN_DONT_PARALLELIZE)
 
+# hqp_add_library(NAME sources...): the library hqp_NAME, exported and
+# aliased as hqp::NAME.
+function(hqp_add_library name)
+  add_library(hqp_${name} ${ARGN})
+  set_target_properties(hqp_${name} PROPERTIES EXPORT_NAME ${name} OUTPUT_NAME hqp_${name})
+  add_library(hqp::${name} ALIAS hqp_${name})
+endfunction()
+
 # ---------------------------------------------------------------- core (Eigen only)
-add_library(hqp_core
+hqp_add_library(core
   src/problem/hierarchy.cpp
   src/solvers/cascade-solver.cpp
   src/solvers/native/native-solver.cpp src/solvers/native/equality.cpp src/solvers/native/optimality.cpp
@@ -44,20 +52,16 @@ target_include_directories(hqp_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(hqp_core PUBLIC Eigen3::Eigen)
-set_target_properties(hqp_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hqp_core)
-add_library(hqp::core ALIAS hqp_core)
 
 # ---------------------------------------------------------------- transitions (Eigen only)
-add_library(hqp_transitions
+hqp_add_library(transitions
   src/transitions/activation.cpp
   src/transitions/transition-stack.cpp src/transitions/stack-requests.cpp src/transitions/stack-problems.cpp
   src/transitions/stack-chain.cpp)
 target_link_libraries(hqp_transitions PUBLIC hqp_core)
-set_target_properties(hqp_transitions PROPERTIES EXPORT_NAME transitions OUTPUT_NAME hqp_transitions)
-add_library(hqp::transitions ALIAS hqp_transitions)
 
 # ---------------------------------------------------------------- QP backends
-add_library(hqp_backends
+hqp_add_library(backends
   src/solvers/backends.cpp
   src/solvers/make-solver.cpp
   src/solvers/proxqp-backend.cpp
@@ -65,14 +69,10 @@ add_library(hqp_backends
   src/solvers/qpoases-backend.cpp)
 target_link_libraries(hqp_backends PUBLIC hqp_core
   PRIVATE proxsuite::proxsuite eiquadprog::eiquadprog hqp_qpoases)
-set_target_properties(hqp_backends PROPERTIES EXPORT_NAME backends OUTPUT_NAME hqp_backends)
-add_library(hqp::backends ALIAS hqp_backends)
 
 # ---------------------------------------------------------------- problem files (JSON)
-add_library(hqp_io src/io/problem-file.cpp)
+hqp_add_library(io src/io/problem-file.cpp)
 target_link_libraries(hqp_io PUBLIC hqp_core PRIVATE nlohmann_json::nlohmann_json)
-set_target_properties(hqp_io PROPERTIES EXPORT_NAME io OUTPUT_NAME hqp_io)
-add_library(hqp::io ALIAS hqp_io)
 
 # ---------------------------------------------------------------- robot model, tasks, formulations, plant
 # Only src/robot/robot-model.cpp (algorithms) and src/robot/collision.cpp
@@ -80,7 +80,7 @@ add_library(hqp::io ALIAS hqp_io)
 # links hqp::formulations (tasks, robot, transitions, the native solver with
 # them); the cascade's QP backends are hqp::backends, the plant hqp::sim.
 get_filename_component(HQP_ERD_PREFIX "${example-robot-data_DIR}/../../.." ABSOLUTE)
-add_library(hqp_robot
+hqp_add_library(robot
   src/robot/robot-model.cpp
   src/robot/robot-data-dir.cpp
   src/robot/collision.cpp)
@@ -93,10 +93,8 @@ endif()
 # checkouts on a Pinocchio unit would make ccache compile it again in every clone.
 set_source_files_properties(src/robot/robot-data-dir.cpp PROPERTIES COMPILE_DEFINITIONS
   HQP_EXAMPLE_ROBOT_DATA_DIR="${HQP_ERD_PREFIX}/share/example-robot-data/robots")
-set_target_properties(hqp_robot PROPERTIES EXPORT_NAME robot OUTPUT_NAME hqp_robot)
-add_library(hqp::robot ALIAS hqp_robot)
 
-add_library(hqp_tasks
+hqp_add_library(tasks
   src/tasks/task.cpp
   src/tasks/frame-task.cpp
   src/tasks/joint-task.cpp
@@ -104,29 +102,21 @@ add_library(hqp_tasks
   src/tasks/singularity-split.cpp
   src/tasks/obstacle-task.cpp)
 target_link_libraries(hqp_tasks PUBLIC hqp_robot hqp_transitions)
-set_target_properties(hqp_tasks PROPERTIES EXPORT_NAME tasks OUTPUT_NAME hqp_tasks)
-add_library(hqp::tasks ALIAS hqp_tasks)
 
-add_library(hqp_formulations
+hqp_add_library(formulations
   src/formulations/formulation.cpp
   src/formulations/inverse-kinematics.cpp
   src/formulations/inverse-dynamics.cpp
   src/formulations/joint-bounds.cpp)
 target_link_libraries(hqp_formulations PUBLIC hqp_tasks hqp_transitions hqp_core PRIVATE hqp_io)
-set_target_properties(hqp_formulations PROPERTIES EXPORT_NAME formulations OUTPUT_NAME hqp_formulations)
-add_library(hqp::formulations ALIAS hqp_formulations)
 
-add_library(hqp_sim src/sim/plant.cpp)
+hqp_add_library(sim src/sim/plant.cpp)
 target_link_libraries(hqp_sim PUBLIC hqp_robot)
-set_target_properties(hqp_sim PROPERTIES EXPORT_NAME sim OUTPUT_NAME hqp_sim)
-add_library(hqp::sim ALIAS hqp_sim)
 
 # ---------------------------------------------------------------- scenarios (YAML) and the allocation counter
 find_package(yaml-cpp REQUIRED)
-add_library(hqp_scenario src/sim/scenario.cpp src/sim/scenario-load.cpp src/sim/scenario-requests.cpp)
+hqp_add_library(scenario src/sim/scenario.cpp src/sim/scenario-load.cpp src/sim/scenario-requests.cpp)
 target_link_libraries(hqp_scenario PUBLIC hqp_formulations hqp_sim PRIVATE hqp_backends yaml-cpp nlohmann_json::nlohmann_json)
-set_target_properties(hqp_scenario PROPERTIES EXPORT_NAME scenario OUTPUT_NAME hqp_scenario)
-add_library(hqp::scenario ALIAS hqp_scenario)
 # Interposes malloc for the whole process: executables that measure only.
 add_library(hqp_alloc_counter STATIC src/diagnostics/alloc-counter.cpp)
 target_include_directories(hqp_alloc_counter PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

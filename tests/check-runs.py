@@ -6,19 +6,13 @@ must show. Exit 0 when every check holds; each failure is printed.
                        [--no-avoidance DIR] [--singular]
 """
 import argparse
-import csv
-import json
 import math
 import os
 import sys
 
 
-def load(d):
-    with open(os.path.join(d, "summary.json")) as f:
-        summary = json.load(f)
-    with open(os.path.join(d, "log.csv")) as f:
-        rows = list(csv.DictReader(f))
-    return summary, rows
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python", "tests"))
+from hqp_cli import outputs as load  # noqa: E402  (summary.json and log.csv of a run)
 
 
 def main():

@@ -28,6 +28,15 @@ inline void randomTaskRows(std::mt19937& rng, Level& rows, int kind) {
   }
 }
 
+/// Hard rows on the stack: the box |x_i| <= bound.
+inline void setHardBox(TransitionStack& s, int n, double bound) {
+  s.setHardRows(n);
+  Level& H = s.hardRows();
+  H.A.setIdentity();
+  H.lower.setConstant(-bound);
+  H.upper.setConstant(bound);
+}
+
 /// The plain hierarchy of `structure` (levels of task ids) over the stack's
 /// current rows, its hard rows first.
 inline Hierarchy plainProblem(TransitionStack& s, const std::vector<std::vector<int>>& structure) {

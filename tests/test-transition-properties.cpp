@@ -123,13 +123,7 @@ Trial makeTrial(std::mt19937& rng, const std::string& solver, int n, int tasks, 
     else
       tr.spare = id;
   }
-  if (hard) {  // a box on x that cuts some tasks in half
-    tr.stack->setHardRows(n);
-    Level& H = tr.stack->hardRows();
-    H.A.setIdentity();
-    H.lower.setConstant(-0.6);
-    H.upper.setConstant(0.6);
-  }
+  if (hard) hqp::test::setHardBox(*tr.stack, n, 0.6);  // a box on x that cuts some tasks in half
   return tr;
 }
 

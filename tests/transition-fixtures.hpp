@@ -39,13 +39,7 @@ inline RandomStack makeStack(std::mt19937& rng, int n, int tasks, bool hard) {
     randomTask(rng, r.stack->taskRows(id), kind(rng));
     r.ids.push_back(id);
   }
-  if (hard) {
-    r.stack->setHardRows(n);
-    Level& H = r.stack->hardRows();
-    H.A.setIdentity();
-    H.lower.setConstant(-1.5);
-    H.upper.setConstant(1.5);
-  }
+  if (hard) hqp::test::setHardBox(*r.stack, n, 1.5);
   return r;
 }
 
