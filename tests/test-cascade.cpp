@@ -150,7 +150,7 @@ TEST(Damping, AnInequalityRowCrossingItsBoundIsContinuous) {
       Hierarchy h(n);
       const bool box = coin(rng);
       if (box) {
-        Level& hard = h.addLevel("box", n);
+        Level& hard = h.addLevel("box", n, true);
         hard.A.setIdentity();
         hard.lower.setConstant(-3.0);
         hard.upper.setConstant(3.0);
@@ -186,6 +186,43 @@ TEST(Damping, AnInequalityRowCrossingItsBoundIsContinuous) {
                                            << " at 1/200, " << fine << " at 1/400";
     }
     std::printf("%s, damped: largest step halves with the step in %d of %d sweeps\n", backend.c_str(), halved, trials);
+  }
+}
+
+// levelSolves counts the soft levels a solve optimised, the same for every
+// solver: levels of free rows only and the hard level are not counted.
+TEST(SolveCounts, LevelSolvesMeanTheSameForEverySolver) {
+  std::mt19937 rng(11);
+  SolverSettings damped;
+  damped.setDamping(0.1);
+  std::vector<std::unique_ptr<HierarchicalSolver>> solvers;
+  for (const std::string name : {"native", "eiquadprog", "qpoases", "proxqp"}) solvers.push_back(makeSolver(name));
+  solvers.push_back(makeSolver("native", damped));
+  for (int trial = 0; trial < 20; ++trial) {
+    const int n = 8, levels = 2 + trial % 3;
+    const bool hard = trial % 2;
+    Hierarchy h(n);
+    if (hard) {
+      Level& box = h.addLevel("box", n, true);
+      box.A.setIdentity();
+      box.lower.setConstant(-10.0);
+      box.upper.setConstant(10.0);
+    }
+    for (int k = 0; k < levels; ++k) {
+      Level& l = h.addLevel("l" + std::to_string(k), 2);
+      l.A = randomMatrix(rng, 2, n);
+      l.lower = randomVector(rng, 2);
+      l.upper = l.lower;
+    }
+    Level& free = h.addLevel("free", 1);
+    free.A = randomMatrix(rng, 1, n);
+    free.lower.setConstant(-kInf);
+    free.upper.setConstant(kInf);
+    for (auto& s : solvers) {
+      HierarchySolution sol;
+      ASSERT_EQ(s->solve(h, sol), SolveStatus::Optimal) << s->name();
+      EXPECT_EQ(sol.levelSolves, levels) << s->name() << " trial " << trial;
+    }
   }
 }
 

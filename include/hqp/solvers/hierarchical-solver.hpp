@@ -20,8 +20,8 @@ struct HierarchySolution {
   SolveStatus status = SolveStatus::Optimal;
   Eigen::VectorXd x;                ///< (n) the least-norm point of S_p (DESIGN §1)
   std::vector<LevelResult> levels;  ///< one per level, in the hierarchy's order
-  int qpSolves = 0;                 ///< QPs solved for this call
-  int levelSolves = 0;              ///< of which for levels (the rest: the least-norm step)
+  int qpSolves = 0;                 ///< QPs solved for this call (native: 1, its active set spans the levels)
+  int levelSolves = 0;              ///< soft levels optimised (not taken from a donor, not only free rows)
   int iterations = 0;               ///< backend iterations summed over those QPs
 
   void resize(int n, int levelCount);

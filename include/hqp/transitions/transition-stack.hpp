@@ -213,8 +213,9 @@ class TransitionStack {
   const HierarchySolution& solution() const;
   /// The main problem of the last tick().
   const Hierarchy& mainProblem() const;
-  /// Hierarchies (main + auxiliary), QPs, and QPs for levels (without the
-  /// least-norm steps) solved by the last tick(). Levels shared with a
+  /// Hierarchies (main + auxiliary), QPs (as each solver counts them: one
+  /// per hierarchy for native) and soft levels optimised (the paper's count,
+  /// the same for every solver) by the last tick(). Levels shared with a
   /// problem solved earlier in the tick are reused, not counted.
   int hqpSolves() const { return hqpSolves_; }
   int qpSolves() const { return qpSolves_; }

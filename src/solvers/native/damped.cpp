@@ -448,7 +448,7 @@ SolveStatus NativeSolver::Impl::solveDamped(const Hierarchy& h, HierarchySolutio
     }
     if (stopped) break;
     dampedFreeze(h, k);
-    if (any) ++levelSolves;
+    if (any && !(k == 0 && h.hasHardLevel())) ++levelSolves;
     ckX_.col(k) = x_;
     ckLevels_ = solved = k + 1;
   }

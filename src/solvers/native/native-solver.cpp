@@ -358,7 +358,15 @@ SolveStatus NativeSolver::Impl::finish(const Hierarchy& h, HierarchySolution& ou
   }
   out.status = status;
   out.qpSolves = 1;
-  out.levelSolves = 1;
+  out.levelSolves = 0;  // the soft levels the one active-set loop optimised: those with a row that is not free
+  for (int k = h.hasHardLevel() ? 1 : 0; k < L_; ++k) {
+    const Level& lv = h.levels[k];
+    for (int i = 0; i < rows_[k]; ++i)
+      if (rowKind(lv.lower[i], lv.upper[i]) != RowKind::Free) {
+        ++out.levelSolves;
+        break;
+      }
+  }
   out.iterations = it;
   return status;
 }
