@@ -189,7 +189,8 @@ if(HQP_BUILD_PYTHON)
   execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
                   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
   find_package(nanobind CONFIG REQUIRED)
-  nanobind_add_module(_hqp NB_STATIC python/src/hqp-module.cpp python/src/avoidance-module.cpp)
+  nanobind_add_module(_hqp NB_STATIC python/src/hqp-module.cpp python/src/problem-module.cpp
+  python/src/transitions-module.cpp python/src/avoidance-module.cpp)
   target_link_libraries(_hqp PRIVATE hqp_formulations hqp_sim hqp_io hqp_backends hqp_transitions hqp_scenario)
   set_target_properties(_hqp PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/hqp)
   foreach(py __init__.py plot.py report.py bench.py)

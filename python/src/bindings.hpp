@@ -35,6 +35,10 @@ inline void checkMat(const char* name, const Mat& m, Eigen::Index r, Eigen::Inde
         (std::string(name) + ": expected shape " + shapeOf(r, c) + ", got " + shapeOf(m.rows(), m.cols())).c_str());
 }
 
+/// The problem, solver and problem-file names (enums first).
+void bindProblem(nb::module_& m);
+/// Activation profiles and the transition stack.
+void bindTransitions(nb::module_& m);
 /// Registered after the tasks: collision geometry, obstacles, the obstacle
 /// task, the singularity split, and the scenario runner.
 void bindAvoidance(nb::module_& m);
