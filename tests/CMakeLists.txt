@@ -168,6 +168,7 @@ foreach(case
     "bad-replace-gone:13: transitions.1..task: task 'posture' is not in the stack; the stack then holds ..ee.."
     "bad-key-for-type:12: transitions.0..level: unknown key; known here: at, type, duration, profile, task"
     "bad-nesting:11: nested deeper than 64 levels of brackets"
+    "bad-floating-base:2: robot: 'go2' has a floating base; scenarios run fixed-base robots only"
     "bad-reorder-split:10: transitions.0..order: task 'ee' is split against singularities and keeps its rank in a reorder; here it would move against 'posture'")
   string(FIND "${case}" ":" colon)
   string(SUBSTRING "${case}" 0 ${colon} file)

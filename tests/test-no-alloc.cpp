@@ -161,6 +161,29 @@ TEST(NoAlloc, InverseKinematicsStep) {
   EXPECT_EQ(diagnostics::stopCountingAllocations(), 0u);
 }
 
+// A floating-base robot's inverse dynamics (the base rows in the hard level)
+// and inverse kinematics, simulated by ABA: nothing allocated after the first tick.
+TEST(NoAlloc, FloatingBaseTicks) {
+  for (const std::string name : {"talos", "go2"}) {
+    const RobotModel robot = RobotModel::load(name);
+    auto posture = std::make_shared<JointTask>("posture", robot);
+    InverseDynamics id(robot, {{posture}});
+    InverseKinematics ik(robot, {{posture}});
+    const double dt = 5e-4;
+    Plant plant(robot, robot.defaultConfiguration(), Eigen::VectorXd::Zero(robot.nv()), PlantSettings{dt});
+    auto tick = [&](int k) {
+      id.step(plant.q(), plant.v(), k * dt);
+      ik.step(plant.q(), plant.v(), k * dt);
+      plant.step(id.torque());
+    };
+    tick(0);
+    diagnostics::startCountingAllocations();
+    for (int k = 1; k <= 500; ++k) tick(k);
+    EXPECT_EQ(diagnostics::stopCountingAllocations(), 0u) << name;
+    EXPECT_TRUE(plant.q().allFinite()) << name;
+  }
+}
+
 // Ticks of a transition stack with transitions running (insert, remove,
 // replace, reorder, state-driven) allocate nothing; the requests themselves
 // (which rebuild problem shapes) are outside the counted ticks.

@@ -5,6 +5,7 @@
 #include "panda.hpp"
 
 #include <Eigen/Geometry>
+#include <map>
 #include <random>
 
 #include "hqp/formulations/inverse-dynamics.hpp"
@@ -109,6 +110,145 @@ TEST(Robot, FrameJacobianAndDriftMatchFiniteDifferences) {
       r.frameJacobian(dm, f, Jm);
       EXPECT_LT((drift - (Jp - Jm) * v / (2 * eps)).norm(), 1e-5) << frame;
     }
+  }
+}
+
+namespace {
+
+const std::vector<std::string> kFloating = {"talos", "talos_full", "g1", "go2", "solo12", "anymal"};
+
+const RobotModel& floatingRobot(const std::string& name) {
+  static std::map<std::string, RobotModel> cache;
+  auto it = cache.find(name);
+  if (it == cache.end()) it = cache.emplace(name, RobotModel::load(name)).first;
+  return it->second;
+}
+
+// The default configuration moved: a random base pose and the joints drawn
+// inside their limits.
+Eigen::VectorXd randomFloatingState(std::mt19937& rng, const RobotModel& r) {
+  std::uniform_real_distribution<double> U(-1.0, 1.0), W(0.1, 0.9);
+  Eigen::VectorXd q = r.defaultConfiguration();
+  for (int i = 0; i < 3; ++i) q[i] += U(rng);
+  const Eigen::Quaterniond quat = Eigen::Quaterniond(U(rng), U(rng), U(rng), U(rng)).normalized();
+  q.segment<4>(3) << quat.x(), quat.y(), quat.z(), quat.w();
+  for (const JointInfo& j : r.joints())
+    if (j.nq == 1 && std::isfinite(r.positionLower()[j.idxQ]) && std::isfinite(r.positionUpper()[j.idxQ]))
+      q[j.idxQ] = r.positionLower()[j.idxQ] + W(rng) * (r.positionUpper()[j.idxQ] - r.positionLower()[j.idxQ]);
+  return q;
+}
+
+}  // namespace
+
+TEST(Robot, FloatingBaseRobotsFromExampleRobotData) {
+  for (const std::string& name : kFloating) {
+    const RobotModel& r = floatingRobot(name);
+    EXPECT_TRUE(r.floatingBase()) << name;
+    EXPECT_EQ(r.nq(), r.nv() + 1) << name;
+    EXPECT_EQ(r.actuatedDofs(), r.nv() - 6) << name;
+    EXPECT_GE(r.actuatedDofs(), 12) << name;
+    EXPECT_EQ(r.joints().front().name, "root_joint") << name;
+    EXPECT_GT(r.mass(), 1.0) << name;
+    EXPECT_LT(r.mass(), 200.0) << name;
+    const Eigen::VectorXd q = r.defaultConfiguration();
+    ASSERT_EQ(q.size(), r.nq());
+    EXPECT_NEAR(q.segment<4>(3).norm(), 1.0, 1e-12) << name;
+    EXPECT_EQ(r.configuration("neutral"), r.neutral());
+    // Standing: the lowest frame of the default configuration is at the floor.
+    RobotData d = r.createData();
+    r.update(d, q, Eigen::VectorXd::Zero(r.nv()));
+    double lowest = 1e9;
+    for (int f = 1; f < r.frameCount(); ++f) lowest = std::min(lowest, r.framePose(d, f).translation.z());
+    EXPECT_NEAR(lowest, 0.0, 0.05) << name << ": lowest frame at " << lowest << " m";
+    std::printf("%-10s nq %2d nv %2d mass %6.2f kg, lowest frame %+.3f m, configurations:", name.c_str(), r.nq(),
+                r.nv(), r.mass(), lowest);
+    for (const auto& c : r.configurationNames()) std::printf(" %s", c.c_str());
+    std::printf("\n");
+  }
+  EXPECT_FALSE(panda().floatingBase());
+  EXPECT_EQ(panda().actuatedDofs(), 7);
+  EXPECT_THROW(floatingRobot("talos").configuration("crouching"), std::invalid_argument);
+}
+
+// Floating-base Jacobians and drifts against finite differences along
+// q ⊕ εv (the base velocity in the base frame, as Pinocchio's free flyer).
+TEST(Robot, FloatingBaseJacobiansMatchFiniteDifferences) {
+  std::mt19937 rng(17);
+  for (int trial = 0; trial < 12; ++trial) {
+    const RobotModel& r = floatingRobot(kFloating[trial % kFloating.size()]);
+    const Eigen::VectorXd q = randomFloatingState(rng, r), v = randomVelocity(rng, r.nv());
+    const double eps = 1e-6;
+    RobotData d = r.createData(), dp = r.createData(), dm = r.createData();
+    r.update(d, q, v);
+    Eigen::VectorXd qp(r.nq()), qm(r.nq());
+    r.integrate(q, eps * v, qp);
+    r.integrate(q, -eps * v, qm);
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(r.nv());
+    r.update(dp, qp, v);
+    r.update(dm, qm, v);
+    Eigen::MatrixXd J(6, r.nv()), Jp(6, r.nv()), Jm(6, r.nv());
+    std::uniform_int_distribution<int> pickFrame(1, r.frameCount() - 1);
+    for (int k = 0; k < 4; ++k) {
+      const int f = pickFrame(rng);
+      r.frameJacobian(d, f, J);
+      const FramePose Xp = r.framePose(dp, f), Xm = r.framePose(dm, f);
+      Vector6d rate;
+      rate.head<3>() = (Xp.translation - Xm.translation) / (2 * eps);
+      rate.tail<3>() = logRotation(Xp.rotation * Xm.rotation.transpose()) / (2 * eps);
+      EXPECT_LT((J * v - rate).norm(), 1e-5 * (1.0 + rate.norm())) << r.name() << " " << r.frameName(f);
+      r.frameJacobian(dp, f, Jp);
+      r.frameJacobian(dm, f, Jm);
+      const Vector6d fd = (Jp - Jm) * v / (2 * eps);
+      EXPECT_LT((r.frameDrift(d, f) - fd).norm(), 1e-4 * (1.0 + fd.norm())) << r.name() << " " << r.frameName(f);
+    }
+    // M and h against a = M⁻¹(τ − h) from ABA, with a free base (τ's first six zero).
+    Eigen::VectorXd tau = randomVelocity(rng, r.nv()), a(r.nv());
+    tau.head<6>().setZero();
+    r.forwardDynamics(d, q, v, tau, a);
+    r.update(d, q, v);
+    EXPECT_LT((d.M * a + d.h - tau).norm(), 1e-8 * (1.0 + tau.norm() + d.h.norm())) << r.name();
+  }
+}
+
+// Floating-base inverse dynamics without contacts: the base is not driven
+// (τ's first six 0, M q̈ + h = Sᵀ τ holds to the solver's tolerance), ABA with
+// that τ gives the commanded q̈, the actuated torques stay within their
+// limits; the posture covers the actuated joints. IK takes the base
+// velocity as variables. Random robots, states and frame targets.
+TEST(Formulations, FloatingBaseWithoutContactsIsFreeFall) {
+  std::mt19937 rng(23);
+  std::normal_distribution<double> N(0.0, 0.1);
+  for (int trial = 0; trial < 12; ++trial) {
+    const RobotModel& r = floatingRobot(kFloating[trial % kFloating.size()]);
+    std::uniform_int_distribution<int> pickFrame(1, r.frameCount() - 1);
+    auto hand = std::make_shared<FrameTask>("hand", r, r.frameName(pickFrame(rng)), FrameTaskMode::Position);
+    auto posture = std::make_shared<JointTask>("posture", r);
+    EXPECT_EQ(posture->dim(), r.actuatedDofs()) << r.name();
+    const Eigen::VectorXd q = randomFloatingState(rng, r), v = randomVelocity(rng, r.nv()) * 0.1;
+    RobotData d = r.createData();
+    r.update(d, q, v);
+    FrameReference ref;
+    ref.position = r.framePose(d, hand->frame()).translation + Eigen::Vector3d(N(rng), N(rng), N(rng));
+    hand->setReference(ref);
+    hand->setGains(100.0, 20.0);
+    InverseDynamics id(r, {{hand}, {posture}}, solverFactory("native"));
+    ASSERT_EQ(id.step(q, v, 0.0), SolveStatus::Optimal) << r.name();
+    const Eigen::VectorXd& tau = id.torque();
+    EXPECT_EQ(tau.head<6>(), Vector6d::Zero()) << r.name();
+    const Eigen::VectorXd base = (d.M * id.acceleration() + d.h).head<6>();
+    EXPECT_LT(base.norm(), 1e-7 * (1.0 + d.h.head<6>().norm())) << r.name() << ": base rows " << base.transpose();
+    for (int i = 6; i < r.nv(); ++i) EXPECT_LE(std::abs(tau[i]), r.effortLimit()[i] * (1 + 1e-9)) << r.name();
+    Eigen::VectorXd a(r.nv());
+    r.forwardDynamics(d, q, v, tau, a);
+    EXPECT_LT((a - id.acceleration()).norm(), 1e-6 * (1.0 + a.norm())) << r.name();
+
+    InverseKinematics ik(r, {{hand}, {posture}}, solverFactory("native"));
+    ASSERT_EQ(ik.step(q, v, 0.0), SolveStatus::Optimal) << r.name();
+    ASSERT_EQ(ik.velocity().size(), r.nv());
+    Eigen::MatrixXd J(6, r.nv());
+    r.frameJacobian(d, hand->frame(), J);
+    const Eigen::Vector3d e = ref.position - r.framePose(d, hand->frame()).translation;
+    EXPECT_GT((J.topRows<3>() * ik.velocity()).dot(e), 0.0) << r.name() << ": the hand moves toward its target";
   }
 }
 

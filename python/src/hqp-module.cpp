@@ -78,16 +78,19 @@ NB_MODULE(_hqp, m) {
           "rotation", [](const FramePose& p) { return Mat(p.rotation); }, "(3 x 3) R_WF");
   nb::class_<RobotModel>(m, "RobotModel",
                          "A robot from URDF through Pinocchio. Jacobians LOCAL_WORLD_ALIGNED, linear rows first.")
-      .def_static("load", &RobotModel::load, "name_or_path"_a, "'panda', 'ur5', or a URDF path")
+      .def_static("load", &RobotModel::load, "name_or_path"_a,
+                  "A robot by name (knownRobots(): arms, and floating-base humanoids and quadrupeds) or a URDF path")
       .def_static(
           "fromUrdf",
           [](const std::string& path, const std::vector<std::string>& locked, const std::string& name,
-             const std::string& collision) {
-            return RobotModel::fromUrdf(path, locked, name, collision.empty() ? path : collision);
+             const std::string& collision, bool floating, const std::string& srdf, const std::string& configuration) {
+            return RobotModel::fromUrdf(path, UrdfOptions{locked, name, collision, floating, srdf, configuration});
           },
           "path"_a, "locked_joints"_a = std::vector<std::string>{}, "name"_a = "", "collision_urdf"_a = "",
-          "A URDF file (fixed base), joints to lock, a name, and optionally another URDF to read the collision "
-          "geometry from")
+          "floating_base"_a = false, "srdf"_a = "", "default_configuration"_a = "",
+          "A URDF file: joints to lock, a name, another URDF to read the collision geometry from, a free-flyer "
+          "root joint (q: position and quaternion x y z w first; v: the base velocity in its frame first), an "
+          "SRDF whose group states become named configurations, and which of them defaultConfiguration() is")
       .def_static("knownRobots", &RobotModel::knownRobots, "The robots load() knows by name.")
       .def_prop_ro("name", &RobotModel::name)
       .def_prop_ro("nq", &RobotModel::nq)
@@ -96,9 +99,22 @@ NB_MODULE(_hqp, m) {
       .def_prop_ro("positionUpper", [](const RobotModel& r) { return Vec(r.positionUpper()); })
       .def_prop_ro("velocityLimit", [](const RobotModel& r) { return Vec(r.velocityLimit()); })
       .def_prop_ro("effortLimit", [](const RobotModel& r) { return Vec(r.effortLimit()); })
+      .def_prop_ro("floatingBase", &RobotModel::floatingBase, "A free-flyer root joint comes first in q and v.")
+      .def_prop_ro("actuatedDofs", &RobotModel::actuatedDofs,
+                   "Joints driven by torques (nv - 6 with a floating base): the last entries of v.")
+      .def_prop_ro("mass", &RobotModel::mass, "Total mass (kg).")
+      .def_prop_ro("frameCount", &RobotModel::frameCount, "Frames of the model (ids 0 .. frameCount - 1).")
       .def("neutral", &RobotModel::neutral, "The neutral configuration q (nq).")
+      .def("configurationNames", &RobotModel::configurationNames,
+           "The named configurations: the SRDF's group states and 'neutral'.")
+      .def("configuration", &RobotModel::configuration, "name"_a,
+           "A named configuration q (nq); raises ValueError naming the known ones.")
+      .def("defaultConfiguration", &RobotModel::defaultConfiguration,
+           "Where a run starts unless told (nq): the SRDF's standing configuration, or neutral with a floating "
+           "base raised so its lowest frame is at z = 0.")
       .def("hasFrame", &RobotModel::hasFrame, "frame"_a, "Whether the model has a frame of that name.")
       .def("frameId", &RobotModel::frameId, "frame"_a, "The index of a frame; raises ValueError for an unknown name.")
+      .def("frameName", &RobotModel::frameName, "id"_a, "The name of frame id.")
       .def("jointNames", &RobotModel::jointNames, "The joint names, in the order of v.")
       .def("createData", &RobotModel::createData, "Workspace for this model (one per thread).")
       .def(

@@ -14,8 +14,8 @@
 #include "bindings.hpp"
 #include "hqp/formulations/formulation.hpp"
 #include "hqp/io/problem-file.hpp"
-#include "hqp/tasks/frame-task.hpp"
 #include "hqp/solvers/make-solver.hpp"
+#include "hqp/tasks/frame-task.hpp"
 #include "hqp/transitions/transition-stack.hpp"
 
 using namespace nanobind::literals;

@@ -194,6 +194,28 @@ def test_inverse_dynamics_torque_reproduces_acceleration():
     assert np.all(np.abs(ctrl.torque) <= robot.effortLimit + 1e-6)
 
 
+@pytest.mark.parametrize("name", ["talos", "go2"])
+def test_floating_base_robots_load_and_fall_freely(name):
+    robot = hqp.RobotModel.load(name)
+    assert robot.floatingBase and robot.nq == robot.nv + 1 and robot.actuatedDofs == robot.nv - 6
+    assert name in hqp.RobotModel.knownRobots()
+    q = robot.defaultConfiguration()
+    assert abs(np.linalg.norm(q[3:7]) - 1.0) < 1e-12
+    assert "neutral" in robot.configurationNames()
+    with pytest.raises(ValueError, match="known"):
+        robot.configuration("crouching")
+    posture = hqp.JointTask("posture", robot)
+    assert posture.dim == robot.actuatedDofs
+    ctrl = hqp.InverseDynamics(robot, [[posture]])
+    v = np.zeros(robot.nv)
+    assert ctrl.step(q, v, 0.0) == hqp.SolveStatus.Optimal
+    assert np.all(ctrl.torque[:6] == 0.0)
+    data = robot.createData()
+    a = robot.forwardDynamics(data, q, v, ctrl.torque)
+    assert np.linalg.norm(a - ctrl.acceleration) < 1e-6 * (1 + np.linalg.norm(a))
+    assert ctrl.acceleration[2] < -9.0  # no contact: the base falls
+
+
 def test_bad_input_raises_clearly():
     robot = hqp.RobotModel.load("panda")
     data = robot.createData()

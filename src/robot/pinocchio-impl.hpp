@@ -18,6 +18,8 @@ struct RobotModel::Impl {
   std::string name;
   std::string urdf;           ///< the file the model came from
   std::string collisionUrdf;  ///< where its collision geometry is (may differ: the Panda's primitives)
+  bool floatingBase = false;
+  Eigen::VectorXd defaultQ;  ///< defaultConfiguration()
 };
 
 struct RobotData::Impl {

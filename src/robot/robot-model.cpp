@@ -4,6 +4,7 @@
 #include "pinocchio-impl.hpp"
 
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/center-of-mass.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
@@ -13,6 +14,7 @@
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
+#include <pinocchio/parsers/srdf.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 
 #include <cstdlib>
@@ -30,26 +32,47 @@ RobotModel::RobotModel(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)
 
 RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::string>& lockedJoints,
                                 const std::string& name) {
-  return fromUrdf(path, lockedJoints, name, path);
+  return fromUrdf(path, UrdfOptions{lockedJoints, name});
 }
 
 RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::string>& lockedJoints,
                                 const std::string& name, const std::string& collisionUrdf) {
+  return fromUrdf(path, UrdfOptions{lockedJoints, name, collisionUrdf});
+}
+
+namespace {
+// Neutral, with a floating base raised so that the lowest frame is at z = 0.
+Eigen::VectorXd standingNeutral(const pin::Model& m, bool floating) {
+  Eigen::VectorXd q = pin::neutral(m);
+  if (!floating) return q;
+  pin::Data d(m);
+  pin::framesForwardKinematics(m, d, q);
+  double lowest = 0.0;
+  for (std::size_t f = 1; f < m.frames.size(); ++f) lowest = std::min(lowest, d.oMf[f].translation().z());
+  q[2] = -lowest;
+  return q;
+}
+}  // namespace
+
+RobotModel RobotModel::fromUrdf(const std::string& path, const UrdfOptions& o) {
   if (!std::filesystem::is_regular_file(path)) throw std::invalid_argument("URDF file not found: '" + path + "'");
   pin::Model full;
   try {
-    pin::urdf::buildModel(path, full);
+    if (o.floatingBase)
+      pin::urdf::buildModel(path, pin::JointModelFreeFlyer(), "root_joint", full);
+    else
+      pin::urdf::buildModel(path, full);
   } catch (const std::exception& e) {
     throw std::invalid_argument("cannot parse URDF '" + path + "': " + e.what());
   }
   auto impl = std::make_shared<Impl>();
-  if (lockedJoints.empty()) {
+  if (o.lockedJoints.empty()) {
     impl->model = full;
   } else {
     std::vector<pin::JointIndex> ids;
     Eigen::VectorXd qref = pin::neutral(full);
-    for (const auto& j : lockedJoints) {
-      if (!full.existJointName(j))
+    for (const auto& j : o.lockedJoints) {
+      if (!full.existJointName(j) || (o.floatingBase && j == "root_joint"))
         throw std::invalid_argument("cannot lock unknown joint '" + j + "' in '" + path + "'");
       const auto id = full.getJointId(j);
       ids.push_back(id);
@@ -59,26 +82,93 @@ RobotModel RobotModel::fromUrdf(const std::string& path, const std::vector<std::
     }
     impl->model = pin::buildReducedModel(full, ids, qref);
   }
-  impl->neutral = pin::neutral(impl->model);
-  impl->name = name.empty() ? impl->model.name : name;
+  pin::Model& m = impl->model;
+  m.referenceConfigurations.clear();
+  if (!o.srdf.empty()) {
+    if (!std::filesystem::is_regular_file(o.srdf)) throw std::invalid_argument("SRDF file not found: '" + o.srdf + "'");
+    try {
+      pin::srdf::loadReferenceConfigurations(m, o.srdf, false);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument("cannot read the configurations of SRDF '" + o.srdf + "': " + e.what());
+    }
+  }
+  impl->floatingBase = o.floatingBase;
+  impl->neutral = pin::neutral(m);
+  m.referenceConfigurations["neutral"] = impl->neutral;
+  if (o.defaultConfiguration.empty()) {
+    impl->defaultQ = standingNeutral(m, o.floatingBase);
+  } else if (auto it = m.referenceConfigurations.find(o.defaultConfiguration); it != m.referenceConfigurations.end()) {
+    impl->defaultQ = it->second;
+  } else {
+    throw std::invalid_argument("configuration '" + o.defaultConfiguration + "' is not in '" +
+                                (o.srdf.empty() ? std::string("(no SRDF)") : o.srdf) + "'");
+  }
+  impl->name = o.name.empty() ? m.name : o.name;
   impl->urdf = path;
-  impl->collisionUrdf = collisionUrdf;
+  impl->collisionUrdf = o.collisionUrdf.empty() ? path : o.collisionUrdf;
   return RobotModel(std::move(impl));
 }
 
-std::vector<std::string> RobotModel::knownRobots() { return {"panda", "ur5", "kinova"}; }
+namespace {
+// example-robot-data's robots by name: where the files are and how to load them.
+struct KnownRobot {
+  const char* name;
+  const char* urdf;  // below the robots folder
+  const char* collisionUrdf;
+  std::vector<std::string> locked;
+  bool floating;
+  const char* srdf;
+  const char* configuration;
+};
+
+const std::vector<KnownRobot>& knownRobotTable() {
+  // clang-format off
+  static const std::vector<KnownRobot> table = {
+      {"panda", "panda_description/urdf/panda.urdf", "panda_description/urdf/panda_collision.urdf",
+       {"panda_finger_joint1", "panda_finger_joint2"}, false, "", ""},
+      {"ur5", "ur_description/urdf/ur5_robot.urdf", "", {}, false, "", ""},
+      // Kinova Jaco j2s6s200: 6 DoF, joints 1, 4 and 6 continuous
+      {"kinova", "kinova_description/robots/kinova.urdf", "", {}, false, "", ""},
+      {"talos", "talos_data/robots/talos_reduced.urdf", "", {}, true, "talos_data/srdf/talos.srdf", "half_sitting"},
+      {"talos_full", "talos_data/robots/talos_full_v2.urdf", "", {}, true, "talos_data/srdf/talos.srdf",
+       "half_sitting"},
+      {"g1", "g1_description/urdf/g1_29dof_rev_1_0.urdf", "", {}, true, "", ""},
+      {"go2", "go2_description/urdf/go2.urdf", "", {}, true, "go2_description/srdf/go2.srdf", "standing"},
+      {"solo12", "solo_description/robots/solo12.urdf", "", {}, true, "solo_description/srdf/solo.srdf",
+       "straight_standing"},
+      {"anymal", "anymal_b_simple_description/robots/anymal.urdf", "", {}, true,
+       "anymal_b_simple_description/srdf/anymal.srdf", "standing"},
+  };
+  // clang-format on
+  return table;
+}
+}  // namespace
+
+std::vector<std::string> RobotModel::knownRobots() {
+  std::vector<std::string> names;
+  for (const KnownRobot& r : knownRobotTable()) names.push_back(r.name);
+  return names;
+}
 
 RobotModel RobotModel::load(const std::string& nameOrPath) {
-  const std::string dir = exampleRobotDataDir();
-  if (nameOrPath == "panda")
-    return fromUrdf(dir + "/panda_description/urdf/panda.urdf", {"panda_finger_joint1", "panda_finger_joint2"}, "panda",
-                    dir + "/panda_description/urdf/panda_collision.urdf");
-  if (nameOrPath == "ur5") return fromUrdf(dir + "/ur_description/urdf/ur5_robot.urdf", {}, "ur5");
-  if (nameOrPath == "kinova")  // Kinova Jaco j2s6s200: 6 DoF, joints 1, 4 and 6 continuous
-    return fromUrdf(dir + "/kinova_description/robots/kinova.urdf", {}, "kinova");
-  if (nameOrPath.find('/') == std::string::npos && nameOrPath.find(".urdf") == std::string::npos)
-    throw std::invalid_argument("unknown robot '" + nameOrPath +
-                                "' (known: panda, ur5, kinova; or give a path to a URDF file)");
+  const std::string dir = exampleRobotDataDir() + "/";
+  for (const KnownRobot& r : knownRobotTable()) {
+    if (nameOrPath != r.name) continue;
+    UrdfOptions o;
+    o.lockedJoints = r.locked;
+    o.name = r.name;
+    if (*r.collisionUrdf) o.collisionUrdf = dir + r.collisionUrdf;
+    o.floatingBase = r.floating;
+    if (*r.srdf) o.srdf = dir + r.srdf;
+    o.defaultConfiguration = r.configuration;
+    return fromUrdf(dir + r.urdf, o);
+  }
+  if (nameOrPath.find('/') == std::string::npos && nameOrPath.find(".urdf") == std::string::npos) {
+    std::string known;
+    for (const KnownRobot& r : knownRobotTable()) known += std::string(known.empty() ? "" : ", ") + r.name;
+    throw std::invalid_argument("unknown robot '" + nameOrPath + "' (known: " + known +
+                                "; or give a path to a URDF file)");
+  }
   return fromUrdf(nameOrPath);
 }
 
@@ -92,6 +182,25 @@ const Eigen::VectorXd& RobotModel::positionUpper() const { return impl_->model.u
 const Eigen::VectorXd& RobotModel::velocityLimit() const { return impl_->model.velocityLimit; }
 const Eigen::VectorXd& RobotModel::effortLimit() const { return impl_->model.effortLimit; }
 Eigen::VectorXd RobotModel::neutral() const { return impl_->neutral; }
+bool RobotModel::floatingBase() const { return impl_->floatingBase; }
+int RobotModel::actuatedDofs() const { return nv() - (impl_->floatingBase ? 6 : 0); }
+double RobotModel::mass() const { return pin::computeTotalMass(impl_->model); }
+
+std::vector<std::string> RobotModel::configurationNames() const {
+  std::vector<std::string> names;
+  for (const auto& [name, q] : impl_->model.referenceConfigurations) names.push_back(name);
+  return names;
+}
+
+Eigen::VectorXd RobotModel::configuration(const std::string& name) const {
+  const auto& configs = impl_->model.referenceConfigurations;
+  if (auto it = configs.find(name); it != configs.end()) return it->second;
+  std::string known;
+  for (const auto& [n, q] : configs) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("robot '" + impl_->name + "' has no configuration '" + name + "' (known: " + known + ")");
+}
+
+Eigen::VectorXd RobotModel::defaultConfiguration() const { return impl_->defaultQ; }
 
 void RobotModel::anglesOf(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> out) const {
   pin::difference(impl_->model, impl_->neutral, q, out);
@@ -118,6 +227,7 @@ int RobotModel::frameId(const std::string& frame) const {
 }
 
 const std::string& RobotModel::frameName(int id) const { return impl_->model.frames.at(id).name; }
+int RobotModel::frameCount() const { return static_cast<int>(impl_->model.frames.size()); }
 
 std::vector<std::string> RobotModel::jointNames() const {
   std::vector<std::string> names;

@@ -366,6 +366,11 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
   }());
   sc.name = scenarioName;
   RobotModel& robot = sc.robot;
+  if (robot.floatingBase())
+    doc.fail(root["robot"], "robot",
+             "'" + robotName +
+                 "' has a floating base; scenarios run fixed-base robots only (contacts are not "
+                 "modelled yet, so the robot would fall)");
   const int nv = robot.nv();
   const double rate = doc.num(root, "rate_hz", 2000.0, "");
   if (!(rate > 0) || !std::isfinite(rate)) doc.fail(root["rate_hz"], "rate_hz", "must be finite and > 0");

@@ -7,12 +7,17 @@
 namespace hqp {
 
 namespace {
+// Every joint but a floating base's: the posture of the actuated joints.
 std::vector<std::string> allJoints(const RobotModel& robot) {
-  for (const JointInfo& j : robot.joints())
+  std::vector<std::string> names;
+  for (const JointInfo& j : robot.joints()) {
+    if (robot.floatingBase() && j.idxV == 0) continue;
     if (j.nv != 1)
       throw std::invalid_argument("JointTask over all joints needs 1-dof joints; joint '" + j.name + "' of robot '" +
                                   robot.name() + "' has " + std::to_string(j.nv));
-  return robot.jointNames();
+    names.push_back(j.name);
+  }
+  return names;
 }
 
 double angleOf(const Eigen::VectorXd& q, int iq, bool continuous) {
@@ -36,7 +41,7 @@ JointTask::JointTask(std::string name, const RobotModel& robot, const std::vecto
   const int m = dim();
   for (int i = 0; i < m; ++i) rows_.J(i, iv_[i]) = 1.0;
   qref_.setZero(m);
-  const Eigen::VectorXd q0 = robot.neutral();
+  const Eigen::VectorXd q0 = robot.defaultConfiguration();
   for (int i = 0; i < m; ++i) qref_[i] = angleOf(q0, iq_[i], continuous_[i]);
   vref_.setZero(m);
   aref_.setZero(m);

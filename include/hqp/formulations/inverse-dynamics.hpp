@@ -4,6 +4,12 @@
 // τ_min - h <= M q̈ <= τ_max - h and, when given, joint acceleration bounds;
 // the level below it the joint position and velocity bounds (JointBounds,
 // viable under the torque limits), above every task.
+//
+// With a floating base (RobotModel::floatingBase()) the base is not driven:
+// the hard level also holds its six rows of M q̈ + h = Sᵀ τ as equalities
+// (τ's first six entries are 0), the torque limits apply to the actuated
+// joints. Without contacts that is the robot in free fall; contact forces
+// are not modelled yet.
 
 #include "hqp/formulations/formulation.hpp"
 
@@ -23,7 +29,8 @@ class InverseDynamics final : public Formulation {
   /// Computes q̈ and τ at (q, v, t).
   SolveStatus step(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v, double t);
   const Eigen::VectorXd& acceleration() const { return stack_.x(); }  ///< (nv) rad/s^2
-  const Eigen::VectorXd& torque() const { return tau_; }              ///< (nv) N m
+  /// (nv) N m; with a floating base the first six (the base) are 0.
+  const Eigen::VectorXd& torque() const { return tau_; }
 
  private:
   void fillHard(Level& hard) override;

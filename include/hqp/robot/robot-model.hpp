@@ -55,8 +55,28 @@ class RobotData {
   std::unique_ptr<Impl> impl_;
 };
 
+/// How a URDF becomes a model (RobotModel::fromUrdf).
+struct UrdfOptions {
+  /// Joints removed (held at 0, or at their lower limit when 0 is outside it).
+  std::vector<std::string> lockedJoints;
+  std::string name;           ///< empty: the URDF's robot name
+  std::string collisionUrdf;  ///< where the collision geometry is; empty: the URDF itself
+  /// A free-flyer root joint "root_joint" (nq 7: position, quaternion x y z
+  /// w; nv 6: the base's linear and angular velocity in its own frame, as
+  /// Pinocchio's JointModelFreeFlyer) first in q and v.
+  bool floatingBase = false;
+  std::string srdf;  ///< named configurations from its group_state entries; empty: none
+  /// The configuration defaultConfiguration() returns (a name of the SRDF);
+  /// empty: neutral, with a floating base raised so its lowest frame is at z = 0.
+  std::string defaultConfiguration;
+};
+
 class RobotModel {
  public:
+  /// A URDF file as the options say. Throws std::invalid_argument (missing
+  /// file, parse failure, unknown joint to lock, an SRDF that cannot be read
+  /// or lacks the default configuration).
+  static RobotModel fromUrdf(const std::string& path, const UrdfOptions& options);
   /// A URDF file; fixed base. `lockedJoints` are removed (held at 0, or at
   /// their lower limit when 0 is outside it). Throws std::invalid_argument
   /// (missing file, parse failure, unknown joint to lock).
@@ -66,9 +86,14 @@ class RobotModel {
   /// another URDF of the same robot (e.g. one with primitive shapes).
   static RobotModel fromUrdf(const std::string& path, const std::vector<std::string>& lockedJoints,
                              const std::string& name, const std::string& collisionUrdf);
-  /// A robot by example-robot-data name ("panda": the 7-DoF arm, fingers
-  /// locked, collision geometry from panda_collision.urdf's spheres and
-  /// cylinders; "ur5"), or else a path to a URDF file.
+  /// A robot by example-robot-data name, or else a path to a URDF file (fixed
+  /// base). Arms, fixed base: "panda" (the 7-DoF arm, fingers locked,
+  /// collision geometry from panda_collision.urdf's spheres and cylinders),
+  /// "ur5", "kinova". Floating base, with the SRDF's standing configuration
+  /// as default where there is one: "talos" (talos_reduced.urdf,
+  /// half_sitting), "talos_full" (talos_full_v2.urdf, half_sitting), "g1"
+  /// (Unitree G1, 29 DoF, neutral), "go2" (Unitree Go2, standing), "solo12"
+  /// (straight_standing), "anymal" (ANYmal B, standing).
   static RobotModel load(const std::string& nameOrPath);
   /// Names load() knows.
   static std::vector<std::string> knownRobots();
@@ -80,6 +105,20 @@ class RobotModel {
   const std::string& collisionUrdfPath() const;
   int nq() const;
   int nv() const;
+  /// A free-flyer root joint comes first in q (7) and v (6).
+  bool floatingBase() const;
+  /// Joints driven by torques: nv() − 6 with a floating base, else nv(); their
+  /// velocities are the last actuatedDofs() entries of v.
+  int actuatedDofs() const;
+  /// Total mass (kg).
+  double mass() const;
+  /// The named configurations: the SRDF's group states and "neutral".
+  std::vector<std::string> configurationNames() const;
+  /// (nq) a named configuration; throws std::invalid_argument naming the
+  /// known ones.
+  Eigen::VectorXd configuration(const std::string& name) const;
+  /// (nq) where a run starts unless told: UrdfOptions::defaultConfiguration.
+  Eigen::VectorXd defaultConfiguration() const;
   const Eigen::VectorXd& positionLower() const;  ///< (nq) rad or m
   const Eigen::VectorXd& positionUpper() const;  ///< (nq)
   const Eigen::VectorXd& velocityLimit() const;  ///< (nv) rad/s or m/s
@@ -95,6 +134,8 @@ class RobotModel {
   /// Throws std::invalid_argument naming the frame and listing some that exist.
   int frameId(const std::string& frame) const;
   const std::string& frameName(int id) const;
+  /// Frames of the model (ids 0 .. frameCount() − 1; 0 is the world).
+  int frameCount() const;
   /// Names of the joints that move (one entry per joint with nv > 0).
   std::vector<std::string> jointNames() const;
   /// The joints that move, in the order of v.

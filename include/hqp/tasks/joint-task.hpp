@@ -15,8 +15,10 @@ namespace hqp {
 
 class JointTask final : public Task {
  public:
-  /// `joints` empty: every joint (every one must have 1 dof). Throws
-  /// std::invalid_argument for unknown or multi-dof joints, or duplicates.
+  /// `joints` empty: every joint but a floating base (every one must have 1
+  /// dof). The reference starts at the robot's default configuration.
+  /// Throws std::invalid_argument for unknown or multi-dof joints, or
+  /// duplicates.
   JointTask(std::string name, const RobotModel& robot, const std::vector<std::string>& joints = {});
 
   void setGains(double kp, double kd);
