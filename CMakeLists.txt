@@ -104,6 +104,7 @@ hqp_add_library(tasks
 target_link_libraries(hqp_tasks PUBLIC hqp_robot hqp_transitions)
 
 hqp_add_library(formulations
+  src/formulations/contacts.cpp
   src/formulations/formulation.cpp
   src/formulations/inverse-kinematics.cpp
   src/formulations/inverse-dynamics.cpp

@@ -161,13 +161,23 @@ TEST(NoAlloc, InverseKinematicsStep) {
   EXPECT_EQ(diagnostics::stopCountingAllocations(), 0u);
 }
 
-// A floating-base robot's inverse dynamics (the base rows in the hard level)
-// and inverse kinematics, simulated by ABA: nothing allocated after the first tick.
+// A floating-base robot's inverse dynamics (the base rows, contact forces and
+// their cones in the hard level) and inverse kinematics, simulated by ABA
+// (the contact forces act on nothing there: the robot falls): nothing
+// allocated after the first tick.
 TEST(NoAlloc, FloatingBaseTicks) {
   for (const std::string name : {"talos", "go2"}) {
     const RobotModel robot = RobotModel::load(name);
     auto posture = std::make_shared<JointTask>("posture", robot);
-    InverseDynamics id(robot, {{posture}});
+    IdSettings withContacts;  // the feet as contacts: forces, cones, their regularisation
+    for (const std::string foot : name == "talos" ? std::vector<std::string>{"left_sole_link", "right_sole_link"}
+                                                  : std::vector<std::string>{"FL_foot", "RR_foot"}) {
+      ContactSettings c;
+      c.name = c.frame = foot;
+      c.surface = name == "talos";
+      withContacts.contacts.push_back(c);
+    }
+    InverseDynamics id(robot, {{posture}}, solverFactory("native"), withContacts);
     InverseKinematics ik(robot, {{posture}});
     const double dt = 5e-4;
     Plant plant(robot, robot.defaultConfiguration(), Eigen::VectorXd::Zero(robot.nv()), PlantSettings{dt});

@@ -13,6 +13,7 @@
 
 #include <sstream>
 
+#include "hqp/formulations/contacts.hpp"
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/formulations/inverse-kinematics.hpp"
 #include "hqp/io/problem-file.hpp"
@@ -277,14 +278,34 @@ NB_MODULE(_hqp, m) {
       .def(nb::init<>())
       .def_rw("jointBounds", &IkSettings::jointBounds)
       .def_rw("period", &IkSettings::period);
-  nb::class_<IdSettings>(
-      m, "IdSettings",
-      "Inverse-dynamics settings: torque limits, acceleration limits, the joint bounds level, the control period.")
+  nb::class_<ContactSettings>(m, "ContactSettings",
+                              "A contact with the world: a point (the frame's origin) or a surface (its four corners "
+                              "in the frame's xy plane), each point's force in a friction pyramid.")
+      .def(nb::init<>())
+      .def_rw("name", &ContactSettings::name)
+      .def_rw("frame", &ContactSettings::frame, "the contact frame (a sole or a foot tip)")
+      .def_rw("surface", &ContactSettings::surface, "four corner points instead of one")
+      .def_rw("halfLength", &ContactSettings::halfLength, "m, along the frame's x")
+      .def_rw("halfWidth", &ContactSettings::halfWidth, "m, along the frame's y")
+      .def_rw("friction", &ContactSettings::friction, "the friction coefficient mu")
+      .def_rw("facets", &ContactSettings::facets, "faces of the friction pyramid (>= 3)")
+      .def_rw("normal", &ContactSettings::normal, "(3) world axes")
+      .def_rw("minNormalForce", &ContactSettings::minNormalForce, "N per point (>= 0)")
+      .def_rw("maxNormalForce", &ContactSettings::maxNormalForce, "N per point")
+      .def("__repr__", [](const ContactSettings& c) {
+        return "ContactSettings(" + c.name + " at " + c.frame + (c.surface ? ", surface" : ", point") + ")";
+      });
+  nb::class_<IdSettings>(m, "IdSettings",
+                         "Inverse-dynamics settings: torque limits, acceleration limits, the joint bounds level, the "
+                         "control period, the contacts.")
       .def(nb::init<>())
       .def_rw("torqueLimits", &IdSettings::torqueLimits)
       .def_rw("accelerationLimit", &IdSettings::accelerationLimit)
       .def_rw("jointBounds", &IdSettings::jointBounds)
-      .def_rw("period", &IdSettings::period);
+      .def_rw("period", &IdSettings::period)
+      .def_rw("contacts", &IdSettings::contacts, "a list of ContactSettings (assign the whole list)")
+      .def_rw("forceRegularization", &IdSettings::forceRegularization,
+              "with contacts, a level below every task minimising |f|^2");
   nb::class_<Formulation>(m, "Formulation",
                           "The common part of InverseKinematics and InverseDynamics: the robot, the tasks, the "
                           "transition stack and its requests.")
@@ -328,5 +349,14 @@ NB_MODULE(_hqp, m) {
       .def_prop_ro(
           "acceleration", [](const InverseDynamics& f) { return Vec(f.acceleration()); }, "(nv) rad/s^2 (a copy)")
       .def_prop_ro(
-          "torque", [](const InverseDynamics& f) { return Vec(f.torque()); }, "(nv) N m (a copy)");
+          "torque", [](const InverseDynamics& f) { return Vec(f.torque()); }, "(nv) N m (a copy)")
+      .def_prop_ro(
+          "contactForces", [](const InverseDynamics& f) { return Vec(f.contactForces()); },
+          "every contact point's force (3 per point, world axes, N; a copy)")
+      .def(
+          "contactForce", [](const InverseDynamics& f, const std::string& c) { return Vec(f.contactForce(c)); },
+          "contact"_a, "The total force of a contact (3, world axes, N).")
+      .def("setContactActivation", &InverseDynamics::setContactActivation, "contact"_a, "gamma"_a,
+           "The share gamma in [0, 1] of a contact's force bounds (0: no force).")
+      .def("contactActivation", &InverseDynamics::contactActivation, "contact"_a, "The contact's gamma.");
 }

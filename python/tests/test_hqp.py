@@ -216,6 +216,37 @@ def test_floating_base_robots_load_and_fall_freely(name):
     assert ctrl.acceleration[2] < -9.0  # no contact: the base falls
 
 
+def test_standing_on_contacts_carries_the_weight():
+    robot = hqp.RobotModel.load("go2")
+    q, v = robot.defaultConfiguration(), np.zeros(robot.nv)
+    data = robot.createData()
+    robot.update(data, q, v)
+    settings, feet = hqp.IdSettings(), []
+    contacts = []
+    for name in ["FL_foot", "FR_foot", "RL_foot", "RR_foot"]:
+        c = hqp.ContactSettings()
+        c.name, c.frame, c.friction = name, name, 0.6
+        contacts.append(c)
+        foot = hqp.FrameTask(name, robot, name, hqp.FrameTaskMode.Position)
+        foot.setReference(foot.currentAsReference(robot, data))
+        foot.setGains(0.0, 0.0)
+        feet.append(foot)
+    settings.contacts = contacts
+    ctrl = hqp.InverseDynamics(robot, [feet, [hqp.JointTask("posture", robot)]], settings=settings)
+    assert ctrl.step(q, v, 0.0) == hqp.SolveStatus.Optimal
+    total = sum(ctrl.contactForce(n) for n in ["FL_foot", "FR_foot", "RL_foot", "RR_foot"])
+    assert abs(total[2] - robot.mass * 9.81) < 1e-3 * robot.mass * 9.81
+    assert ctrl.contactForces.shape == (12,)
+    ctrl.setContactActivation("FL_foot", 0.0)
+    assert ctrl.contactActivation("FL_foot") == 0.0
+    ctrl.step(q, v, 0.0)
+    assert np.linalg.norm(ctrl.contactForce("FL_foot")) < 1e-9 * robot.mass * 9.81
+    with pytest.raises(ValueError, match="no contact named"):
+        ctrl.contactForce("tail")
+    with pytest.raises(ValueError, match="activation"):
+        ctrl.setContactActivation("FR_foot", 2.0)
+
+
 def test_bad_input_raises_clearly():
     robot = hqp.RobotModel.load("panda")
     data = robot.createData()

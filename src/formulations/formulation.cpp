@@ -19,14 +19,16 @@ double checkedPeriod(double period) {
 
 Formulation::Formulation(RobotModel robot, const std::vector<StackLevel>& levels,
                          TransitionStack::SolverFactory factory, Derivative derivative, int hardRows,
-                         const std::string& hardName, const JointBoundSettings& bounds, double period)
+                         const std::string& hardName, const JointBoundSettings& bounds, double period,
+                         int extraVariables)
     : robot_(std::move(robot)),
       data_(robot_.createData()),
       derivative_(derivative),
       bounds_(robot_, bounds, derivative),
       period_(checkedPeriod(period)),
       stack_(
-          robot_.nv(), factory ? std::move(factory) : [] { return std::make_unique<NativeSolver>(); }) {
+          robot_.nv() + extraVariables,
+          factory ? std::move(factory) : [] { return std::make_unique<NativeSolver>(); }) {
   stack_.setHardRows(hardRows, hardName);
   stack_.setTopRows(bounds_.rows(), "joint_bounds");
   bounds_.setRows(stack_.topRows(), 0);
@@ -155,7 +157,7 @@ SolveStatus Formulation::assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd
       stack_.setBeta(static_cast<int>(id), task.activation(robot_, data_));
     const TaskRows& tr = task.rows();
     Level& rows = stack_.taskRows(static_cast<int>(id));
-    rows.A = tr.J;
+    rows.A.leftCols(robot_.nv()) = tr.J;  // the extra variables' columns stay 0
     if (derivative_ == Derivative::Velocity) {
       rows.lower = tr.lower;
       rows.upper = tr.upper;

@@ -10,11 +10,11 @@ namespace {
 int baseRowsOf(const RobotModel& robot) { return robot.floatingBase() ? 6 : 0; }
 int torqueRowsOf(const RobotModel& robot, const IdSettings& s) { return s.torqueLimits ? robot.actuatedDofs() : 0; }
 
-int hardRowsOf(const RobotModel& robot, const IdSettings& s) {
+int hardRowsOf(const RobotModel& robot, const IdSettings& s, const Contacts& c) {
   if (s.accelerationLimit.size() != 0 && s.accelerationLimit.size() != robot.nv())
     throw std::invalid_argument("IdSettings.accelerationLimit has size " + std::to_string(s.accelerationLimit.size()) +
                                 ", expected nv = " + std::to_string(robot.nv()));
-  return baseRowsOf(robot) + torqueRowsOf(robot, s) + static_cast<int>(s.accelerationLimit.size());
+  return baseRowsOf(robot) + torqueRowsOf(robot, s) + static_cast<int>(s.accelerationLimit.size()) + c.coneRows();
 }
 
 const char* hardNameOf(const RobotModel& robot, const IdSettings& s) {
@@ -24,38 +24,86 @@ const char* hardNameOf(const RobotModel& robot, const IdSettings& s) {
 
 InverseDynamics::InverseDynamics(RobotModel robot, const std::vector<StackLevel>& levels,
                                  TransitionStack::SolverFactory solver, IdSettings settings)
-    : Formulation(robot, levels, std::move(solver), Derivative::Acceleration, hardRowsOf(robot, settings),
-                  hardNameOf(robot, settings), settings.jointBounds, settings.period),
+    : InverseDynamics(robot, levels, std::move(solver), settings, Contacts(robot, settings.contacts)) {}
+
+InverseDynamics::InverseDynamics(const RobotModel& robot, const std::vector<StackLevel>& levels,
+                                 TransitionStack::SolverFactory solver, IdSettings settings, Contacts contacts)
+    : Formulation(robot, levels, std::move(solver), Derivative::Acceleration, hardRowsOf(robot, settings, contacts),
+                  hardNameOf(robot, settings), settings.jointBounds, settings.period, contacts.variables()),
       settings_(std::move(settings)),
-      tau_(Eigen::VectorXd::Zero(robot_.nv())) {
+      contacts_(std::move(contacts)),
+      Jc_(Eigen::MatrixXd::Zero(contacts_.variables(), robot_.nv())),
+      tau_(Eigen::VectorXd::Zero(robot_.nv())),
+      qdd_(Eigen::VectorXd::Zero(robot_.nv())),
+      forces_(Eigen::VectorXd::Zero(contacts_.variables())) {
   const int nv = robot_.nv();
   if (settings_.accelerationLimit.size()) {
     const int r0 = baseRowsOf(robot_) + torqueRowsOf(robot_, settings_);
     Level& hard = stack_.hardRows();
-    hard.A.middleRows(r0, nv).setIdentity();
+    hard.A.block(r0, 0, nv, nv).setIdentity();
     hard.lower.segment(r0, nv) = -settings_.accelerationLimit;
     hard.upper.segment(r0, nv) = settings_.accelerationLimit;
   }
+  const int nf = contacts_.variables();
+  if (nf > 0 && settings_.forceRegularization) {
+    stack_.setBottomRows(nf, "contact_forces");
+    Level& bottom = stack_.bottomRows();
+    bottom.A.rightCols(nf).setIdentity();
+    bottom.lower.setZero();
+    bottom.upper.setZero();
+  }
+}
+
+namespace {
+int contactIndex(const Contacts& c, const std::string& name) {
+  const int i = c.find(name);
+  if (i < 0) throw std::invalid_argument("no contact named '" + name + "'");
+  return i;
+}
+}  // namespace
+
+Eigen::Vector3d InverseDynamics::contactForce(const std::string& contact) const {
+  return contacts_.force(contactIndex(contacts_, contact), forces_);
+}
+
+void InverseDynamics::setContactActivation(const std::string& contact, double gamma) {
+  contacts_.setActivation(contactIndex(contacts_, contact), gamma);
+}
+
+double InverseDynamics::contactActivation(const std::string& contact) const {
+  return contacts_.activation(contactIndex(contacts_, contact));
 }
 
 SolveStatus InverseDynamics::step(const Eigen::Ref<const Eigen::VectorXd>& q,
                                   const Eigen::Ref<const Eigen::VectorXd>& v, double t) {
   const SolveStatus s = assembleAndSolve(q, v, t);
-  tau_.noalias() = data_.M * stack_.x();
+  const int nv = robot_.nv();
+  qdd_ = stack_.x().head(nv);
+  forces_ = stack_.x().tail(contacts_.variables());
+  tau_.noalias() = data_.M * qdd_;
   tau_ += data_.h;
+  tau_.noalias() -= Jc_.transpose() * forces_;
   tau_.head(baseRowsOf(robot_)).setZero();  // held by the hard rows; the base has no actuator
   return s;
 }
 
 void InverseDynamics::fillHard(Level& hard) {
   const int base = baseRowsOf(robot_), joints = torqueRowsOf(robot_, settings_);
+  const int nv = robot_.nv(), nf = contacts_.variables();
+  if (nf > 0) {
+    contacts_.jacobian(robot_, data_, Jc_);
+    // M q̈ − J_cᵀ f: the rows of the dynamics with the contact forces.
+    hard.A.block(0, nv, base, nf) = -Jc_.leftCols(base).transpose();
+    hard.A.block(base, nv, joints, nf) = -Jc_.rightCols(joints).transpose();
+    contacts_.fillCones(hard, hard.rows() - contacts_.coneRows(), nv);
+  }
   if (base > 0) {
-    hard.A.topRows(base) = data_.M.topRows(base);
+    hard.A.block(0, 0, base, nv) = data_.M.topRows(base);
     hard.lower.head(base) = -data_.h.head(base);
     hard.upper.head(base) = -data_.h.head(base);
   }
   if (joints > 0) {
-    hard.A.middleRows(base, joints) = data_.M.bottomRows(joints);
+    hard.A.block(base, 0, joints, nv) = data_.M.bottomRows(joints);
     hard.lower.segment(base, joints) = -robot_.effortLimit().tail(joints) - data_.h.tail(joints);
     hard.upper.segment(base, joints) = robot_.effortLimit().tail(joints) - data_.h.tail(joints);
   }

@@ -139,6 +139,8 @@ struct TransitionStack::Impl {
   int hardRowCount = 0;
   Level top;  // the level right below the hard rows, above every task
   int topRowCount = 0;
+  Level bottom;  // the level below every task
+  int bottomRowCount = 0;
   Structure structure;  // of the main problem, dormant tasks included
   View main;
   // The main problem seeing the rebasing transition as after its end (its

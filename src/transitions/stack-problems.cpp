@@ -130,6 +130,7 @@ void TransitionStack::Impl::build(View& s, const Structure& st) {
     }
     s.h.addLevel(name, rows);
   }
+  if (bottom.rows() > 0) s.h.levels.push_back(bottom);
   s.solver = factory();
   s.solver->setup(s.h);
   s.sol.resize(n, static_cast<int>(s.h.levels.size()));
@@ -226,6 +227,9 @@ void TransitionStack::Impl::checkInputs(double t) const {
   if (top.rows() > 0 || topRowCount > 0)
     if (std::string d = rowsDefect(top, n, topRowCount); !d.empty())
       throw std::invalid_argument("top rows '" + top.name + "': " + d);
+  if (bottom.rows() > 0 || bottomRowCount > 0)
+    if (std::string d = rowsDefect(bottom, n, bottomRowCount); !d.empty())
+      throw std::invalid_argument("bottom rows '" + bottom.name + "': " + d);
   for (const TaskState& T : tasks)
     if (T.inStructure && !T.dormant)
       if (std::string d = rowsDefect(T.rows, n, T.rowCount); !d.empty())
@@ -325,6 +329,12 @@ void TransitionStack::Impl::fill(View& s, bool afterRefs) {
         }
       }
     }
+  if (bottom.rows() > 0) {
+    Level& L = s.h.levels.back();
+    L.A = bottom.A;
+    L.lower = bottom.lower;
+    L.upper = bottom.upper;
+  }
 }
 
 void TransitionStack::Impl::swapProblem(View& a, View& b) {

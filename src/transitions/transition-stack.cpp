@@ -73,25 +73,36 @@ int TransitionStack::findTask(const std::string& name) const {
 const std::string& TransitionStack::taskName(int id) const { return impl_->task(id).name; }
 Level& TransitionStack::taskRows(int id) { return impl_->task(id).rows; }
 
-void TransitionStack::setHardRows(int rows, const std::string& name) {
+namespace {
+// One of the levels every problem shares (hard, top, bottom): `rows` rows.
+void setShared(Level& level, int& count, int rows, int n, const std::string& name, const char* call, bool hard) {
   if (rows < 0)
-    throw std::invalid_argument("setHardRows '" + name + "': rows must be >= 0, got " + std::to_string(rows));
-  impl_->hard = Level(name, rows, impl_->n, true);
-  impl_->hardRowCount = rows;
+    throw std::invalid_argument(std::string(call) + " '" + name + "': rows must be >= 0, got " + std::to_string(rows));
+  level = Level(name, rows, n, hard);
+  count = rows;
+}
+}  // namespace
+
+void TransitionStack::setHardRows(int rows, const std::string& name) {
+  setShared(impl_->hard, impl_->hardRowCount, rows, impl_->n, name, "setHardRows", true);
   impl_->rebuildAll();
 }
 
 Level& TransitionStack::hardRows() { return impl_->hard; }
 
 void TransitionStack::setTopRows(int rows, const std::string& name) {
-  if (rows < 0)
-    throw std::invalid_argument("setTopRows '" + name + "': rows must be >= 0, got " + std::to_string(rows));
-  impl_->top = Level(name, rows, impl_->n);
-  impl_->topRowCount = rows;
+  setShared(impl_->top, impl_->topRowCount, rows, impl_->n, name, "setTopRows", false);
   impl_->rebuildAll();
 }
 
 Level& TransitionStack::topRows() { return impl_->top; }
+
+void TransitionStack::setBottomRows(int rows, const std::string& name) {
+  setShared(impl_->bottom, impl_->bottomRowCount, rows, impl_->n, name, "setBottomRows", false);
+  impl_->rebuildAll();
+}
+
+Level& TransitionStack::bottomRows() { return impl_->bottom; }
 
 void TransitionStack::setOrder(const std::vector<std::vector<int>>& levels) {
   Impl& I = *impl_;

@@ -72,9 +72,12 @@ class Formulation {
 
  protected:
   /// Throws std::invalid_argument for a period that is not finite and > 0.
+  /// The variables are nv joint ones (what tasks and joint bounds act on)
+  /// and then extraVariables more (e.g. contact forces), which only the hard
+  /// level reads.
   Formulation(RobotModel robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory factory,
               Derivative derivative, int hardRows, const std::string& hardName, const JointBoundSettings& bounds,
-              double period);
+              double period, int extraVariables = 0);
   /// Updates the robot, fills every task's rows, solves. Allocation-free.
   SolveStatus assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
                                double t);

@@ -5,21 +5,31 @@
 // the level below it the joint position and velocity bounds (JointBounds,
 // viable under the torque limits), above every task.
 //
+// With contacts (IdSettings::contacts, see contacts.hpp) the variables are
+// x = (q̈, f), f the contact points' forces, and τ = M q̈ + h − J_cᵀ f; the
+// hard level holds the friction cones and normal-force bounds as well.
 // With a floating base (RobotModel::floatingBase()) the base is not driven:
-// the hard level also holds its six rows of M q̈ + h = Sᵀ τ as equalities
-// (τ's first six entries are 0), the torque limits apply to the actuated
-// joints. Without contacts that is the robot in free fall; contact forces
-// are not modelled yet.
+// the hard level holds its six rows of M q̈ + h = Sᵀ τ + J_cᵀ f as
+// equalities (τ's first six entries are 0), the torque limits apply to the
+// actuated joints; without contacts that is the robot in free fall.
+// Keeping a contact point still (J_c q̈ + J̇_c q̇ = 0) is a task of the stack
+// (a FrameTask on the contact frame, at the top).
 
+#include "hqp/formulations/contacts.hpp"
 #include "hqp/formulations/formulation.hpp"
 
 namespace hqp {
 
 struct IdSettings {
-  bool torqueLimits = true;           ///< |τ| <= the URDF effort limits
-  Eigen::VectorXd accelerationLimit;  ///< (nv) rad/s^2, |q̈| <= it; empty = none
-  JointBoundSettings jointBounds;     ///< the URDF position and velocity limits (both on by default)
-  double period = 1e-3;               ///< s: the control period, over which the bounds hold
+  bool torqueLimits = true;               ///< |τ| <= the URDF effort limits
+  Eigen::VectorXd accelerationLimit;      ///< (nv) rad/s^2, |q̈| <= it; empty = none
+  JointBoundSettings jointBounds;         ///< the URDF position and velocity limits (both on by default)
+  double period = 1e-3;                   ///< s: the control period, over which the bounds hold
+  std::vector<ContactSettings> contacts;  ///< where the world may push (active, γ = 1, at the start)
+  /// With contacts: a level below every task minimising ‖f‖², so the forces
+  /// the tasks leave free (internal forces between contacts) are the
+  /// smallest, not whatever the least-norm step over (q̈, f) picks.
+  bool forceRegularization = true;
 };
 
 class InverseDynamics final : public Formulation {
@@ -28,14 +38,29 @@ class InverseDynamics final : public Formulation {
                   IdSettings settings = {});
   /// Computes q̈ and τ at (q, v, t).
   SolveStatus step(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v, double t);
-  const Eigen::VectorXd& acceleration() const { return stack_.x(); }  ///< (nv) rad/s^2
+  const Eigen::VectorXd& acceleration() const { return qdd_; }  ///< (nv) rad/s^2
   /// (nv) N m; with a floating base the first six (the base) are 0.
   const Eigen::VectorXd& torque() const { return tau_; }
+  /// The contacts and their activations γ (setActivation: 0 no force .. 1).
+  const Contacts& contacts() const { return contacts_; }
+  Contacts& contacts() { return contacts_; }
+  /// (contacts().variables()) N: every contact point's force, world axes.
+  const Eigen::VectorXd& contactForces() const { return forces_; }
+  /// The total force of the contact named so (world axes, N).
+  Eigen::Vector3d contactForce(const std::string& contact) const;
+  /// γ of the contact named so, in [0, 1]: its force bounds' share (blend it
+  /// with a profile to take or shed the load continuously).
+  void setContactActivation(const std::string& contact, double gamma);
+  double contactActivation(const std::string& contact) const;
 
  private:
+  InverseDynamics(const RobotModel& robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory solver,
+                  IdSettings settings, Contacts contacts);
   void fillHard(Level& hard) override;
   IdSettings settings_;
-  Eigen::VectorXd tau_;
+  Contacts contacts_;
+  Eigen::MatrixXd Jc_;  // contact points' Jacobians (variables x nv)
+  Eigen::VectorXd tau_, qdd_, forces_;
 };
 
 }  // namespace hqp

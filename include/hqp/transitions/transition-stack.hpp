@@ -161,6 +161,11 @@ class TransitionStack {
   /// rows allow, before any task (e.g. joint position and velocity bounds).
   void setTopRows(int rows, const std::string& name = "top");
   Level& topRows();
+  /// Rows of a level below every task, shared by every problem (0 rows:
+  /// none; < 0 throws): what is left free after the tasks (e.g. a
+  /// regularisation of variables no task reads).
+  void setBottomRows(int rows, const std::string& name = "bottom");
+  Level& bottomRows();
   /// The structure, at once: levels of task ids, highest priority first.
   void setOrder(const std::vector<std::vector<int>>& levels);
   /// The structure the main problem uses (dormant tasks left out).

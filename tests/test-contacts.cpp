@@ -1,0 +1,296 @@
+// Inverse dynamics with contacts on the floating-base robots of
+// example-robot-data: the contact points' Jacobians against finite
+// differences, standing still (Newton: the forces carry m g, the dynamics
+// and the friction cones hold), an activation that sheds a contact's load
+// continuously and exactly, friction that saturates at the cone, bad
+// settings refused by name.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <random>
+
+#include "hqp/formulations/inverse-dynamics.hpp"
+#include "hqp/solvers/make-solver.hpp"
+#include "hqp/tasks/frame-task.hpp"
+#include "hqp/tasks/joint-task.hpp"
+
+using namespace hqp;
+
+namespace {
+
+struct Legged {
+  std::string robot;
+  std::vector<std::string> feet;
+  bool surface;  // sole rectangles, else point feet
+};
+
+const std::vector<Legged>& legged() {
+  static const std::vector<Legged> all = {
+      {"talos", {"left_sole_link", "right_sole_link"}, true},
+      {"go2", {"FL_foot", "FR_foot", "RL_foot", "RR_foot"}, false},
+      {"solo12", {"FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"}, false},
+      {"anymal", {"LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"}, false},
+      {"g1", {"left_ankle_roll_link", "right_ankle_roll_link"}, true},
+  };
+  return all;
+}
+
+const RobotModel& robotNamed(const std::string& name) {
+  static std::map<std::string, RobotModel> cache;
+  auto it = cache.find(name);
+  if (it == cache.end()) it = cache.emplace(name, RobotModel::load(name)).first;
+  return it->second;
+}
+
+// Each point may carry up to twice its share of the weight.
+std::vector<ContactSettings> contactsOf(const Legged& l, double friction = 0.7) {
+  std::vector<ContactSettings> cs;
+  const double points = static_cast<double>(l.feet.size() * (l.surface ? 4 : 1));
+  const double maxForce = 2.0 * robotNamed(l.robot).mass() * 9.81 / points;
+  for (const auto& foot : l.feet) {
+    ContactSettings c;
+    c.name = foot;
+    c.frame = foot;
+    c.surface = l.surface;
+    c.halfLength = 0.08;
+    c.halfWidth = 0.04;
+    c.friction = friction;
+    c.maxNormalForce = maxForce;
+    cs.push_back(c);
+  }
+  return cs;
+}
+
+// Contact-keeping tasks (feet still) at the top, a posture below.
+struct Standing {
+  std::vector<std::shared_ptr<FrameTask>> feet;
+  std::shared_ptr<JointTask> posture;
+  std::unique_ptr<InverseDynamics> id;
+};
+
+Standing standing(const Legged& l, const Eigen::VectorXd& q, IdSettings settings = {}) {
+  const RobotModel& r = robotNamed(l.robot);
+  Standing s;
+  RobotData d = r.createData();
+  r.update(d, q, Eigen::VectorXd::Zero(r.nv()));
+  StackLevel top;
+  for (const auto& foot : l.feet) {
+    auto t = std::make_shared<FrameTask>(foot, r, foot, l.surface ? FrameTaskMode::Full : FrameTaskMode::Position);
+    t->setReference(t->currentAsReference(r, d));
+    t->setGains(0.0, 0.0);  // J q̈ + J̇ q̇ = 0: the contact points do not accelerate
+    s.feet.push_back(t);
+    top.push_back(t);
+  }
+  s.posture = std::make_shared<JointTask>("posture", r);
+  if (settings.contacts.empty()) settings.contacts = contactsOf(l);
+  s.id = std::make_unique<InverseDynamics>(r, std::vector<StackLevel>{top, {s.posture}}, solverFactory("native"),
+                                           settings);
+  return s;
+}
+
+// Every point force inside its cone (to tol) and its normal bounds.
+void expectInCones(const InverseDynamics& id, double tol, const std::string& what) {
+  const Contacts& c = id.contacts();
+  for (int i = 0; i < c.count(); ++i)
+    for (int p = 0; p < c.pointsOf(i); ++p) {
+      const Eigen::Vector3d f = id.contactForces().segment<3>(c.offset(i) + 3 * p);
+      const Eigen::Vector3d n = c.settings(i).normal;
+      const double fn = f.dot(n), ft = (f - fn * n).norm();
+      EXPECT_GE(fn, -tol) << what << " " << c.settings(i).name;
+      EXPECT_LE(ft, c.settings(i).friction * fn + tol) << what << " " << c.settings(i).name;
+      EXPECT_LE(fn, c.activation(i) * c.settings(i).maxNormalForce + tol) << what;
+    }
+}
+
+}  // namespace
+
+// Corner and point Jacobians: J_c v against the corners' motion along q ⊕ εv.
+TEST(Contacts, JacobiansMatchTheMotionOfTheContactPoints) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> N;
+  for (const Legged& l : legged()) {
+    const RobotModel& r = robotNamed(l.robot);
+    Contacts c(r, contactsOf(l));
+    for (int trial = 0; trial < 3; ++trial) {
+      Eigen::VectorXd q = r.defaultConfiguration(), v(r.nv()), dq(r.nv());
+      for (int i = 0; i < r.nv(); ++i) dq[i] = 0.2 * N(rng), v[i] = N(rng);
+      r.integrate(r.defaultConfiguration(), dq, q);
+      const double eps = 1e-6;
+      Eigen::VectorXd qp(r.nq()), qm(r.nq());
+      r.integrate(q, eps * v, qp);
+      r.integrate(q, -eps * v, qm);
+      RobotData d = r.createData(), dp = r.createData(), dm = r.createData();
+      const Eigen::VectorXd zero = Eigen::VectorXd::Zero(r.nv());
+      r.update(d, q, zero);
+      r.update(dp, qp, zero);
+      r.update(dm, qm, zero);
+      Eigen::MatrixXd Jc(c.variables(), r.nv());
+      c.jacobian(r, d, Jc);
+      for (int i = 0; i < c.count(); ++i)
+        for (int p = 0; p < c.pointsOf(i); ++p) {
+          const auto& s = c.settings(i);
+          const Eigen::Vector3d local = s.surface ? Eigen::Vector3d((p & 1) ? -s.halfLength : s.halfLength,
+                                                                    (p & 2) ? -s.halfWidth : s.halfWidth, 0.0)
+                                                  : Eigen::Vector3d::Zero();
+          const int f = r.frameId(s.frame);
+          auto at = [&](const RobotData& dd) {
+            const FramePose X = r.framePose(dd, f);
+            return Eigen::Vector3d(X.translation + X.rotation * local);
+          };
+          const Eigen::Vector3d rate = (at(dp) - at(dm)) / (2 * eps);
+          EXPECT_LT((Jc.middleRows(c.offset(i) + 3 * p, 3) * v - rate).norm(), 1e-5 * (1 + rate.norm()))
+              << l.robot << " " << s.name << " point " << p;
+        }
+    }
+  }
+}
+
+// Standing still at the default configuration: q̈ = 0, the contact forces
+// carry the weight (Σ f = m g, from the model's mass alone), the dynamics
+// M q̈ + h = Sᵀ τ + J_cᵀ f hold with the base undriven, every force lies
+// in its cone, and the torques within their limits.
+TEST(Contacts, StandingStillCarriesTheWeight) {
+  for (const Legged& l : legged()) {
+    const RobotModel& r = robotNamed(l.robot);
+    const Eigen::VectorXd q = r.defaultConfiguration(), v = Eigen::VectorXd::Zero(r.nv());
+    Standing s = standing(l, q);
+    InverseDynamics& id = *s.id;
+    ASSERT_EQ(id.step(q, v, 0.0), SolveStatus::Optimal) << l.robot;
+    EXPECT_LT(id.acceleration().norm(), 1e-6) << l.robot;
+    Eigen::Vector3d total = Eigen::Vector3d::Zero();
+    for (const auto& foot : l.feet) total += id.contactForce(foot);
+    const double weight = r.mass() * 9.81;
+    EXPECT_NEAR(total.z(), weight, 1e-3 * weight) << l.robot;
+    EXPECT_LT(total.head<2>().norm(), 1e-3 * weight) << l.robot;
+    RobotData d = r.createData();
+    r.update(d, q, v);
+    Contacts c(r, contactsOf(l));
+    Eigen::MatrixXd Jc(c.variables(), r.nv());
+    c.jacobian(r, d, Jc);
+    const Eigen::VectorXd residual = d.M * id.acceleration() + d.h - id.torque() - Jc.transpose() * id.contactForces();
+    EXPECT_LT(residual.norm(), 1e-6 * (1.0 + d.h.norm())) << l.robot;
+    EXPECT_EQ(id.torque().head<6>(), Vector6d::Zero()) << l.robot;
+    for (int i = 6; i < r.nv(); ++i) EXPECT_LE(std::abs(id.torque()[i]), r.effortLimit()[i] + 1e-6) << l.robot;
+    expectInCones(id, 1e-6, l.robot);
+    std::printf("%-7s standing: weight %7.1f N, carried %7.1f N, |qdd| %.1e\n", l.robot.c_str(), weight, total.z(),
+                id.acceleration().norm());
+  }
+}
+
+// A contact's activation γ scales its force bounds: as γ goes 1 → 0 its
+// force goes to 0 at γ = 0 (to rounding), continuously (the largest per-step
+// change halves with the step) while the other contacts can hold the robot
+// still; where they cannot (a biped's CoM between its feet: the load was not
+// shifted first) the strict hierarchy's optimum itself jumps (every solver
+// agrees), and no claim is made. With every contact off the robot falls.
+TEST(Contacts, ActivationShedsTheLoadContinuouslyAndExactly) {
+  for (const Legged& l : legged()) {
+    const RobotModel& r = robotNamed(l.robot);
+    const Eigen::VectorXd q = r.defaultConfiguration(), v = Eigen::VectorXd::Zero(r.nv());
+    const double weight = r.mass() * 9.81;
+    int still = 0;
+    auto sweep = [&](int steps, Eigen::Vector3d& last) {
+      Standing s = standing(l, q);
+      double worst = 0.0;
+      Eigen::Vector3d prev = Eigen::Vector3d::Zero();
+      bool prevStill = false;
+      still = 0;
+      for (int k = 0; k <= steps; ++k) {
+        s.id->contacts().setActivation(0, 1.0 - static_cast<double>(k) / steps);
+        EXPECT_EQ(s.id->step(q, v, 0.0), SolveStatus::Optimal) << l.robot << " step " << k;
+        const Eigen::Vector3d f = s.id->contactForce(l.feet[0]);
+        const bool isStill = s.id->acceleration().norm() < 1e-6;
+        if (k > 0 && isStill && prevStill) worst = std::max(worst, (f - prev).norm());
+        still += isStill;
+        prev = f;
+        prevStill = isStill;
+        expectInCones(*s.id, 1e-6, l.robot);
+      }
+      last = prev;
+      return worst;
+    };
+    Eigen::Vector3d end1, end2;
+    const double coarse = sweep(50, end1), fine = sweep(100, end2);
+    EXPECT_LT(end1.norm(), 1e-9 * weight) << l.robot << ": the force at γ = 0";
+    EXPECT_GT(still, 40) << l.robot << ": the robot stands still for most of the sweep";
+    EXPECT_LE(fine, 0.6 * coarse + 1e-6) << l.robot << ": largest force step " << coarse << " N at 1/50, " << fine
+                                         << " N at 1/100";
+    std::printf("%-7s shedding a contact: still in %d of 101 steps, largest step %.2f N (1/50) %.2f N (1/100)\n",
+                l.robot.c_str(), still, coarse, fine);
+    // Every contact off: no force, the base falls freely.
+    Standing s = standing(l, q);
+    for (int i = 0; i < s.id->contacts().count(); ++i) s.id->contacts().setActivation(i, 0.0);
+    ASSERT_EQ(s.id->step(q, v, 0.0), SolveStatus::Optimal) << l.robot;
+    EXPECT_LT(s.id->contactForces().norm(), 1e-9 * weight) << l.robot;
+    RobotData d = r.createData();
+    r.update(d, q, v);
+    EXPECT_LT((d.M * s.id->acceleration() + d.h).head<6>().norm(), 1e-6 * (1.0 + d.h.norm())) << l.robot;
+  }
+}
+
+// A base pushed sideways harder than friction allows: the tangential forces
+// stop at the cone, the demand is met only as far as friction lets it.
+TEST(Contacts, FrictionSaturatesAtTheCone) {
+  for (const Legged& l : legged()) {
+    const RobotModel& r = robotNamed(l.robot);
+    const Eigen::VectorXd q = r.defaultConfiguration(), v = Eigen::VectorXd::Zero(r.nv());
+    RobotData d = r.createData();
+    r.update(d, q, v);
+    for (double mu : {0.05, 0.3}) {
+      IdSettings settings;
+      settings.contacts = contactsOf(l, mu);
+      Standing s = standing(l, q, settings);
+      // Above the feet: the base accelerating sideways at 10 m/s².
+      auto push = std::make_shared<FrameTask>("push", r, r.frameName(2), FrameTaskMode::Position);
+      FrameReference ref = push->currentAsReference(r, d);
+      ref.acceleration.head<3>() << 10.0, 0.0, 0.0;
+      push->setReference(ref);
+      push->setGains(0.0, 0.0);
+      s.id->insert(push, 1, true, 0.0, 0.0);
+      ASSERT_EQ(s.id->step(q, v, 0.0), SolveStatus::Optimal) << l.robot;
+      expectInCones(*s.id, 1e-6, l.robot);
+      Eigen::Vector3d total = Eigen::Vector3d::Zero();
+      for (const auto& foot : l.feet) total += s.id->contactForce(foot);
+      EXPECT_LE(std::abs(total.x()), mu * total.z() + 1e-6) << l.robot;
+      if (mu == 0.05) EXPECT_GT(std::abs(total.x()), 0.5 * mu * std::cos(M_PI / 4) * total.z()) << l.robot;
+    }
+  }
+}
+
+TEST(Contacts, BadSettingsAreRefusedByName) {
+  const RobotModel& r = robotNamed("go2");
+  auto expectMessage = [&](ContactSettings c, const std::string& part) {
+    try {
+      Contacts(r, {c});
+      FAIL() << "accepted; expected a message with " << part;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    }
+  };
+  ContactSettings ok;
+  ok.name = "foot";
+  ok.frame = "FL_foot";
+  ContactSettings c = ok;
+  c.frame = "FL_paw";
+  expectMessage(c, "unknown frame 'FL_paw'");
+  c = ok;
+  c.friction = 0.0;
+  expectMessage(c, "friction");
+  c = ok;
+  c.facets = 2;
+  expectMessage(c, "3 facets");
+  c = ok;
+  c.normal.setZero();
+  expectMessage(c, "normal");
+  c = ok;
+  c.minNormalForce = -1.0;
+  expectMessage(c, "minNormalForce");
+  c = ok;
+  c.maxNormalForce = std::nan("");
+  expectMessage(c, "maxNormalForce");
+  EXPECT_THROW(Contacts(r, {ok, ok}), std::invalid_argument);
+  Contacts fine(r, {ok});
+  EXPECT_THROW(fine.setActivation(0, 1.5), std::invalid_argument);
+  EXPECT_THROW(fine.setActivation(0, std::nan("")), std::invalid_argument);
+}
