@@ -97,6 +97,7 @@ set_source_files_properties(src/robot/robot-data-dir.cpp PROPERTIES COMPILE_DEFI
 hqp_add_library(tasks
   src/tasks/task.cpp
   src/tasks/frame-task.cpp
+  src/tasks/center-of-mass-task.cpp
   src/tasks/joint-task.cpp
   src/tasks/joint-limit-task.cpp
   src/tasks/singularity-split.cpp

@@ -11,7 +11,9 @@
 #include <random>
 
 #include "hqp/formulations/inverse-dynamics.hpp"
+#include "hqp/formulations/inverse-kinematics.hpp"
 #include "hqp/solvers/make-solver.hpp"
+#include "hqp/tasks/center-of-mass-task.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
 
@@ -83,6 +85,7 @@ Standing standing(const Legged& l, const Eigen::VectorXd& q, IdSettings settings
     top.push_back(t);
   }
   s.posture = std::make_shared<JointTask>("posture", r);
+  s.posture->setReference(q.tail(r.actuatedDofs()));  // these robots' actuated joints are 1-dof, in the order of q
   if (settings.contacts.empty()) settings.contacts = contactsOf(l);
   s.id = std::make_unique<InverseDynamics>(r, std::vector<StackLevel>{top, {s.posture}}, solverFactory("native"),
                                            settings);
@@ -293,4 +296,118 @@ TEST(Contacts, BadSettingsAreRefusedByName) {
   Contacts fine(r, {ok});
   EXPECT_THROW(fine.setActivation(0, 1.5), std::invalid_argument);
   EXPECT_THROW(fine.setActivation(0, std::nan("")), std::invalid_argument);
+}
+
+// The centre of mass: position rate and drift against finite differences
+// along q ⊕ εv, on random states of every legged robot.
+TEST(CenterOfMass, JacobianAndDriftMatchFiniteDifferences) {
+  std::mt19937 rng(8);
+  std::normal_distribution<double> N;
+  for (const Legged& l : legged()) {
+    const RobotModel& r = robotNamed(l.robot);
+    Eigen::VectorXd dq(r.nv()), v(r.nv()), q(r.nq()), qp(r.nq()), qm(r.nq());
+    for (int i = 0; i < r.nv(); ++i) dq[i] = 0.3 * N(rng), v[i] = N(rng);
+    r.integrate(r.defaultConfiguration(), dq, q);
+    const double eps = 1e-6;
+    r.integrate(q, eps * v, qp);
+    r.integrate(q, -eps * v, qm);
+    RobotData d = r.createData(), dp = r.createData(), dm = r.createData();
+    r.update(d, q, v);
+    r.update(dp, qp, v);
+    r.update(dm, qm, v);
+    Eigen::MatrixXd J(3, r.nv()), Jp(3, r.nv()), Jm(3, r.nv());
+    const RobotModel::CenterOfMass c = r.centerOfMass(d, J);
+    const RobotModel::CenterOfMass cp = r.centerOfMass(dp, Jp), cm = r.centerOfMass(dm, Jm);
+    const Eigen::Vector3d rate = (cp.position - cm.position) / (2 * eps);
+    EXPECT_LT((J * v - rate).norm(), 1e-5 * (1 + rate.norm())) << l.robot;
+    EXPECT_LT((c.velocity - J * v).norm(), 1e-9 * (1 + rate.norm())) << l.robot;
+    const Eigen::Vector3d drift = (Jp - Jm) * v / (2 * eps);
+    EXPECT_LT((c.drift - drift).norm(), 1e-4 * (1 + drift.norm())) << l.robot;
+  }
+}
+
+namespace {
+// The default configuration moved by IK (feet held, posture below) until
+// the centre of mass is over the contact that stays (its xy there).
+Eigen::VectorXd shiftedOver(const Legged& l, const std::vector<std::string>& staying) {
+  const RobotModel& r = robotNamed(l.robot);
+  Eigen::VectorXd q = r.defaultConfiguration(), next(r.nq());
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(r.nv());
+  RobotData d = r.createData();
+  r.update(d, q, zero);
+  StackLevel feet;
+  for (const auto& foot : l.feet) {
+    auto t = std::make_shared<FrameTask>(foot, r, foot, l.surface ? FrameTaskMode::Full : FrameTaskMode::Position);
+    t->setReference(t->currentAsReference(r, d));
+    t->setGains(10.0, 0.0);
+    feet.push_back(t);
+  }
+  auto com = std::make_shared<CenterOfMassTask>("com", r);
+  CenterOfMassReference target = com->currentAsReference(r, d);
+  Eigen::Vector2d over = Eigen::Vector2d::Zero();
+  for (const auto& foot : staying) over += r.framePose(d, r.frameId(foot)).translation.head<2>();
+  target.position.head<2>() = over / staying.size();
+  com->setReference(target);
+  com->setGains(10.0, 0.0);
+  InverseKinematics ik(r, {feet, {com}, {std::make_shared<JointTask>("posture", r)}});
+  for (int k = 0; k < 400; ++k) {
+    ik.step(q, zero, 0.0);
+    r.integrate(q, 0.01 * ik.velocity(), next);
+    q = next;
+  }
+  r.update(d, q, zero);
+  Eigen::MatrixXd J(3, r.nv());
+  EXPECT_LT((r.centerOfMass(d, J).position - target.position).head<2>().norm(), 5e-3) << l.robot;
+  return q;
+}
+}  // namespace
+
+// The load shifted first (the centre of mass over the contacts that stay),
+// a contact's release is continuous all the way: the robot stays still for
+// every γ, the released force ends at 0 and its largest per-step change
+// halves with the step.
+TEST(Contacts, ReleaseAfterTheLoadShiftIsContinuousAllTheWay) {
+  for (const Legged& l : legged()) {
+    const RobotModel& r = robotNamed(l.robot);
+    // A biped over its other foot; a quadruped over the middle of the
+    // diagonal that stays (inside the triangle of the three feet left).
+    const std::vector<std::string> over =
+        l.surface ? std::vector<std::string>{l.feet[1]} : std::vector<std::string>{l.feet[1], l.feet[2]};
+    const Eigen::VectorXd q = shiftedOver(l, over);
+    const Eigen::VectorXd v = Eigen::VectorXd::Zero(r.nv());
+    const double weight = r.mass() * 9.81;
+    IdSettings settings;  // any point may carry the whole weight: the staying support is not capped
+    settings.contacts = contactsOf(l);
+    for (auto& c : settings.contacts) c.maxNormalForce = weight;
+    auto sweep = [&](int steps, int& still) {
+      Standing s = standing(l, q, settings);
+      double worst = 0.0, t = 0.0;
+      const double dt = 1.0 / steps;
+      EXPECT_EQ(s.id->step(q, v, -dt), SolveStatus::Optimal) << l.robot;  // the load before the release
+      const double before = s.id->contactForce(l.feet[0]).z();
+      EXPECT_GT(before, 0.02 * weight) << l.robot << ": the released contact carried a load";
+      s.id->releaseContact(l.feet[0], 0.0, 1.0, Profile::Linear);
+      Eigen::Vector3d prev;
+      still = 0;
+      for (int k = 0; k <= steps; ++k, t += dt) {
+        EXPECT_EQ(s.id->step(q, v, k * dt), SolveStatus::Optimal) << l.robot;
+        const Eigen::Vector3d f = s.id->contactForce(l.feet[0]);
+        if (k > 0) worst = std::max(worst, (f - prev).norm());
+        prev = f;
+        still += s.id->acceleration().norm() < 1e-6;
+      }
+      EXPECT_LT(prev.norm(), 1e-9 * weight) << l.robot;
+      EXPECT_FALSE(s.id->contactChanging(l.feet[0])) << l.robot;
+      return worst;
+    };
+    int still1 = 0, still2 = 0;
+    const double coarse = sweep(50, still1), fine = sweep(100, still2);
+    EXPECT_EQ(still1, 51) << l.robot;
+    EXPECT_EQ(still2, 101) << l.robot;
+    EXPECT_LE(fine, 0.6 * coarse + 1e-6 * weight)
+        << l.robot << ": " << coarse << " N at 1/50, " << fine << " N at 1/100";
+    std::printf("%-7s release after the load shift: largest force step %.2f N (1/50) %.2f N (1/100)\n", l.robot.c_str(),
+                coarse, fine);
+    EXPECT_GT(coarse, 0.0) << l.robot;
+  }
 }

@@ -13,6 +13,7 @@
 #include "hqp/solvers/backends.hpp"
 #include "hqp/solvers/make-solver.hpp"
 #include "hqp/solvers/native-solver.hpp"
+#include "hqp/tasks/center-of-mass-task.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
 #include "hqp/transitions/transition-stack.hpp"
@@ -177,7 +178,9 @@ TEST(NoAlloc, FloatingBaseTicks) {
       c.surface = name == "talos";
       withContacts.contacts.push_back(c);
     }
-    InverseDynamics id(robot, {{posture}}, solverFactory("native"), withContacts);
+    auto com = std::make_shared<CenterOfMassTask>("com", robot);
+    InverseDynamics id(robot, {{com}, {posture}}, solverFactory("native"), withContacts);
+    id.releaseContact(withContacts.contacts[0].name, 0.0, 0.1);  // a γ ramp running through the ticks
     InverseKinematics ik(robot, {{posture}});
     const double dt = 5e-4;
     Plant plant(robot, robot.defaultConfiguration(), Eigen::VectorXd::Zero(robot.nv()), PlantSettings{dt});

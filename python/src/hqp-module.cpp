@@ -19,6 +19,7 @@
 #include "hqp/io/problem-file.hpp"
 #include "hqp/sim/plant.hpp"
 #include "hqp/solvers/make-solver.hpp"
+#include "hqp/tasks/center-of-mass-task.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-limit-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
@@ -203,6 +204,20 @@ NB_MODULE(_hqp, m) {
       .def("reference", &FrameTask::reference, "The current target.")
       .def("currentAsReference", &FrameTask::currentAsReference, "robot"_a, "data"_a,
            "The frame's pose at the data's state as a target (zero velocity and acceleration).");
+  nb::class_<CenterOfMassReference>(m, "CenterOfMassReference",
+                                    "A centre-of-mass target: position (3, world, m), velocity, acceleration.")
+      .def(nb::init<>())
+      .def_rw("position", &CenterOfMassReference::position, "(3) world, m")
+      .def_rw("velocity", &CenterOfMassReference::velocity, "(3) m/s")
+      .def_rw("acceleration", &CenterOfMassReference::acceleration, "(3) m/s^2");
+  nb::class_<CenterOfMassTask, Task>(m, "CenterOfMassTask", "The centre of mass (3 rows, world axes), PD gains.")
+      .def(nb::init<std::string, const RobotModel&>(), "name"_a, "robot"_a)
+      .def("setGains", nb::overload_cast<double, double>(&CenterOfMassTask::setGains), "kp"_a, "kd"_a,
+           "kp (1/s^2) and kd (1/s) of the task's PD law (ID; IK uses kp as 1/s).")
+      .def("setReference", &CenterOfMassTask::setReference, "reference"_a, "The target (a CenterOfMassReference).")
+      .def("reference", &CenterOfMassTask::reference, "The current target.")
+      .def("currentAsReference", &CenterOfMassTask::currentAsReference, "robot"_a, "data"_a,
+           "The centre of mass at the data's state as a target (at rest).");
   nb::class_<JointTask, Task>(m, "JointTask", "Selected 1-dof joints (all: a posture task), PD gains.")
       .def(nb::init<std::string, const RobotModel&, const std::vector<std::string>&>(), "name"_a, "robot"_a,
            "joints"_a = std::vector<std::string>{})
@@ -358,5 +373,12 @@ NB_MODULE(_hqp, m) {
           "contact"_a, "The total force of a contact (3, world axes, N).")
       .def("setContactActivation", &InverseDynamics::setContactActivation, "contact"_a, "gamma"_a,
            "The share gamma in [0, 1] of a contact's force bounds (0: no force).")
-      .def("contactActivation", &InverseDynamics::contactActivation, "contact"_a, "The contact's gamma.");
+      .def("contactActivation", &InverseDynamics::contactActivation, "contact"_a, "The contact's gamma.")
+      .def("engageContact", &InverseDynamics::engageContact, "contact"_a, "t"_a, "duration"_a,
+           "profile"_a = Profile::Cubic, "The contact's gamma to 1 over duration s from t (its bounds open).")
+      .def("releaseContact", &InverseDynamics::releaseContact, "contact"_a, "t"_a, "duration"_a,
+           "profile"_a = Profile::Cubic,
+           "The contact's gamma to 0 over duration s from t, its points' normal forces capped at the last step's.")
+      .def("contactChanging", &InverseDynamics::contactChanging, "contact"_a,
+           "Whether a ramp of the contact's gamma is running.");
 }

@@ -245,6 +245,19 @@ def test_standing_on_contacts_carries_the_weight():
         ctrl.contactForce("tail")
     with pytest.raises(ValueError, match="activation"):
         ctrl.setContactActivation("FR_foot", 2.0)
+    # A release over 0.1 s from the current load: gamma falls to 0 with the force.
+    ctrl.setContactActivation("FL_foot", 1.0)
+    ctrl.step(q, v, 0.0)
+    loaded = ctrl.contactForce("FL_foot")[2]
+    assert loaded > 0.05 * robot.mass * 9.81
+    ctrl.releaseContact("FL_foot", 0.0, 0.1, hqp.Profile.Linear)
+    ctrl.step(q, v, 0.05)
+    assert ctrl.contactChanging("FL_foot") and abs(ctrl.contactActivation("FL_foot") - 0.5) < 1e-12
+    assert ctrl.contactForce("FL_foot")[2] <= 0.5 * loaded + 1e-6
+    ctrl.step(q, v, 0.1)
+    assert not ctrl.contactChanging("FL_foot") and ctrl.contactActivation("FL_foot") == 0.0
+    com = hqp.CenterOfMassTask("com", robot)
+    assert com.dim == 3 and np.all(np.isfinite(com.currentAsReference(robot, data).position))
 
 
 def test_bad_input_raises_clearly():

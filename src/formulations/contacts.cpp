@@ -1,5 +1,6 @@
 #include "hqp/formulations/contacts.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -40,6 +41,7 @@ Contacts::Contacts(const RobotModel& robot, const std::vector<ContactSettings>& 
     coneRows_ += pointsOf(static_cast<int>(i)) * (c.facets + 1);
   }
   gamma_.assign(settings_.size(), 1.0);
+  for (int i = 0; i < count(); ++i) cap_.insert(cap_.end(), pointsOf(i), settings_[i].maxNormalForce);
   J6_.setZero(6, robot.nv());
 }
 
@@ -55,6 +57,18 @@ void Contacts::setActivation(int i, double gamma) {
     throw std::invalid_argument("contact '" + settings_[i].name + "': activation must be in [0, 1], got " +
                                 std::to_string(gamma));
   gamma_[i] = gamma;
+}
+
+void Contacts::capAtForces(int i, const Eigen::Ref<const Eigen::VectorXd>& f) {
+  const ContactSettings& c = settings_[i];
+  for (int p = 0; p < pointsOf(i); ++p) {
+    const double fn = c.normal.dot(f.segment<3>(first_[i] + 3 * p));
+    cap_[first_[i] / 3 + p] = std::clamp(fn, c.minNormalForce, c.maxNormalForce);
+  }
+}
+
+void Contacts::uncap(int i) {
+  for (int p = 0; p < pointsOf(i); ++p) cap_[first_[i] / 3 + p] = settings_[i].maxNormalForce;
 }
 
 void Contacts::jacobian(const RobotModel& robot, const RobotData& d, Eigen::Ref<Eigen::MatrixXd> Jc) {
@@ -91,7 +105,7 @@ void Contacts::fillCones(Level& level, int row, int col) const {
       const int v = col + first_[i] + 3 * p;
       level.A.block(row, v, 1, 3) = c.normal.transpose();
       level.lower[row] = gamma_[i] * c.minNormalForce;
-      level.upper[row] = gamma_[i] * c.maxNormalForce;
+      level.upper[row] = gamma_[i] * cap_[first_[i] / 3 + p];
       ++row;
       for (int f = 0; f < c.facets; ++f) {
         const double a = 2.0 * pi * f / c.facets;

@@ -1,5 +1,7 @@
 #include "hqp/formulations/inverse-dynamics.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace hqp {
@@ -35,7 +37,8 @@ InverseDynamics::InverseDynamics(const RobotModel& robot, const std::vector<Stac
       Jc_(Eigen::MatrixXd::Zero(contacts_.variables(), robot_.nv())),
       tau_(Eigen::VectorXd::Zero(robot_.nv())),
       qdd_(Eigen::VectorXd::Zero(robot_.nv())),
-      forces_(Eigen::VectorXd::Zero(contacts_.variables())) {
+      forces_(Eigen::VectorXd::Zero(contacts_.variables())),
+      ramps_(contacts_.count()) {
   const int nv = robot_.nv();
   if (settings_.accelerationLimit.size()) {
     const int r0 = baseRowsOf(robot_) + torqueRowsOf(robot_, settings_);
@@ -67,7 +70,31 @@ Eigen::Vector3d InverseDynamics::contactForce(const std::string& contact) const 
 }
 
 void InverseDynamics::setContactActivation(const std::string& contact, double gamma) {
-  contacts_.setActivation(contactIndex(contacts_, contact), gamma);
+  const int i = contactIndex(contacts_, contact);
+  contacts_.setActivation(i, gamma);
+  contacts_.uncap(i);
+  ramps_[i].reset();
+}
+
+void InverseDynamics::rampContact(const std::string& contact, double t, double duration, Profile p, double to) {
+  const int i = contactIndex(contacts_, contact);
+  if (!std::isfinite(t) || !std::isfinite(duration) || duration < 0.0)
+    throw std::invalid_argument("contact '" + contact + "': t must be finite and duration finite and >= 0");
+  ramps_[i] = TimedActivation{t, duration, contacts_.activation(i), to, p};
+}
+
+void InverseDynamics::engageContact(const std::string& contact, double t, double duration, Profile p) {
+  rampContact(contact, t, duration, p, 1.0);
+  contacts_.uncap(contactIndex(contacts_, contact));
+}
+
+void InverseDynamics::releaseContact(const std::string& contact, double t, double duration, Profile p) {
+  rampContact(contact, t, duration, p, 0.0);
+  contacts_.capAtForces(contactIndex(contacts_, contact), forces_);
+}
+
+bool InverseDynamics::contactChanging(const std::string& contact) const {
+  return ramps_[contactIndex(contacts_, contact)].has_value();
 }
 
 double InverseDynamics::contactActivation(const std::string& contact) const {
@@ -76,6 +103,12 @@ double InverseDynamics::contactActivation(const std::string& contact) const {
 
 SolveStatus InverseDynamics::step(const Eigen::Ref<const Eigen::VectorXd>& q,
                                   const Eigen::Ref<const Eigen::VectorXd>& v, double t) {
+  if (!std::isfinite(t)) throw std::invalid_argument("step: t is not finite");
+  for (int i = 0; i < contacts_.count(); ++i)
+    if (ramps_[i]) {
+      contacts_.setActivation(i, std::clamp(ramps_[i]->at(t), 0.0, 1.0));
+      if (ramps_[i]->finished(t)) ramps_[i].reset();
+    }
   const SolveStatus s = assembleAndSolve(q, v, t);
   const int nv = robot_.nv();
   qdd_ = stack_.x().head(nv);

@@ -322,6 +322,17 @@ FramePose RobotModel::framePose(const RobotData& d, int frame) const {
   return {X.translation(), X.rotation()};
 }
 
+RobotModel::CenterOfMass RobotModel::centerOfMass(const RobotData& d, Eigen::Ref<Eigen::MatrixXd> J) const {
+  const auto& m = impl_->model;
+  auto& data = d.impl_->data;  // update()'s kinematics; only its centre-of-mass caches change
+  // data.v and data.a hold the joint velocities and the accelerations at
+  // q̈ = 0 without gravity (update()): the acceleration level gives the drift.
+  pin::centerOfMass(m, data, pin::KinematicLevel::ACCELERATION, false);
+  pin::jacobianCenterOfMass(m, data, false);
+  J = data.Jcom;
+  return {data.com[0], data.vcom[0], data.acom[0]};
+}
+
 void RobotModel::forwardDynamics(RobotData& d, const Eigen::Ref<const Eigen::VectorXd>& q,
                                  const Eigen::Ref<const Eigen::VectorXd>& v,
                                  const Eigen::Ref<const Eigen::VectorXd>& tau, Eigen::Ref<Eigen::VectorXd> a) const {

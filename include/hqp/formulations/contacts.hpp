@@ -9,9 +9,10 @@
 // that rectangle. Each point's force lies in the linearised friction cone
 // of the contact's normal n (world axes): the pyramid of `facets` faces
 // inscribed in the cone of coefficient μ (its faces at μ cos(π/facets)),
-// and its normal part n·f in [γ minNormalForce, γ maxNormalForce], with
-// γ in [0, 1] the contact's activation (0: no force at all; blending γ is
-// how a contact takes or sheds its load continuously).
+// and its normal part n·f in [γ minNormalForce, γ cap], with γ in [0, 1]
+// the contact's activation (0: no force at all; blending γ is how a contact
+// takes or sheds its load continuously) and cap maxNormalForce, or the
+// point's force when a release began (capAtForces).
 //
 // The generalised force of the contacts is J_cᵀ f, J_c the contact points'
 // translation Jacobians (LOCAL_WORLD_ALIGNED) stacked. Contacts state
@@ -59,6 +60,11 @@ class Contacts {
   /// γ of contact i, in [0, 1] (throws otherwise).
   void setActivation(int i, double gamma);
   double activation(int i) const { return gamma_[i]; }
+  /// Caps each point's normal force of contact i at its value in f (the last
+  /// step's forces) instead of maxNormalForce, so that γ → 0 takes the load
+  /// off in proportion (a release); uncap() restores maxNormalForce.
+  void capAtForces(int i, const Eigen::Ref<const Eigen::VectorXd>& f);
+  void uncap(int i);
 
   /// J_c (variables() x nv) at the robot data's state. Allocation-free.
   void jacobian(const RobotModel& robot, const RobotData& d, Eigen::Ref<Eigen::MatrixXd> Jc);
@@ -73,6 +79,7 @@ class Contacts {
   std::vector<ContactSettings> settings_;
   std::vector<int> frames_, first_;
   std::vector<double> gamma_;
+  std::vector<double> cap_;  // per point: the normal force's cap (maxNormalForce unless capped)
   int points_ = 0, coneRows_ = 0;
   Eigen::MatrixXd J6_;  // 6 x nv workspace
 };

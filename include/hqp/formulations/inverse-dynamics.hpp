@@ -17,6 +17,9 @@
 
 #include "hqp/formulations/contacts.hpp"
 #include "hqp/formulations/formulation.hpp"
+#include "hqp/transitions/activation.hpp"
+
+#include <optional>
 
 namespace hqp {
 
@@ -50,8 +53,21 @@ class InverseDynamics final : public Formulation {
   Eigen::Vector3d contactForce(const std::string& contact) const;
   /// γ of the contact named so, in [0, 1]: its force bounds' share (blend it
   /// with a profile to take or shed the load continuously).
+  /// Setting γ stops a ramp of that contact (engageContact, releaseContact).
   void setContactActivation(const std::string& contact, double gamma);
   double contactActivation(const std::string& contact) const;
+  /// γ of the contact goes from its value to 1 (engage) or 0 (release) along
+  /// the profile over [t, t + duration], moved by every step(); duration 0
+  /// switches at t. A release caps each point's normal force at its value
+  /// in the last step, so the load comes off in proportion to γ (shift it
+  /// to the contacts that stay first: a centre-of-mass task); an
+  /// engagement opens the bounds up to maxNormalForce. The task keeping the
+  /// contact point still is the caller's (insert it with an engagement,
+  /// remove it after a release).
+  void engageContact(const std::string& contact, double t, double duration, Profile p = Profile::Cubic);
+  void releaseContact(const std::string& contact, double t, double duration, Profile p = Profile::Cubic);
+  /// A ramp of that contact's γ has not reached its end.
+  bool contactChanging(const std::string& contact) const;
 
  private:
   InverseDynamics(const RobotModel& robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory solver,
@@ -61,6 +77,8 @@ class InverseDynamics final : public Formulation {
   Contacts contacts_;
   Eigen::MatrixXd Jc_;  // contact points' Jacobians (variables x nv)
   Eigen::VectorXd tau_, qdd_, forces_;
+  std::vector<std::optional<TimedActivation>> ramps_;  // per contact: γ moving with time
+  void rampContact(const std::string& contact, double t, double duration, Profile p, double to);
 };
 
 }  // namespace hqp

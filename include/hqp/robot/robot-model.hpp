@@ -158,6 +158,13 @@ class RobotModel {
   /// Frame velocity (6: linear, angular), LOCAL_WORLD_ALIGNED, after update().
   Vector6d frameVelocity(const RobotData& d, int frame) const;
   FramePose framePose(const RobotData& d, int frame) const;
+  /// The centre of mass after update(): its position (world, m), velocity,
+  /// Jacobian (3 x nv, world axes) and drift J̇ q̇ (its acceleration at
+  /// q̈ = 0). Computed on call from update()'s kinematics; allocation-free.
+  struct CenterOfMass {
+    Eigen::Vector3d position, velocity, drift;
+  };
+  CenterOfMass centerOfMass(const RobotData& d, Eigen::Ref<Eigen::MatrixXd> J) const;
 
   /// Forward dynamics (ABA): a = M^-1 (tau - h). Allocation-free.
   void forwardDynamics(RobotData& d, const Eigen::Ref<const Eigen::VectorXd>& q,
