@@ -411,3 +411,58 @@ TEST(Contacts, ReleaseAfterTheLoadShiftIsContinuousAllTheWay) {
     EXPECT_GT(coarse, 0.0) << l.robot;
   }
 }
+
+// An independent model: the torques of a tick, applied through Pinocchio's
+// contact dynamics with the same contacts held rigid (a 6-D constraint per
+// sole, 3-D per point foot), give back the tick's q̈ and its contact
+// wrenches. Random velocities, the centre of mass pushed sideways.
+TEST(Contacts, TorquesReproduceTheMotionThroughPinocchiosContactDynamics) {
+  std::mt19937 rng(31);
+  std::normal_distribution<double> N(0.0, 0.2);
+  for (const Legged& l : legged()) {
+    const RobotModel& r = robotNamed(l.robot);
+    const Eigen::VectorXd q = r.defaultConfiguration();
+    Eigen::VectorXd v(r.nv());
+    for (int i = 0; i < r.nv(); ++i) v[i] = N(rng);
+    Standing s = standing(l, q);
+    RobotData d = r.createData();
+    r.update(d, q, v);
+    auto com = std::make_shared<CenterOfMassTask>("com", r);
+    CenterOfMassReference target = com->currentAsReference(r, d);
+    target.position.y() += 0.05;
+    com->setReference(target);
+    s.id->insert(com, 1, true, 0.0, 0.0);
+    ASSERT_EQ(s.id->step(q, v, 0.0), SolveStatus::Optimal) << l.robot;
+    ASSERT_LT(s.id->solution().levels[2].residual, 1e-6) << l.robot << ": the contacts are held";
+    const int rows = l.surface ? 6 : 3, m = rows * static_cast<int>(l.feet.size());
+    Eigen::MatrixXd J(m, r.nv()), J6(6, r.nv());
+    Eigen::VectorXd gamma(m), a(r.nv()), lambda(m);
+    for (std::size_t c = 0; c < l.feet.size(); ++c) {
+      const int f = r.frameId(l.feet[c]);
+      r.frameJacobian(d, f, J6);
+      J.middleRows(rows * c, rows) = J6.topRows(rows);
+      gamma.segment(rows * c, rows) = r.frameDrift(d, f).head(rows);
+    }
+    r.constrainedDynamics(d, q, v, s.id->torque(), J, gamma, a, lambda);
+    EXPECT_LT((a - s.id->acceleration()).norm(), 1e-6 * (1.0 + a.norm())) << l.robot;
+    const Contacts& cs = s.id->contacts();
+    for (std::size_t c = 0; c < l.feet.size(); ++c) {
+      const int i = cs.find(l.feet[c]);
+      Vector6d wrench = Vector6d::Zero();
+      const FramePose X = r.framePose(d, r.frameId(l.feet[c]));
+      for (int p = 0; p < cs.pointsOf(i); ++p) {
+        const Eigen::Vector3d fp = s.id->contactForces().segment<3>(cs.offset(i) + 3 * p);
+        const auto& st = cs.settings(i);
+        const Eigen::Vector3d local = st.surface ? Eigen::Vector3d((p & 1) ? -st.halfLength : st.halfLength,
+                                                                   (p & 2) ? -st.halfWidth : st.halfWidth, 0.0)
+                                                 : Eigen::Vector3d::Zero();
+        wrench.head<3>() += fp;
+        wrench.tail<3>() += (X.rotation * local).cross(fp);
+      }
+      const double weight = r.mass() * 9.81;
+      EXPECT_LT((lambda.segment(rows * c, rows) - wrench.head(rows)).norm(), 1e-6 * weight)
+          << l.robot << " " << l.feet[c] << ": Pinocchio " << lambda.segment(rows * c, rows).transpose() << ", ours "
+          << wrench.head(rows).transpose();
+    }
+  }
+}

@@ -5,6 +5,7 @@
 
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/center-of-mass.hpp>
+#include <pinocchio/algorithm/contact-dynamics.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
@@ -337,6 +338,18 @@ void RobotModel::forwardDynamics(RobotData& d, const Eigen::Ref<const Eigen::Vec
                                  const Eigen::Ref<const Eigen::VectorXd>& v,
                                  const Eigen::Ref<const Eigen::VectorXd>& tau, Eigen::Ref<Eigen::VectorXd> a) const {
   a = pin::aba(impl_->model, d.impl_->data, q, v, tau, pin::Convention::LOCAL);
+}
+
+void RobotModel::constrainedDynamics(RobotData& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                                     const Eigen::Ref<const Eigen::VectorXd>& v,
+                                     const Eigen::Ref<const Eigen::VectorXd>& tau,
+                                     const Eigen::Ref<const Eigen::MatrixXd>& J,
+                                     const Eigen::Ref<const Eigen::VectorXd>& gamma, Eigen::Ref<Eigen::VectorXd> a,
+                                     Eigen::Ref<Eigen::VectorXd> lambda, double damping) const {
+  const Eigen::MatrixXd Jc = J;
+  const Eigen::VectorXd g = gamma;
+  a = pin::forwardDynamics(impl_->model, d.impl_->data, q, v, tau, Jc, g, damping);
+  lambda = d.impl_->data.lambda_c;
 }
 
 void RobotModel::integrate(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& dq,

@@ -170,6 +170,16 @@ class RobotModel {
   void forwardDynamics(RobotData& d, const Eigen::Ref<const Eigen::VectorXd>& q,
                        const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& tau,
                        Eigen::Ref<Eigen::VectorXd> a) const;
+  /// Forward dynamics under rigid constraints J q̈ + γ = 0 (Pinocchio's
+  /// contact dynamics, a KKT system): a and the constraint forces λ with
+  /// M a + h = τ + Jᵀ λ. J (m x nv) stacks the constrained rows (e.g. contact
+  /// Jacobians), γ (m) their drift plus any stabilisation. `damping` > 0
+  /// regularises redundant constraints. May allocate when m changes.
+  void constrainedDynamics(RobotData& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                           const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& tau,
+                           const Eigen::Ref<const Eigen::MatrixXd>& J, const Eigen::Ref<const Eigen::VectorXd>& gamma,
+                           Eigen::Ref<Eigen::VectorXd> a, Eigen::Ref<Eigen::VectorXd> lambda,
+                           double damping = 0.0) const;
   /// q ⊕ dq (nq), for configuration spaces that are not vector spaces.
   void integrate(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& dq,
                  Eigen::Ref<Eigen::VectorXd> out) const;
