@@ -12,6 +12,7 @@
 
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/formulations/inverse-kinematics.hpp"
+#include "hqp/sim/plant.hpp"
 #include "hqp/solvers/make-solver.hpp"
 #include "hqp/tasks/center-of-mass-task.hpp"
 #include "hqp/tasks/frame-task.hpp"
@@ -465,4 +466,133 @@ TEST(Contacts, TorquesReproduceTheMotionThroughPinocchiosContactDynamics) {
           << wrench.head(rows).transpose();
     }
   }
+}
+
+namespace {
+struct PlantRun {
+  double worstCom = 0.0, worstCone = 0.0, worstGap = 0.0, torqueStep = 0.0, forceStep = 0.0;
+  int ticks = 0;
+};
+
+// transition false: every change at once (release, engagement and the
+// foot's task swaps with duration 0).
+PlantRun shiftLiftAndPutDown(bool transition) {
+  PlantRun out;
+  const double T = transition ? 1.0 : 0.0;
+  const Legged& l = legged()[1];  // go2
+  const RobotModel& r = robotNamed(l.robot);
+  const double dt = 1e-3, weight = r.mass() * 9.81;
+  Plant plant(r, r.defaultConfiguration(), Eigen::VectorXd::Zero(r.nv()), PlantSettings{dt});
+  for (const auto& foot : l.feet) plant.hold(foot, false);
+  IdSettings settings;  // any point may carry the whole weight: the caps do not bind
+  settings.contacts = contactsOf(l);
+  for (auto& c : settings.contacts) c.maxNormalForce = weight;
+  Standing s = standing(l, plant.q(), settings);
+  RobotData d = r.createData();
+  r.update(d, plant.q(), plant.v());
+  auto com = std::make_shared<CenterOfMassTask>("com", r);
+  const CenterOfMassReference start = com->currentAsReference(r, d);
+  com->setReference(start);
+  com->setGains(100.0, 20.0);
+  s.id->insert(com, 1, true, 0.0, 0.0);
+  const std::string lifted = l.feet[0];
+  auto lift = std::make_shared<FrameTask>("lift", r, lifted, FrameTaskMode::Position);
+  lift->setGains(400.0, 40.0);
+  Eigen::Vector3d over = Eigen::Vector3d::Zero();  // between the diagonal feet that stay
+  for (int k : {1, 2}) over += r.framePose(d, r.frameId(l.feet[k])).translation / 2;
+  const FrameReference foot0 = s.feet[0]->reference();
+  double& worstCom = out.worstCom;
+  double& worstCone = out.worstCone;
+  double& worstGap = out.worstGap;
+  int& ticks = out.ticks;
+  Eigen::MatrixXd J(3, r.nv());
+  Eigen::VectorXd lastTau, lastF;
+  for (double t = 0.0; t < 8.0; t += dt, ++ticks) {
+    CenterOfMassReference target = start;  // 1-2 s: 5 cm sideways and back; from 2 s: over the tripod
+    if (t > 1.0 && t < 2.0) {  // out over 1-1.5 s, back over 1.5-2 s (quintic: no jump in any derivative used)
+      const bool out = t < 1.5;
+      const double u = out ? 2.0 * (t - 1.0) : 2.0 * (t - 1.5), sign = out ? 1.0 : -1.0;
+      target.position.y() += 0.05 * (out ? shape(Profile::Quintic, u) : 1.0 - shape(Profile::Quintic, u));
+      target.velocity.y() = sign * 0.05 * 2.0 * shapeSlope(Profile::Quintic, u);
+      target.acceleration.y() = sign * 0.05 * 4.0 * shapeCurvature(Profile::Quintic, u);
+    }
+    if (t >= 2.0) {  // there over 2-3 s, back over 6.5-7.5 s (cubic), with its velocity and acceleration
+      const double s1 = std::min(1.0, t - 2.0), s2 = std::max(0.0, std::min(1.0, t - 6.5));
+      const bool going = t<3.0, back = t> 6.5 && t < 7.5;
+      const Eigen::Vector2d way = over.head<2>() - start.position.head<2>();
+      target.position.head<2>() += (shape(Profile::Quintic, s1) - shape(Profile::Quintic, s2)) * way;
+      target.velocity.head<2>() =
+          (going * shapeSlope(Profile::Quintic, s1) - back * shapeSlope(Profile::Quintic, s2)) * way;
+      target.acceleration.head<2>() =
+          (going * shapeCurvature(Profile::Quintic, s1) - back * shapeCurvature(Profile::Quintic, s2)) * way;
+    }
+    com->setReference(target);
+    if (std::abs(t - 3.0) < dt / 2) s.id->releaseContact(lifted, t, 0.5 * T);
+    if (std::abs(t - 3.5) < dt / 2) {  // released: the plant lets go, the foot follows its own task
+      plant.release(lifted);
+      s.id->replace(*s.feet[0], lift, t, 0.2 * T);
+    }
+    if (t >= 3.5 && t < 6.0) {  // 4 cm up over 3.5-4.5 s, down again over 5-6 s
+      FrameReference up = foot0;
+      const double s1 = std::min(1.0, t - 3.5), s2 = std::max(0.0, t - 5.0);
+      const bool rising = t<4.5, falling = t> 5.0;
+      up.position.z() += 0.04 * (shape(Profile::Quintic, s1) - shape(Profile::Quintic, s2));
+      up.velocity[2] = 0.04 * (rising * shapeSlope(Profile::Quintic, s1) - falling * shapeSlope(Profile::Quintic, s2));
+      up.acceleration[2] =
+          0.04 * (rising * shapeCurvature(Profile::Quintic, s1) - falling * shapeCurvature(Profile::Quintic, s2));
+      lift->setReference(up);
+    }
+    if (std::abs(t - 6.0) < dt / 2) {  // down: held again, the bounds open
+      plant.hold(lifted, false);
+      s.id->replace(*lift, s.feet[0], t, 0.2 * T);
+      s.id->engageContact(lifted, t, 0.5 * T);
+    }
+    EXPECT_EQ(s.id->step(plant.q(), plant.v(), t), SolveStatus::Optimal) << "t = " << t;
+    if (!plant.step(s.id->torque())) {
+      ADD_FAILURE() << "the plant diverged at t = " << t;
+      return out;
+    }
+    if (ticks > 0) {
+      out.torqueStep = std::max(out.torqueStep, (s.id->torque() - lastTau).cwiseAbs().maxCoeff());
+      out.forceStep = std::max(out.forceStep, (s.id->contactForces() - lastF).cwiseAbs().maxCoeff());
+    }
+    lastTau = s.id->torque();
+    lastF = s.id->contactForces();
+    r.update(d, plant.q(), plant.v());
+    const double comErr = (r.centerOfMass(d, J).position - target.position).norm();
+    worstCom = std::max(worstCom, comErr);
+    const Contacts& cs = s.id->contacts();
+    for (int i = 0; i < cs.count(); ++i) {
+      const Eigen::Vector3d f = s.id->contactForce(cs.settings(i).name);
+      worstCone = std::max(worstCone, f.head<2>().norm() - cs.settings(i).friction * f.z());
+      if (plant.held(cs.settings(i).name))
+        worstGap = std::max(worstGap, (plant.heldForce(cs.settings(i).name) - f).norm() / weight);
+    }
+  }
+  return out;
+}
+}  // namespace
+
+// A quadruped on the plant with its feet held (Pinocchio's contact
+// dynamics): it stands, shifts its centre of mass 5 cm sideways and back,
+// lifts a foot with a continuous release (after shifting over the other
+// three), holds it 4 cm up, puts it down with a continuous engagement (the
+// references move along quintics, so that only the contact changes step).
+// Every tick: optimal, forces in their cones, the plant's contact forces
+// equal to the controller's, the centre of mass on its target; the largest
+// per-tick torque and force changes are at least 10 times smaller than
+// with every change made at once.
+TEST(Contacts, QuadrupedShiftsLiftsAndPutsDownAFootOnTheContactPlant) {
+  const PlantRun with = shiftLiftAndPutDown(true), without = shiftLiftAndPutDown(false);
+  std::printf(
+      "go2 on the contact plant, %d ticks: worst CoM error %.2f mm, worst cone margin %.2e N, worst "
+      "plant/controller force gap %.2e of the weight; largest per-tick torque change %.3f N m (%.3f at once), "
+      "force change %.3f N (%.3f at once)\n",
+      with.ticks, 1e3 * with.worstCom, with.worstCone, with.worstGap, with.torqueStep, without.torqueStep,
+      with.forceStep, without.forceStep);
+  EXPECT_LT(with.worstCom, 0.01);
+  EXPECT_LT(with.worstCone, 1e-6);
+  EXPECT_LT(with.worstGap, 5e-3);
+  EXPECT_GE(without.torqueStep, 10.0 * with.torqueStep);
+  EXPECT_GE(without.forceStep, 10.0 * with.forceStep);
 }

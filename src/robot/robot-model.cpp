@@ -346,9 +346,7 @@ void RobotModel::constrainedDynamics(RobotData& d, const Eigen::Ref<const Eigen:
                                      const Eigen::Ref<const Eigen::MatrixXd>& J,
                                      const Eigen::Ref<const Eigen::VectorXd>& gamma, Eigen::Ref<Eigen::VectorXd> a,
                                      Eigen::Ref<Eigen::VectorXd> lambda, double damping) const {
-  const Eigen::MatrixXd Jc = J;
-  const Eigen::VectorXd g = gamma;
-  a = pin::forwardDynamics(impl_->model, d.impl_->data, q, v, tau, Jc, g, damping);
+  a = pin::forwardDynamics(impl_->model, d.impl_->data, q, v, tau, J, gamma, damping);
   lambda = d.impl_->data.lambda_c;
 }
 
