@@ -252,8 +252,12 @@ NB_MODULE(_hqp, m) {
       .def_rw("dt", &PlantSettings::dt)
       .def_rw("saturateTorque", &PlantSettings::saturateTorque)
       .def_rw("torqueNoise", &PlantSettings::torqueNoise)
-      .def_rw("seed", &PlantSettings::seed);
-  nb::class_<Plant>(m, "Plant", "ABA forward dynamics, semi-implicit Euler at the control rate.")
+      .def_rw("seed", &PlantSettings::seed)
+      .def_rw("holdKp", &PlantSettings::holdKp, "1/s^2, the held frames' stabilisation")
+      .def_rw("holdKd", &PlantSettings::holdKd, "1/s");
+  nb::class_<Plant>(m, "Plant",
+                    "ABA forward dynamics, semi-implicit Euler at the control rate; with held frames, Pinocchio's "
+                    "contact dynamics.")
       .def(nb::init<RobotModel, const Vec&, const Vec&, PlantSettings>(), "robot"_a, "q0"_a, "v0"_a,
            "settings"_a = PlantSettings{})
       .def(
@@ -267,7 +271,14 @@ NB_MODULE(_hqp, m) {
       .def_prop_ro("v", [](const Plant& p) { return Vec(p.v()); })
       .def_prop_ro("a", [](const Plant& p) { return Vec(p.a()); })
       .def_prop_ro("appliedTorque", [](const Plant& p) { return Vec(p.appliedTorque()); })
-      .def("time", &Plant::time, "The simulated time (s).");
+      .def("time", &Plant::time, "The simulated time (s).")
+      .def("hold", &Plant::hold, "frame"_a, "six_d"_a,
+           "Holds the frame rigid to the world where it is now: its origin (six_d False) or its pose.")
+      .def("release", &Plant::release, "frame"_a, "Lets a held frame go.")
+      .def("held", &Plant::held, "frame"_a, "Whether the frame is held.")
+      .def(
+          "heldForce", [](const Plant& p, const std::string& f) { return Vec(p.heldForce(f)); }, "frame"_a,
+          "The world's force (3, N; with the moment after it for a 6-D hold) on a held frame in the last step.");
 
   // ------------------------------------------------------------ formulations
   nb::class_<JointBoundSettings>(m, "JointBoundSettings",

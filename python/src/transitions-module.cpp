@@ -20,6 +20,8 @@ namespace hqp::python {
 void bindTransitions(nb::module_& m) {
   // ------------------------------------------------------------ activations
   m.def("shape", &shape, "profile"_a, "s"_a, "The profile's value at s in [0, 1].");
+  m.def("shapeSlope", &shapeSlope, "profile"_a, "s"_a, "d shape / ds at s (clamped to [0, 1]).");
+  m.def("shapeCurvature", &shapeCurvature, "profile"_a, "s"_a, "d2 shape / ds2 at s (clamped to [0, 1]).");
   nb::class_<TimedActivation>(m, "TimedActivation", "beta from `from` to `to` over [start, start + duration] s.")
       .def(nb::init<>())
       .def(

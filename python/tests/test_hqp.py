@@ -355,7 +355,7 @@ def test_problem_files_round_trip(tmp_path):
     assert np.linalg.norm(a.x - b.x) < 1e-5
 
 
-@pytest.mark.parametrize("example", ["solve_problem.py", "ik_swap.py", "swap_scenario.py"])
+@pytest.mark.parametrize("example", ["solve_problem.py", "ik_swap.py", "swap_scenario.py", "quadruped_lift.py"])
 def test_examples_run(example, tmp_path):
     env = dict(os.environ, MPLBACKEND="Agg", HQP_EXAMPLE_OUT=str(tmp_path), HQP_EXAMPLE_DURATION="6.5")
     out = subprocess.run([sys.executable, os.path.join(ROOT, "examples", "python", example)], env=env,
@@ -368,6 +368,11 @@ def test_examples_run(example, tmp_path):
         steps = [float(line.split("max torque step ")[1].split()[0]) for line in out.stdout.splitlines()
                  if "max torque step" in line]
         assert len(steps) == 2 and steps[0] * 10 < steps[1], out.stdout
+    if example == "quadruped_lift.py":
+        assert os.path.getsize(tmp_path / "quadruped_lift.png") > 10000
+        worst = float(out.stdout.split("worst CoM error ")[1].split()[0])
+        height = float(out.stdout.split(" up to ")[1].split()[0])
+        assert worst < 5.0 and height > 3.5, out.stdout
 
 
 def test_joint_limit_task_holds_its_limit_in_a_short_run():
