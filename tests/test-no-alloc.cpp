@@ -197,6 +197,29 @@ TEST(NoAlloc, FloatingBaseTicks) {
   }
 }
 
+// The plant (not the control step): without held frames a step allocates
+// nothing; with them, Pinocchio's contact dynamics allocates once a step.
+TEST(NoAlloc, PlantWithHeldFeet) {
+  const RobotModel robot = RobotModel::load("talos");
+  Plant plant(robot, robot.defaultConfiguration(), Eigen::VectorXd::Zero(robot.nv()));
+  plant.hold("left_sole_link", true);
+  plant.hold("right_sole_link", true);
+  const Eigen::VectorXd tau = Eigen::VectorXd::Zero(robot.nv());
+  plant.step(tau);
+  diagnostics::startCountingAllocations();
+  for (int k = 0; k < 200; ++k) plant.step(tau);
+  const std::size_t held = diagnostics::stopCountingAllocations();
+  std::printf("[ alloc ] plant with two held soles: %zu allocations in 200 steps\n", held);
+  EXPECT_LE(held, 200u);
+  EXPECT_TRUE(plant.q().allFinite());
+  plant.release("left_sole_link");
+  plant.release("right_sole_link");
+  plant.step(tau);
+  diagnostics::startCountingAllocations();
+  for (int k = 0; k < 200; ++k) plant.step(tau);
+  EXPECT_EQ(diagnostics::stopCountingAllocations(), 0u);
+}
+
 // Ticks of a transition stack with transitions running (insert, remove,
 // replace, reorder, state-driven) allocate nothing; the requests themselves
 // (which rebuild problem shapes) are outside the counted ticks.

@@ -2,8 +2,9 @@
 // The simulated robot: Pinocchio's forward dynamics (ABA) integrated at the
 // control rate with a semi-implicit Euler step (v += a dt, then q ⊕= v dt),
 // with optional torque saturation at the URDF limits and Gaussian torque
-// noise. Allocation-free after construction while the held frames do not
-// change.
+// noise. Allocation-free after construction while no frame is held (with
+// held frames, Pinocchio's contact dynamics allocates once a step: the
+// plant is not the control step).
 //
 // Frames can be held rigid to the world (a foot on the ground): while held,
 // the step is Pinocchio's contact dynamics (RobotModel::constrainedDynamics)
