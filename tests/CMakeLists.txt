@@ -38,7 +38,9 @@ target_compile_definitions(test-native PRIVATE HQP_TEST_DATA="${CMAKE_CURRENT_SO
 hqp_test(test-robot test-robot.cpp)
 target_link_libraries(test-robot PRIVATE hqp_formulations hqp_sim hqp_backends)
 hqp_test(test-contacts test-contacts.cpp)
-target_link_libraries(test-contacts PRIVATE hqp_formulations hqp_backends hqp_sim)
+target_link_libraries(test-contacts PRIVATE hqp_formulations hqp_backends)
+hqp_test(test-contact-plant test-contact-plant.cpp)
+target_link_libraries(test-contact-plant PRIVATE hqp_formulations hqp_backends hqp_sim)
 
 if(HQP_ALLOCATION_TESTS)
   hqp_test(test-no-alloc test-no-alloc.cpp)

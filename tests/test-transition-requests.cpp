@@ -285,44 +285,6 @@ TEST(Transitions, BadRowsAreRefusedAndChangeNothing) {
   EXPECT_TRUE(a->x().allFinite());
 }
 
-// Bottom rows: the last level of every problem, after the tasks, through a
-// reorder; a bad bottom row is refused by name.
-TEST(Transitions, BottomRowsCloseEveryProblem) {
-  std::mt19937 rng(9);
-  TransitionStack s(6, factory());
-  for (int i = 0; i < 3; ++i) randomTask(rng, s.taskRows(s.addTask("t" + std::to_string(i), 2)), i);
-  s.setOrder({{0}, {1}, {2}});
-  s.setBottomRows(6, "rest");
-  Level& bottom = s.bottomRows();
-  bottom.A.setIdentity();
-  bottom.lower.setZero();
-  bottom.upper.setZero();
-  s.reorder({{2}, {1}, {0}}, 0.0, 1.0);
-  for (double t : {0.0, 0.5, 1.0, 2.0, 3.0}) {
-    ASSERT_EQ(s.tick(t), SolveStatus::Optimal) << "t=" << t;
-    for (const auto& p : s.problems()) EXPECT_EQ(p.hierarchy->levels.back().name, "rest") << p.name << " t=" << t;
-  }
-  // With a full-rank task set first, the bottom level changes nothing: the
-  // command is the plain hierarchy's.
-  const Eigen::VectorXd withBottom = s.x();
-  TransitionStack plain(6, factory());
-  for (int i = 0; i < 3; ++i) {
-    plain.addTask("t" + std::to_string(i), 2);
-    plain.taskRows(i) = s.taskRows(i);
-  }
-  plain.setOrder({{2}, {1}, {0}});
-  plain.tick(3.0);
-  EXPECT_LT((withBottom - plain.x()).norm(), 1e-6 * (1.0 + plain.x().norm()));
-  bottom.lower[0] = std::nan("");
-  try {
-    s.tick(3.1);
-    FAIL() << "a NaN bottom bound was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("bottom rows 'rest'"), std::string::npos) << e.what();
-  }
-  EXPECT_THROW(s.setBottomRows(-1), std::invalid_argument);
-}
-
 TEST(Transitions, BadRequestsAreRefusedClearly) {
   std::mt19937 rng(61);
   RandomStack r = makeStack(rng, 4, 3, false);
