@@ -13,7 +13,7 @@
 //    remedy being damping or rank hysteresis.
 // HQP_FUZZ_SOLVERS (comma-separated) picks the solvers ("native-damped": the
 // native solver with damping 0.05; the strict-priority check holds there as
-// the damped semantics defines it). The default, for libFuzzer, is native,
+// the damped semantics defines it, with its violation slack). The default, for libFuzzer, is native,
 // native-damped and qpoases: ProxQP's header-only templates, compiled
 // with the fuzzer's instrumentation, take ~3 s per input (0 exec/s), and
 // eiquadprog's active-set loop can cycle forever on degenerate input (the
@@ -141,7 +141,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (hqp::residual(hard, sol.x) > 1e-6 * levelScale(hard, sol.x))
         bug(name, "status optimal, but the hard level does not hold", h);
     }
-    // Strict priority: levels below k leave level k's residual as it is on 0..k alone.
+    // Strict priority: levels below k leave level k's residual as it is on 0..k alone
+    // (damped: they may add the violation slack to it).
+    const double give = name == "native-damped" ? hqp::NativeSettings{}.violationSlack : 0.0;
     for (std::size_t k = 0; k + 1 < h.levels.size(); ++k) {
       Hierarchy top(h.n);
       top.levels.assign(h.levels.begin(), h.levels.begin() + static_cast<long>(k) + 1);
@@ -154,7 +156,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       // the solvers' tolerances at that scale (README, "Solvers": 1e-4).
       const double rel = st == SolveStatus::HardInfeasible ? 1e-4 : 1e-6;
       const double tol = rel * std::max(levelScale(h.levels[k], sol.x), levelScale(h.levels[k], part.x));
-      if (full > alone + tol)
+      if (full > (1.0 + give) * alone + tol)
         bug(name,
             "level " + std::to_string(k) + " residual " + std::to_string(full) + " with the lower levels, " +
                 std::to_string(alone) + " without them",

@@ -130,6 +130,26 @@ TEST(Damping, MatchesTheDampedProjection) {
   }
 }
 
+namespace {
+
+// One or two random levels appended (1 or 1 + extraRows rows each, targets in
+// [-2, 2]): equality levels, the second one an inequality level (its upper
+// bounds 0.5 above) when `inequality`.
+void addLevelsBelow(Hierarchy& h, std::mt19937& rng, int extraRows, bool inequality) {
+  std::uniform_int_distribution<int> coin(0, 1);
+  const int below = 1 + coin(rng);
+  for (int k = 0; k < below; ++k) {
+    const int m = 1 + coin(rng) * extraRows;
+    Level& l = h.addLevel("below" + std::to_string(k), m);
+    l.A = randomMatrix(rng, m, h.n, m);
+    l.lower = 2.0 * randomVector(rng, m);
+    l.upper = l.lower;
+    if (inequality && k > 0) l.upper.array() += 0.5;
+  }
+}
+
+}  // namespace
+
 // A damped level's inequality row that crosses its bound changes nothing
 // abruptly below it: random hierarchies whose first level is one inequality
 // row a x <= b, b swept through the value the damped level reaches (0) and
@@ -158,15 +178,7 @@ TEST(Damping, AnInequalityRowCrossingItsBoundIsContinuous) {
       Level& cross = h.addLevel("cross", 1);
       cross.A = randomMatrix(rng, 1, n, 1);
       cross.lower.setConstant(-kInf);
-      const int below = 1 + coin(rng);
-      for (int k = 0; k < below; ++k) {
-        const int m = 1 + coin(rng) * (n - 1);
-        Level& l = h.addLevel("below" + std::to_string(k), m);
-        l.A = randomMatrix(rng, m, n, m);
-        l.lower = 2.0 * randomVector(rng, m);
-        l.upper = l.lower;
-        if (k > 0) l.upper.array() += 0.5;  // an inequality level
-      }
+      addLevelsBelow(h, rng, n - 1, true);
       const auto largestStep = [&](int steps) {
         HierarchySolution sol;
         Eigen::VectorXd prev;
@@ -186,6 +198,81 @@ TEST(Damping, AnInequalityRowCrossingItsBoundIsContinuous) {
                                            << " at 1/200, " << fine << " at 1/400";
     }
     std::printf("%s, damped: largest step halves with the step in %d of %d sweeps\n", backend.c_str(), halved, trials);
+  }
+}
+
+// A violated row whose weight in the freedom left passes through zero
+// changes nothing abruptly below it: a hard box holds x_0 in [-1, 1], the
+// first soft level asks x_0 + c uᵀx >= 5 (u random, orthogonal to x_0's
+// axis), which no point reaches for |c| <= 1e-3, and random levels below pull
+// x elsewhere; c sweeps from -1e-3 to 1e-3. The largest per-step change of x
+// halves when the step halves (every solver), and the levels below add at
+// most violationSlack of the row's violation. With no slack the row walls
+// off uᵀx at the value its level reached on the side c gives, and the
+// levels below jump as c changes sign.
+TEST(Damping, AViolatedRowWhoseWeightChangesSignIsContinuous) {
+  for (const std::string backend : {"native", "eiquadprog", "qpoases"}) {
+    for (const double slack : {0.01, 0.0}) {
+      std::mt19937 rng(77);
+      std::uniform_int_distribution<int> dim(3, 7);
+      SolverSettings cs;
+      cs.setDamping(0.05);
+      cs.native.violationSlack = cs.cascade.violationSlack = slack;
+      auto s = makeSolver(backend, cs);
+      int halved = 0;
+      const int trials = 15;
+      for (int trial = 0; trial < trials; ++trial) {
+        const int n = dim(rng);
+        Hierarchy h(n);
+        Level& hard = h.addLevel("box", n, true);
+        hard.A.setIdentity();
+        hard.lower.setConstant(-3.0);
+        hard.upper.setConstant(3.0);
+        hard.lower[0] = -1.0;
+        hard.upper[0] = 1.0;
+        Eigen::VectorXd u = randomVector(rng, n);
+        u[0] = 0.0;
+        u.normalize();
+        Level& wall = h.addLevel("wall", 1);
+        wall.lower.setConstant(5.0);
+        wall.upper.setConstant(kInf);
+        addLevelsBelow(h, rng, n - 2, false);
+        Hierarchy cut(n);  // the problem cut after the wall: its own violation
+        cut.levels = {h.levels[0], h.levels[1]};
+        auto alone = makeSolver(backend, cs);
+        const auto largestStep = [&](int steps) {
+          HierarchySolution sol, own;
+          Eigen::VectorXd prev;
+          double worst = 0.0;
+          for (int i = 0; i <= steps; ++i) {
+            const double c = 1e-3 * (2.0 * i / steps - 1.0);
+            Eigen::RowVectorXd a = c * u.transpose();
+            a[0] = 1.0;
+            h.levels[1].A = a;
+            cut.levels[1].A = a;
+            // (Without slack the wall passes through the point the levels
+            // start from: the eiquadprog cascade fails on some of those.)
+            const SolveStatus st = s->solve(h, sol);
+            if (slack == 0.0 && st != SolveStatus::Optimal) continue;
+            EXPECT_EQ(st, SolveStatus::Optimal) << backend << " trial " << trial << " c " << c;
+            EXPECT_EQ(alone->solve(cut, own), SolveStatus::Optimal) << backend << " trial " << trial;
+            EXPECT_LE(residual(h.levels[1], sol.x), (1.0 + slack) * residual(cut.levels[1], own.x) + 1e-6)
+                << backend << " trial " << trial << " c " << c;
+            if (i > 0) worst = std::max(worst, (sol.x - prev).norm());
+            prev = sol.x;
+          }
+          return worst;
+        };
+        const double coarse = largestStep(200), fine = largestStep(400);
+        if (fine <= 0.6 * coarse + 1e-7) ++halved;
+        if (slack > 0.0)
+          EXPECT_LE(fine, 0.6 * coarse + 1e-7) << backend << " trial " << trial << " n " << n << ": largest step "
+                                               << coarse << " at 1/200, " << fine << " at 1/400";
+      }
+      std::printf("%s, damped, slack %g: largest step halves with the step in %d of %d sweeps\n", backend.c_str(),
+                  slack, halved, trials);
+      if (slack == 0.0) EXPECT_LT(halved, trials) << backend << ": without slack some sweep should jump";
+    }
   }
 }
 

@@ -171,7 +171,9 @@ TEST(Contacts, FrictionSaturatesAtTheCone) {
       Eigen::Vector3d total = Eigen::Vector3d::Zero();
       for (const auto& foot : l.feet) total += s.id->contactForce(foot);
       EXPECT_LE(std::abs(total.x()), mu * total.z() + 1e-6) << l.robot;
-      if (mu == 0.05) EXPECT_GT(std::abs(total.x()), 0.5 * mu * std::cos(M_PI / 4) * total.z()) << l.robot;
+      if (mu == 0.05) {
+        EXPECT_GT(std::abs(total.x()), 0.5 * mu * std::cos(M_PI / 4) * total.z()) << l.robot;
+      }
     }
   }
 }

@@ -225,9 +225,9 @@ TEST(NativeSolver, SameRowsReuseIsBitwiseTheFullSolve) {
 // An early exit (iteration limit, time budget) keeps the priorities of the
 // levels it calls solved: each level with status Optimal has the residual of
 // the full solve (damped: at most the residual its own solve left, that of
-// the problem cut after it, since the levels below may lessen a violated
-// inequality row of a level above but not add to it); the others carry the
-// limit's status.
+// the problem cut after it, and the violation slack of it, since the levels
+// below may lessen a violated inequality row of a level above and add at
+// most that fraction to it); the others carry the limit's status.
 void expectHonestEarlyExits(const NativeSettings& settings, SolveStatus expected) {
   std::mt19937 rng(5);
   NativeSettings unlimited;
@@ -256,7 +256,8 @@ void expectHonestEarlyExits(const NativeSettings& settings, SolveStatus expected
         cut.levels.resize(k + 1);
         HierarchySolution own;
         NativeSolver(unlimited).solve(cut, own);
-        EXPECT_LE(sol.levels[k].residual, own.levels[k].residual + 1e-7 * scaleOf(h, k))
+        EXPECT_LE(sol.levels[k].residual,
+                  (1.0 + settings.violationSlack) * own.levels[k].residual + 1e-7 * scaleOf(h, k))
             << "problem " << p << " level " << k << " is called solved";
       } else if (k < solved) {
         EXPECT_NEAR(sol.levels[k].residual, ref.levels[k].residual, 1e-7 * scaleOf(h, k))

@@ -171,8 +171,8 @@ TEST(NoAlloc, FloatingBaseTicks) {
     const RobotModel robot = RobotModel::load(name);
     auto posture = std::make_shared<JointTask>("posture", robot);
     IdSettings withContacts;  // the feet as contacts: forces, cones, their regularisation
-    for (const std::string foot : name == "talos" ? std::vector<std::string>{"left_sole_link", "right_sole_link"}
-                                                  : std::vector<std::string>{"FL_foot", "RR_foot"}) {
+    for (const std::string& foot : name == "talos" ? std::vector<std::string>{"left_sole_link", "right_sole_link"}
+                                                   : std::vector<std::string>{"FL_foot", "RR_foot"}) {
       ContactSettings c;
       c.name = c.frame = foot;
       c.surface = name == "talos";

@@ -49,6 +49,10 @@ SolveStatus toSolveStatus(QpStatus s) {
 CascadeSolver::CascadeSolver(BackendFactory factory, CascadeSettings settings)
     : factory_(std::move(factory)), settings_(settings) {
   if (!factory_) throw std::invalid_argument("CascadeSolver: empty backend factory");
+  if (!(settings_.damping >= 0.0) || !std::isfinite(settings_.damping))
+    throw std::invalid_argument("CascadeSettings::damping must be finite and >= 0");
+  if (!(settings_.violationSlack >= 0.0) || !std::isfinite(settings_.violationSlack))
+    throw std::invalid_argument("CascadeSettings::violationSlack must be finite and >= 0");
   backendName_ = factory_()->name();
 }
 
@@ -132,6 +136,11 @@ void CascadeSolver::fixEquality(const Level& lv, int i, int r, const Eigen::Vect
 
 void CascadeSolver::fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x) {
   const Level& lv = h.levels[k];
+  // The slack is for the levels below that optimise something; the final
+  // least-norm stage must not trade the last such level's violation for norm.
+  bool levelsBelow = false;
+  for (std::size_t j = k + 1; j < h.levels.size(); ++j) levelsBelow = levelsBelow || !allFree(h.levels[j]);
+  const double give = levelsBelow ? settings_.violationSlack : 0.0;
   for (int i = 0; i < rows_[k]; ++i) {
     const double lo = lv.lower[i], up = lv.upper[i];
     const int r = offset_[k] + i;
@@ -147,13 +156,14 @@ void CascadeSolver::fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x
         const bool violated = (below > settings_.fixTolerance * (1.0 + std::abs(lo))) ||
                               (above > settings_.fixTolerance * (1.0 + std::abs(up)));
         // Strict: the violation of every optimal point is the same, so the
-        // row is pinned there. Damped: the levels below may lessen it but not
-        // add to it (continuous as the row crosses its bound).
+        // row is pinned there. Damped: the levels below may lessen it and add
+        // at most violationSlack of it (continuous as the row crosses its
+        // bound and as its weight in the freedom left passes through zero).
         if (violated && settings_.damping <= 0.0) {
           fixEquality(lv, i, r, x);
         } else {
-          fixedLower_[r] = std::min(lo, a);
-          fixedUpper_[r] = std::max(up, a);
+          fixedLower_[r] = below > 0.0 ? a - give * below : lo;
+          fixedUpper_[r] = above > 0.0 ? a + give * above : up;
         }
         break;
       }

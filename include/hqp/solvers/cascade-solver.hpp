@@ -17,8 +17,9 @@
 // (damped least squares, the levels below keeping the null space of the
 // equality values reached). A damped level's inequality rows keep their
 // bounds widened to the value reached, violated or not: a lower level may
-// lessen a violation above it but not add to it, so the command does not
-// jump as a row crosses its bound.
+// lessen a violation above it, and add to it at most violationSlack of it,
+// so the command does not jump as a row crosses its bound, nor as a
+// violated row's weight in the freedom left passes through zero.
 //
 // Tolerance: residuals agree with the exact definition to ~1e-7 (relative to
 // the data's scale) for well-conditioned problems; the eps regularisation
@@ -48,6 +49,9 @@ struct CascadeSettings {
   /// widened to the value reached. 0: the strict hierarchy.
   /// (NativeSettings::damping has the same semantics.)
   double damping = 0.0;
+  /// Damped mode only: the levels below a violated inequality row may add
+  /// up to this fraction of its violation (NativeSettings::violationSlack).
+  double violationSlack = 0.01;
   double fixTolerance = 1e-6;     ///< a row violated by more than this (x (1 + |bound|)) is fixed as equality
   double hardTolerance = 1e-7;    ///< hard level counts as feasible if its residual is below this (x scale)
   double rankTolerance = 1e-8;    ///< relative tolerance of the rank count

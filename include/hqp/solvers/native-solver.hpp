@@ -105,6 +105,14 @@ struct NativeSettings {
   /// not 1/σ, and no rank decision is needed within a level. Solved level by
   /// level (src/solvers/native/damped.cpp). 0: the strict hierarchy.
   double damping = 0.0;
+  /// ρ >= 0, damped mode only: the levels below an inequality row violated
+  /// by v may add up to ρ v to its violation (its bound widened to the
+  /// value reached and ρ v beyond). A violated row then bounds a lower
+  /// level only in the directions it weighs: where the row's component in
+  /// the freedom left is c, the bound lies ρ v / c away, so as c passes
+  /// through zero the bound recedes instead of flipping sides (with ρ = 0
+  /// the lower levels' optimum jumps there). 0: they may only lessen it.
+  double violationSlack = 0.01;
 };
 
 class NativeSolver final : public HierarchicalSolver {

@@ -7,9 +7,11 @@
 // values they reached (the frozen rows: x = x₀ + Z d with Z an orthonormal
 // basis of their null space, grown by one Householder reflection per
 // independent row); their inequality rows keep their bounds, widened to hold
-// the value reached (the constraint rows): a lower level may lessen a
-// violation above it but not add to it, and nothing jumps as a row crosses
-// its bound. A damped level's solution is a single point, so (unlike the plain
+// the value reached and NativeSettings::violationSlack of its violation
+// beyond (the constraint rows): a lower level may lessen a violation above
+// it and add at most that fraction to it, and nothing jumps as a row crosses
+// its bound or as a violated row's weight in the freedom left passes
+// through zero. A damped level's solution is a single point, so (unlike the plain
 // hierarchy) a constraint row that holds level k at its bound is level k's
 // active constraint, never part of a higher level's least squares.
 //
@@ -279,11 +281,12 @@ void NativeSolver::Impl::dampedFreeze(const Hierarchy& h, int k) {
     const double lo = lv.lower[i], up = lv.upper[i], v = rowValue(row, x_);
     const bool equality = status_[row] == Equal;
     status_[row] = Off;
-    if (!equality) {  // an inequality keeps its bounds, widened to hold v, for the levels below
+    if (!equality) {  // an inequality keeps its bounds, widened to hold v (and its slack), for the levels below
       role_[row] = RoleConstraint;
       wasFrozen_[row] = 0;
-      cLo_[row] = std::min(lo, v);
-      cUp_[row] = std::max(up, v);
+      const double give = s_.violationSlack;
+      cLo_[row] = v < lo ? v - give * (lo - v) : lo;
+      cUp_[row] = v > up ? v + give * (v - up) : up;
       continue;
     }
     role_[row] = RoleFrozen;
@@ -311,8 +314,8 @@ SolveStatus NativeSolver::Impl::solveSharedLevels(const Hierarchy& h, const Hier
   const int L = static_cast<int>(h.levels.size());
   bool fits = s_.damping > 0.0 && d && d != this && shared > 0 && shared <= L && d->ckReusable_ &&
               d->ckLevels_ >= shared && d->n_ == h.n && d->s_.damping == s_.damping &&
-              d->s_.rankTolerance == s_.rankTolerance && d->s_.feasibilityTolerance == s_.feasibilityTolerance &&
-              d->s_.rankHysteresis == s_.rankHysteresis;
+              d->s_.violationSlack == s_.violationSlack && d->s_.rankTolerance == s_.rankTolerance &&
+              d->s_.feasibilityTolerance == s_.feasibilityTolerance && d->s_.rankHysteresis == s_.rankHysteresis;
   for (int k = 0; fits && k < shared; ++k) fits = d->rows_[k] == h.levels[k].rows();
   if (!fits) return solve(h, out);
   using Clock = std::chrono::steady_clock;

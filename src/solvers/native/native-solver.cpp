@@ -17,6 +17,8 @@ namespace hqp {
 NativeSolver::Impl::Impl(NativeSettings settings) : s_(settings) {
   if (!(s_.damping >= 0.0) || !std::isfinite(s_.damping))
     throw std::invalid_argument("NativeSettings::damping must be finite and >= 0");
+  if (!(s_.violationSlack >= 0.0) || !std::isfinite(s_.violationSlack))
+    throw std::invalid_argument("NativeSettings::violationSlack must be finite and >= 0");
 }
 
 void NativeSolver::Impl::reset() {
