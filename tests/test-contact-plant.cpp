@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <vector>
 
 #include "hqp/sim/plant.hpp"
 #include "hqp/tasks/center-of-mass-task.hpp"
@@ -160,7 +162,10 @@ PlantRun shiftLiftAndPutDown(const Legged& l, bool transition) {
 // where the posture level changes rank and the force regularisation's
 // choice with it: the strict hierarchy's, eiquadprog agrees.)
 TEST(Contacts, ShiftLiftAndPutDownAFootOnTheContactPlant) {
-  for (const Legged& l : {legged()[1], legged()[0]}) {  // go2, talos
+  // Under the sanitizers (HQP_FAST_TESTS) the Go2 only: a Talos run there takes a quarter of an hour.
+  std::vector<Legged> robots{legged()[1]};                            // go2
+  if (!std::getenv("HQP_FAST_TESTS")) robots.push_back(legged()[0]);  // talos
+  for (const Legged& l : robots) {
     const PlantRun with = shiftLiftAndPutDown(l, true), without = shiftLiftAndPutDown(l, false);
     std::printf(
         "%-6s on the contact plant, %d ticks: worst CoM error %.2f mm, hand error %.2f mm, cone margin %.1e N, "
