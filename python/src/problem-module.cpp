@@ -203,7 +203,8 @@ void bindProblem(nb::module_& m) {
       "that QP backend). max_iterations > 0 bounds working-set changes (native) or backend iterations per level "
       "(cascade); 0 keeps the solver's default. time_budget > 0 (native only): seconds a solve may take; when it "
       "runs out the status is TimeLimit and the levels with status Optimal are solved (solvedLevels()). damping > 0: "
-      "every soft level minimises ||w||^2 + damping^2 ||x||^2 (damped least squares).");
+      "every soft level minimises ||w||^2 + damping^2 ||x||^2 (damped least squares); the levels below a violated "
+      "inequality row may then add at most 1 % of its violation (NativeSettings::violationSlack).");
   m.def("solverNames", &solverNames, "The names makeSolver accepts.");
   m.def(
       "defaultSolverName", [] { return std::string(defaultSolverName()); },
