@@ -459,6 +459,57 @@ TEST(NativeDamping, AgreesWithTheDampedCascade) {
   }
 }
 
+// A constraint row whose part in the freedom a damped level has left is
+// below the rank tolerance (implied by the rows fixed above, but for
+// rounding) neither joins the working set nor blocks a step:
+//  - a UR5 tick from the damped scenario stress (the posture level has one
+//    direction left, three constraint rows at their bounds, one of them
+//    implied but for 1e-11): it cycled to the iteration limit (block at step
+//    0, dropped from W as implied, block again); now optimal, and the same x
+//    as both damped cascades;
+//  - random frames: levels fix all but one direction q of x at 0, a hard row
+//    a = q_1 + ε q (ε from 2e-12 to 9e-11 of its norm) sits at its bound 0,
+//    the last level pulls along q. The solve ends optimal within its
+//    iteration bound, the hard row within its tolerance.
+TEST(NativeDamping, ARowImpliedInTheFreedomLeftDoesNotBlock) {
+  SolverSettings ss;
+  ss.setDamping(0.05);
+  {
+    const Hierarchy h = io::readProblemFile(std::string(HQP_TEST_DATA "/native-damped-implied-row.json"));
+    HierarchySolution a;
+    EXPECT_EQ(makeSolver("native", ss)->solve(h, a), SolveStatus::Optimal);
+    for (const char* ref : {"eiquadprog", "qpoases"}) {
+      HierarchySolution b;
+      ASSERT_EQ(makeSolver(ref, ss)->solve(h, b), SolveStatus::Optimal) << ref;
+      EXPECT_LE((a.x - b.x).norm(), 1e-7 * (1.0 + b.x.norm())) << ref;
+    }
+  }
+  std::mt19937 rng(31);
+  std::uniform_int_distribution<int> dim(3, 7);
+  std::uniform_real_distribution<double> eps(2e-12, 9e-11), sign(-1.0, 1.0);
+  auto native = makeSolver("native", ss);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int n = dim(rng);
+    const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(test::randomMatrix(rng, n, n, n)).householderQ();
+    Hierarchy h(n);
+    Level& hard = h.addLevel("hard", 1, true);
+    hard.A = (Q.col(0) + (sign(rng) < 0.0 ? -1.0 : 1.0) * eps(rng) * Q.col(n - 1)).transpose();
+    hard.lower.setConstant(-kInf);
+    hard.upper.setConstant(0.0);
+    Level& fix = h.addLevel("fix", n - 1);
+    fix.A = Q.leftCols(n - 1).transpose();
+    fix.lower.setZero();
+    fix.upper.setZero();
+    Level& pull = h.addLevel("pull", 1);
+    pull.A = Q.col(n - 1).transpose();
+    pull.lower.setConstant(5.0 * sign(rng));
+    pull.upper = pull.lower;
+    HierarchySolution sol;
+    EXPECT_EQ(native->solve(h, sol), SolveStatus::Optimal) << "trial " << trial;
+    EXPECT_LE(sol.levels[0].residual, 1e-7) << "trial " << trial;
+  }
+}
+
 // The damped mode's reuse of a shared prefix (a transition's problems): a
 // problem whose first levels equal those of the problem another solver just
 // solved gives, from that solver's state, what a full solve gives.

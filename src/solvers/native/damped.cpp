@@ -116,6 +116,20 @@ int NativeSolver::Impl::dampedNullSpace() {
   return nz - j;
 }
 
+bool NativeSolver::Impl::impliedInFreedom(int row, int q) const {
+  // A row whose component in the freedom left (the null space of C_W in Z:
+  // Y's columns from nW_ on) is below the rank tolerance is one that
+  // dampedNullSpace() would drop from W as implied: it must not block a
+  // step either, or the step stops at it, W drops it, and so on forever.
+  const double* a = Ar_.data() + static_cast<long>(row) * n_;
+  double c2 = 0.0;
+  for (int j = nW_; j < nW_ + q; ++j) {
+    const double d = hh::dot(Y_.data() + static_cast<long>(j) * n_, a, n_);
+    c2 += d * d;
+  }
+  return std::sqrt(c2) <= s_.rankTolerance * scale_[row];
+}
+
 double NativeSolver::Impl::dampedTarget(const Level& lv, int row) const {
   const int i = local_[row];
   return status_[row] == Upper ? lv.upper[i] : lv.lower[i];
@@ -406,6 +420,7 @@ SolveStatus NativeSolver::Impl::solveDamped(const Hierarchy& h, HierarchySolutio
         const double up = own ? lv.upper[local_[row]] : cUp_[row];
         const double ad = rowValue(row, p_);
         if (std::abs(ad) <= 1e-12 * scale_[row] * pn) continue;  // moves along it
+        if (std::abs(ad) <= s_.rankTolerance * scale_[row] * pn && impliedInFreedom(row, q)) continue;
         const double v = rowValue(row, x_);
         if (ad < 0.0 && std::isfinite(lo)) {
           const double t = std::max(0.0, (lo - v) / ad);

@@ -73,6 +73,7 @@ class NativeSolver::Impl {
   int dampedRelease(const Hierarchy& h, int k, double lambda);  // W position of a wrong-sign multiplier, or -1
   void dampedFreeze(const Hierarchy& h, int k);                 // level k done: fix or bound its rows
   double dampedTarget(const Level& lv, int row) const;
+  bool impliedInFreedom(int row, int q) const;  // the row's part in the freedom W leaves is below the rank tolerance
 
   NativeSettings s_;
   int n_ = -1, L_ = 0, M_ = 0;
