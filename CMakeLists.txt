@@ -98,6 +98,7 @@ hqp_add_library(tasks
   src/tasks/task.cpp
   src/tasks/frame-task.cpp
   src/tasks/center-of-mass-task.cpp
+  src/tasks/momentum-task.cpp
   src/tasks/joint-task.cpp
   src/tasks/joint-limit-task.cpp
   src/tasks/singularity-split.cpp

@@ -16,6 +16,7 @@
 #include "hqp/tasks/center-of-mass-task.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
+#include "hqp/tasks/momentum-task.hpp"
 #include "hqp/transitions/transition-stack.hpp"
 
 #include <random>
@@ -163,7 +164,7 @@ TEST(NoAlloc, InverseKinematicsStep) {
 }
 
 // A floating-base robot's inverse dynamics (the base rows, contact forces and
-// their cones in the hard level) and inverse kinematics, simulated by ABA
+// their cones in the hard level; centre of mass, angular momentum, posture) and inverse kinematics, simulated by ABA
 // (the contact forces act on nothing there: the robot falls): nothing
 // allocated after the first tick.
 TEST(NoAlloc, FloatingBaseTicks) {
@@ -179,7 +180,8 @@ TEST(NoAlloc, FloatingBaseTicks) {
       withContacts.contacts.push_back(c);
     }
     auto com = std::make_shared<CenterOfMassTask>("com", robot);
-    InverseDynamics id(robot, {{com}, {posture}}, solverFactory("native"), withContacts);
+    auto spin = std::make_shared<MomentumTask>("spin", robot);
+    InverseDynamics id(robot, {{com}, {spin}, {posture}}, solverFactory("native"), withContacts);
     id.releaseContact(withContacts.contacts[0].name, 0.0, 0.1);  // a γ ramp running through the ticks
     InverseKinematics ik(robot, {{posture}});
     const double dt = 5e-4;

@@ -13,6 +13,7 @@
 #include "hqp/solvers/make-solver.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
+#include "hqp/tasks/momentum-task.hpp"
 
 using namespace hqp;
 using hqp::test::panda;
@@ -207,6 +208,78 @@ TEST(Robot, FloatingBaseJacobiansMatchFiniteDifferences) {
     r.forwardDynamics(d, q, v, tau, a);
     r.update(d, q, v);
     EXPECT_LT((d.M * a + d.h - tau).norm(), 1e-8 * (1.0 + tau.norm() + d.h.norm())) << r.name();
+  }
+}
+
+// The centroidal momentum: A_g v is the momentum, its linear rows are the
+// mass times the centre of mass's Jacobian, its drift is the derivative of
+// A_g v along v (central differences); and physics: with a free base and any
+// joint torques, the momentum changes only by gravity, ḣ_G = A_g a + Ȧ_g v =
+// (m g, 0) with a from ABA. Random robots and states.
+TEST(Robot, CentroidalMomentumMatchesFiniteDifferencesAndPhysics) {
+  std::mt19937 rng(29);
+  for (int trial = 0; trial < 12; ++trial) {
+    const RobotModel& r = floatingRobot(kFloating[trial % kFloating.size()]);
+    const Eigen::VectorXd q = randomFloatingState(rng, r), v = randomVelocity(rng, r.nv());
+    const double eps = 1e-6;
+    RobotData d = r.createData(), dp = r.createData(), dm = r.createData();
+    Eigen::VectorXd qp(r.nq()), qm(r.nq());
+    r.integrate(q, eps * v, qp);
+    r.integrate(q, -eps * v, qm);
+    r.update(d, q, v);
+    r.update(dp, qp, v);
+    r.update(dm, qm, v);
+    Eigen::MatrixXd A(6, r.nv()), Ap(6, r.nv()), Am(6, r.nv()), Jc(3, r.nv());
+    const RobotModel::CentroidalMomentum h = r.centroidalMomentum(d, A);
+    r.centroidalMomentum(dp, Ap);
+    r.centroidalMomentum(dm, Am);
+    EXPECT_LT((A * v - h.momentum).norm(), 1e-9 * (1.0 + h.momentum.norm())) << r.name();
+    r.centerOfMass(d, Jc);
+    EXPECT_LT((A.topRows<3>() - r.mass() * Jc).norm(), 1e-9 * r.mass() * (1.0 + Jc.norm())) << r.name();
+    const Vector6d fd = (Ap - Am) * v / (2 * eps);
+    EXPECT_LT((h.drift - fd).norm(), 1e-4 * (1.0 + fd.norm())) << r.name();
+    Eigen::VectorXd tau = randomVelocity(rng, r.nv()), a(r.nv());
+    tau.head<6>().setZero();
+    r.forwardDynamics(d, q, v, tau, a);
+    r.update(d, q, v);
+    Vector6d rate = A * a + h.drift, gravity = Vector6d::Zero();
+    gravity.head<3>() = r.mass() * Eigen::Vector3d(0.0, 0.0, -9.81);
+    EXPECT_LT((rate - gravity).norm(), 1e-6 * r.mass() * (1.0 + a.norm())) << r.name() << ": " << rate.transpose();
+  }
+}
+
+// The momentum task in free fall: its rows agree with the dynamics. Asked
+// for the rate physics gives ((m g, 0)), the level is met; asked for any
+// other rate (a random one, above the posture), the level's residual is
+// the distance to (m g, 0), which no acceleration can change.
+TEST(Tasks, MomentumTaskInFreeFallAgreesWithTheDynamics) {
+  std::mt19937 rng(37);
+  std::normal_distribution<double> N(0.0, 1.0);
+  for (int trial = 0; trial < 6; ++trial) {
+    const RobotModel& r = floatingRobot(kFloating[trial % kFloating.size()]);
+    const Eigen::VectorXd q = randomFloatingState(rng, r), v = 0.1 * randomVelocity(rng, r.nv());
+    auto momentum = std::make_shared<MomentumTask>("momentum", r, MomentumTaskMode::Full);
+    auto posture = std::make_shared<JointTask>("posture", r);
+    momentum->setGain(0.0);
+    InverseDynamics id(r, {{momentum}, {posture}}, solverFactory("native"));
+    Vector6d gravity = Vector6d::Zero();
+    gravity[2] = -9.81 * r.mass();
+    for (const bool physical : {true, false}) {
+      MomentumReference ref;
+      ref.rate = gravity;
+      Vector6d off = Vector6d::Zero();
+      if (!physical)
+        for (int i = 0; i < 6; ++i) off[i] = 5.0 * N(rng);
+      ref.rate += off;
+      momentum->setReference(ref);
+      ASSERT_EQ(id.step(q, v, 0.0), SolveStatus::Optimal) << r.name();
+      int level = -1;
+      const HierarchySolution& sol = id.solution();
+      for (std::size_t k = 0; k < sol.levels.size(); ++k)
+        if (id.problem().levels[k].name == "momentum") level = static_cast<int>(k);
+      ASSERT_GE(level, 0) << r.name();
+      EXPECT_NEAR(sol.levels[level].residual, off.norm(), 1e-6 * r.mass()) << r.name() << " physical " << physical;
+    }
   }
 }
 

@@ -23,6 +23,7 @@
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-limit-task.hpp"
 #include "hqp/tasks/joint-task.hpp"
+#include "hqp/tasks/momentum-task.hpp"
 #include "hqp/transitions/transition-stack.hpp"
 
 #include "bindings.hpp"
@@ -218,6 +219,24 @@ NB_MODULE(_hqp, m) {
       .def("reference", &CenterOfMassTask::reference, "The current target.")
       .def("currentAsReference", &CenterOfMassTask::currentAsReference, "robot"_a, "data"_a,
            "The centre of mass at the data's state as a target (at rest).");
+  nb::enum_<MomentumTaskMode>(m, "MomentumTaskMode", "Which rows a momentum task has: Angular (3) or Full (6).")
+      .value("Angular", MomentumTaskMode::Angular)
+      .value("Full", MomentumTaskMode::Full);
+  nb::class_<MomentumReference>(m, "MomentumReference",
+                                "A momentum task's target: momentum h_ref and rate (6 each: linear, angular).")
+      .def(nb::init<>())
+      .def_rw("momentum", &MomentumReference::momentum, "(6) kg m/s, kg m^2/s; only the task's rows are read")
+      .def_rw("rate", &MomentumReference::rate, "(6) its rate of change");
+  nb::class_<MomentumTask, Task>(
+      m, "MomentumTask",
+      "The centroidal momentum A_g dq (about the centre of mass, world axes): its angular part or all of it. ID: "
+      "A_g ddq = rate_ref + kd (h_ref - h); IK: A_g dq = h_ref. Default target 0: the task damps the momentum.")
+      .def(nb::init<std::string, const RobotModel&, MomentumTaskMode>(), "name"_a, "robot"_a,
+           "mode"_a = MomentumTaskMode::Angular)
+      .def("setGain", &MomentumTask::setGain, "kd"_a, "kd (1/s) of the ID law.")
+      .def("setReference", &MomentumTask::setReference, "reference"_a, "The target (a MomentumReference).")
+      .def("reference", &MomentumTask::reference, "The current target.")
+      .def_prop_ro("mode", &MomentumTask::mode, "Angular or Full.");
   nb::class_<JointTask, Task>(m, "JointTask", "Selected 1-dof joints (all: a posture task), PD gains.")
       .def(nb::init<std::string, const RobotModel&, const std::vector<std::string>&>(), "name"_a, "robot"_a,
            "joints"_a = std::vector<std::string>{})

@@ -23,8 +23,9 @@ struct RobotModel::Impl {
 };
 
 struct RobotData::Impl {
-  explicit Impl(const pin::Model& m) : data(m) {}
+  explicit Impl(const pin::Model& m) : data(m), centroidal(m) {}
   pin::Data data;
+  pin::Data centroidal;  ///< RobotModel::centroidalMomentum's own passes
 };
 
 }  // namespace hqp

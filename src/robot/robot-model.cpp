@@ -5,6 +5,7 @@
 
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/center-of-mass.hpp>
+#include <pinocchio/algorithm/centroidal.hpp>
 #include <pinocchio/algorithm/contact-dynamics.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
@@ -332,6 +333,16 @@ RobotModel::CenterOfMass RobotModel::centerOfMass(const RobotData& d, Eigen::Ref
   pin::jacobianCenterOfMass(m, data, false);
   J = data.Jcom;
   return {data.com[0], data.vcom[0], data.acom[0]};
+}
+
+RobotModel::CentroidalMomentum RobotModel::centroidalMomentum(const RobotData& d, Eigen::Ref<Eigen::MatrixXd> A) const {
+  auto& c = d.impl_->centroidal;
+  pin::dccrba(impl_->model, c, d.q, d.v);
+  A = c.Ag;
+  CentroidalMomentum r;
+  r.momentum = c.hg.toVector();
+  r.drift.noalias() = c.dAg * d.v;
+  return r;
 }
 
 void RobotModel::forwardDynamics(RobotData& d, const Eigen::Ref<const Eigen::VectorXd>& q,

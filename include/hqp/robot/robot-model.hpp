@@ -165,6 +165,15 @@ class RobotModel {
     Eigen::Vector3d position, velocity, drift;
   };
   CenterOfMass centerOfMass(const RobotData& d, Eigen::Ref<Eigen::MatrixXd> J) const;
+  /// The centroidal momentum after update(): h_G = A_g v (6: linear, then
+  /// angular about the centre of mass, world axes; kg m/s, kg m²/s), the
+  /// centroidal momentum matrix A_g (6 x nv) and the drift Ȧ_g v (ḣ_G at
+  /// q̈ = 0). Computed on call on data of its own (update()'s caches are left
+  /// as they are); allocation-free.
+  struct CentroidalMomentum {
+    Vector6d momentum, drift;
+  };
+  CentroidalMomentum centroidalMomentum(const RobotData& d, Eigen::Ref<Eigen::MatrixXd> A) const;
 
   /// Forward dynamics (ABA): a = M^-1 (tau - h). Allocation-free.
   void forwardDynamics(RobotData& d, const Eigen::Ref<const Eigen::VectorXd>& q,
