@@ -11,6 +11,7 @@
 #include <nanobind/stl/unique_ptr.h>
 #include <nanobind/stl/vector.h>
 
+#include <cmath>
 #include <sstream>
 
 #include "hqp/formulations/contacts.hpp"
@@ -42,8 +43,16 @@ nb::class_<F, Formulation> bindFormulation(nb::module_& m, const char* name, con
       .def(
           "__init__",
           [](F* f, const RobotModel& robot, const std::vector<StackLevel>& levels, const std::string& solver,
-             const Settings& settings) { new (f) F(robot, levels, solverFactory(solver), settings); },
-          "robot"_a, "levels"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = Settings{})
+             const Settings& settings, double damping) {
+            if (!(damping >= 0.0) || !std::isfinite(damping)) throw nb::value_error("damping must be finite and >= 0");
+            SolverSettings ss;
+            ss.setDamping(damping);
+            new (f) F(robot, levels, solverFactory(solver, ss), settings);
+          },
+          "robot"_a, "levels"_a, "solver"_a = std::string(defaultSolverName()), "settings"_a = Settings{},
+          "damping"_a = 0.0,
+          "levels: lists of tasks, highest priority first; solver: a makeSolver name; damping > 0: damped levels "
+          "(as makeSolver's damping).")
       .def(
           "step",
           [](F& f, const VecIn& q, const VecIn& v, double t) {

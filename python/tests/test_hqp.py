@@ -194,6 +194,30 @@ def test_inverse_dynamics_torque_reproduces_acceleration():
     assert np.all(np.abs(ctrl.torque) <= robot.effortLimit + 1e-6)
 
 
+def test_a_controller_takes_a_damping_and_uses_it():
+    """damping= reaches the controller's solver: its command is the damped
+    solve of its own problem, not the strict one; a negative damping is refused."""
+    robot = hqp.RobotModel.load("panda")
+    q = READY.copy()
+    q[3] = -0.1  # the elbow nearly straight: a near-singular end-effector level
+    for cls in (hqp.InverseDynamics, hqp.InverseKinematics):
+        ee = hqp.FrameTask("ee", robot, "panda_hand_tcp")
+        posture = hqp.JointTask("posture", robot)
+        data = robot.createData()
+        robot.update(data, q, np.zeros(7))
+        ref = ee.currentAsReference(robot, data)
+        ref.position = ref.position + np.array([0.3, 0.0, 0.0])  # out of reach
+        ee.setReference(ref)
+        ctrl = cls(robot, [[ee], [posture]], damping=0.1)
+        assert ctrl.step(q, np.zeros(7), 0.0) == hqp.SolveStatus.Optimal
+        x = ctrl.acceleration if cls is hqp.InverseDynamics else ctrl.velocity
+        damped, strict = (hqp.makeSolver("native", damping=d).solve(ctrl.problem()).x for d in (0.1, 0.0))
+        assert np.linalg.norm(x - damped) < 1e-8 * (1 + np.linalg.norm(damped))
+        assert np.linalg.norm(damped - strict) > 1e-3 * (1 + np.linalg.norm(strict))
+        with pytest.raises(ValueError, match="damping"):
+            cls(robot, [[ee], [posture]], damping=-1.0)
+
+
 @pytest.mark.parametrize("name", ["talos", "go2"])
 def test_floating_base_robots_load_and_fall_freely(name):
     robot = hqp.RobotModel.load(name)
