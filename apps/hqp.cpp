@@ -20,11 +20,12 @@
 #include "hqp/diagnostics/alloc-counter.hpp"
 #endif
 #include "hqp/solvers/make-solver.hpp"
+#include "hqp/solvers/native-solver.hpp"
 
 namespace {
 
 int runSolve(const std::string& file, const std::string& solverName, int maxIterations, double timeBudget,
-             double damping, bool asJson) {
+             double damping, double violationSlack, bool asJson) {
   hqp::Hierarchy h;
   try {
     h = hqp::io::readProblemFile(file);
@@ -37,6 +38,7 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
     hqp::SolverSettings settings = hqp::SolverSettings::withMaxIterations(maxIterations);
     settings.native.timeBudget = timeBudget;
     settings.setDamping(damping);
+    settings.setViolationSlack(violationSlack);
     solver = hqp::makeSolver(solverName, settings);
   } catch (const std::invalid_argument& e) {
     std::cerr << "hqp solve: --solver: " << e.what() << "\n";
@@ -167,6 +169,13 @@ int main(int argc, char** argv) {
       ->add_option("--damping", damping,
                    "λ of damped least squares (every solver): soft levels minimise |w|² + λ²|x|²; 0: none")
       ->check(CLI::NonNegativeNumber);
+  double violationSlack = hqp::NativeSettings{}.violationSlack;
+  solve
+      ->add_option("--violation-slack", violationSlack,
+                   "with --damping: the levels below a violated inequality row may add this fraction of its "
+                   "violation to it")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   solve->add_flag("--json", asJson, "print the result as JSON");
 
   auto* demo =
@@ -214,7 +223,7 @@ int main(int argc, char** argv) {
   }
   // No exception leaves the tool: bad input exits 2, a run that fails 3.
   try {
-    if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, damping, asJson);
+    if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, damping, violationSlack, asJson);
     if (*demo) {
       demoOpt.duration = demoTicks / 2000.0;  // reach.yaml runs at 2 kHz
       return runRun("reach", demoOpt, !demoNoPlots);

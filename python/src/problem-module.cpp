@@ -9,12 +9,14 @@
 #include <nanobind/stl/unique_ptr.h>
 #include <nanobind/stl/vector.h>
 
+#include <cmath>
 #include <sstream>
 
 #include "bindings.hpp"
 #include "hqp/formulations/formulation.hpp"
 #include "hqp/io/problem-file.hpp"
 #include "hqp/solvers/make-solver.hpp"
+#include "hqp/solvers/native-solver.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/transitions/transition-stack.hpp"
 
@@ -190,21 +192,25 @@ void bindProblem(nb::module_& m) {
           "problem"_a, "Validates and solves; returns a HierarchySolution.");
   m.def(
       "makeSolver",
-      [](const std::string& name, int maxIterations, double timeBudget, double damping) {
+      [](const std::string& name, int maxIterations, double timeBudget, double damping, double violationSlack) {
         if (!(timeBudget >= 0.0)) throw nb::value_error("time_budget must be >= 0 (seconds)");
         if (!(damping >= 0.0)) throw nb::value_error("damping must be >= 0");
+        if (!(violationSlack >= 0.0) || !std::isfinite(violationSlack))
+          throw nb::value_error("violation_slack must be finite and >= 0");
         SolverSettings settings = SolverSettings::withMaxIterations(maxIterations);
         settings.native.timeBudget = timeBudget;
         settings.setDamping(damping);
+        settings.setViolationSlack(violationSlack);
         return makeSolver(name, settings);
       },
       "name"_a, "max_iterations"_a = 0, "time_budget"_a = 0.0, "damping"_a = 0.0,
+      "violation_slack"_a = NativeSettings{}.violationSlack,
       "'native' (hqp's hierarchical solver, the default) | 'eiquadprog' | 'proxqp' | 'qpoases' (the cascade on "
       "that QP backend). max_iterations > 0 bounds working-set changes (native) or backend iterations per level "
       "(cascade); 0 keeps the solver's default. time_budget > 0 (native only): seconds a solve may take; when it "
       "runs out the status is TimeLimit and the levels with status Optimal are solved (solvedLevels()). damping > 0: "
       "every soft level minimises ||w||^2 + damping^2 ||x||^2 (damped least squares); the levels below a violated "
-      "inequality row may then add at most 1 % of its violation (NativeSettings::violationSlack).");
+      "inequality row may then add at most violation_slack of its violation (1 %: NativeSettings::violationSlack).");
   m.def("solverNames", &solverNames, "The names makeSolver accepts.");
   m.def(
       "defaultSolverName", [] { return std::string(defaultSolverName()); },

@@ -218,6 +218,23 @@ def test_a_controller_takes_a_damping_and_uses_it():
             cls(robot, [[ee], [posture]], damping=-1.0)
 
 
+def test_violation_slack_reaches_every_solver():
+    """A violated row x0 + 1e-4 x1 >= 5 (x0 held in [-1, 1]) above x1 = -2: with
+    no slack it walls x1 off at the value its level reached; with the default
+    (1 %) the level below gets its x1 (damped). A negative slack is refused."""
+    h = hqp.Hierarchy(3)
+    h.addLevel("box", np.eye(3), np.array([-1.0, -3.0, -3.0]), np.array([1.0, 3.0, 3.0]), True)
+    h.addLevel("wall", np.array([[1.0, 1e-4, 0.0]]), np.array([5.0]), np.array([np.inf]))
+    h.addLevel("below", np.array([[0.0, 1.0, 0.0]]), np.array([-2.0]), np.array([-2.0]))
+    for name in ("native", "eiquadprog", "qpoases"):
+        walled = hqp.makeSolver(name, damping=0.05, violation_slack=0.0).solve(h).x
+        free = hqp.makeSolver(name, damping=0.05).solve(h).x
+        assert walled[1] > -0.01, name
+        assert abs(free[1] + 2.0) < 0.01, name
+    with pytest.raises(ValueError, match="violation_slack"):
+        hqp.makeSolver("native", damping=0.05, violation_slack=-1.0)
+
+
 @pytest.mark.parametrize("name", ["talos", "go2"])
 def test_floating_base_robots_load_and_fall_freely(name):
     robot = hqp.RobotModel.load(name)

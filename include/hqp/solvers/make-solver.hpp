@@ -33,6 +33,11 @@ struct SolverSettings {
     cascade.damping = native.damping = lambda;
     return *this;
   }
+  /// The damped mode's violation slack (NativeSettings::violationSlack) for every solver.
+  SolverSettings& setViolationSlack(double rho) {
+    cascade.violationSlack = native.violationSlack = rho;
+    return *this;
+  }
 };
 
 /// "native": hqp's hierarchical solver; "proxqp" | "eiquadprog" | "qpoases":
