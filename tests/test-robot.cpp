@@ -171,6 +171,25 @@ TEST(Robot, FloatingBaseRobotsFromExampleRobotData) {
   EXPECT_THROW(floatingRobot("talos").configuration("crouching"), std::invalid_argument);
 }
 
+namespace {
+
+// Data at (q, v) and at q ⊕ εv, q ⊖ εv (same v), for central differences along v.
+struct AlongV {
+  RobotData at, ahead, behind;
+};
+AlongV alongV(const RobotModel& r, const Eigen::VectorXd& q, const Eigen::VectorXd& v, double eps) {
+  AlongV a{r.createData(), r.createData(), r.createData()};
+  Eigen::VectorXd qp(r.nq()), qm(r.nq());
+  r.integrate(q, eps * v, qp);
+  r.integrate(q, -eps * v, qm);
+  r.update(a.at, q, v);
+  r.update(a.ahead, qp, v);
+  r.update(a.behind, qm, v);
+  return a;
+}
+
+}  // namespace
+
 // Floating-base Jacobians and drifts against finite differences along
 // q ⊕ εv (the base velocity in the base frame, as Pinocchio's free flyer).
 TEST(Robot, FloatingBaseJacobiansMatchFiniteDifferences) {
@@ -179,14 +198,7 @@ TEST(Robot, FloatingBaseJacobiansMatchFiniteDifferences) {
     const RobotModel& r = floatingRobot(kFloating[trial % kFloating.size()]);
     const Eigen::VectorXd q = randomFloatingState(rng, r), v = randomVelocity(rng, r.nv());
     const double eps = 1e-6;
-    RobotData d = r.createData(), dp = r.createData(), dm = r.createData();
-    r.update(d, q, v);
-    Eigen::VectorXd qp(r.nq()), qm(r.nq());
-    r.integrate(q, eps * v, qp);
-    r.integrate(q, -eps * v, qm);
-    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(r.nv());
-    r.update(dp, qp, v);
-    r.update(dm, qm, v);
+    auto [d, dp, dm] = alongV(r, q, v, eps);
     Eigen::MatrixXd J(6, r.nv()), Jp(6, r.nv()), Jm(6, r.nv());
     std::uniform_int_distribution<int> pickFrame(1, r.frameCount() - 1);
     for (int k = 0; k < 4; ++k) {
@@ -222,13 +234,7 @@ TEST(Robot, CentroidalMomentumMatchesFiniteDifferencesAndPhysics) {
     const RobotModel& r = floatingRobot(kFloating[trial % kFloating.size()]);
     const Eigen::VectorXd q = randomFloatingState(rng, r), v = randomVelocity(rng, r.nv());
     const double eps = 1e-6;
-    RobotData d = r.createData(), dp = r.createData(), dm = r.createData();
-    Eigen::VectorXd qp(r.nq()), qm(r.nq());
-    r.integrate(q, eps * v, qp);
-    r.integrate(q, -eps * v, qm);
-    r.update(d, q, v);
-    r.update(dp, qp, v);
-    r.update(dm, qm, v);
+    auto [d, dp, dm] = alongV(r, q, v, eps);
     Eigen::MatrixXd A(6, r.nv()), Ap(6, r.nv()), Am(6, r.nv()), Jc(3, r.nv());
     const RobotModel::CentroidalMomentum h = r.centroidalMomentum(d, A);
     r.centroidalMomentum(dp, Ap);

@@ -138,9 +138,7 @@ void CascadeSolver::fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x
   const Level& lv = h.levels[k];
   // The slack is for the levels below that optimise something; the final
   // least-norm stage must not trade the last such level's violation for norm.
-  bool levelsBelow = false;
-  for (std::size_t j = k + 1; j < h.levels.size(); ++j) levelsBelow = levelsBelow || !allFree(h.levels[j]);
-  const double give = levelsBelow ? settings_.violationSlack : 0.0;
+  const double give = k < lastOptimising_ ? settings_.violationSlack : 0.0;
   for (int i = 0; i < rows_[k]; ++i) {
     const double lo = lv.lower[i], up = lv.upper[i];
     const int r = offset_[k] + i;
@@ -254,6 +252,9 @@ void CascadeSolver::checkpoint(int k, const HierarchySolution& out) {
 
 SolveStatus CascadeSolver::run(const Hierarchy& h, HierarchySolution& out, int start) {
   const int L = static_cast<int>(rows_.size());
+  lastOptimising_ = -1;
+  for (int k = 0; k < L; ++k)
+    if (!allFree(h.levels[k])) lastOptimising_ = k;
   std::fill(ckValid_.begin(), ckValid_.end(), 0);
   out.qpSolves = 0;
   out.levelSolves = 0;

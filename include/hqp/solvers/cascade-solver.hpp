@@ -107,6 +107,7 @@ class CascadeSolver final : public HierarchicalSolver {
   std::vector<Stage> stages_;  // one per level (slack form)
   Stage final_;                // least-norm stage
   Eigen::VectorXd xPrev_;
+  int lastOptimising_ = -1;  // this solve's last level with a bound to meet (run())
   OrthogonalBasis basis_;    // rank count
   OrthogonalBasis fixedEq_;  // span of the rows fixed as equalities so far
   // State after each level of the last solve, for solveReusing().
