@@ -42,7 +42,7 @@ endfunction()
 
 # ---------------------------------------------------------------- core (Eigen only)
 hqp_add_library(core
-  src/problem/hierarchy.cpp
+  src/problem/hierarchy.cpp src/problem/conflicts.cpp
   src/solvers/cascade-solver.cpp
   src/solvers/native/native-solver.cpp src/solvers/native/equality.cpp src/solvers/native/optimality.cpp
   src/solvers/native/damped.cpp

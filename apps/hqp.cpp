@@ -19,6 +19,7 @@
 #ifdef HQP_COUNT_ALLOCATIONS
 #include "hqp/diagnostics/alloc-counter.hpp"
 #endif
+#include "hqp/problem/conflicts.hpp"
 #include "hqp/solvers/make-solver.hpp"
 #include "hqp/solvers/native-solver.hpp"
 
@@ -57,6 +58,8 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
                       {"rank", sol.levels[k].rank},
                       {"status", hqp::toString(sol.levels[k].status)}});
   std::vector<double> x(sol.x.data(), sol.x.data() + sol.x.size());
+  const hqp::HardConflict conflict =
+      status == hqp::SolveStatus::HardInfeasible ? hqp::hardConflict(h, sol.x) : hqp::HardConflict{};
   if (asJson) {
     nlohmann::json out = {{"status", hqp::toString(status)},
                           {"solver", solver->name()},
@@ -64,6 +67,18 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
                           {"levels", levels},
                           {"solve_time_us", us},
                           {"qp_solves", sol.qpSolves}};
+    if (status == hqp::SolveStatus::HardInfeasible) {
+      nlohmann::json rows = nlohmann::json::array();
+      const auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+      for (const hqp::ConflictRow& r : conflict.rows)
+        rows.push_back({{"name", r.name},
+                        {"row", r.row},
+                        {"value", r.value},
+                        {"lower", num(r.lower)},
+                        {"upper", num(r.upper)},
+                        {"violation", r.violation}});
+      out["conflict"] = {{"rows", rows}, {"certified", conflict.certified}, {"stationarity", conflict.stationarity}};
+    }
     std::cout << out.dump(2) << "\n";
   } else {
     std::printf("status: %s  (solver %s, %d QP solves, %.1f us)\n", hqp::toString(status), solver->name().c_str(),
@@ -72,6 +87,13 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
     for (std::size_t k = 0; k < h.levels.size(); ++k)
       std::printf("%-20s %14.6g %6d  %s%s\n", h.levels[k].name.c_str(), sol.levels[k].residual, sol.levels[k].rank,
                   hqp::toString(sol.levels[k].status), h.levels[k].hard ? " (hard)" : "");
+    if (status == hqp::SolveStatus::HardInfeasible) {
+      std::printf("the hard level cannot hold: these %zu rows conflict (%s)\n", conflict.rows.size(),
+                  conflict.certified ? "certified: their violations combine to 0" : "not certified");
+      for (const hqp::ConflictRow& r : conflict.rows)
+        std::printf("  %-40s %12.6g  %s by %.6g\n", r.name.c_str(), r.value,
+                    r.violation > 0 ? "above its upper bound" : "below its lower bound", std::abs(r.violation));
+    }
     std::printf("x =");
     for (double v : x) std::printf(" %.9g", v);
     std::printf("\n");

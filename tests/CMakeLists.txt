@@ -21,6 +21,8 @@ if(HQP_ALLOCATION_TESTS)
   add_test(NAME scenarios.stress COMMAND hqp-scenario-stress --scenarios 20 --seed 7 --quiet)
 endif()
 
+hqp_test(test-conflicts test-conflicts.cpp)
+target_link_libraries(test-conflicts PRIVATE hqp_backends hqp_io)
 hqp_test(test-impossible test-impossible.cpp)
 target_link_libraries(test-impossible PRIVATE hqp_formulations hqp_sim hqp_backends)
 
@@ -81,6 +83,15 @@ add_test(NAME cli.solve.damped-native COMMAND ${HQP_BIN} solve ${PROBLEM} --damp
 set_tests_properties(cli.solve.damped-native PROPERTIES PASS_REGULAR_EXPRESSION "\"solver\": \"native\"")
 add_test(NAME cli.solve.damped COMMAND ${HQP_BIN} solve ${PROBLEM} --solver eiquadprog --damping 0.1 --json)
 set_tests_properties(cli.solve.damped PROPERTIES PASS_REGULAR_EXPRESSION "\"status\": \"optimal\"")
+# A hard level whose rows cannot hold together: every solver says so and
+# names the rows (eiquadprog's dual active set cycled without end on this
+# one when given the rows as constraints).
+foreach(solver native eiquadprog qpoases)
+  add_test(NAME cli.solve.conflict.${solver} COMMAND ${HQP_BIN} solve
+           ${CMAKE_CURRENT_SOURCE_DIR}/data/eiquadprog-cycling-infeasible-hard.json --solver ${solver} --json)
+  set_tests_properties(cli.solve.conflict.${solver} PROPERTIES TIMEOUT 20
+                       PASS_REGULAR_EXPRESSION "\"certified\": true.*\"name\": \"conflict0.row1\"|\"name\": \"conflict0.row1\".*\"certified\": true")
+endforeach()
 add_test(NAME cli.solve.time-budget COMMAND ${HQP_BIN} solve ${PROBLEM} --time-budget 1 --json)
 set_tests_properties(cli.solve.time-budget PROPERTIES PASS_REGULAR_EXPRESSION "\"status\": \"optimal\"")
 add_test(NAME example.id-controller COMMAND $<TARGET_FILE:example-id-controller>)

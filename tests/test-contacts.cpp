@@ -11,6 +11,7 @@
 #include <cmath>
 #include <map>
 #include <random>
+#include <set>
 
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/formulations/inverse-kinematics.hpp"
@@ -93,6 +94,41 @@ TEST(Contacts, StandingStillCarriesTheWeight) {
     expectInCones(id, 1e-6, l.robot);
     std::printf("%-7s standing: weight %7.1f N, carried %7.1f N, |qdd| %.1e\n", l.robot.c_str(), weight, total.z(),
                 id.acceleration().norm());
+  }
+}
+
+// Feet that cannot carry the robot (normal forces capped at a tenth of the
+// weight) and accelerations bounded: the hard level cannot hold, and its
+// conflict names the base's vertical force, the feet's normal forces and the
+// acceleration limits, with a certificate.
+TEST(Contacts, AHardLevelThatCannotCarryTheRobotNamesItsRows) {
+  for (const Legged& l : legged()) {
+    const RobotModel& r = robotNamed(l.robot);
+    const Eigen::VectorXd q = r.defaultConfiguration(), v = Eigen::VectorXd::Zero(r.nv());
+    IdSettings settings;
+    settings.contacts = contactsOf(l);
+    const double points = static_cast<double>(l.feet.size() * (l.surface ? 4 : 1));
+    for (ContactSettings& c : settings.contacts) c.maxNormalForce = 0.1 * r.mass() * 9.81 / points;
+    settings.accelerationLimit = Eigen::VectorXd::Constant(r.nv(), 0.5);
+    Standing s = standing(l, q, settings);
+    ASSERT_EQ(s.id->step(q, v, 0.0), SolveStatus::HardInfeasible) << l.robot;
+    const HardConflict c = s.id->hardConflict();
+    EXPECT_TRUE(c.certified) << l.robot << ": stationarity " << c.stationarity;
+    std::set<std::string> names;
+    for (const ConflictRow& row : c.rows) names.insert(row.name);
+    EXPECT_TRUE(names.count("base_dynamics.force_z")) << l.robot;
+    for (const std::string& foot : l.feet) {
+      const std::string normal = "contact." + foot + (l.surface ? ".corner0" : "") + ".normal_force";
+      EXPECT_TRUE(names.count(normal)) << l.robot << ": " << normal;
+    }
+    bool acceleration = false;
+    for (const std::string& n : names) acceleration |= n.rfind("acceleration_limit.", 0) == 0;
+    EXPECT_TRUE(acceleration) << l.robot;
+    const Level& hard = s.id->problem().levels[0];
+    ASSERT_EQ(static_cast<int>(hard.rowNames.size()), hard.rows());
+    EXPECT_EQ(hard.rowNames[6], "torque_limit." + r.joints()[1].name) << l.robot;
+    std::printf("%-7s cannot stand on weak feet: %zu rows conflict, first %s\n", l.robot.c_str(), c.rows.size(),
+                c.rows.front().name.c_str());
   }
 }
 

@@ -102,6 +102,17 @@ TEST(Impossible, TorqueLimitsThatCannotHoldGravityAreReported) {
   EXPECT_EQ(stiff.step(q0, Eigen::VectorXd::Zero(7), 0.0), SolveStatus::HardInfeasible);
   EXPECT_TRUE(stiff.torque().allFinite());
   EXPECT_GT(stiff.solution().levels[0].residual, 1.0);
+  // The rows that conflict, named: gravity needs more torque than the limits
+  // give unless the joints accelerate faster than their limits allow.
+  const HardConflict c = stiff.hardConflict();
+  EXPECT_TRUE(c.certified) << c.stationarity;
+  bool torque = false, acceleration = false;
+  for (const ConflictRow& row : c.rows) {
+    torque |= row.name.rfind("torque_limit.panda_joint", 0) == 0;
+    acceleration |= row.name.rfind("acceleration_limit.panda_joint", 0) == 0;
+  }
+  EXPECT_TRUE(torque && acceleration);
+  EXPECT_TRUE(id.hardConflict().rows.empty());  // the first controller's hard level held
 }
 
 // A task on an unknown frame: a clear error at setup, naming the frame.

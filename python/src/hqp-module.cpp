@@ -369,6 +369,8 @@ NB_MODULE(_hqp, m) {
            "The main problem of the last step (a Hierarchy).")
       .def("solution", &Formulation::solution, nb::rv_policy::reference_internal,
            "The main problem's solution of the last step.")
+      .def("hardConflict", &Formulation::hardConflict,
+           "After a step with status HardInfeasible: the hard rows that conflict, named (HardConflict).")
       .def("transitions", &Formulation::transitions, nb::rv_policy::reference_internal,
            "The TransitionStack behind the controller (its progress, queue, counts).")
       .def("jointBounds", &Formulation::jointBounds, nb::rv_policy::reference_internal,

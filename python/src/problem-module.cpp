@@ -93,6 +93,7 @@ void bindProblem(nb::module_& m) {
            "A zero (rows x n), bounds free (-inf, +inf).")
       .def_rw("name", &Level::name)
       .def_rw("hard", &Level::hard)
+      .def_rw("rowNames", &Level::rowNames, "one name per row, or empty (rows are then 'name[i]')")
       .def_prop_ro("rows", &Level::rows)
       .def_prop_rw(
           "A", [](Level& l) { return Eigen::Ref<Mat>(l.A); },
@@ -174,6 +175,41 @@ void bindProblem(nb::module_& m) {
         return std::string("HierarchySolution(status=") + toString(s.status) + ", n=" + std::to_string(s.x.size()) +
                ", levels=" + std::to_string(s.levels.size()) + ", iterations=" + std::to_string(s.iterations) + ")";
       });
+
+  nb::class_<ConflictRow>(m, "ConflictRow", "A hard row violated at a point of least violation.")
+      .def_ro("row", &ConflictRow::row)
+      .def_ro("name", &ConflictRow::name)
+      .def_ro("value", &ConflictRow::value)
+      .def_ro("lower", &ConflictRow::lower)
+      .def_ro("upper", &ConflictRow::upper)
+      .def_ro("violation", &ConflictRow::violation, "> 0 above upper, < 0 below lower")
+      .def("__repr__", [](const ConflictRow& r) {
+        return "ConflictRow(" + r.name + ", violation=" + std::to_string(r.violation) + ")";
+      });
+  nb::class_<HardConflict>(m, "HardConflict",
+                           "The hard rows that conflict: violated at the least-violation point, their violations "
+                           "a certificate that they cannot hold together (certified).")
+      .def_ro("rows", &HardConflict::rows)
+      .def_ro("stationarity", &HardConflict::stationarity)
+      .def_ro("gap", &HardConflict::gap)
+      .def_ro("certified", &HardConflict::certified)
+      .def(
+          "names",
+          [](const HardConflict& c) {
+            std::vector<std::string> out;
+            for (const ConflictRow& r : c.rows) out.push_back(r.name);
+            return out;
+          },
+          "The rows' names, largest violation first.");
+  m.def(
+      "hardConflict",
+      [](const Hierarchy& h, const Vec& x) {
+        h.validate();
+        return hardConflict(h, x);
+      },
+      "problem"_a, "x"_a,
+      "The hard level's rows violated at x (a solve's x when its status is HardInfeasible), largest first, with "
+      "the check that they conflict.");
 
   nb::class_<HierarchicalSolver>(
       m, "HierarchicalSolver",

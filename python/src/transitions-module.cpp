@@ -95,7 +95,8 @@ void bindTransitions(nb::module_& m) {
       .def("taskRows", &TransitionStack::taskRows, "id"_a, nb::rv_policy::reference_internal,
            "The task's rows (a Level the caller writes every tick).")
       .def("setHardRows", &TransitionStack::setHardRows, "rows"_a, "name"_a = "hard",
-           "The number of hard rows (level 0) and their name.")
+           "row_names"_a = std::vector<std::string>{},
+           "The number of hard rows (level 0), their level's name and, optionally, one name per row.")
       .def("hardRows", &TransitionStack::hardRows, nb::rv_policy::reference_internal,
            "The hard level (written by the caller).")
       .def("setOrder", &TransitionStack::setOrder, "levels"_a,

@@ -301,6 +301,45 @@ def test_standing_on_contacts_carries_the_weight():
     assert com.dim == 3 and np.all(np.isfinite(com.currentAsReference(robot, data).position))
 
 
+def test_a_hard_level_that_cannot_hold_names_its_rows():
+    # Two rows that contradict each other (x0 + x1 <= -1 and x0 + x1 >= 1) among
+    # rows that hold: every solver says hard_infeasible, the conflict names them.
+    h = hqp.Hierarchy(3)
+    A = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    hard = h.addLevel("limits", A, np.array([-np.inf, 1.0, -5.0]), np.array([-1.0, np.inf, 5.0]), hard=True)
+    hard.rowNames = ["upper_sum", "lower_sum", "box_z"]
+    h.addLevel("goal", np.eye(3), np.ones(3), np.ones(3))
+    for name in ["native", "eiquadprog", "qpoases"]:
+        sol = hqp.makeSolver(name).solve(h)
+        assert sol.status == hqp.SolveStatus.HardInfeasible, name
+        c = hqp.hardConflict(h, sol.x)
+        assert c.certified and sorted(c.names()) == ["lower_sum", "upper_sum"], (name, c.names())
+        assert all(abs(r.violation) > 0.9 for r in c.rows)
+    h.level(0).rowNames = ["one"]
+    with pytest.raises(ValueError, match="rowNames"):
+        h.validate()
+    # A controller names its hard rows: feet that cannot carry a Go2.
+    robot = hqp.RobotModel.load("go2")
+    q, v = robot.defaultConfiguration(), np.zeros(robot.nv)
+    data = robot.createData()
+    robot.update(data, q, v)
+    settings, feet, contacts = hqp.IdSettings(), [], []
+    for name in ["FL_foot", "FR_foot", "RL_foot", "RR_foot"]:
+        c = hqp.ContactSettings()
+        c.name, c.frame, c.maxNormalForce = name, name, 0.02 * robot.mass * 9.81
+        contacts.append(c)
+        foot = hqp.FrameTask(name, robot, name, hqp.FrameTaskMode.Position)
+        foot.setReference(foot.currentAsReference(robot, data))
+        feet.append(foot)
+    settings.contacts = contacts
+    settings.accelerationLimit = np.full(robot.nv, 0.5)
+    ctrl = hqp.InverseDynamics(robot, [feet, [hqp.JointTask("posture", robot)]], settings=settings)
+    assert ctrl.step(q, v, 0.0) == hqp.SolveStatus.HardInfeasible
+    names = ctrl.hardConflict().names()
+    assert "base_dynamics.force_z" in names and "contact.FL_foot.normal_force" in names
+    assert ctrl.problem().level(0).rowNames[6].startswith("torque_limit.")
+
+
 def test_bad_input_raises_clearly():
     robot = hqp.RobotModel.load("panda")
     data = robot.createData()

@@ -119,6 +119,17 @@ void Contacts::fillCones(Level& level, int row, int col) const {
   }
 }
 
+void Contacts::coneRowNames(std::vector<std::string>& out) const {
+  for (int i = 0; i < count(); ++i) {
+    const ContactSettings& c = settings_[i];
+    for (int p = 0; p < pointsOf(i); ++p) {
+      const std::string point = "contact." + c.name + (c.surface ? ".corner" + std::to_string(p) : std::string());
+      out.push_back(point + ".normal_force");
+      for (int f = 0; f < c.facets; ++f) out.push_back(point + ".friction[" + std::to_string(f) + "]");
+    }
+  }
+}
+
 Eigen::Vector3d Contacts::force(int i, const Eigen::Ref<const Eigen::VectorXd>& f) const {
   Eigen::Vector3d total = Eigen::Vector3d::Zero();
   for (int p = 0; p < pointsOf(i); ++p) total += f.segment<3>(first_[i] + 3 * p);

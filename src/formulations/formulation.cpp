@@ -20,7 +20,7 @@ double checkedPeriod(double period) {
 Formulation::Formulation(RobotModel robot, const std::vector<StackLevel>& levels,
                          TransitionStack::SolverFactory factory, Derivative derivative, int hardRows,
                          const std::string& hardName, const JointBoundSettings& bounds, double period,
-                         int extraVariables)
+                         int extraVariables, std::vector<std::string> hardRowNames)
     : robot_(std::move(robot)),
       data_(robot_.createData()),
       derivative_(derivative),
@@ -29,7 +29,7 @@ Formulation::Formulation(RobotModel robot, const std::vector<StackLevel>& levels
       stack_(
           robot_.nv() + extraVariables,
           factory ? std::move(factory) : [] { return std::make_unique<NativeSolver>(); }) {
-  stack_.setHardRows(hardRows, hardName);
+  stack_.setHardRows(hardRows, hardName, std::move(hardRowNames));
   stack_.setTopRows(bounds_.rows(), "joint_bounds");
   bounds_.setRows(stack_.topRows(), 0);
   std::vector<std::vector<int>> ids;
@@ -45,6 +45,8 @@ Formulation::Formulation(RobotModel robot, const std::vector<StackLevel>& levels
   }
   stack_.setOrder(ids);
 }
+
+HardConflict Formulation::hardConflict() const { return hqp::hardConflict(problem(), solution().x); }
 
 void Formulation::addTask(const std::shared_ptr<Task>& task) {
   if (!task) throw std::invalid_argument("addTask: null task");

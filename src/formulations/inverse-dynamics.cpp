@@ -19,6 +19,24 @@ int hardRowsOf(const RobotModel& robot, const IdSettings& s, const Contacts& c) 
   return baseRowsOf(robot) + torqueRowsOf(robot, s) + static_cast<int>(s.accelerationLimit.size()) + c.coneRows();
 }
 
+// One name per hard row, in fillHard's order.
+std::vector<std::string> hardRowNamesOf(const RobotModel& robot, const IdSettings& s, const Contacts& c) {
+  std::vector<std::string> dof(robot.nv());
+  for (const JointInfo& j : robot.joints())
+    for (int k = 0; k < j.nv; ++k) dof[j.idxV + k] = j.nv == 1 ? j.name : j.name + "[" + std::to_string(k) + "]";
+  for (std::size_t k = 0; k < dof.size(); ++k)
+    if (dof[k].empty()) dof[k] = "v[" + std::to_string(k) + "]";
+  std::vector<std::string> names;
+  if (baseRowsOf(robot) > 0)
+    for (const char* axis : {"force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z"})
+      names.push_back(std::string("base_dynamics.") + axis);
+  for (int k = baseRowsOf(robot); k < baseRowsOf(robot) + torqueRowsOf(robot, s); ++k)
+    names.push_back("torque_limit." + dof[k]);
+  for (int k = 0; k < s.accelerationLimit.size(); ++k) names.push_back("acceleration_limit." + dof[k]);
+  c.coneRowNames(names);
+  return names;
+}
+
 const char* hardNameOf(const RobotModel& robot, const IdSettings& s) {
   return !s.torqueLimits && robot.floatingBase() ? "base_dynamics" : "torque_limits";
 }
@@ -31,7 +49,8 @@ InverseDynamics::InverseDynamics(RobotModel robot, const std::vector<StackLevel>
 InverseDynamics::InverseDynamics(const RobotModel& robot, const std::vector<StackLevel>& levels,
                                  TransitionStack::SolverFactory solver, IdSettings settings, Contacts contacts)
     : Formulation(robot, levels, std::move(solver), Derivative::Acceleration, hardRowsOf(robot, settings, contacts),
-                  hardNameOf(robot, settings), settings.jointBounds, settings.period, contacts.variables()),
+                  hardNameOf(robot, settings), settings.jointBounds, settings.period, contacts.variables(),
+                  hardRowNamesOf(robot, settings, contacts)),
       settings_(std::move(settings)),
       contacts_(std::move(contacts)),
       Jc_(Eigen::MatrixXd::Zero(contacts_.variables(), robot_.nv())),

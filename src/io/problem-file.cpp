@@ -88,6 +88,17 @@ Hierarchy parseProblem(std::string_view text) {
         fail(wr, "expected " + std::to_string(n) + " numbers (n), got " + std::to_string(row.size()));
       for (int j = 0; j < n; ++j) level.A(i, j) = number(row[j], wr + "[" + std::to_string(j) + "]");
     }
+    if (lv.contains("row_names")) {
+      const json& rn = lv["row_names"];
+      if (!rn.is_array() || static_cast<int>(rn.size()) != m)
+        fail(where + ".row_names", "expected an array of " + std::to_string(m) + " strings (one per row), got " +
+                                       typeName(rn) + (rn.is_array() ? " of " + std::to_string(rn.size()) : ""));
+      for (int i = 0; i < m; ++i) {
+        if (!rn[i].is_string())
+          fail(where + ".row_names[" + std::to_string(i) + "]", "expected a string, got " + typeName(rn[i]));
+        level.rowNames.push_back(rn[i].get<std::string>());
+      }
+    }
     bounds(lv, "lower", m, -kInf, level.lower, where);
     bounds(lv, "upper", m, kInf, level.upper, where);
     for (int i = 0; i < m; ++i)
@@ -130,6 +141,7 @@ std::string writeProblem(const Hierarchy& h) {
     }
     json lv = {{"name", l.name}, {"A", A}, {"lower", lo}, {"upper", up}};
     if (l.hard) lv["hard"] = true;
+    if (!l.rowNames.empty()) lv["row_names"] = l.rowNames;
     levels.push_back(lv);
   }
   json doc = {{"format", kProblemFormat}, {"n", h.n}, {"levels", levels}};

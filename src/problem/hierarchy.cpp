@@ -83,7 +83,15 @@ void Hierarchy::validate() const {
     const Level& l = levels[k];
     if (l.hard && k != 0) fail(k, l, "only the first level may be hard");
     if (const std::string d = rowsDefect(l, n); !d.empty()) fail(k, l, d);
+    if (!l.rowNames.empty() && static_cast<int>(l.rowNames.size()) != l.rows())
+      fail(k, l,
+           "rowNames has " + std::to_string(l.rowNames.size()) + " names for " + std::to_string(l.rows()) + " rows");
   }
+}
+
+std::string rowName(const Level& level, int i) {
+  if (i >= 0 && i < static_cast<int>(level.rowNames.size())) return level.rowNames[i];
+  return level.name + "[" + std::to_string(i) + "]";
 }
 
 void violation(const Level& level, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> v) {

@@ -53,7 +53,9 @@ CascadeSolver::CascadeSolver(BackendFactory factory, CascadeSettings settings)
     throw std::invalid_argument("CascadeSettings::damping must be finite and >= 0");
   if (!(settings_.violationSlack >= 0.0) || !std::isfinite(settings_.violationSlack))
     throw std::invalid_argument("CascadeSettings::violationSlack must be finite and >= 0");
-  backendName_ = factory_()->name();
+  const auto probe = factory_();
+  backendName_ = probe->name();
+  imposeHardFirst_ = !probe->traits().feasibleConstraintsOnly;
 }
 
 std::string CascadeSolver::name() const { return "cascade/" + backendName_; }
@@ -181,7 +183,7 @@ QpStatus CascadeSolver::solveLevel(const Hierarchy& h, int k, Stage& st, Hierarc
   qp.u.tail(m) = h.levels[k].upper;
   const QpStatus s = st.backend->solve(qp, st.z);
   ++out.qpSolves;
-  ++out.levelSolves;
+  if (!(hard_ && k == 0)) ++out.levelSolves;  // soft levels only
   out.iterations += st.backend->iterations();
   return s;
 }
@@ -312,13 +314,17 @@ SolveStatus CascadeSolver::run(const Hierarchy& h, HierarchySolution& out, int s
     first = 1;
     if (rows_[0] == 0) {
       out.levels[0].status = LevelStatus::Empty;
+    } else if (!imposeHardFirst_) {
+      failed = !relaxHard();
+      if (!failed) checkpoint(0, out);
+      determined = !failed && fixedEq_.rank() == n_;
     } else {
       imposeHard(h);
       hardImposed = true;
       out.levels[0].status = LevelStatus::Optimal;
     }
   }
-  int levelsFixed = first;
+  int levelsFixed = failed ? 0 : first;
   for (int k = first; k < L && !failed && !determined; ++k) {
     if (rows_[k] == 0 || allFree(h.levels[k])) {  // no bound to meet: nothing to solve
       if (rows_[k] > 0) fixLevel(h, k, xPrev_);

@@ -26,7 +26,7 @@ namespace {
 class EiquadprogBackend final : public QpBackend {
  public:
   const char* name() const override { return "eiquadprog"; }
-  BackendTraits traits() const override { return {false, true, true}; }
+  BackendTraits traits() const override { return {false, true, true, true}; }
 
   void setup(int vars, int cons, const QpSettings& s) override {
     solver_.reset(vars, 0, 2 * cons);

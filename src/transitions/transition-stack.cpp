@@ -83,8 +83,12 @@ void setShared(Level& level, int& count, int rows, int n, const std::string& nam
 }
 }  // namespace
 
-void TransitionStack::setHardRows(int rows, const std::string& name) {
+void TransitionStack::setHardRows(int rows, const std::string& name, std::vector<std::string> rowNames) {
+  if (!rowNames.empty() && static_cast<int>(rowNames.size()) != rows)
+    throw std::invalid_argument("setHardRows '" + name + "': " + std::to_string(rowNames.size()) + " row names for " +
+                                std::to_string(rows) + " rows");
   setShared(impl_->hard, impl_->hardRowCount, rows, impl_->n, name, "setHardRows", true);
+  impl_->hard.rowNames = std::move(rowNames);
   impl_->rebuildAll();
 }
 

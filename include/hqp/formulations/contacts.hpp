@@ -72,6 +72,10 @@ class Contacts {
   /// of rows [row, row + coneRows()) of `level`; the other columns of those
   /// rows are left as they are (zero).
   void fillCones(Level& level, int row, int col) const;
+  /// Appends the names of the cone rows, in fillCones' order:
+  /// "contact.NAME.normal_force", "contact.NAME.friction[k]" for a point
+  /// contact, "contact.NAME.cornerP.…" for each corner P of a surface.
+  void coneRowNames(std::vector<std::string>& out) const;
   /// The total force (world axes) of contact i from the force variables f.
   Eigen::Vector3d force(int i, const Eigen::Ref<const Eigen::VectorXd>& f) const;
 

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "hqp/formulations/joint-bounds.hpp"
+#include "hqp/problem/conflicts.hpp"
 #include "hqp/robot/robot-model.hpp"
 #include "hqp/tasks/task.hpp"
 #include "hqp/transitions/transition-stack.hpp"
@@ -35,6 +36,10 @@ class Formulation {
   /// The main problem of the last step (level 0 is the hard level).
   const Hierarchy& problem() const { return stack_.mainProblem(); }
   const HierarchySolution& solution() const { return stack_.solution(); }
+  /// After a step whose status is HardInfeasible: the hard rows that
+  /// conflict, named (hqp/problem/conflicts.hpp), at the step's solution;
+  /// empty rows when the hard level held. Allocates.
+  HardConflict hardConflict() const;
   /// The transition machinery: β, phases, problems of the last step, counts.
   const TransitionStack& transitions() const { return stack_; }
   /// The joint position and velocity bounds (the level right below the hard
@@ -77,7 +82,7 @@ class Formulation {
   /// level reads.
   Formulation(RobotModel robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory factory,
               Derivative derivative, int hardRows, const std::string& hardName, const JointBoundSettings& bounds,
-              double period, int extraVariables = 0);
+              double period, int extraVariables = 0, std::vector<std::string> hardRowNames = {});
   /// Updates the robot, fills every task's rows, solves. Allocation-free.
   SolveStatus assembleAndSolve(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
                                double t);

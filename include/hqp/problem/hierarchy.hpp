@@ -21,12 +21,18 @@ struct Level {
   Eigen::VectorXd lower;  ///< (m), -inf where unbounded below
   Eigen::VectorXd upper;  ///< (m), +inf where unbounded above
   bool hard = false;      ///< only the first level may be hard
+  /// Optional, one per row (what each row is, for diagnostics and dumps);
+  /// empty: rows are named "name[i]" (rowName()).
+  std::vector<std::string> rowNames;
 
   Level() = default;
   Level(std::string name_, int rows, int n, bool hard_ = false);
 
   int rows() const { return static_cast<int>(A.rows()); }
 };
+
+/// Row i's name: rowNames[i], or "name[i]" when the level has none.
+std::string rowName(const Level& level, int i);
 
 /// How a row's bounds are to be read.
 enum class RowKind { Equality, Inequality, Free };
@@ -52,7 +58,8 @@ struct Hierarchy {
 
   /// Throws std::invalid_argument naming the level and the field when sizes
   /// disagree, an entry is NaN (or A/bounds infinite where not allowed),
-  /// lower > upper, or a level other than the first is hard.
+  /// lower > upper, a level other than the first is hard, or rowNames is
+  /// neither empty nor one per row.
   void validate() const;
 };
 

@@ -97,6 +97,7 @@ class CascadeSolver final : public HierarchicalSolver {
   BackendFactory factory_;
   CascadeSettings settings_;
   std::string backendName_;
+  bool imposeHardFirst_ = true;  // the backend may get hard rows that cannot hold as constraints
   // Shape.
   int n_ = -1;
   std::vector<int> rows_;

@@ -39,6 +39,11 @@ struct BackendTraits {
   bool warmStart;              ///< uses the previous solution/active set when warmStart is on
   bool allocationFreeSolve;    ///< solve() allocates nothing when sizes do not change (tested)
   bool needsPositiveDefinite;  ///< H must be positive definite (the cascade regularises)
+  /// Given constraints that cannot hold together, solve() may not return
+  /// (eiquadprog's dual active set can cycle there without counting
+  /// iterations): the cascade then solves a hard level in slack form first
+  /// and gives it as constraints only the values that level reached.
+  bool feasibleConstraintsOnly = false;
 };
 
 class QpBackend {

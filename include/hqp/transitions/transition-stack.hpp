@@ -154,7 +154,8 @@ class TransitionStack {
   /// The task's rows, rewritten by the caller before every tick().
   Level& taskRows(int id);
   /// Rows of the hard level shared by every problem (0 rows: none; < 0 throws).
-  void setHardRows(int rows, const std::string& name = "hard");
+  /// rowNames: empty, or one per row (Level::rowNames of every problem's hard level).
+  void setHardRows(int rows, const std::string& name = "hard", std::vector<std::string> rowNames = {});
   Level& hardRows();
   /// Rows of a level right below the hard rows and above every task, shared
   /// by every problem (0 rows: none; < 0 throws): held as well as the hard
