@@ -8,8 +8,8 @@ namespace hqp {
 
 HardConflict hardConflict(const Hierarchy& h, const Eigen::Ref<const Eigen::VectorXd>& x) {
   if (x.size() != h.n)
-    throw std::invalid_argument("hardConflict: x has " + std::to_string(x.size()) + " entries, the problem n = " +
-                                std::to_string(h.n));
+    throw std::invalid_argument("hardConflict: x has " + std::to_string(x.size()) +
+                                " entries, the problem n = " + std::to_string(h.n));
   HardConflict c;
   if (!h.hasHardLevel()) return c;
   const Level& L = h.levels.front();
