@@ -107,6 +107,7 @@ target_link_libraries(hqp_tasks PUBLIC hqp_robot hqp_transitions)
 
 hqp_add_library(formulations
   src/formulations/contacts.cpp
+  src/formulations/contact-changes.cpp
   src/formulations/formulation.cpp
   src/formulations/inverse-kinematics.cpp
   src/formulations/inverse-dynamics.cpp

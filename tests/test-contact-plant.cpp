@@ -16,6 +16,53 @@ using namespace hqp;
 using namespace hqp::test;
 
 namespace {
+// Go2 and Talos; under the sanitizers (HQP_FAST_TESTS) the Go2 only: a Talos
+// run there takes a quarter of an hour.
+std::vector<Legged> plantRobots() {
+  std::vector<Legged> robots{legged()[1]};                            // go2
+  if (!std::getenv("HQP_FAST_TESTS")) robots.push_back(legged()[0]);  // talos
+  return robots;
+}
+
+// Standing on the plant with every foot held (a sole as a 6-D hold), any
+// point allowed the whole weight (the caps do not bind), a centre-of-mass
+// task (level 1) at the centre of mass.
+struct OnPlant {
+  Plant plant;
+  Standing s;
+  RobotData d;
+  std::shared_ptr<CenterOfMassTask> com;
+  OnPlant(const Legged& l, double dt)
+      : plant(robotNamed(l.robot), robotNamed(l.robot).defaultConfiguration(),
+              Eigen::VectorXd::Zero(robotNamed(l.robot).nv()), PlantSettings{dt}),
+        d(robotNamed(l.robot).createData()) {
+    const RobotModel& r = robotNamed(l.robot);
+    for (const auto& foot : l.feet) plant.hold(foot, l.surface);
+    IdSettings settings;
+    settings.period = dt;
+    settings.contacts = contactsOf(l);
+    for (auto& c : settings.contacts) c.maxNormalForce = r.mass() * 9.81;
+    s = standing(l, plant.q(), settings);
+    r.update(d, plant.q(), plant.v());
+    com = std::make_shared<CenterOfMassTask>("com", r);
+    com->setReference(com->currentAsReference(r, d));
+    com->setGains(100.0, 20.0);
+    s.id->insert(com, 1, true, 0.0, 0.0);
+  }
+};
+
+// Every contact force's cone margin, and its gap to the plant's held force
+// (of the weight), worst so far.
+void trackForces(const InverseDynamics& id, const Plant& plant, double weight, double& worstCone, double& worstGap) {
+  const Contacts& cs = id.contacts();
+  for (int i = 0; i < cs.count(); ++i) {
+    const Eigen::Vector3d f = id.contactForce(cs.settings(i).name);
+    worstCone = std::max(worstCone, f.head<2>().norm() - cs.settings(i).friction * f.z());
+    if (plant.held(cs.settings(i).name))
+      worstGap = std::max(worstGap, (plant.heldForce(cs.settings(i).name).head<3>() - f).norm() / weight);
+  }
+}
+
 struct PlantRun {
   double worstCom = 0.0, worstCone = 0.0, worstGap = 0.0, torqueStep = 0.0, forceStep = 0.0, worstHand = 0.0;
   double changeTorqueStep = 0.0, changeForceStep = 0.0;  // while a contact changes
@@ -29,19 +76,12 @@ PlantRun shiftLiftAndPutDown(const Legged& l, bool transition) {
   const double T = transition ? 1.0 : 0.0;
   const RobotModel& r = robotNamed(l.robot);
   const double dt = 1e-3, weight = r.mass() * 9.81;
-  Plant plant(r, r.defaultConfiguration(), Eigen::VectorXd::Zero(r.nv()), PlantSettings{dt});
-  for (const auto& foot : l.feet) plant.hold(foot, l.surface);  // a sole as a 6-D hold
-  IdSettings settings;  // any point may carry the whole weight: the caps do not bind
-  settings.contacts = contactsOf(l);
-  for (auto& c : settings.contacts) c.maxNormalForce = weight;
-  Standing s = standing(l, plant.q(), settings);
-  RobotData d = r.createData();
-  r.update(d, plant.q(), plant.v());
-  auto com = std::make_shared<CenterOfMassTask>("com", r);
-  const CenterOfMassReference start = com->currentAsReference(r, d);
-  com->setReference(start);
-  com->setGains(100.0, 20.0);
-  s.id->insert(com, 1, true, 0.0, 0.0);
+  OnPlant run(l, dt);
+  Plant& plant = run.plant;
+  Standing& s = run.s;
+  RobotData& d = run.d;
+  const std::shared_ptr<CenterOfMassTask>& com = run.com;
+  const CenterOfMassReference start = com->reference();
   const std::string lifted = l.feet[0];
   auto lift = std::make_shared<FrameTask>("lift", r, lifted, l.surface ? FrameTaskMode::Full : FrameTaskMode::Position);
   lift->setGains(400.0, 40.0);
@@ -135,13 +175,7 @@ PlantRun shiftLiftAndPutDown(const Legged& l, bool transition) {
     r.update(d, plant.q(), plant.v());
     const double comErr = (r.centerOfMass(d, J).position - target.position).norm();
     worstCom = std::max(worstCom, comErr);
-    const Contacts& cs = s.id->contacts();
-    for (int i = 0; i < cs.count(); ++i) {
-      const Eigen::Vector3d f = s.id->contactForce(cs.settings(i).name);
-      worstCone = std::max(worstCone, f.head<2>().norm() - cs.settings(i).friction * f.z());
-      if (plant.held(cs.settings(i).name))
-        worstGap = std::max(worstGap, (plant.heldForce(cs.settings(i).name).head<3>() - f).norm() / weight);
-    }
+    trackForces(*s.id, plant, weight, worstCone, worstGap);
   }
   return out;
 }
@@ -162,10 +196,7 @@ PlantRun shiftLiftAndPutDown(const Legged& l, bool transition) {
 // where the posture level changes rank and the force regularisation's
 // choice with it: the strict hierarchy's, eiquadprog agrees.)
 TEST(Contacts, ShiftLiftAndPutDownAFootOnTheContactPlant) {
-  // Under the sanitizers (HQP_FAST_TESTS) the Go2 only: a Talos run there takes a quarter of an hour.
-  std::vector<Legged> robots{legged()[1]};                            // go2
-  if (!std::getenv("HQP_FAST_TESTS")) robots.push_back(legged()[0]);  // talos
-  for (const Legged& l : robots) {
+  for (const Legged& l : plantRobots()) {
     const PlantRun with = shiftLiftAndPutDown(l, true), without = shiftLiftAndPutDown(l, false);
     std::printf(
         "%-6s on the contact plant, %d ticks: worst CoM error %.2f mm, hand error %.2f mm, cone margin %.1e N, "
@@ -181,5 +212,135 @@ TEST(Contacts, ShiftLiftAndPutDownAFootOnTheContactPlant) {
     EXPECT_LT(with.worstGap, 5e-3) << l.robot;
     EXPECT_GE(without.changeTorqueStep, 10.0 * with.changeTorqueStep) << l.robot;
     EXPECT_GE(without.changeForceStep, 10.0 * with.changeForceStep) << l.robot;
+  }
+}
+
+namespace {
+struct RequestRun {
+  double worstCone = 0.0, worstGap = 0.0, changeTorqueStep = 0.0, changeForceStep = 0.0, comOverSupport = 0.0;
+  double liftedAt = -1.0, placedAt = -1.0, idleAt = -1.0;
+  bool ok = true;
+};
+
+// liftContact / placeContact on the plant: the centre of mass shifts over
+// the feet that stay, the foot sheds its load, its hold task gives way to a
+// swing task that raises it 4 cm and lowers it again, then placeContact puts
+// it back and the centre of mass returns. transition false: γ and the task
+// swap at once (the shift as before).
+RequestRun liftAndPlaceByRequest(const Legged& l, bool transition, double dt) {
+  RequestRun out;
+  const RobotModel& r = robotNamed(l.robot);
+  const double weight = r.mass() * 9.81;
+  OnPlant run(l, dt);
+  Plant& plant = run.plant;
+  Standing& s = run.s;
+  RobotData& d = run.d;
+  const std::shared_ptr<CenterOfMassTask>& com = run.com;
+  const std::string foot = l.feet[0];
+  auto swing = std::make_shared<FrameTask>("swing", r, foot, l.surface ? FrameTaskMode::Full : FrameTaskMode::Position);
+  swing->setGains(400.0, 40.0);
+  const FrameReference foot0 = s.feet[0]->reference();
+  swing->setReference(foot0);
+  ContactChange how;
+  how.com = com;
+  if (!transition) how.duration = how.taskDuration = 0.0;
+  Eigen::VectorXd lastTau, lastF;
+  Eigen::MatrixXd J(3, r.nv());
+  bool placed = false;
+  for (double t = 0.0; t < 7.0; t += dt) {
+    if (std::abs(t - 0.5) < dt / 2) s.id->liftContact(foot, *s.feet[0], swing, t, how);
+    const ContactPhase phase = s.id->contactPhase(foot);
+    if (phase == ContactPhase::Releasing && out.comOverSupport == 0.0) {  // the shift has ended: over the support?
+      Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+      for (std::size_t k = 1; k < l.feet.size(); ++k)
+        centroid += r.framePose(d, r.frameId(l.feet[k])).translation.head<2>() / double(l.feet.size() - 1);
+      out.comOverSupport = (r.centerOfMass(d, J).position.head<2>() - centroid).norm() + 1e-12;
+    }
+    if (plant.held(foot) && s.id->contactActivation(foot) == 0.0 && !placed) {
+      plant.release(foot);
+      out.liftedAt = t;
+    }
+    if (out.liftedAt >= 0.0 && !placed) {  // up 4 cm over 1 s, 0.5 s there, down over 1 s
+      const double u = t - out.liftedAt - 0.3;
+      const double s1 = std::clamp(u, 0.0, 1.0), s2 = std::clamp(u - 1.5, 0.0, 1.0);
+      const bool rising = u > 0.0 && u<1.0, falling = u> 1.5 && u < 2.5;
+      FrameReference up = foot0;
+      up.position.z() += 0.04 * (shape(Profile::Quintic, s1) - shape(Profile::Quintic, s2));
+      up.velocity[2] = 0.04 * (rising * shapeSlope(Profile::Quintic, s1) - falling * shapeSlope(Profile::Quintic, s2));
+      up.acceleration[2] =
+          0.04 * (rising * shapeCurvature(Profile::Quintic, s1) - falling * shapeCurvature(Profile::Quintic, s2));
+      swing->setReference(up);
+      if (u >= 2.6) {  // down: the world holds it again, the controller takes it back
+        plant.hold(foot, l.surface);
+        s.id->placeContact(foot, *swing, s.feet[0], t, how);
+        placed = true;
+        out.placedAt = t;
+      }
+    }
+    if (placed && out.idleAt < 0.0 && s.id->contactPhase(foot) == ContactPhase::Idle) out.idleAt = t;
+    if (s.id->step(plant.q(), plant.v(), t) != SolveStatus::Optimal) {
+      ADD_FAILURE() << l.robot << ": not optimal at t = " << t;
+      out.ok = false;
+      return out;
+    }
+    if (!plant.step(s.id->torque())) {
+      ADD_FAILURE() << l.robot << ": the plant diverged at t = " << t;
+      out.ok = false;
+      return out;
+    }
+    const ContactPhase now = s.id->contactPhase(foot);
+    if (lastTau.size() && (now == ContactPhase::Releasing || now == ContactPhase::Freeing ||
+                           now == ContactPhase::Engaging || phase != now)) {
+      out.changeTorqueStep = std::max(out.changeTorqueStep, (s.id->torque() - lastTau).cwiseAbs().maxCoeff());
+      out.changeForceStep = std::max(out.changeForceStep, (s.id->contactForces() - lastF).cwiseAbs().maxCoeff());
+    }
+    lastTau = s.id->torque();
+    lastF = s.id->contactForces();
+    r.update(d, plant.q(), plant.v());
+    trackForces(*s.id, plant, weight, out.worstCone, out.worstGap);
+  }
+  // Back where it started: the foot on, held by its task, the swing task gone.
+  EXPECT_EQ(s.id->contactActivation(foot), 1.0) << l.robot;
+  bool holdIn = false, swingIn = false;
+  for (const auto& level : s.id->order())
+    for (const auto& name : level) {
+      holdIn |= name == s.feet[0]->name();
+      swingIn |= name == "swing";
+    }
+  EXPECT_TRUE(holdIn && !swingIn) << l.robot;
+  return out;
+}
+}  // namespace
+
+// The same sequence as one request each way (InverseDynamics::liftContact,
+// placeContact) on a quadruped and a humanoid: every tick optimal, the
+// centre of mass over the feet that stay before the load comes off, forces
+// in their cones and equal to the plant's, the contact back on and held at
+// the end; while the contact changes the largest per-tick torque and force
+// changes are at least 10 times smaller than with γ and the task swap made
+// at once, and halve when the tick halves.
+TEST(Contacts, LiftAndPlaceAFootAsOneRequestOnTheContactPlant) {
+  for (const Legged& l : plantRobots()) {
+    const RequestRun with = liftAndPlaceByRequest(l, true, 1e-3), without = liftAndPlaceByRequest(l, false, 1e-3);
+    // The 2 kHz run not under the sanitizers (HQP_FAST_TESTS): it doubles the test's time there.
+    const bool halving = !std::getenv("HQP_FAST_TESTS");
+    const RequestRun fine = halving ? liftAndPlaceByRequest(l, true, 5e-4) : with;
+    ASSERT_TRUE(with.ok && without.ok && fine.ok) << l.robot;
+    std::printf(
+        "%-6s lift and place by request: CoM %.2f mm from the support's centroid when the load comes off; "
+        "lifted at %.3f s, placed at %.3f s, done at %.3f s; cone margin %.1e N, plant gap %.1e of the weight; "
+        "largest per-tick change while the contact changes: torque %.3f N m (%.3f at 2 kHz, %.3f at once), force "
+        "%.3f N (%.3f at 2 kHz, %.3f at once)\n",
+        l.robot.c_str(), 1e3 * with.comOverSupport, with.liftedAt, with.placedAt, with.idleAt, with.worstCone,
+        with.worstGap, with.changeTorqueStep, fine.changeTorqueStep, without.changeTorqueStep, with.changeForceStep,
+        fine.changeForceStep, without.changeForceStep);
+    EXPECT_LT(with.comOverSupport, 0.005) << l.robot;
+    EXPECT_GT(with.liftedAt, 0.5) << l.robot;
+    EXPECT_GT(with.idleAt, with.placedAt) << l.robot;
+    EXPECT_LT(with.worstCone, 1e-6) << l.robot;
+    EXPECT_LT(with.worstGap, 5e-3) << l.robot;
+    EXPECT_GE(without.changeTorqueStep, 10.0 * with.changeTorqueStep) << l.robot;
+    EXPECT_GE(without.changeForceStep, 10.0 * with.changeForceStep) << l.robot;
+    if (halving) EXPECT_LT(fine.changeTorqueStep, 0.7 * with.changeTorqueStep) << l.robot;
   }
 }

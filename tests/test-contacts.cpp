@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <map>
 #include <random>
 #include <set>
@@ -129,6 +130,62 @@ TEST(Contacts, AHardLevelThatCannotCarryTheRobotNamesItsRows) {
     EXPECT_EQ(hard.rowNames[6], "torque_limit." + r.joints()[1].name) << l.robot;
     std::printf("%-7s cannot stand on weak feet: %zu rows conflict, first %s\n", l.robot.c_str(), c.rows.size(),
                 c.rows.front().name.c_str());
+  }
+}
+
+// liftContact / placeContact refuse what can never be valid, naming it, and
+// change nothing then.
+TEST(Contacts, ContactChangeRequestsRefuseBadInputByName) {
+  const Legged& l = legged()[1];  // go2
+  const RobotModel& r = robotNamed(l.robot);
+  const Eigen::VectorXd q = r.defaultConfiguration(), v = Eigen::VectorXd::Zero(r.nv());
+  Standing s = standing(l, q);
+  InverseDynamics& id = *s.id;
+  auto com = std::make_shared<CenterOfMassTask>("com", r);
+  RobotData d = r.createData();
+  r.update(d, q, v);
+  com->setReference(com->currentAsReference(r, d));
+  auto swing = std::make_shared<FrameTask>("swing", r, l.feet[0], FrameTaskMode::Position);
+  ContactChange how;
+  how.com = com;
+  const auto refused = [&](const std::function<void()>& request, const std::string& what) {
+    try {
+      request();
+      ADD_FAILURE() << "accepted; expected a refusal naming: " << what;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(id.contactPhase(l.feet[0]), ContactPhase::Idle);
+    EXPECT_EQ(id.contactActivation(l.feet[0]), 1.0);
+  };
+  refused([&] { id.liftContact("tail", *s.feet[0], swing, 0.0, how); }, "no contact named 'tail'");
+  refused([&] { id.liftContact(l.feet[0], *s.feet[0], swing, 0.0, how); }, "is not in the stack");  // com not in yet
+  id.insert(com, 1, true, 0.0, 0.0);
+  refused([&] { id.liftContact(l.feet[0], *s.feet[0], swing, 0.0, how); }, "needs a step()");
+  ASSERT_EQ(id.step(q, v, 0.0), SolveStatus::Optimal);
+  refused([&] { id.liftContact(l.feet[0], *swing, s.feet[0], 0.0, how); }, "task 'swing' is not in the stack");
+  refused([&] { id.liftContact(l.feet[0], *s.feet[0], nullptr, 0.0, how); }, "no free task");
+  refused([&] { id.liftContact(l.feet[0], *s.feet[0], s.feet[0], 0.0, how); }, "the same task");
+  refused([&] { id.placeContact(l.feet[0], *s.feet[0], swing, 0.0, how); }, "the contact is on");
+  for (double bad : {-1.0, std::nan("")}) {
+    ContactChange wrong = how;
+    wrong.taskDuration = bad;
+    refused([&] { id.liftContact(l.feet[0], *s.feet[0], swing, 0.0, wrong); }, "taskDuration must be finite");
+  }
+  id.liftContact(l.feet[0], *s.feet[0], swing, 0.0, how);
+  EXPECT_EQ(id.contactPhase(l.feet[0]), ContactPhase::Shifting);
+  try {
+    id.liftContact(l.feet[0], *s.feet[0], swing, 0.0, how);
+    ADD_FAILURE() << "a second change of a changing contact was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("is changing"), std::string::npos) << e.what();
+  }
+  id.setContactActivation(l.feet[1], 0.0);
+  try {
+    id.liftContact(l.feet[1], *s.feet[1], swing, 0.0, ContactChange{});
+    ADD_FAILURE() << "a lift of a contact that is off was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("is off"), std::string::npos) << e.what();
   }
 }
 

@@ -181,7 +181,10 @@ TEST(NoAlloc, FloatingBaseTicks) {
     }
     auto com = std::make_shared<CenterOfMassTask>("com", robot);
     auto spin = std::make_shared<MomentumTask>("spin", robot);
-    InverseDynamics id(robot, {{com}, {spin}, {posture}}, solverFactory("native"), withContacts);
+    const std::string held = withContacts.contacts[1].frame;
+    auto hold = std::make_shared<FrameTask>("hold", robot, held, FrameTaskMode::Position);
+    auto swing = std::make_shared<FrameTask>("swing", robot, held, FrameTaskMode::Position);
+    InverseDynamics id(robot, {{hold, com}, {spin}, {posture}}, solverFactory("native"), withContacts);
     id.releaseContact(withContacts.contacts[0].name, 0.0, 0.1);  // a γ ramp running through the ticks
     InverseKinematics ik(robot, {{posture}});
     const double dt = 5e-4;
@@ -192,9 +195,13 @@ TEST(NoAlloc, FloatingBaseTicks) {
       plant.step(id.torque());
     };
     tick(0);
+    ContactChange how;  // a lift whose centre-of-mass shift runs through the ticks
+    how.com = com;
+    id.liftContact(withContacts.contacts[1].name, *hold, swing, 0.0, how);
     diagnostics::startCountingAllocations();
     for (int k = 1; k <= 500; ++k) tick(k);
     EXPECT_EQ(diagnostics::stopCountingAllocations(), 0u) << name;
+    EXPECT_EQ(id.contactPhase(withContacts.contacts[1].name), ContactPhase::Shifting) << name;
     EXPECT_TRUE(plant.q().allFinite()) << name;
   }
 }

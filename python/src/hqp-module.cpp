@@ -360,6 +360,19 @@ NB_MODULE(_hqp, m) {
       .def_rw("contacts", &IdSettings::contacts, "a list of ContactSettings (assign the whole list)")
       .def_rw("forceRegularization", &IdSettings::forceRegularization,
               "with contacts, a level below every task minimising |f|^2");
+  nb::enum_<ContactPhase>(m, "ContactPhase", "Where a contact change (liftContact, placeContact) is.")
+      .value("Idle", ContactPhase::Idle)
+      .value("Shifting", ContactPhase::Shifting)
+      .value("Releasing", ContactPhase::Releasing)
+      .value("Freeing", ContactPhase::Freeing)
+      .value("Engaging", ContactPhase::Engaging);
+  nb::class_<ContactChange>(m, "ContactChange", "How liftContact / placeContact change a contact.")
+      .def(nb::init<>())
+      .def_rw("com", &ContactChange::com, "the CenterOfMassTask whose reference shifts (None: no shift)")
+      .def_rw("shiftDuration", &ContactChange::shiftDuration, "s, the centre of mass's move (a quintic)")
+      .def_rw("duration", &ContactChange::duration, "s, gamma's ramp")
+      .def_rw("taskDuration", &ContactChange::taskDuration, "s, the hold / free task replace")
+      .def_rw("profile", &ContactChange::profile, "gamma's and the tasks' profile");
   nb::class_<Formulation>(m, "Formulation",
                           "The common part of InverseKinematics and InverseDynamics: the robot, the tasks, the "
                           "transition stack and its requests.")
@@ -421,5 +434,15 @@ NB_MODULE(_hqp, m) {
            "profile"_a = Profile::Cubic,
            "The contact's gamma to 0 over duration s from t, its points' normal forces capped at the last step's.")
       .def("contactChanging", &InverseDynamics::contactChanging, "contact"_a,
-           "Whether a ramp of the contact's gamma is running.");
+           "Whether a ramp of the contact's gamma is running.")
+      .def("liftContact", &InverseDynamics::liftContact, "contact"_a, "hold"_a, "free"_a, "t"_a,
+           "how"_a = ContactChange{},
+           "Takes a contact off as one request: the centre of mass over the contacts that stay (how.com), the load "
+           "off (gamma to 0), then the hold task replaced by the free one. Each step() moves it on.")
+      .def("placeContact", &InverseDynamics::placeContact, "contact"_a, "free"_a, "hold"_a, "t"_a,
+           "how"_a = ContactChange{},
+           "Puts a contact on as one request: the free task replaced by the hold task and gamma to 1 together, "
+           "then the centre of mass over every contact (how.com).")
+      .def("contactPhase", &InverseDynamics::contactPhase, "contact"_a,
+           "Where a liftContact / placeContact of the contact is (ContactPhase).");
 }

@@ -257,22 +257,30 @@ def test_floating_base_robots_load_and_fall_freely(name):
     assert ctrl.acceleration[2] < -9.0  # no contact: the base falls
 
 
-def test_standing_on_contacts_carries_the_weight():
+def _go2_standing(**contact_fields):
+    """A Go2 at its standing configuration: the four feet as point contacts
+    (ContactSettings fields from contact_fields), each held by a FrameTask."""
     robot = hqp.RobotModel.load("go2")
     q, v = robot.defaultConfiguration(), np.zeros(robot.nv)
     data = robot.createData()
     robot.update(data, q, v)
-    settings, feet = hqp.IdSettings(), []
-    contacts = []
+    settings, feet, contacts = hqp.IdSettings(), [], []
     for name in ["FL_foot", "FR_foot", "RL_foot", "RR_foot"]:
         c = hqp.ContactSettings()
-        c.name, c.frame, c.friction = name, name, 0.6
+        c.name, c.frame = name, name
+        for field, value in contact_fields.items():
+            setattr(c, field, value)
         contacts.append(c)
         foot = hqp.FrameTask(name, robot, name, hqp.FrameTaskMode.Position)
         foot.setReference(foot.currentAsReference(robot, data))
         foot.setGains(0.0, 0.0)
         feet.append(foot)
     settings.contacts = contacts
+    return robot, q, v, data, settings, feet
+
+
+def test_standing_on_contacts_carries_the_weight():
+    robot, q, v, data, settings, feet = _go2_standing(friction=0.6)
     ctrl = hqp.InverseDynamics(robot, [feet, [hqp.JointTask("posture", robot)]], settings=settings)
     assert ctrl.step(q, v, 0.0) == hqp.SolveStatus.Optimal
     total = sum(ctrl.contactForce(n) for n in ["FL_foot", "FR_foot", "RL_foot", "RR_foot"])
@@ -301,6 +309,36 @@ def test_standing_on_contacts_carries_the_weight():
     assert com.dim == 3 and np.all(np.isfinite(com.currentAsReference(robot, data).position))
 
 
+def test_a_contact_lift_and_placement_as_one_request_each():
+    robot, q, v, data, settings, holds = _go2_standing()
+    feet = ["FL_foot", "FR_foot", "RL_foot", "RR_foot"]
+    com = hqp.CenterOfMassTask("com", robot)
+    com.setReference(com.currentAsReference(robot, data))
+    ctrl = hqp.InverseDynamics(robot, [holds, [com], [hqp.JointTask("posture", robot)]], settings=settings)
+    swing = hqp.FrameTask("swing", robot, "FL_foot", hqp.FrameTaskMode.Position)
+    swing.setReference(swing.currentAsReference(robot, data))
+    how = hqp.ContactChange()
+    how.com, how.shiftDuration, how.duration, how.taskDuration = com, 0.1, 0.05, 0.02
+    assert ctrl.step(q, v, 0.0) == hqp.SolveStatus.Optimal
+    ctrl.liftContact("FL_foot", holds[0], swing, 0.0, how)
+    phases = set()
+    for k in range(1, 250):
+        ctrl.step(q, v, k * 1e-3)
+        phases.add(ctrl.contactPhase("FL_foot"))
+    assert {hqp.ContactPhase.Shifting, hqp.ContactPhase.Releasing, hqp.ContactPhase.Freeing} <= phases
+    assert ctrl.contactPhase("FL_foot") == hqp.ContactPhase.Idle and ctrl.contactActivation("FL_foot") == 0.0
+    tripod = np.mean([robot.framePose(data, robot.frameId(f)).translation[:2] for f in feet[1:]], axis=0)
+    assert np.allclose(com.reference().position[:2], tripod)
+    assert "swing" in ctrl.order()[0] and "FL_foot" not in ctrl.order()[0]
+    with pytest.raises(ValueError, match="is off"):
+        ctrl.liftContact("FL_foot", swing, holds[0], 0.25, how)
+    ctrl.placeContact("FL_foot", swing, holds[0], 0.25, how)
+    for k in range(250, 500):
+        ctrl.step(q, v, k * 1e-3)
+    assert ctrl.contactActivation("FL_foot") == 1.0 and ctrl.contactPhase("FL_foot") == hqp.ContactPhase.Idle
+    assert "FL_foot" in ctrl.order()[0] and "swing" not in sum(ctrl.order(), [])
+
+
 def test_a_hard_level_that_cannot_hold_names_its_rows():
     # Two rows that contradict each other (x0 + x1 <= -1 and x0 + x1 >= 1) among
     # rows that hold: every solver says hard_infeasible, the conflict names them.
@@ -319,19 +357,7 @@ def test_a_hard_level_that_cannot_hold_names_its_rows():
     with pytest.raises(ValueError, match="rowNames"):
         h.validate()
     # A controller names its hard rows: feet that cannot carry a Go2.
-    robot = hqp.RobotModel.load("go2")
-    q, v = robot.defaultConfiguration(), np.zeros(robot.nv)
-    data = robot.createData()
-    robot.update(data, q, v)
-    settings, feet, contacts = hqp.IdSettings(), [], []
-    for name in ["FL_foot", "FR_foot", "RL_foot", "RR_foot"]:
-        c = hqp.ContactSettings()
-        c.name, c.frame, c.maxNormalForce = name, name, 0.02 * robot.mass * 9.81
-        contacts.append(c)
-        foot = hqp.FrameTask(name, robot, name, hqp.FrameTaskMode.Position)
-        foot.setReference(foot.currentAsReference(robot, data))
-        feet.append(foot)
-    settings.contacts = contacts
+    robot, q, v, data, settings, feet = _go2_standing(maxNormalForce=0.02 * hqp.RobotModel.load("go2").mass * 9.81)
     settings.accelerationLimit = np.full(robot.nv, 0.5)
     ctrl = hqp.InverseDynamics(robot, [feet, [hqp.JointTask("posture", robot)]], settings=settings)
     assert ctrl.step(q, v, 0.0) == hqp.SolveStatus.HardInfeasible

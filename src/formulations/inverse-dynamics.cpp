@@ -57,7 +57,8 @@ InverseDynamics::InverseDynamics(const RobotModel& robot, const std::vector<Stac
       tau_(Eigen::VectorXd::Zero(robot_.nv())),
       qdd_(Eigen::VectorXd::Zero(robot_.nv())),
       forces_(Eigen::VectorXd::Zero(contacts_.variables())),
-      ramps_(contacts_.count()) {
+      ramps_(contacts_.count()),
+      changes_(contacts_.count()) {
   const int nv = robot_.nv();
   if (settings_.accelerationLimit.size()) {
     const int r0 = baseRowsOf(robot_) + torqueRowsOf(robot_, settings_);
@@ -76,27 +77,25 @@ InverseDynamics::InverseDynamics(const RobotModel& robot, const std::vector<Stac
   }
 }
 
-namespace {
-int contactIndex(const Contacts& c, const std::string& name) {
-  const int i = c.find(name);
+int InverseDynamics::contactIndex(const std::string& name) const {
+  const int i = contacts_.find(name);
   if (i < 0) throw std::invalid_argument("no contact named '" + name + "'");
   return i;
 }
-}  // namespace
 
 Eigen::Vector3d InverseDynamics::contactForce(const std::string& contact) const {
-  return contacts_.force(contactIndex(contacts_, contact), forces_);
+  return contacts_.force(contactIndex(contact), forces_);
 }
 
 void InverseDynamics::setContactActivation(const std::string& contact, double gamma) {
-  const int i = contactIndex(contacts_, contact);
+  const int i = contactIndex(contact);
   contacts_.setActivation(i, gamma);
   contacts_.uncap(i);
   ramps_[i].reset();
 }
 
 void InverseDynamics::rampContact(const std::string& contact, double t, double duration, Profile p, double to) {
-  const int i = contactIndex(contacts_, contact);
+  const int i = contactIndex(contact);
   if (!std::isfinite(t) || !std::isfinite(duration) || duration < 0.0)
     throw std::invalid_argument("contact '" + contact + "': t must be finite and duration finite and >= 0");
   ramps_[i] = TimedActivation{t, duration, contacts_.activation(i), to, p};
@@ -104,31 +103,33 @@ void InverseDynamics::rampContact(const std::string& contact, double t, double d
 
 void InverseDynamics::engageContact(const std::string& contact, double t, double duration, Profile p) {
   rampContact(contact, t, duration, p, 1.0);
-  contacts_.uncap(contactIndex(contacts_, contact));
+  contacts_.uncap(contactIndex(contact));
 }
 
 void InverseDynamics::releaseContact(const std::string& contact, double t, double duration, Profile p) {
   rampContact(contact, t, duration, p, 0.0);
-  contacts_.capAtForces(contactIndex(contacts_, contact), forces_);
+  contacts_.capAtForces(contactIndex(contact), forces_);
 }
 
 bool InverseDynamics::contactChanging(const std::string& contact) const {
-  return ramps_[contactIndex(contacts_, contact)].has_value();
+  return ramps_[contactIndex(contact)].has_value();
 }
 
 double InverseDynamics::contactActivation(const std::string& contact) const {
-  return contacts_.activation(contactIndex(contacts_, contact));
+  return contacts_.activation(contactIndex(contact));
 }
 
 SolveStatus InverseDynamics::step(const Eigen::Ref<const Eigen::VectorXd>& q,
                                   const Eigen::Ref<const Eigen::VectorXd>& v, double t) {
   if (!std::isfinite(t)) throw std::invalid_argument("step: t is not finite");
+  advanceChanges(t);
   for (int i = 0; i < contacts_.count(); ++i)
     if (ramps_[i]) {
       contacts_.setActivation(i, std::clamp(ramps_[i]->at(t), 0.0, 1.0));
       if (ramps_[i]->finished(t)) ramps_[i].reset();
     }
   const SolveStatus s = assembleAndSolve(q, v, t);
+  stepped_ = true;
   const int nv = robot_.nv();
   qdd_ = stack_.x().head(nv);
   forces_ = stack_.x().tail(contacts_.variables());

@@ -56,6 +56,8 @@ class Contacts {
   /// Its force variables: [offset(i), offset(i) + 3 pointsOf(i)).
   int offset(int i) const { return first_[i]; }
   int pointsOf(int i) const { return settings_[i].surface ? 4 : 1; }
+  /// The robot frame id of contact i.
+  int frame(int i) const { return frames_[i]; }
 
   /// γ of contact i, in [0, 1] (throws otherwise).
   void setActivation(int i, double gamma);

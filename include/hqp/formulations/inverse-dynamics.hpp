@@ -17,6 +17,7 @@
 
 #include "hqp/formulations/contacts.hpp"
 #include "hqp/formulations/formulation.hpp"
+#include "hqp/tasks/center-of-mass-task.hpp"
 #include "hqp/transitions/activation.hpp"
 
 #include <optional>
@@ -33,6 +34,28 @@ struct IdSettings {
   /// the tasks leave free (internal forces between contacts) are the
   /// smallest, not whatever the least-norm step over (q̈, f) picks.
   bool forceRegularization = true;
+};
+
+/// How liftContact() and placeContact() take a contact off or put it on.
+struct ContactChange {
+  /// The centre-of-mass task whose reference moves (its x and y, world) over
+  /// the centroid of the contacts that stay before a lift sheds the load,
+  /// and over the centroid of every contact after a placement takes it; its
+  /// velocity and acceleration fed forward. Null: no shift (the caller's).
+  std::shared_ptr<CenterOfMassTask> com;
+  double shiftDuration = 1.0;        ///< s >= 0: the centre of mass's move (a quintic)
+  double duration = 0.5;             ///< s >= 0: γ's ramp (releaseContact, engageContact)
+  double taskDuration = 0.2;         ///< s >= 0: the replace of the hold task by the free one, or back
+  Profile profile = Profile::Cubic;  ///< γ's and the tasks' profile
+};
+
+/// Where a contact change is (InverseDynamics::contactPhase).
+enum class ContactPhase {
+  Idle,       ///< no change running
+  Shifting,   ///< the centre of mass moves over the support that stays (lift) or over all (after a placement)
+  Releasing,  ///< γ falls to 0 (the load comes off)
+  Freeing,    ///< γ = 0: the hold task is being replaced by the free one
+  Engaging,   ///< the free task is being replaced by the hold task and γ rises to 1
 };
 
 class InverseDynamics final : public Formulation {
@@ -69,6 +92,29 @@ class InverseDynamics final : public Formulation {
   /// A ramp of that contact's γ has not reached its end.
   bool contactChanging(const std::string& contact) const;
 
+  /// Takes a contact off as one request, moved by every step() from t:
+  /// the centre of mass over the contacts that stay (how.com, over
+  /// how.shiftDuration), then releaseContact over how.duration, then, at
+  /// γ = 0, replace(hold, free) over how.taskDuration (`hold` keeps the
+  /// contact point still and is in the stack; `free` moves it, e.g. a foot's
+  /// swing task). Each phase starts where the one before ended, so the
+  /// command stays continuous as each of them does. A world that holds the
+  /// contact (a plant) lets go once contactActivation() is 0. Throws
+  /// std::invalid_argument (nothing changed) for an unknown contact, one
+  /// already changing or off (γ = 0), no other contact on (γ > 0) to stay,
+  /// `hold` not in the stack, a null `free`, bad durations.
+  void liftContact(const std::string& contact, const Task& hold, std::shared_ptr<Task> free, double t,
+                   const ContactChange& how = {});
+  /// Puts a contact on as one request, from t: replace(free, hold) over
+  /// how.taskDuration and engageContact over how.duration together (the
+  /// world holds the contact from t), then the centre of mass over the
+  /// centroid of every contact (how.com, over how.shiftDuration). Throws
+  /// as liftContact for a contact already changing or on (γ > 0), `free`
+  /// not in the stack, a null `hold`.
+  void placeContact(const std::string& contact, const Task& free, std::shared_ptr<Task> hold, double t,
+                    const ContactChange& how = {});
+  ContactPhase contactPhase(const std::string& contact) const;
+
  private:
   InverseDynamics(const RobotModel& robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory solver,
                   IdSettings settings, Contacts contacts);
@@ -78,7 +124,25 @@ class InverseDynamics final : public Formulation {
   Eigen::MatrixXd Jc_;  // contact points' Jacobians (variables x nv)
   Eigen::VectorXd tau_, qdd_, forces_;
   std::vector<std::optional<TimedActivation>> ramps_;  // per contact: γ moving with time
+  struct Change {                                      // per contact: a liftContact / placeContact running
+    ContactPhase phase = ContactPhase::Idle;
+    bool lift = true;
+    ContactChange how;
+    double phaseStart = 0.0;
+    Eigen::Vector2d from = Eigen::Vector2d::Zero(), to = Eigen::Vector2d::Zero();  // the CoM's x, y
+    const Task* leaving = nullptr;                                                 // replaced at the task phase
+    std::shared_ptr<Task> coming;
+  };
+  std::vector<Change> changes_;
+  bool stepped_ = false;
+  int contactIndex(const std::string& name) const;  // throws for an unknown contact
   void rampContact(const std::string& contact, double t, double duration, Profile p, double to);
+  void checkChange(int i, const Task& inStack, const std::shared_ptr<Task>& other, const ContactChange& how, double t,
+                   bool lift) const;
+  Eigen::Vector2d supportCentroid(int without) const;  // of the contacts on (γ > 0), but `without`
+  void startShift(Change& c, int without, double t);
+  void advanceChanges(double t);  // before a step's solve
+  void moveCom(Change& c, double t);
 };
 
 }  // namespace hqp

@@ -1,0 +1,158 @@
+// InverseDynamics::liftContact / placeContact: a contact change as one
+// request, its phases (centre-of-mass shift, γ ramp, hold/free task swap)
+// moved by every step().
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "hqp/formulations/inverse-dynamics.hpp"
+
+namespace hqp {
+
+namespace {
+bool inStack(const std::vector<std::vector<std::string>>& order, const std::string& name) {
+  for (const auto& level : order)
+    if (std::find(level.begin(), level.end(), name) != level.end()) return true;
+  return false;
+}
+}  // namespace
+
+void InverseDynamics::checkChange(int i, const Task& inStackTask, const std::shared_ptr<Task>& other,
+                                  const ContactChange& how, double t, bool lift) const {
+  const std::string& name = contacts_.settings(i).name;
+  const auto fail = [&](const std::string& what) {
+    throw std::invalid_argument(std::string(lift ? "liftContact" : "placeContact") + " '" + name + "': " + what);
+  };
+  if (!std::isfinite(t)) fail("t is not finite");
+  for (const auto& [field, value] : {std::pair{"shiftDuration", how.shiftDuration}, std::pair{"duration", how.duration},
+                                     std::pair{"taskDuration", how.taskDuration}})
+    if (!std::isfinite(value) || value < 0.0) fail(std::string(field) + " must be finite and >= 0");
+  if (changes_[i].phase != ContactPhase::Idle || ramps_[i]) fail("the contact is changing");
+  const double gamma = contacts_.activation(i);
+  if (lift && gamma <= 0.0) fail("the contact is off (activation 0)");
+  if (!lift && gamma > 0.0) fail("the contact is on (activation " + std::to_string(gamma) + ")");
+  if (!other) fail(lift ? "no free task" : "no hold task");
+  if (other.get() == &inStackTask) fail("the same task holds and frees the contact");
+  if (!inStack(order(), inStackTask.name())) fail("task '" + inStackTask.name() + "' is not in the stack");
+  if (how.com) {
+    if (!inStack(order(), how.com->name())) fail("centre-of-mass task '" + how.com->name() + "' is not in the stack");
+    if (!stepped_) fail("a centre-of-mass shift needs a step() first (the contacts' positions)");
+    bool stays = false;
+    for (int j = 0; j < contacts_.count(); ++j) stays |= j != i && contacts_.activation(j) > 0.0;
+    if (lift && !stays) fail("no other contact is on to carry the robot");
+  }
+}
+
+Eigen::Vector2d InverseDynamics::supportCentroid(int without) const {
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  int count = 0;
+  for (int j = 0; j < contacts_.count(); ++j) {
+    if (j == without || !(contacts_.activation(j) > 0.0)) continue;
+    sum += robot_.framePose(data_, contacts_.frame(j)).translation.head<2>();
+    ++count;
+  }
+  return count ? Eigen::Vector2d(sum / count) : sum;
+}
+
+void InverseDynamics::startShift(Change& c, int without, double t) {
+  c.phase = ContactPhase::Shifting;
+  c.phaseStart = t;
+  c.from = c.how.com->reference().position.head<2>();
+  c.to = supportCentroid(without);
+}
+
+void InverseDynamics::moveCom(Change& c, double t) {
+  const double T = c.how.shiftDuration;
+  const double s = T > 0.0 ? std::clamp((t - c.phaseStart) / T, 0.0, 1.0) : 1.0;
+  const Eigen::Vector2d way = c.to - c.from;
+  CenterOfMassReference ref = c.how.com->reference();
+  ref.position.head<2>() = c.from + shape(Profile::Quintic, s) * way;
+  const bool moving = T > 0.0 && s < 1.0;
+  ref.velocity.head<2>() =
+      moving ? Eigen::Vector2d(shapeSlope(Profile::Quintic, s) / T * way) : Eigen::Vector2d::Zero();
+  ref.acceleration.head<2>() =
+      moving ? Eigen::Vector2d(shapeCurvature(Profile::Quintic, s) / (T * T) * way) : Eigen::Vector2d::Zero();
+  c.how.com->setReference(ref);
+}
+
+void InverseDynamics::liftContact(const std::string& contact, const Task& hold, std::shared_ptr<Task> free, double t,
+                                  const ContactChange& how) {
+  const int i = contactIndex(contact);
+  checkChange(i, hold, free, how, t, true);
+  Change& c = changes_[i];
+  c = Change{};
+  c.lift = true;
+  c.how = how;
+  c.leaving = &hold;
+  c.coming = std::move(free);
+  if (how.com) {
+    startShift(c, i, t);
+  } else {
+    releaseContact(contact, t, how.duration, how.profile);
+    c.phase = ContactPhase::Releasing;
+    c.phaseStart = t;
+  }
+}
+
+void InverseDynamics::placeContact(const std::string& contact, const Task& free, std::shared_ptr<Task> hold, double t,
+                                   const ContactChange& how) {
+  const int i = contactIndex(contact);
+  checkChange(i, free, hold, how, t, false);
+  replace(free, hold, t, how.taskDuration, how.profile);  // throws before anything changed
+  engageContact(contact, t, how.duration, how.profile);
+  Change& c = changes_[i];
+  c = Change{};
+  c.lift = false;
+  c.how = how;
+  c.phase = ContactPhase::Engaging;
+  c.phaseStart = t;
+}
+
+ContactPhase InverseDynamics::contactPhase(const std::string& contact) const {
+  return changes_[contactIndex(contact)].phase;
+}
+
+void InverseDynamics::advanceChanges(double t) {
+  for (int i = 0; i < contacts_.count(); ++i) {
+    Change& c = changes_[i];
+    switch (c.phase) {
+      case ContactPhase::Idle: break;
+      case ContactPhase::Shifting:
+        moveCom(c, t);
+        if (t >= c.phaseStart + c.how.shiftDuration) {
+          if (c.lift) {
+            releaseContact(contacts_.settings(i).name, t, c.how.duration, c.how.profile);
+            c.phase = ContactPhase::Releasing;
+            c.phaseStart = t;
+          } else {
+            c = Change{};
+          }
+        }
+        break;
+      case ContactPhase::Releasing:
+        if (!ramps_[i]) {  // γ reached 0 at the last step
+          try {
+            replace(*c.leaving, c.coming, t, c.how.taskDuration, c.how.profile);
+            c.phase = ContactPhase::Freeing;
+            c.phaseStart = t;
+          } catch (const std::invalid_argument&) {
+            c = Change{};  // the hold task left the stack meanwhile: nothing to swap
+          }
+        }
+        break;
+      case ContactPhase::Freeing:
+        if (t >= c.phaseStart + c.how.taskDuration) c = Change{};
+        break;
+      case ContactPhase::Engaging:
+        if (!ramps_[i] && t >= c.phaseStart + c.how.taskDuration) {
+          if (c.how.com)
+            startShift(c, -1, t);
+          else
+            c = Change{};
+        }
+        break;
+    }
+  }
+}
+
+}  // namespace hqp
