@@ -247,8 +247,14 @@ RequestRun liftAndPlaceByRequest(const Legged& l, bool transition, double dt) {
   Eigen::VectorXd lastTau, lastF;
   Eigen::MatrixXd J(3, r.nv());
   bool placed = false;
+  // A task transition overlapping the release and the task swap: the base's
+  // orientation held, inserted below the centre of mass.
+  auto base = std::make_shared<FrameTask>("base", r, "root_joint", FrameTaskMode::Orientation);
+  base->setReference(base->currentAsReference(r, d));
+  base->setGains(100.0, 20.0);
   for (double t = 0.0; t < 7.0; t += dt) {
     if (std::abs(t - 0.5) < dt / 2) s.id->liftContact(foot, *s.feet[0], swing, t, how);
+    if (std::abs(t - 1.7) < dt / 2) s.id->insert(base, 2, true, t, transition ? 0.6 : 0.0);
     const ContactPhase phase = s.id->contactPhase(foot);
     if (phase == ContactPhase::Releasing && out.comOverSupport == 0.0) {  // the shift has ended: over the support?
       Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
@@ -313,7 +319,8 @@ RequestRun liftAndPlaceByRequest(const Legged& l, bool transition, double dt) {
 }  // namespace
 
 // The same sequence as one request each way (InverseDynamics::liftContact,
-// placeContact) on a quadruped and a humanoid: every tick optimal, the
+// placeContact) on a quadruped and a humanoid, with a base-orientation task
+// inserted while the load comes off and the tasks swap: every tick optimal, the
 // centre of mass over the feet that stay before the load comes off, forces
 // in their cones and equal to the plant's, the contact back on and held at
 // the end; while the contact changes the largest per-tick torque and force

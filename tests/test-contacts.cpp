@@ -133,9 +133,9 @@ TEST(Contacts, AHardLevelThatCannotCarryTheRobotNamesItsRows) {
   }
 }
 
-// liftContact / placeContact refuse what can never be valid, naming it, and
-// change nothing then.
-TEST(Contacts, ContactChangeRequestsRefuseBadInputByName) {
+// liftContact / placeContact refuse what is not valid, naming it, and change
+// nothing then; a request while a change of the same contact runs waits.
+TEST(Contacts, ContactChangeRequestsRefuseBadInputByNameAndQueue) {
   const Legged& l = legged()[1];  // go2
   const RobotModel& r = robotNamed(l.robot);
   const Eigen::VectorXd q = r.defaultConfiguration(), v = Eigen::VectorXd::Zero(r.nv());
@@ -172,14 +172,25 @@ TEST(Contacts, ContactChangeRequestsRefuseBadInputByName) {
     wrong.taskDuration = bad;
     refused([&] { id.liftContact(l.feet[0], *s.feet[0], swing, 0.0, wrong); }, "taskDuration must be finite");
   }
+  // Requests while a change runs wait in order: a lift (no longer valid at
+  // its turn: dropped, with the reason), then a placement, which starts when
+  // the lift has ended and puts the foot back.
   id.liftContact(l.feet[0], *s.feet[0], swing, 0.0, how);
   EXPECT_EQ(id.contactPhase(l.feet[0]), ContactPhase::Shifting);
-  try {
-    id.liftContact(l.feet[0], *s.feet[0], swing, 0.0, how);
-    ADD_FAILURE() << "a second change of a changing contact was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("is changing"), std::string::npos) << e.what();
+  id.liftContact(l.feet[0], *s.feet[0], swing, 0.0, how);
+  id.placeContact(l.feet[0], *swing, s.feet[0], 0.5, how);
+  EXPECT_EQ(id.queuedContactChanges(l.feet[0]), 2);
+  bool placing = false;
+  for (int k = 1; k < 5000 && !(placing && id.contactPhase(l.feet[0]) == ContactPhase::Idle); ++k) {
+    ASSERT_EQ(id.step(q, v, k * 1e-3), SolveStatus::Optimal) << k;
+    placing |= id.contactPhase(l.feet[0]) == ContactPhase::Engaging;
   }
+  EXPECT_TRUE(placing);
+  EXPECT_EQ(id.queuedContactChanges(l.feet[0]), 0);
+  ASSERT_EQ(id.droppedContactChanges().size(), 1u);
+  EXPECT_NE(id.droppedContactChanges()[0].find("the contact is off"), std::string::npos)
+      << id.droppedContactChanges()[0];
+  EXPECT_EQ(id.contactActivation(l.feet[0]), 1.0);
   id.setContactActivation(l.feet[1], 0.0);
   try {
     id.liftContact(l.feet[1], *s.feet[1], swing, 0.0, ContactChange{});

@@ -444,5 +444,9 @@ NB_MODULE(_hqp, m) {
            "Puts a contact on as one request: the free task replaced by the hold task and gamma to 1 together, "
            "then the centre of mass over every contact (how.com).")
       .def("contactPhase", &InverseDynamics::contactPhase, "contact"_a,
-           "Where a liftContact / placeContact of the contact is (ContactPhase).");
+           "Where a liftContact / placeContact of the contact is (ContactPhase).")
+      .def("queuedContactChanges", &InverseDynamics::queuedContactChanges, "contact"_a,
+           "Changes of the contact waiting for the one running to end.")
+      .def("droppedContactChanges", &InverseDynamics::droppedContactChanges,
+           "Queued changes no longer valid at their turn, with the reason.");
 }

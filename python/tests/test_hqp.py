@@ -337,6 +337,14 @@ def test_a_contact_lift_and_placement_as_one_request_each():
         ctrl.step(q, v, k * 1e-3)
     assert ctrl.contactActivation("FL_foot") == 1.0 and ctrl.contactPhase("FL_foot") == hqp.ContactPhase.Idle
     assert "FL_foot" in ctrl.order()[0] and "swing" not in sum(ctrl.order(), [])
+    # A second lift while the first runs waits; at its turn the foot is off: dropped, with the reason.
+    ctrl.liftContact("FL_foot", holds[0], swing, 0.5, how)
+    ctrl.liftContact("FL_foot", holds[0], swing, 0.5, how)
+    assert ctrl.queuedContactChanges("FL_foot") == 1
+    for k in range(500, 800):
+        ctrl.step(q, v, k * 1e-3)
+    assert ctrl.queuedContactChanges("FL_foot") == 0
+    assert len(ctrl.droppedContactChanges()) == 1 and "is off" in ctrl.droppedContactChanges()[0]
 
 
 def test_a_hard_level_that_cannot_hold_names_its_rows():

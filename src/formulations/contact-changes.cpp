@@ -17,30 +17,37 @@ bool inStack(const std::vector<std::vector<std::string>>& order, const std::stri
 }
 }  // namespace
 
-void InverseDynamics::checkChange(int i, const Task& inStackTask, const std::shared_ptr<Task>& other,
-                                  const ContactChange& how, double t, bool lift) const {
+namespace {
+[[noreturn]] void refuse(bool lift, const std::string& contact, const std::string& what) {
+  throw std::invalid_argument(std::string(lift ? "liftContact" : "placeContact") + " '" + contact + "': " + what);
+}
+}  // namespace
+
+void InverseDynamics::checkRequest(int i, const Task& inStackTask, const std::shared_ptr<Task>& other,
+                                   const ContactChange& how, double t, bool lift) const {
   const std::string& name = contacts_.settings(i).name;
-  const auto fail = [&](const std::string& what) {
-    throw std::invalid_argument(std::string(lift ? "liftContact" : "placeContact") + " '" + name + "': " + what);
-  };
-  if (!std::isfinite(t)) fail("t is not finite");
+  if (!std::isfinite(t)) refuse(lift, name, "t is not finite");
   for (const auto& [field, value] : {std::pair{"shiftDuration", how.shiftDuration}, std::pair{"duration", how.duration},
                                      std::pair{"taskDuration", how.taskDuration}})
-    if (!std::isfinite(value) || value < 0.0) fail(std::string(field) + " must be finite and >= 0");
-  if (changes_[i].phase != ContactPhase::Idle || ramps_[i]) fail("the contact is changing");
+    if (!std::isfinite(value) || value < 0.0) refuse(lift, name, std::string(field) + " must be finite and >= 0");
+  if (!other) refuse(lift, name, lift ? "no free task" : "no hold task");
+  if (other.get() == &inStackTask) refuse(lift, name, "the same task holds and frees the contact");
+}
+
+void InverseDynamics::checkStart(int i, const Task& inStackTask, const ContactChange& how, bool lift) const {
+  const std::string& name = contacts_.settings(i).name;
   const double gamma = contacts_.activation(i);
-  if (lift && gamma <= 0.0) fail("the contact is off (activation 0)");
-  if (!lift && gamma > 0.0) fail("the contact is on (activation " + std::to_string(gamma) + ")");
-  if (!other) fail(lift ? "no free task" : "no hold task");
-  if (other.get() == &inStackTask) fail("the same task holds and frees the contact");
-  if (!inStack(order(), inStackTask.name())) fail("task '" + inStackTask.name() + "' is not in the stack");
-  if (how.com) {
-    if (!inStack(order(), how.com->name())) fail("centre-of-mass task '" + how.com->name() + "' is not in the stack");
-    if (!stepped_) fail("a centre-of-mass shift needs a step() first (the contacts' positions)");
-    bool stays = false;
-    for (int j = 0; j < contacts_.count(); ++j) stays |= j != i && contacts_.activation(j) > 0.0;
-    if (lift && !stays) fail("no other contact is on to carry the robot");
-  }
+  if (lift && gamma <= 0.0) refuse(lift, name, "the contact is off (activation 0)");
+  if (!lift && gamma > 0.0) refuse(lift, name, "the contact is on (activation " + std::to_string(gamma) + ")");
+  const auto stack = order();
+  if (!inStack(stack, inStackTask.name())) refuse(lift, name, "task '" + inStackTask.name() + "' is not in the stack");
+  if (!how.com) return;
+  if (!inStack(stack, how.com->name()))
+    refuse(lift, name, "centre-of-mass task '" + how.com->name() + "' is not in the stack");
+  if (!stepped_) refuse(lift, name, "a centre-of-mass shift needs a step() first (the contacts' positions)");
+  bool stays = false;
+  for (int j = 0; j < contacts_.count(); ++j) stays |= j != i && contacts_.activation(j) > 0.0;
+  if (lift && !stays) refuse(lift, name, "no other contact is on to carry the robot");
 }
 
 Eigen::Vector2d InverseDynamics::supportCentroid(int without) const {
@@ -77,35 +84,52 @@ void InverseDynamics::moveCom(Change& c, double t) {
 
 void InverseDynamics::liftContact(const std::string& contact, const Task& hold, std::shared_ptr<Task> free, double t,
                                   const ContactChange& how) {
-  const int i = contactIndex(contact);
-  checkChange(i, hold, free, how, t, true);
-  Change& c = changes_[i];
-  c = Change{};
-  c.lift = true;
-  c.how = how;
-  c.leaving = &hold;
-  c.coming = std::move(free);
-  if (how.com) {
-    startShift(c, i, t);
-  } else {
-    releaseContact(contact, t, how.duration, how.profile);
-    c.phase = ContactPhase::Releasing;
-    c.phaseStart = t;
-  }
+  requestChange(contactIndex(contact), true, hold, std::move(free), t, how);
 }
 
 void InverseDynamics::placeContact(const std::string& contact, const Task& free, std::shared_ptr<Task> hold, double t,
                                    const ContactChange& how) {
-  const int i = contactIndex(contact);
-  checkChange(i, free, hold, how, t, false);
-  replace(free, hold, t, how.taskDuration, how.profile);  // throws before anything changed
-  engageContact(contact, t, how.duration, how.profile);
-  Change& c = changes_[i];
-  c = Change{};
-  c.lift = false;
-  c.how = how;
-  c.phase = ContactPhase::Engaging;
+  requestChange(contactIndex(contact), false, free, std::move(hold), t, how);
+}
+
+void InverseDynamics::requestChange(int i, bool lift, const Task& inStackTask, std::shared_ptr<Task> other, double t,
+                                    const ContactChange& how) {
+  checkRequest(i, inStackTask, other, how, t, lift);
+  PendingChange p{lift, &inStackTask, std::move(other), how, t};
+  if (changes_[i].phase != ContactPhase::Idle || ramps_[i] || !pending_[i].empty()) {
+    pending_[i].push_back(std::move(p));
+    return;
+  }
+  startChange(i, p, t);
+}
+
+// Starts a change whose request checked out (throws, changing nothing, when it is not valid now).
+void InverseDynamics::startChange(int i, const PendingChange& p, double t) {
+  checkStart(i, *p.inStack, p.how, p.lift);
+  const std::string& contact = contacts_.settings(i).name;
+  Change c;
+  c.lift = p.lift;
+  c.how = p.how;
   c.phaseStart = t;
+  if (p.lift) {
+    c.leaving = p.inStack;
+    c.coming = p.other;
+    if (p.how.com) {
+      startShift(c, i, t);
+    } else {
+      releaseContact(contact, t, p.how.duration, p.how.profile);
+      c.phase = ContactPhase::Releasing;
+    }
+  } else {
+    replace(*p.inStack, p.other, t, p.how.taskDuration, p.how.profile);  // throws before anything changed
+    engageContact(contact, t, p.how.duration, p.how.profile);
+    c.phase = ContactPhase::Engaging;
+  }
+  changes_[i] = std::move(c);
+}
+
+int InverseDynamics::queuedContactChanges(const std::string& contact) const {
+  return static_cast<int>(pending_[contactIndex(contact)].size());
 }
 
 ContactPhase InverseDynamics::contactPhase(const std::string& contact) const {
@@ -114,6 +138,17 @@ ContactPhase InverseDynamics::contactPhase(const std::string& contact) const {
 
 void InverseDynamics::advanceChanges(double t) {
   for (int i = 0; i < contacts_.count(); ++i) {
+    // A queued change whose turn has come: the contact is free and its time reached.
+    while (changes_[i].phase == ContactPhase::Idle && !ramps_[i] && !pending_[i].empty() &&
+           t >= pending_[i].front().t) {
+      const PendingChange p = pending_[i].front();
+      pending_[i].erase(pending_[i].begin());
+      try {
+        startChange(i, p, t);
+      } catch (const std::invalid_argument& e) {
+        droppedChanges_.push_back(std::string(e.what()) + " (at its turn, t = " + std::to_string(t) + " s)");
+      }
+    }
     Change& c = changes_[i];
     switch (c.phase) {
       case ContactPhase::Idle: break;

@@ -58,7 +58,8 @@ InverseDynamics::InverseDynamics(const RobotModel& robot, const std::vector<Stac
       qdd_(Eigen::VectorXd::Zero(robot_.nv())),
       forces_(Eigen::VectorXd::Zero(contacts_.variables())),
       ramps_(contacts_.count()),
-      changes_(contacts_.count()) {
+      changes_(contacts_.count()),
+      pending_(contacts_.count()) {
   const int nv = robot_.nv();
   if (settings_.accelerationLimit.size()) {
     const int r0 = baseRowsOf(robot_) + torqueRowsOf(robot_, settings_);

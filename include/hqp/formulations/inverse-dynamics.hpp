@@ -99,21 +99,31 @@ class InverseDynamics final : public Formulation {
   /// contact point still and is in the stack; `free` moves it, e.g. a foot's
   /// swing task). Each phase starts where the one before ended, so the
   /// command stays continuous as each of them does. A world that holds the
-  /// contact (a plant) lets go once contactActivation() is 0. Throws
-  /// std::invalid_argument (nothing changed) for an unknown contact, one
-  /// already changing or off (γ = 0), no other contact on (γ > 0) to stay,
-  /// `hold` not in the stack, a null `free`, bad durations.
+  /// contact (a plant) lets go once contactActivation() is 0.
+  /// A change requested while another change of the same contact runs or
+  /// waits is queued and starts, in order, in the first step() at or after
+  /// its t once the contact is free; one that is no longer valid then (a
+  /// lift of a contact that is off, a task that left the stack) is dropped
+  /// and listed by droppedContactChanges(). Throws std::invalid_argument
+  /// (nothing changed) for an unknown contact, a null `free` or the same
+  /// task twice, bad durations or t, and, when it would start at once, for
+  /// a contact that is off (γ = 0), no other contact on (γ > 0) to stay,
+  /// `hold` or how.com not in the stack, a shift before any step().
   void liftContact(const std::string& contact, const Task& hold, std::shared_ptr<Task> free, double t,
                    const ContactChange& how = {});
   /// Puts a contact on as one request, from t: replace(free, hold) over
   /// how.taskDuration and engageContact over how.duration together (the
   /// world holds the contact from t), then the centre of mass over the
   /// centroid of every contact (how.com, over how.shiftDuration). Throws
-  /// as liftContact for a contact already changing or on (γ > 0), `free`
-  /// not in the stack, a null `hold`.
+  /// and queues as liftContact (for a contact that is on, γ > 0, `free`
+  /// not in the stack, a null `hold`).
   void placeContact(const std::string& contact, const Task& free, std::shared_ptr<Task> hold, double t,
                     const ContactChange& how = {});
   ContactPhase contactPhase(const std::string& contact) const;
+  /// Changes of the contact waiting for the one running to end.
+  int queuedContactChanges(const std::string& contact) const;
+  /// Queued changes that were no longer valid at their turn, with the reason.
+  const std::vector<std::string>& droppedContactChanges() const { return droppedChanges_; }
 
  private:
   InverseDynamics(const RobotModel& robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory solver,
@@ -134,11 +144,25 @@ class InverseDynamics final : public Formulation {
     std::shared_ptr<Task> coming;
   };
   std::vector<Change> changes_;
+  struct PendingChange {  // a change waiting for its contact to be free
+    bool lift = true;
+    const Task* inStack = nullptr;
+    std::shared_ptr<Task> other;
+    ContactChange how;
+    double t = 0.0;
+  };
+  std::vector<std::vector<PendingChange>> pending_;  // per contact, in request order
+  std::vector<std::string> droppedChanges_;
   bool stepped_ = false;
   int contactIndex(const std::string& name) const;  // throws for an unknown contact
   void rampContact(const std::string& contact, double t, double duration, Profile p, double to);
-  void checkChange(int i, const Task& inStack, const std::shared_ptr<Task>& other, const ContactChange& how, double t,
-                   bool lift) const;
+  // Throw for what can never be valid (checkRequest) and what is not valid now (checkStart).
+  void checkRequest(int i, const Task& inStack, const std::shared_ptr<Task>& other, const ContactChange& how, double t,
+                    bool lift) const;
+  void checkStart(int i, const Task& inStack, const ContactChange& how, bool lift) const;
+  void requestChange(int i, bool lift, const Task& inStack, std::shared_ptr<Task> other, double t,
+                     const ContactChange& how);
+  void startChange(int i, const PendingChange& p, double t);
   Eigen::Vector2d supportCentroid(int without) const;  // of the contacts on (γ > 0), but `without`
   void startShift(Change& c, int without, double t);
   void advanceChanges(double t);  // before a step's solve
