@@ -126,7 +126,7 @@ add_library(hqp_alloc_counter STATIC src/diagnostics/alloc-counter.cpp)
 target_include_directories(hqp_alloc_counter PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 
 # ---------------------------------------------------------------- benchmark cases (hqp bench, make bench)
-add_library(hqp_bench_cases STATIC bench/bench-cases.cpp)
+add_library(hqp_bench_cases STATIC bench/bench-cases.cpp bench/legged-cases.cpp)
 target_link_libraries(hqp_bench_cases PUBLIC hqp_formulations hqp_sim hqp_backends PRIVATE nlohmann_json::nlohmann_json)
 # TSID (optional, `make bench-deps`): its version of the Panda tick, side by side.
 find_package(tsid CONFIG QUIET)

@@ -33,8 +33,6 @@ std::vector<std::string> benchSolvers() {
   return s;
 }
 
-namespace {
-
 TransitionStack::SolverFactory factoryFor(const std::string& solver) {
   if (solver == "qpoases-cold") {
     CascadeSettings cold;
@@ -48,6 +46,8 @@ TransitionStack::SolverFactory factoryFor(const std::string& solver) {
   }
   return solverFactory(solver);
 }
+
+namespace {
 
 // ---------------------------------------------------------------- random drifting hierarchies
 struct Drift {
@@ -271,6 +271,13 @@ std::vector<Case> allCases(bool quick) {
                    ticks, haveTsid()});
   cases.push_back({"panda-id/swap", [ticks](const std::string& s) { return pandaRunner(s, true, ticks); }, ticks});
   cases.push_back({"talos-ik/6-levels", [ticks](const std::string& s) { return talosRunner(s, ticks); }, ticks});
+  // The cascades take 15-500 ms a legged tick: ProxQP's and the cold qpOASES are left out, the others run 1000 ticks.
+  const int legged = quick ? ticks : 1000;
+  const std::vector<std::string> slow = {"proxqp", "qpoases-cold"};
+  cases.push_back(
+      {"talos-id/standing", [legged](const std::string& s) { return talosIdRunner(s, legged); }, legged, false, slow});
+  cases.push_back(
+      {"g1-id/standing", [legged](const std::string& s) { return g1IdRunner(s, legged); }, legged, false, slow});
   return cases;
 }
 

@@ -12,7 +12,10 @@
 //     steady and during the paper's non-adjacent swap T1≺T3≺T2 → T2≺T3≺T1
 //     and back, each over half the ticks (the simulated plant steps between
 //     ticks, untimed);
-//   talos-ik: a fixed-base Talos (example-robot-data), 6 levels of IK.
+//   talos-ik: a fixed-base Talos (example-robot-data), 6 levels of IK;
+//   talos-id/standing, g1-id/standing: the humanoids on both soles, inverse
+//     dynamics with contact forces, feet | CoM | base orientation | hand |
+//     posture | force regularisation, on the contact plant.
 //
 // Solvers: native; native-damped (λ = 0.01); the cascade with proxqp,
 // eiquadprog, qpoases (hot started); qpoases-cold, the paper's use of qpOASES
@@ -20,12 +23,14 @@
 // formulation of the same Panda tick, bench/tsid-panda.cpp, when built with
 // TSID: panda-id/steady only).
 
+#include <algorithm>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "hqp/diagnostics/percentile.hpp"
+#include "hqp/transitions/transition-stack.hpp"
 
 namespace hqp::bench {
 
@@ -46,13 +51,23 @@ struct Runner {
 struct Case {
   std::string name;
   std::function<Runner(const std::string& solver)> make;
-  int ticks = 2000;   ///< the ticks its runners are defined for
-  bool tsid = false;  ///< whether it has a TSID version (the others run hqp's solvers only)
-  bool accepts(const std::string& solver) const { return solver != "tsid" || tsid; }
+  int ticks = 2000;               ///< the ticks its runners are defined for
+  bool tsid = false;              ///< whether it has a TSID version (the others run hqp's solvers only)
+  std::vector<std::string> skip;  ///< solvers too slow to time here (a legged tick: seconds a tick)
+  bool accepts(const std::string& solver) const {
+    return (solver != "tsid" || tsid) && std::find(skip.begin(), skip.end(), solver) == skip.end();
+  }
 };
 
 /// The Panda ID tick written with TSID (bench/tsid-panda.cpp; only with TSID).
 Runner tsidPandaRunner(int ticks);
+/// The humanoids standing (bench/legged-cases.cpp): inverse dynamics with
+/// both soles as surface contacts, five task levels, the contact plant.
+Runner talosIdRunner(const std::string& solver, int ticks);
+Runner g1IdRunner(const std::string& solver, int ticks);
+/// The solver behind a benchmark solver name (native-damped: λ = 0.01;
+/// qpoases-cold: no warm start).
+TransitionStack::SolverFactory factoryFor(const std::string& solver);
 
 /// Every case; `quick` shortens them (tests).
 std::vector<Case> allCases(bool quick = false);
