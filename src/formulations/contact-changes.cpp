@@ -145,7 +145,7 @@ void InverseDynamics::advanceChanges(double t) {
       pending_[i].erase(pending_[i].begin());
       try {
         startChange(i, p, t);
-      } catch (const std::invalid_argument& e) {
+      } catch (const std::logic_error& e) {  // invalid_argument from the checks, logic_error from the stack
         droppedChanges_.push_back(std::string(e.what()) + " (at its turn, t = " + std::to_string(t) + " s)");
       }
     }
@@ -170,8 +170,9 @@ void InverseDynamics::advanceChanges(double t) {
             replace(*c.leaving, c.coming, t, c.how.taskDuration, c.how.profile);
             c.phase = ContactPhase::Freeing;
             c.phaseStart = t;
-          } catch (const std::invalid_argument&) {
-            c = Change{};  // the hold task left the stack meanwhile: nothing to swap
+          } catch (const std::logic_error& e) {  // the hold task left the stack meanwhile: nothing to swap
+            droppedChanges_.push_back(std::string(e.what()) + " (the task swap, t = " + std::to_string(t) + " s)");
+            c = Change{};
           }
         }
         break;

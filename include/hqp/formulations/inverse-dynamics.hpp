@@ -122,7 +122,8 @@ class InverseDynamics final : public Formulation {
   ContactPhase contactPhase(const std::string& contact) const;
   /// Changes of the contact waiting for the one running to end.
   int queuedContactChanges(const std::string& contact) const;
-  /// Queued changes that were no longer valid at their turn, with the reason.
+  /// Queued changes that were no longer valid at their turn, and lifts whose
+  /// task swap could not be made (the hold task left the stack), with the reason.
   const std::vector<std::string>& droppedContactChanges() const { return droppedChanges_; }
 
  private:
