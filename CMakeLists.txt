@@ -128,11 +128,11 @@ target_include_directories(hqp_alloc_counter PUBLIC $<BUILD_INTERFACE:${CMAKE_CU
 # ---------------------------------------------------------------- benchmark cases (hqp bench, make bench)
 add_library(hqp_bench_cases STATIC bench/bench-cases.cpp bench/legged-cases.cpp)
 target_link_libraries(hqp_bench_cases PUBLIC hqp_formulations hqp_sim hqp_backends PRIVATE nlohmann_json::nlohmann_json)
-# TSID (optional, `make bench-deps`): its version of the Panda tick, side by side.
+# TSID (optional, `make bench-deps`): its versions of the Panda and humanoid ticks, side by side.
 find_package(tsid CONFIG QUIET)
 if(tsid_FOUND)
   message(STATUS "hqp: TSID ${tsid_VERSION} found: the benchmark compares it")
-  target_sources(hqp_bench_cases PRIVATE bench/tsid-panda.cpp)
+  target_sources(hqp_bench_cases PRIVATE bench/tsid-panda.cpp bench/tsid-humanoid.cpp)
   target_compile_definitions(hqp_bench_cases PRIVATE HQP_HAVE_TSID)
   target_link_libraries(hqp_bench_cases PRIVATE tsid::tsid)
 else()

@@ -75,7 +75,8 @@ bench: bench-deps build
 # TSID for the benchmark's comparison: PyPI has only a source package of
 # libtsid 1.10.0 (the C++ library), built here once against the environment's
 # Pinocchio (~15 min on 2 cores; pip caches the wheel), then CMake is rerun
-# so that hqp-bench compiles bench/tsid-panda.cpp. Not needed by `make test`.
+# so that hqp-bench compiles the TSID versions of the Panda and humanoid
+# ticks (bench/tsid-*.cpp). Not needed by `make test`.
 BENCH_STAMP := $(VENV)/.bench-deps-installed
 $(BENCH_STAMP): $(PIP_STAMP)
 	@echo "[hqp] building TSID (libtsid 1.10.0) from source for the benchmark: once, ~15 min"

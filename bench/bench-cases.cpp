@@ -114,8 +114,9 @@ Runner randomRunner(int n, int levels, const std::string& solver, int ticks) {
   r.ticks = ticks;
   r.prepare = [d, k, ticks] { driftTo(*d, *k % ticks); };
   r.tick = [d, s, sol, k] {
-    s->solve(d->h, *sol);
+    const bool ok = s->solve(d->h, *sol) == SolveStatus::Optimal;
     ++*k;
+    return ok;
   };
   return r;
 }
@@ -184,8 +185,9 @@ Runner pandaRunner(const std::string& solver, bool swap, int ticks) {
     FrameReference ref = g.start;
     ref.position.x() += 0.05 * std::sin(0.5 * t);
     g.ee->setReference(ref);
-    g.id->step(g.plant->q(), g.plant->v(), t);
+    const bool ok = g.id->step(g.plant->q(), g.plant->v(), t) == SolveStatus::Optimal;
     ++g.k;
+    return ok;
   };
   return r;
 }
@@ -245,9 +247,10 @@ Runner talosRunner(const std::string& solver, int ticks) {
       ref.position.z() += 0.1 * std::sin(t + static_cast<double>(i));
       g.frames[i]->setReference(ref);
     }
-    g.ik->step(g.q, Eigen::VectorXd::Zero(g.robot.nv()), t);
+    const bool ok = g.ik->step(g.q, Eigen::VectorXd::Zero(g.robot.nv()), t) == SolveStatus::Optimal;
     g.q += 5e-4 * g.ik->velocity();
     ++g.k;
+    return ok;
   };
   return r;
 }
@@ -260,7 +263,10 @@ std::vector<Case> allCases(bool quick) {
   for (int n : {7, 20, 40})
     for (int levels : {3, 5, 8})
       cases.push_back({"random/n" + std::to_string(n) + "/L" + std::to_string(levels),
-                       [n, levels, ticks](const std::string& s) { return randomRunner(n, levels, s, ticks); }, ticks});
+                       [n, levels, ticks](const std::string& s) { return randomRunner(n, levels, s, ticks); },
+                       ticks,
+                       false,
+                       {}});
   cases.push_back({"panda-id/steady",
                    [ticks](const std::string& s) {
 #ifdef HQP_HAVE_TSID
@@ -268,16 +274,25 @@ std::vector<Case> allCases(bool quick) {
 #endif
                      return pandaRunner(s, false, ticks);
                    },
-                   ticks, haveTsid()});
-  cases.push_back({"panda-id/swap", [ticks](const std::string& s) { return pandaRunner(s, true, ticks); }, ticks});
-  cases.push_back({"talos-ik/6-levels", [ticks](const std::string& s) { return talosRunner(s, ticks); }, ticks});
+                   ticks,
+                   haveTsid(),
+                   {}});
+  cases.push_back(
+      {"panda-id/swap", [ticks](const std::string& s) { return pandaRunner(s, true, ticks); }, ticks, false, {}});
+  cases.push_back(
+      {"talos-ik/6-levels", [ticks](const std::string& s) { return talosRunner(s, ticks); }, ticks, false, {}});
   // The cascades take 15-500 ms a legged tick: ProxQP's and the cold qpOASES are left out, the others run 1000 ticks.
   const int legged = quick ? ticks : 1000;
   const std::vector<std::string> slow = {"proxqp", "qpoases-cold"};
-  cases.push_back(
-      {"talos-id/standing", [legged](const std::string& s) { return talosIdRunner(s, legged); }, legged, false, slow});
-  cases.push_back(
-      {"g1-id/standing", [legged](const std::string& s) { return g1IdRunner(s, legged); }, legged, false, slow});
+  for (const Humanoid* h : {&talosHumanoid(), &g1Humanoid()})
+    cases.push_back({std::string(h->robot) + "-id/standing",
+                     [h, legged](const std::string& s) {
+#ifdef HQP_HAVE_TSID
+                       if (s == "tsid") return tsidHumanoidRunner(*h, legged);
+#endif
+                       return humanoidRunner(*h, s, legged);
+                     },
+                     legged, haveTsid(), slow});
   return cases;
 }
 
@@ -289,15 +304,17 @@ std::vector<Result> runAll(bool quick, const std::string& filter) {
       Runner r = c.make(s);
       std::vector<double> us;
       us.reserve(r.ticks);
+      int notOptimal = 0;
       for (int k = 0; k < r.ticks; ++k) {
         if (r.prepare) r.prepare();
         const auto t0 = std::chrono::steady_clock::now();
-        r.tick();
+        const bool ok = r.tick();
         us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+        notOptimal += !ok;
       }
-      out.push_back({c.name, s, percentile(us, 0.5), percentile(us, 0.99), r.ticks});
-      std::fprintf(stderr, "  %-22s %-13s median %9.2f us  p99 %9.2f us\n", c.name.c_str(), s.c_str(),
-                   out.back().medianUs, out.back().p99Us);
+      out.push_back({c.name, s, percentile(us, 0.5), percentile(us, 0.99), r.ticks, notOptimal});
+      std::fprintf(stderr, "  %-22s %-13s median %9.2f us  p99 %9.2f us  not optimal %d/%d\n", c.name.c_str(),
+                   s.c_str(), out.back().medianUs, out.back().p99Us, notOptimal, r.ticks);
     }
   return out;
 }
@@ -308,14 +325,14 @@ std::string table(const std::vector<Result>& results) {
     if (r.solver == "native") nativeMedian[r.bench] = r.medianUs;
   std::ostringstream os;
   char line[256];
-  std::snprintf(line, sizeof line, "%-22s %-13s %12s %12s %14s\n", "case", "solver", "median [us]", "p99 [us]",
-                "x native");
+  std::snprintf(line, sizeof line, "%-22s %-13s %12s %12s %10s %12s\n", "case", "solver", "median [us]", "p99 [us]",
+                "x native", "not optimal");
   os << line;
   for (const auto& r : results) {
     const auto it = nativeMedian.find(r.bench);
     const double ratio = it != nativeMedian.end() && it->second > 0 ? r.medianUs / it->second : 0.0;
-    std::snprintf(line, sizeof line, "%-22s %-13s %12.2f %12.2f %14.2f\n", r.bench.c_str(), r.solver.c_str(),
-                  r.medianUs, r.p99Us, ratio);
+    std::snprintf(line, sizeof line, "%-22s %-13s %12.2f %12.2f %10.2f %12d\n", r.bench.c_str(), r.solver.c_str(),
+                  r.medianUs, r.p99Us, ratio, r.notOptimal);
     os << line;
   }
   return os.str();
@@ -324,8 +341,12 @@ std::string table(const std::vector<Result>& results) {
 std::string json(const std::vector<Result>& results) {
   nlohmann::json js = nlohmann::json::array();
   for (const auto& r : results)
-    js.push_back(
-        {{"case", r.bench}, {"solver", r.solver}, {"median_us", r.medianUs}, {"p99_us", r.p99Us}, {"ticks", r.ticks}});
+    js.push_back({{"case", r.bench},
+                  {"solver", r.solver},
+                  {"median_us", r.medianUs},
+                  {"p99_us", r.p99Us},
+                  {"ticks", r.ticks},
+                  {"not_optimal", r.notOptimal}});
   return js.dump(2);
 }
 

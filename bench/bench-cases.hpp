@@ -20,14 +20,16 @@
 // Solvers: native; native-damped (λ = 0.01); the cascade with proxqp,
 // eiquadprog, qpoases (hot started); qpoases-cold, the paper's use of qpOASES
 // (a cold start for every level of every tick); tsid (TSID's own weighted
-// formulation of the same Panda tick, bench/tsid-panda.cpp, when built with
-// TSID: panda-id/steady only).
+// formulation of the same tick, when built with TSID: panda-id/steady,
+// bench/tsid-panda.cpp, and the humanoids standing, bench/tsid-humanoid.cpp).
 
 #include <algorithm>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "hqp/diagnostics/percentile.hpp"
 #include "hqp/transitions/transition-stack.hpp"
@@ -41,10 +43,11 @@ std::vector<std::string> benchSolvers();
 bool haveTsid();
 
 /// One case, prepared for one solver: prepare() (untimed, may be empty)
-/// sets up the next problem, tick() does one solve (or control tick).
+/// sets up the next problem, tick() does one solve (or control tick) and
+/// says whether its solver claimed an optimal answer.
 struct Runner {
   std::function<void()> prepare;
-  std::function<void()> tick;
+  std::function<bool()> tick;
   int ticks = 2000;  ///< how many ticks the case is defined for (it cycles beyond)
 };
 
@@ -61,10 +64,26 @@ struct Case {
 
 /// The Panda ID tick written with TSID (bench/tsid-panda.cpp; only with TSID).
 Runner tsidPandaRunner(int ticks);
+/// A humanoid of the standing cases: its robot, soles and hand, and the
+/// contact and task settings both versions use.
+struct Humanoid {
+  const char* robot;
+  const char* feet[2];
+  const char* hand;
+  double halfLength = 0.08, halfWidth = 0.04;  ///< m, the sole rectangle
+  double friction = 0.7;
+  double dt = 1e-3;  ///< s, the control period and the plant's step
+};
+const Humanoid& talosHumanoid();
+const Humanoid& g1Humanoid();
+/// The centre of mass's reference at t: `start` swayed 2 cm along y at 0.5 Hz
+/// (position, velocity, acceleration).
+void comSway(double t, const Eigen::Vector3d& start, Eigen::Vector3d& p, Eigen::Vector3d& v, Eigen::Vector3d& a);
 /// The humanoids standing (bench/legged-cases.cpp): inverse dynamics with
 /// both soles as surface contacts, five task levels, the contact plant.
-Runner talosIdRunner(const std::string& solver, int ticks);
-Runner g1IdRunner(const std::string& solver, int ticks);
+Runner humanoidRunner(const Humanoid& h, const std::string& solver, int ticks);
+/// The same tick written with TSID (bench/tsid-humanoid.cpp; only with TSID).
+Runner tsidHumanoidRunner(const Humanoid& h, int ticks);
 /// The solver behind a benchmark solver name (native-damped: λ = 0.01;
 /// qpoases-cold: no warm start).
 TransitionStack::SolverFactory factoryFor(const std::string& solver);
@@ -76,6 +95,7 @@ struct Result {
   std::string bench, solver;
   double medianUs = 0, p99Us = 0;
   int ticks = 0;
+  int notOptimal = 0;  ///< ticks whose solver did not claim an optimal answer (timed all the same)
 };
 
 /// Times every case with every solver (filter: substring of "case/solver"),

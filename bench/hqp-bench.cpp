@@ -24,10 +24,11 @@ int main(int argc, char** argv) {
           [c, s](benchmark::State& state) {
             Runner r = c.make(s);
             std::vector<double> us;
+            int notOptimal = 0;
             for (auto _ : state) {
               if (r.prepare) r.prepare();
               const auto t0 = std::chrono::steady_clock::now();
-              r.tick();
+              notOptimal += !r.tick();
               const double dt =
                   std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
               us.push_back(dt);
@@ -36,7 +37,8 @@ int main(int argc, char** argv) {
             const double med = percentile(us, 0.5), p99 = percentile(us, 0.99);
             state.counters["median_us"] = med;
             state.counters["p99_us"] = p99;
-            results.push_back({c.name, s, med, p99, static_cast<int>(us.size())});
+            state.counters["not_optimal"] = notOptimal;
+            results.push_back({c.name, s, med, p99, static_cast<int>(us.size()), notOptimal});
           })
           ->UseManualTime()
           ->Iterations(c.ticks)

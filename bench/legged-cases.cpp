@@ -31,14 +31,30 @@ struct HumanoidRig {
   int k = 0;
 };
 
-struct Humanoid {
-  const char* robot;
-  const char* feet[2];
-  const char* hand;
-};
+}  // namespace
+
+const Humanoid& talosHumanoid() {
+  static const Humanoid h{"talos", {"left_sole_link", "right_sole_link"}, "gripper_left_base_link"};
+  return h;
+}
+
+const Humanoid& g1Humanoid() {
+  static const Humanoid h{"g1", {"left_ankle_roll_link", "right_ankle_roll_link"}, "left_wrist_yaw_link"};
+  return h;
+}
+
+void comSway(double t, const Eigen::Vector3d& start, Eigen::Vector3d& p, Eigen::Vector3d& v, Eigen::Vector3d& a) {
+  const double w = M_PI, amp = 0.02;  // 0.5 Hz, 2 cm
+  p = start;
+  v.setZero();
+  a.setZero();
+  p.y() += amp * std::sin(w * t);
+  v.y() = amp * w * std::cos(w * t);
+  a.y() = -amp * w * w * std::sin(w * t);
+}
 
 Runner humanoidRunner(const Humanoid& h, const std::string& solver, int ticks) {
-  auto rig = std::make_shared<HumanoidRig>(HumanoidRig{RobotModel::load(h.robot), nullptr, nullptr, {}, nullptr});
+  auto rig = std::make_shared<HumanoidRig>(HumanoidRig{RobotModel::load(h.robot), nullptr, nullptr, {}, nullptr, h.dt});
   const RobotModel& r = rig->robot;
   rig->plant =
       std::make_unique<Plant>(r, r.defaultConfiguration(), Eigen::VectorXd::Zero(r.nv()), PlantSettings{rig->dt});
@@ -52,9 +68,9 @@ Runner humanoidRunner(const Humanoid& h, const std::string& solver, int ticks) {
     ContactSettings c;
     c.name = c.frame = foot;
     c.surface = true;
-    c.halfLength = 0.08;
-    c.halfWidth = 0.04;
-    c.friction = 0.7;
+    c.halfLength = h.halfLength;
+    c.halfWidth = h.halfWidth;
+    c.friction = h.friction;
     c.maxNormalForce = r.mass() * 9.81;
     settings.contacts.push_back(c);
     auto hold = std::make_shared<FrameTask>(foot, r, foot, FrameTaskMode::Full);
@@ -81,13 +97,11 @@ Runner humanoidRunner(const Humanoid& h, const std::string& solver, int ticks) {
   run.ticks = ticks;
   run.tick = [rig] {
     HumanoidRig& g = *rig;
-    const double t = g.k * g.dt, w = M_PI;  // 0.5 Hz
+    const double t = g.k * g.dt;
     CenterOfMassReference ref = g.start;
-    ref.position.y() += 0.02 * std::sin(w * t);
-    ref.velocity.y() = 0.02 * w * std::cos(w * t);
-    ref.acceleration.y() = -0.02 * w * w * std::sin(w * t);
+    comSway(t, g.start.position, ref.position, ref.velocity, ref.acceleration);
     g.com->setReference(ref);
-    g.id->step(g.plant->q(), g.plant->v(), t);
+    return g.id->step(g.plant->q(), g.plant->v(), t) == SolveStatus::Optimal;
   };
   run.prepare = [rig] {
     HumanoidRig& g = *rig;
@@ -95,17 +109,6 @@ Runner humanoidRunner(const Humanoid& h, const std::string& solver, int ticks) {
     ++g.k;
   };
   return run;
-}
-
-}  // namespace
-
-Runner talosIdRunner(const std::string& solver, int ticks) {
-  return humanoidRunner({"talos", {"left_sole_link", "right_sole_link"}, "gripper_left_base_link"}, solver, ticks);
-}
-
-Runner g1IdRunner(const std::string& solver, int ticks) {
-  return humanoidRunner({"g1", {"left_ankle_roll_link", "right_ankle_roll_link"}, "left_wrist_yaw_link"}, solver,
-                        ticks);
 }
 
 }  // namespace hqp::bench

@@ -128,6 +128,7 @@ Runner tsidPandaRunner(int ticks) {
     g.tau = g.id->getActuatorForces(sol);
     if (!g.tau.allFinite()) throw std::runtime_error("tsid: non-finite torque at tick " + std::to_string(g.k));
     ++g.k;
+    return true;  // a failed solve throws above
   };
   return r;
 }
