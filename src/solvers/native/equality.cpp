@@ -56,13 +56,14 @@ const double* NativeSolver::Impl::basis(int k) const {
   return Z_[b].data() + static_cast<long>(zStart_[b]) * n_;
 }
 
-void NativeSolver::Impl::solveEquality(bool factored) {
+void NativeSolver::Impl::solveEquality(int factoredLevels) {
   namespace hh = householder;
   xStar_.setZero();
   const int ldT = static_cast<int>(T_.rows());
   double* y = h_.data();
   int r = n_;
   for (int k = 0; k < L_; ++k) {
+    const bool factored = k < factoredLevels;
     rdim_[k] = r;
     if (!factored) {
       rank_[k] = 0;

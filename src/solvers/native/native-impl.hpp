@@ -29,9 +29,10 @@ class NativeSolver::Impl {
   enum Status : signed char { Off = 0, Lower = 1, Upper = 2, Equal = 3 };
 
   void collect(const Hierarchy& h);  // working set -> per-level active lists
-  // The working set's hierarchy -> xStar_, rank_; with factored, the
-  // factorization (T_, tau_, perm_, rank_, Z_, zOf_, zStart_) is there already.
-  void solveEquality(bool factored = false);
+  // The working set's hierarchy -> xStar_, rank_. The factorizations
+  // (T_, tau_, perm_, rank_, Z_, zOf_, zStart_) of levels [0, factored) are
+  // this working set's already (their rows and every level above unchanged).
+  void solveEquality(int factored = 0);
   SolveStatus solveStrict(const Hierarchy& h, HierarchySolution& out, const Impl* rowsFrom);
   bool determines(const Hierarchy& h, int k);  // level k alone fixes x (full-rank equalities)
   const double* basis(int k) const;            // Z_{k-1}: n x rdim_[k], column-major

@@ -196,10 +196,13 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
   int resets = 0;          // times the anti-cycling memory was cleared at an unproven stop
   // The donor's factorization is this working set's when both are the same
   // and it was made with the same rank hints and tolerances.
-  bool factored = rowsFrom && rowsFrom->factorsFinal_ && rowsFrom->status_ == status_ &&
-                  rowsFrom->rankHint_ == lastRank_ && rowsFrom->s_.rankTolerance == s_.rankTolerance &&
-                  rowsFrom->s_.rankHysteresis == s_.rankHysteresis;
-  if (factored) {
+  const bool donorFactors = rowsFrom && rowsFrom->factorsFinal_ && rowsFrom->status_ == status_ &&
+                            rowsFrom->rankHint_ == lastRank_ && rowsFrom->s_.rankTolerance == s_.rankTolerance &&
+                            rowsFrom->s_.rankHysteresis == s_.rankHysteresis;
+  // Levels whose factorization is the current working set's: an iteration
+  // changes one row's status, and only its level and those below refactor.
+  int factored = donorFactors ? L_ : 0;
+  if (donorFactors) {
     T_ = rowsFrom->T_;
     tau_ = rowsFrom->tau_;
     std::copy(rowsFrom->perm_.begin(), rowsFrom->perm_.end(), perm_.begin());
@@ -213,7 +216,7 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
   for (;;) {
     collect(h);
     solveEquality(factored);
-    factored = false;
+    factored = L_;
     d_ = xStar_ - x_;
     double step = 1.0;
     int block = -1;
@@ -259,6 +262,7 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
       }
       x_.noalias() += step * d_;
       status_[block] = blockAs;
+      factored = std::min(factored, levelOf_[block]);
     } else {
       x_ = xStar_;
       // The same working set and anti-cycling state as at an earlier release:
@@ -278,6 +282,7 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
       }
       releasedRow_ = -1;
       const bool released = release(h);
+      if (released) factored = std::min(factored, levelOf_[releasedRow_]);
       if (released && seen < 0 && nVisited_ < static_cast<int>(visitedKey_.size())) {
         if (nVisited_ == 0) {  // the first: the key of the state before this release
           const int r = releasedRow_;
