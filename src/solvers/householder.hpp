@@ -11,14 +11,24 @@
 
 namespace hqp::householder {
 
-/// Σ a[i] b[i] (plain below 8 entries, Eigen's vectorised reduction above).
+/// Σ a[i] b[i]: plain below 8 entries, four interleaved partial sums above
+/// (which the compiler vectorises for the instruction set of the caller).
 inline double dot(const double* a, const double* b, int len) {
   if (len < 8) {
     double s = 0.0;
     for (int i = 0; i < len; ++i) s += a[i] * b[i];
     return s;
   }
-  return Eigen::Map<const Eigen::VectorXd>(a, len).dot(Eigen::Map<const Eigen::VectorXd>(b, len));
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  int i = 0;
+  for (; i + 4 <= len; i += 4) {
+    s0 += a[i] * b[i];
+    s1 += a[i + 1] * b[i + 1];
+    s2 += a[i + 2] * b[i + 2];
+    s3 += a[i + 3] * b[i + 3];
+  }
+  for (; i < len; ++i) s0 += a[i] * b[i];
+  return (s0 + s2) + (s1 + s3);
 }
 
 /// x[0..len): on return x[0] = β (H x = β e₁), x[1..len) the essential part.
@@ -80,8 +90,9 @@ inline void solveUpper(const double* R, int ld, int n, const double* b, double* 
 /// stopping at the first pivot of norm <= tol (<= tolKeep for the first
 /// `keep` pivots: a rank kept with hysteresis): returns that rank. perm gets
 /// the column order, tau the coefficients; R is on and above the diagonal.
-inline int qrcp(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep = 0,
-                double tolKeep = 0.0) {
+/// Always inlined, so it runs with its caller's instruction set.
+[[gnu::always_inline]] inline int qrcp(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau,
+                                       int keep = 0, double tolKeep = 0.0) {
   for (int j = 0; j < cols; ++j) perm[j] = j;
   const int steps = rows < cols ? rows : cols;
   for (int j = 0; j < steps; ++j) {

@@ -86,7 +86,7 @@ void NativeSolver::Impl::setupDamped() {
   ckReusable_ = false;
 }
 
-int NativeSolver::Impl::dampedNullSpace() {
+HQP_MULTIVERSION int NativeSolver::Impl::dampedNullSpace() {
   // Bt = Zᵀ C_Wᵀ = Q R (Householder, in place); a W row whose column is
   // (numerically) in the span of the ones before it is implied by them and
   // leaves W. Y = Z Q: its columns from nW_ on span the null space of C_W in Z.
@@ -116,7 +116,7 @@ int NativeSolver::Impl::dampedNullSpace() {
   return nz - j;
 }
 
-bool NativeSolver::Impl::impliedInFreedom(int row, int q) const {
+HQP_MULTIVERSION bool NativeSolver::Impl::impliedInFreedom(int row, int q) const {
   // A row whose component in the freedom left (the null space of C_W in Z:
   // Y's columns from nW_ on) is below the rank tolerance is one that
   // dampedNullSpace() would drop from W as implied: it must not block a
@@ -135,7 +135,7 @@ double NativeSolver::Impl::dampedTarget(const Level& lv, int row) const {
   return status_[row] == Upper ? lv.upper[i] : lv.lower[i];
 }
 
-void NativeSolver::Impl::dampedStep(const Hierarchy& h, int k, double lambda, int q) {
+HQP_MULTIVERSION void NativeSolver::Impl::dampedStep(const Hierarchy& h, int k, double lambda, int q) {
   p_.setZero();
   if (q == 0) return;
   const Level& lv = h.levels[k];
@@ -180,7 +180,7 @@ void NativeSolver::Impl::dampedStep(const Hierarchy& h, int k, double lambda, in
   }
 }
 
-void NativeSolver::Impl::dampedStepFewRows(const Level& lv, int k, double lambda, int q) {
+HQP_MULTIVERSION void NativeSolver::Impl::dampedStepFewRows(const Level& lv, int k, double lambda, int q) {
   // Fewer rows m in the least squares than freedom q (a task below a box):
   // with f = e + Yᵀx the problem is min ‖G f − b‖² + λ²‖f‖², b = r + G Yᵀx;
   // Gᵀ = Q₁ R₁ (Householder, q x m) gives f = Q₁ u, u the m x m damped least
@@ -251,7 +251,7 @@ bool NativeSolver::Impl::dampedUpdateOwn(const Hierarchy& h, int k) {
   return changed;
 }
 
-int NativeSolver::Impl::dampedRelease(const Hierarchy& h, int k, double lambda) {
+HQP_MULTIVERSION int NativeSolver::Impl::dampedRelease(const Hierarchy& h, int k, double lambda) {
   // KKT of level k on the working set: Zᵀ (g + C_Wᵀ μ) = 0, g the gradient
   // of its objective; a row at its upper bound needs μ >= 0, at its lower μ <= 0.
   if (nW_ == 0) return -1;
@@ -286,7 +286,7 @@ int NativeSolver::Impl::dampedRelease(const Hierarchy& h, int k, double lambda) 
   return worst;
 }
 
-void NativeSolver::Impl::dampedFreeze(const Hierarchy& h, int k) {
+HQP_MULTIVERSION void NativeSolver::Impl::dampedFreeze(const Hierarchy& h, int k) {
   const Level& lv = h.levels[k];
   const double hyst = std::max(1.0, s_.rankHysteresis);
   for (int i = 0; i < rows_[k]; ++i) {

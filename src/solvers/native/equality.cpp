@@ -56,7 +56,7 @@ const double* NativeSolver::Impl::basis(int k) const {
   return Z_[b].data() + static_cast<long>(zStart_[b]) * n_;
 }
 
-void NativeSolver::Impl::solveEquality(int factoredLevels) {
+HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
   namespace hh = householder;
   xStar_.setZero();
   const int ldT = static_cast<int>(T_.rows());
@@ -144,7 +144,7 @@ void NativeSolver::Impl::solveEquality(int factoredLevels) {
   rdim_[L_] = r;
 }
 
-void NativeSolver::Impl::nextBasis(int k, const double* Z, bool identity, int r, int rho) {
+HQP_MULTIVERSION void NativeSolver::Impl::nextBasis(int k, const double* Z, bool identity, int r, int rho) {
   // The basis of what level k leaves: Z Q(:, rho..r−1), into Z_[k+1]'s
   // columns rho..r−1. Either Q's q = r − rho trailing columns, formed by the
   // reflections backwards on (0, I_q) (4 q S flops, S = Σ_{j<rho} (r − j)),

@@ -11,7 +11,7 @@
 #include <stdexcept>
 
 namespace hqp {
-void NativeSolver::Impl::multipliers(int k, const Eigen::VectorXd& g) {
+HQP_MULTIVERSION void NativeSolver::Impl::multipliers(int k, const Eigen::VectorXd& g) {
   // Σ_{j<k} A_jᵀ μ_j = g, level by level from k − 1 up: the part of g in
   // span(Z_{j−1}) is level j's (rows above vanish there), μ_j = R⁻¹ Qᵀ Zᵀ g
   // through level j's factorization (the basic solution: dependent rows get 0).
@@ -165,7 +165,7 @@ bool NativeSolver::Impl::release(const Hierarchy& h) {
   return false;
 }
 
-void NativeSolver::Impl::coneExtend(int k) {
+HQP_MULTIVERSION void NativeSolver::Impl::coneExtend(int k) {
   // B(k): the non-tight working rows of levels < k, as columns of Bᵀ in a
   // Householder QR with column pivoting, grown level by level over one
   // release() pass (the levels above k' < k are a prefix of those above k):
@@ -199,7 +199,7 @@ void NativeSolver::Impl::coneExtend(int k) {
   }
 }
 
-bool NativeSolver::Impl::coneTest(int k, const Eigen::VectorXd& grad) {
+HQP_MULTIVERSION bool NativeSolver::Impl::coneTest(int k, const Eigen::VectorXd& grad) {
   // The directions that keep every level < k as it is, apart from tight
   // inequality rows moving inward: P = null(B), B the other working rows of
   // levels < k (equalities, and rows held at a nonzero slack, which a lexicographic
