@@ -3,7 +3,7 @@
 // (Google Benchmark): the same problems for every solver, timed per solve
 // (or per control tick), median and p99.
 //
-//   random/n{7,20,40}/L{3,5,8}: dense hierarchies drifting smoothly over the
+//   random/n{7,20,40,60,100}/L{3,5,8}: dense hierarchies drifting smoothly over the
 //     ticks (warm start matters): a hard box on x, one-sided inequalities at
 //     level 1, equality tasks of 6, 3, 3, ... rows below, a full-rank
 //     posture last (L counts the levels below the box);
