@@ -14,9 +14,9 @@
 // HQP_MULTIVERSION: the solver's hot loops are compiled twice, for baseline
 // x86-64 and for x86-64-v3 (AVX2, FMA), and the dynamic loader picks the
 // one the CPU runs (GCC's target_clones, an ELF ifunc). Results differ
-// between the two in the last bits only (FMA, the width of the partial
-// sums). Off elsewhere, under the sanitizers (the test-sanitize build runs
-// the baseline code) and with HQP_NO_MULTIVERSION defined.
+// between the two in the last bits only (fused multiply-adds). Off
+// elsewhere, under the sanitizers (the test-sanitize build runs the
+// baseline code) and with HQP_NO_MULTIVERSION defined.
 #if defined(__x86_64__) && defined(__ELF__) && defined(__GNUC__) && !defined(__clang__) && \
     !defined(__SANITIZE_ADDRESS__) && !defined(HQP_NO_MULTIVERSION)
 #define HQP_MULTIVERSION __attribute__((target_clones("default", "arch=x86-64-v3")))
