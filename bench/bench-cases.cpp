@@ -260,14 +260,17 @@ Runner talosRunner(const std::string& solver, int ticks) {
 std::vector<Case> allCases(bool quick) {
   const int ticks = quick ? 100 : 2000;
   std::vector<Case> cases;
-  // The sizes of legged robots (60-100 variables with contact forces): ProxQP's
-  // cascade and the cold qpOASES take seconds a case there and are left out.
+  // The sizes of legged robots (60-100 variables with contact forces): 500
+  // ticks (the hot cascades take 5-30 ms a solve there); ProxQP's cascade
+  // and the cold qpOASES are left out.
   const std::vector<std::string> slowAtScale = {"proxqp", "qpoases-cold"};
   for (int n : {7, 20, 40, 60, 100})
-    for (int levels : {3, 5, 8})
+    for (int levels : {3, 5, 8}) {
+      const int t = n >= 60 && !quick ? 500 : ticks;
       cases.push_back({"random/n" + std::to_string(n) + "/L" + std::to_string(levels),
-                       [n, levels, ticks](const std::string& s) { return randomRunner(n, levels, s, ticks); }, ticks,
-                       false, n >= 60 ? slowAtScale : std::vector<std::string>{}});
+                       [n, levels, t](const std::string& s) { return randomRunner(n, levels, s, t); }, t, false,
+                       n >= 60 ? slowAtScale : std::vector<std::string>{}});
+    }
   cases.push_back({"panda-id/steady",
                    [ticks](const std::string& s) {
 #ifdef HQP_HAVE_TSID
