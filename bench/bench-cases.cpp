@@ -260,16 +260,17 @@ Runner talosRunner(const std::string& solver, int ticks) {
 std::vector<Case> allCases(bool quick) {
   const int ticks = quick ? 100 : 2000;
   std::vector<Case> cases;
-  // The sizes of legged robots (60-100 variables with contact forces): 500
-  // ticks (the hot cascades take 5-30 ms a solve there); ProxQP's cascade
-  // and the cold qpOASES are left out.
-  const std::vector<std::string> slowAtScale = {"proxqp", "qpoases-cold"};
+  // ProxQP's cascade and the cold qpOASES take seconds a case at the sizes
+  // of legged robots (random n >= 60, the humanoid ticks): left out there.
+  const std::vector<std::string> slow = {"proxqp", "qpoases-cold"};
+  // Random n >= 60 (60-100 variables, as legged robots with contact forces):
+  // 500 ticks, the hot cascades take 5-30 ms a solve there.
   for (int n : {7, 20, 40, 60, 100})
     for (int levels : {3, 5, 8}) {
       const int t = n >= 60 && !quick ? 500 : ticks;
       cases.push_back({"random/n" + std::to_string(n) + "/L" + std::to_string(levels),
                        [n, levels, t](const std::string& s) { return randomRunner(n, levels, s, t); }, t, false,
-                       n >= 60 ? slowAtScale : std::vector<std::string>{}});
+                       n >= 60 ? slow : std::vector<std::string>{}});
     }
   cases.push_back({"panda-id/steady",
                    [ticks](const std::string& s) {
@@ -285,9 +286,8 @@ std::vector<Case> allCases(bool quick) {
       {"panda-id/swap", [ticks](const std::string& s) { return pandaRunner(s, true, ticks); }, ticks, false, {}});
   cases.push_back(
       {"talos-ik/6-levels", [ticks](const std::string& s) { return talosRunner(s, ticks); }, ticks, false, {}});
-  // The cascades take 15-500 ms a legged tick: ProxQP's and the cold qpOASES are left out, the others run 1000 ticks.
+  // The other cascades take 5-25 ms a humanoid tick: 1000 ticks.
   const int legged = quick ? ticks : 1000;
-  const std::vector<std::string> slow = {"proxqp", "qpoases-cold"};
   for (const Humanoid* h : {&talosHumanoid(), &g1Humanoid()})
     cases.push_back({std::string(h->robot) + "-id/standing",
                      [h, legged](const std::string& s) {

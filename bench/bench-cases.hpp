@@ -56,7 +56,7 @@ struct Case {
   std::function<Runner(const std::string& solver)> make;
   int ticks = 2000;               ///< the ticks its runners are defined for
   bool tsid = false;              ///< whether it has a TSID version (the others run hqp's solvers only)
-  std::vector<std::string> skip;  ///< solvers too slow to time here (a legged tick: seconds a tick)
+  std::vector<std::string> skip;  ///< solvers too slow to time here (seconds a case)
   bool accepts(const std::string& solver) const {
     return (solver != "tsid" || tsid) && std::find(skip.begin(), skip.end(), solver) == skip.end();
   }
