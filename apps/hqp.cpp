@@ -26,7 +26,7 @@
 namespace {
 
 int runSolve(const std::string& file, const std::string& solverName, int maxIterations, double timeBudget,
-             double damping, double violationSlack, bool asJson) {
+             double damping, double violationSlack, double softHold, bool asJson) {
   hqp::Hierarchy h;
   try {
     h = hqp::io::readProblemFile(file);
@@ -40,6 +40,7 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
     settings.native.timeBudget = timeBudget;
     settings.setDamping(damping);
     settings.setViolationSlack(violationSlack);
+    settings.setSoftHold(softHold);
     solver = hqp::makeSolver(solverName, settings);
   } catch (const std::invalid_argument& e) {
     std::cerr << "hqp solve: --solver: " << e.what() << "\n";
@@ -198,6 +199,13 @@ int main(int argc, char** argv) {
                    "violation to it")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  double softHold = hqp::NativeSettings{}.softHold;
+  solve
+      ->add_option("--soft-hold", softHold,
+                   "with --damping: a level's directions of singular value below this x λ hold the levels "
+                   "below softly; 0: every direction exactly")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   solve->add_flag("--json", asJson, "print the result as JSON");
 
   auto* demo =
@@ -245,7 +253,7 @@ int main(int argc, char** argv) {
   }
   // No exception leaves the tool: bad input exits 2, a run that fails 3.
   try {
-    if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, damping, violationSlack, asJson);
+    if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, damping, violationSlack, softHold, asJson);
     if (*demo) {
       demoOpt.duration = demoTicks / 2000.0;  // reach.yaml runs at 2 kHz
       return runRun("reach", demoOpt, !demoNoPlots);

@@ -38,12 +38,22 @@ inline void nullspaceStep(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, Ei
 }
 
 /// Least-norm solution of an equality hierarchy (targets b_k) by recursion.
-/// With lambda > 0 every level is damped: x += N (MᵀM + λ²I)⁻¹ Mᵀ (b − A x),
-/// M = A N, then N <- N null(M) (the minimiser of ‖M y − c‖² + λ²‖y‖²).
+/// With lambda > 0 every level is damped: it minimises ‖A_k x − b_k‖² +
+/// λ²‖x‖² (plus the soft holds below) over x = x₀ + N y, N an orthonormal
+/// basis of the freedom left, by its normal equations; then the singular
+/// directions v of M = A_k N (Eigen's SVD) with σ >= κλ leave N, and the
+/// weaker ones (κ > 0) stay in it and are held softly: every later level adds
+/// ω (dᵀx − dᵀx_k)², d = N v, ω = (σ/λ)² / (1 − (σ/κλ)²)
+/// (NativeSettings::softHold). κ = 0: every direction leaves N.
 inline Eigen::VectorXd nullspaceHierarchy(const std::vector<Eigen::MatrixXd>& A, const std::vector<Eigen::VectorXd>& b,
-                                          int n, double lambda = 0.0) {
+                                          int n, double lambda = 0.0, double kappa = 0.0) {
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
   Eigen::MatrixXd N = Eigen::MatrixXd::Identity(n, n);
+  struct Held {
+    Eigen::VectorXd d;
+    double c, w;
+  };
+  std::vector<Held> held;
   for (std::size_t k = 0; k < A.size(); ++k) {
     if (lambda == 0.0) {
       nullspaceStep(A[k], b[k], x, N);
@@ -51,9 +61,32 @@ inline Eigen::VectorXd nullspaceHierarchy(const std::vector<Eigen::MatrixXd>& A,
     }
     if (A[k].rows() == 0 || N.cols() == 0) continue;
     const Eigen::MatrixXd M = A[k] * N;
-    const Eigen::MatrixXd H = M.transpose() * M + lambda * lambda * Eigen::MatrixXd::Identity(N.cols(), N.cols());
-    x += N * H.ldlt().solve(M.transpose() * (b[k] - A[k] * x));
-    N = N * nullBasis(M);
+    const int q = static_cast<int>(N.cols());
+    Eigen::MatrixXd H = M.transpose() * M + lambda * lambda * Eigen::MatrixXd::Identity(q, q);
+    Eigen::VectorXd g = M.transpose() * (b[k] - A[k] * x) - lambda * lambda * N.transpose() * x;
+    for (const Held& s : held) {
+      const Eigen::VectorXd nd = N.transpose() * s.d;
+      H += s.w * nd * nd.transpose();
+      g -= s.w * nd * (s.d.dot(x) - s.c);
+    }
+    x += N * H.ldlt().solve(g);
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd(M, Eigen::ComputeFullV);
+    const Eigen::VectorXd& sv = svd.singularValues();
+    const double big = A[k].rowwise().norm().maxCoeff();
+    std::vector<int> keep;
+    for (int i = 0; i < q; ++i) {
+      const double sigma = i < sv.size() ? sv[i] : 0.0;
+      const bool direction = sigma > 1e-9 * std::max(1.0, big);
+      if (direction && (kappa == 0.0 || sigma >= kappa * lambda)) continue;  // held exactly: leaves N
+      keep.push_back(i);
+      if (!direction) continue;
+      const double r = sigma / (kappa * lambda);
+      const Eigen::VectorXd d = N * svd.matrixV().col(i);
+      held.push_back({d, d.dot(x), (sigma / lambda) * (sigma / lambda) / (1.0 - r * r)});
+    }
+    Eigen::MatrixXd next(n, keep.size());
+    for (std::size_t j = 0; j < keep.size(); ++j) next.col(j) = N * svd.matrixV().col(keep[j]);
+    N = next;
   }
   return x;
 }

@@ -1,6 +1,9 @@
 // Every hierarchical solver (the reference cascade with each QP backend, and
 // the native active-set solver) against independent references, on random
 // problems with fixed seeds.
+#include <functional>
+#include <optional>
+
 #include <gtest/gtest.h>
 
 #include "hqp/io/problem-file.hpp"
@@ -78,10 +81,12 @@ TEST_P(CascadeTest, EqualityHierarchyMatchesNullspaceProjection) {
     }
 }
 
-// Damping: each level minimises ‖w‖² + λ²‖x‖², then its rows keep the values
-// reached; on equality hierarchies that is the damped null-space recursion
-// (every solver: the native solver's damped mode and the damped cascades).
-// And a task turning singular stays bounded and continuous.
+// Damping: each level minimises ‖w‖² + λ²‖x‖², then its directions of
+// singular value σ >= κλ keep the values reached and the weaker ones are held
+// softly; on equality hierarchies that is the damped null-space recursion of
+// tests/reference.hpp (every solver: the native solver's damped mode and the
+// damped cascades; κ = 0, 2, 8). And a task turning singular stays bounded
+// and continuous.
 TEST(Damping, MatchesTheDampedProjection) {
   for (const std::string backend : {"native", "proxqp", "eiquadprog", "qpoases"}) {
     std::mt19937 rng(43);
@@ -91,22 +96,36 @@ TEST(Damping, MatchesTheDampedProjection) {
     };
     const std::vector<Case> cases = {
         {7, {3, 3, 7}, {3, 3, 7}}, {7, {6, 4}, {6, 4}}, {7, {4, 3, 7}, {2, 2, 7}}, {5, {2, 2, 2}, {2, 1, 2}}};
-    for (double lambda : {0.1, 0.5}) {
-      SolverSettings cs;
-      cs.setDamping(lambda);
-      auto s = makeSolver(backend, cs);
-      for (int trial = 0; trial < 3; ++trial)
-        for (const auto& c : cases) {
-          Hierarchy h = equalityHierarchy(rng, c.n, c.rows, c.ranks);
-          const auto [A, b] = rowsAndTargets(h);
-          const Eigen::VectorXd xref = test::nullspaceHierarchy(A, b, c.n, lambda);
-          const Eigen::VectorXd xstrict = test::nullspaceHierarchy(A, b, c.n);
-          HierarchySolution sol;
-          ASSERT_EQ(s->solve(h, sol), SolveStatus::Optimal);
-          EXPECT_LT((sol.x - xref).norm(), 1e-5 * (1 + xref.norm())) << backend << " n=" << c.n << " lambda " << lambda;
-          EXPECT_GT((xstrict - xref).norm(), 1e-3) << "the damping must change something";
-        }
-    }
+    int softlyHeld = 0;  // cases where the soft hold changes the answer
+    for (double lambda : {0.1, 0.5})
+      for (double kappa : {0.0, 2.0, 8.0}) {
+        SolverSettings cs;
+        cs.setDamping(lambda);
+        cs.setSoftHold(kappa);
+        auto s = makeSolver(backend, cs);
+        for (int trial = 0; trial < 3; ++trial)
+          for (const auto& c : cases) {
+            // Levels scaled so that some directions fall below κλ.
+            Hierarchy h = equalityHierarchy(rng, c.n, c.rows, c.ranks);
+            for (Level& l : h.levels) {
+              const double scale = std::uniform_real_distribution<double>(0.05, 1.5)(rng);
+              l.A *= scale;
+              l.lower *= scale;
+              l.upper *= scale;
+            }
+            const auto [A, b] = rowsAndTargets(h);
+            const Eigen::VectorXd xref = test::nullspaceHierarchy(A, b, c.n, lambda, kappa);
+            const Eigen::VectorXd xexact = test::nullspaceHierarchy(A, b, c.n, lambda);
+            const Eigen::VectorXd xstrict = test::nullspaceHierarchy(A, b, c.n);
+            HierarchySolution sol;
+            ASSERT_EQ(s->solve(h, sol), SolveStatus::Optimal);
+            EXPECT_LT((sol.x - xref).norm(), 1e-5 * (1 + xref.norm()))
+                << backend << " n=" << c.n << " lambda " << lambda << " kappa " << kappa;
+            EXPECT_GT((xstrict - xref).norm(), 1e-3) << "the damping must change something";
+            if ((xexact - xref).norm() > 1e-3) ++softlyHeld;
+          }
+      }
+    EXPECT_GT(softlyHeld, 10) << backend << ": the soft hold must change something";
     // Rows [1 0; 1 ε] with ε from 0.02 to −0.02: undamped |x| ~ 0.1/ε; damped bounded, small steps.
     SolverSettings cs;
     cs.setDamping(0.05);
@@ -146,6 +165,30 @@ void addLevelsBelow(Hierarchy& h, std::mt19937& rng, int extraRows, bool inequal
     l.upper = l.lower;
     if (inequality && k > 0) l.upper.array() += 0.5;
   }
+}
+
+// The largest per-step change of x over c from −1e-3 to 1e-3 in 200 and in
+// 400 steps; xAt(c) gives the solution at c (nothing: a point skipped).
+struct Sweep {
+  double coarse = 0.0, fine = 0.0;
+  bool halves() const { return fine <= 0.6 * coarse + 1e-7; }
+};
+Sweep sweepC(const std::function<std::optional<Eigen::VectorXd>(double)>& xAt) {
+  const auto largest = [&](int steps) {
+    std::optional<Eigen::VectorXd> prev;
+    double worst = 0.0;
+    for (int i = 0; i <= steps; ++i) {
+      const std::optional<Eigen::VectorXd> x = xAt(1e-3 * (2.0 * i / steps - 1.0));
+      if (!x) continue;
+      if (prev) worst = std::max(worst, (*x - *prev).norm());
+      prev = x;
+    }
+    return worst;
+  };
+  Sweep s;
+  s.coarse = largest(200);
+  s.fine = largest(400);
+  return s;
 }
 
 }  // namespace
@@ -240,38 +283,102 @@ TEST(Damping, AViolatedRowWhoseWeightChangesSignIsContinuous) {
         Hierarchy cut(n);  // the problem cut after the wall: its own violation
         cut.levels = {h.levels[0], h.levels[1]};
         auto alone = makeSolver(backend, cs);
-        const auto largestStep = [&](int steps) {
-          HierarchySolution sol, own;
-          Eigen::VectorXd prev;
-          double worst = 0.0;
-          for (int i = 0; i <= steps; ++i) {
-            const double c = 1e-3 * (2.0 * i / steps - 1.0);
-            Eigen::RowVectorXd a = c * u.transpose();
-            a[0] = 1.0;
-            h.levels[1].A = a;
-            cut.levels[1].A = a;
-            // (Without slack the wall passes through the point the levels
-            // start from: the eiquadprog cascade fails on some of those.)
-            const SolveStatus st = s->solve(h, sol);
-            if (slack == 0.0 && st != SolveStatus::Optimal) continue;
-            EXPECT_EQ(st, SolveStatus::Optimal) << backend << " trial " << trial << " c " << c;
-            EXPECT_EQ(alone->solve(cut, own), SolveStatus::Optimal) << backend << " trial " << trial;
-            EXPECT_LE(residual(h.levels[1], sol.x), (1.0 + slack) * residual(cut.levels[1], own.x) + 1e-6)
-                << backend << " trial " << trial << " c " << c;
-            if (i > 0) worst = std::max(worst, (sol.x - prev).norm());
-            prev = sol.x;
-          }
-          return worst;
-        };
-        const double coarse = largestStep(200), fine = largestStep(400);
-        if (fine <= 0.6 * coarse + 1e-7) ++halved;
+        HierarchySolution sol, own;
+        const Sweep sw = sweepC([&](double c) -> std::optional<Eigen::VectorXd> {
+          Eigen::RowVectorXd a = c * u.transpose();
+          a[0] = 1.0;
+          h.levels[1].A = a;
+          cut.levels[1].A = a;
+          // (Without slack the wall passes through the point the levels
+          // start from: the eiquadprog cascade fails on some of those.)
+          const SolveStatus st = s->solve(h, sol);
+          if (slack == 0.0 && st != SolveStatus::Optimal) return std::nullopt;
+          EXPECT_EQ(st, SolveStatus::Optimal) << backend << " trial " << trial << " c " << c;
+          EXPECT_EQ(alone->solve(cut, own), SolveStatus::Optimal) << backend << " trial " << trial;
+          EXPECT_LE(residual(h.levels[1], sol.x), (1.0 + slack) * residual(cut.levels[1], own.x) + 1e-6)
+              << backend << " trial " << trial << " c " << c;
+          return sol.x;
+        });
+        if (sw.halves()) ++halved;
         if (slack > 0.0)
-          EXPECT_LE(fine, 0.6 * coarse + 1e-7) << backend << " trial " << trial << " n " << n << ": largest step "
-                                               << coarse << " at 1/200, " << fine << " at 1/400";
+          EXPECT_TRUE(sw.halves()) << backend << " trial " << trial << " n " << n << ": largest step " << sw.coarse
+                                   << " at 1/200, " << sw.fine << " at 1/400";
       }
       std::printf("%s, damped, slack %g: largest step halves with the step in %d of %d sweeps\n", backend.c_str(),
                   slack, halved, trials);
       if (slack == 0.0) EXPECT_LT(halved, trials) << backend << ": without slack some sweep should jump";
+    }
+  }
+}
+
+// A damped level's direction that it barely weighs (σ = 0.01 against λ =
+// 0.05) holds the levels below softly, so nothing jumps where that direction
+// turns against a bound: random n = 3..7, a hard box with x₀ >= 0, a level
+// of n − 2 strong rows (random orthonormal ones, orthogonal to x₀'s axis e₀
+// and to a random unit v ⟂ e₀) and one weak row σ (e₀ + c v)ᵀx = −σ that pushes x₀ onto its
+// bound, and a posture level pulling along v; c sweeps from −1e-3 to 1e-3.
+// Held exactly, the weak row leaves the posture the line along v − c e₀,
+// on which x₀ >= 0 allows one side only, flipping as c changes sign: the
+// posture's optimum jumps. Held softly (the default), the largest per-step
+// change of x halves when the step halves (every solver), and the strong
+// rows keep the values their level reached.
+TEST(Damping, AWeakDirectionTurningAgainstABoundIsContinuous) {
+  for (const std::string backend : {"native", "eiquadprog", "qpoases"}) {
+    for (const double kappa : {NativeSettings{}.softHold, 0.0}) {
+      std::mt19937 rng(91);
+      std::uniform_int_distribution<int> dim(3, 7);
+      SolverSettings cs;
+      cs.setDamping(0.05);
+      cs.setSoftHold(kappa);
+      auto s = makeSolver(backend, cs), alone = makeSolver(backend, cs);
+      int halved = 0;
+      const int trials = 12;
+      for (int trial = 0; trial < trials; ++trial) {
+        const int n = dim(rng);
+        Hierarchy h(n);
+        Level& box = h.addLevel("box", n, true);
+        box.A.setIdentity();
+        box.lower.setConstant(-5.0);
+        box.upper.setConstant(5.0);
+        box.lower[0] = 0.0;
+        Eigen::VectorXd v = randomVector(rng, n);
+        v[0] = 0.0;
+        v.normalize();
+        Eigen::MatrixXd S = randomMatrix(rng, n - 2, n);
+        for (int r = 0; r < n - 2; ++r) {  // orthogonal to e₀ and v
+          S(r, 0) = 0.0;
+          S.row(r) -= S.row(r).dot(v) * v.transpose();
+        }
+        const Eigen::HouseholderQR<Eigen::MatrixXd> qr(S.transpose());  // orthonormal rows: σ = 1
+        S = (qr.householderQ() * Eigen::MatrixXd::Identity(n, n - 2)).transpose();
+        const double sigma = 0.01;
+        Level& task = h.addLevel("task", n - 1);
+        task.lower.head(n - 2) = randomVector(rng, n - 2);
+        task.lower[n - 2] = -sigma;
+        task.upper = task.lower;
+        Level& posture = h.addLevel("posture", n);
+        posture.A.setIdentity();
+        posture.lower = randomVector(rng, n) + 3.0 * v;
+        posture.upper = posture.lower;
+        Hierarchy cut(n);  // the problem cut after the task: the strong rows' values
+        HierarchySolution sol, own;
+        const Sweep sw = sweepC([&](double c) -> std::optional<Eigen::VectorXd> {
+          h.levels[1].A.topRows(n - 2) = S;
+          h.levels[1].A.row(n - 2) = sigma * (Eigen::VectorXd::Unit(n, 0) + c * v).transpose();
+          cut.levels = {h.levels[0], h.levels[1]};
+          EXPECT_EQ(s->solve(h, sol), SolveStatus::Optimal) << backend << " trial " << trial << " c " << c;
+          EXPECT_EQ(alone->solve(cut, own), SolveStatus::Optimal) << backend << " trial " << trial;
+          EXPECT_LT((S * (sol.x - own.x)).norm(), 1e-6) << backend << " trial " << trial << " c " << c;
+          return sol.x;
+        });
+        if (sw.halves()) ++halved;
+        if (kappa > 0.0)
+          EXPECT_TRUE(sw.halves()) << backend << " trial " << trial << " n " << n << ": largest step " << sw.coarse
+                                   << " at 1/200, " << sw.fine << " at 1/400";
+      }
+      std::printf("%s, damped, soft hold %g: largest step halves with the step in %d of %d sweeps\n", backend.c_str(),
+                  kappa, halved, trials);
+      if (kappa == 0.0) EXPECT_LT(halved, trials / 2) << backend << ": held exactly, the sweeps should jump";
     }
   }
 }

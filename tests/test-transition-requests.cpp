@@ -78,12 +78,17 @@ TEST(Transitions, SolveCounts) {
 }
 
 // An auxiliary problem whose references sit, in the main problem, below
-// rows that fix x already is skipped: fewer solves, the same command.
+// rows that fix x already is skipped: fewer solves, the same command. Where
+// the solver holds weak directions softly (the damped mode's default), rows
+// of rank n do not fix x and nothing is skipped.
 TEST(Transitions, SkippingIdleReferencesGivesTheSameCommand) {
-  SolverSettings damped;
-  damped.native.damping = 0.05;
+  SolverSettings damped, dampedExact;
+  damped.native.damping = dampedExact.native.damping = 0.05;
+  dampedExact.native.softHold = 0.0;
   const int n = 6;
-  for (const auto& make : {factory(), solverFactory("native"), solverFactory("native", damped)}) {
+  for (const auto& make :
+       {factory(), solverFactory("native"), solverFactory("native", dampedExact), solverFactory("native", damped)}) {
+    const bool skips = make()->capabilities().fullRankFixes;
     long solves[2] = {0, 0};
     for (int scenario = 0; scenario < 5; ++scenario) {
       std::vector<std::unique_ptr<TransitionStack>> stacks;
@@ -130,7 +135,10 @@ TEST(Transitions, SkippingIdleReferencesGivesTheSameCommand) {
       }
     }
     std::printf("[ skip ] hierarchies solved: %ld without skipping, %ld with\n", solves[0], solves[1]);
-    EXPECT_LT(solves[1], solves[0]);
+    if (skips)
+      EXPECT_LT(solves[1], solves[0]);
+    else
+      EXPECT_EQ(solves[1], solves[0]);
   }
 }
 

@@ -228,25 +228,30 @@ void bindProblem(nb::module_& m) {
           "problem"_a, "Validates and solves; returns a HierarchySolution.");
   m.def(
       "makeSolver",
-      [](const std::string& name, int maxIterations, double timeBudget, double damping, double violationSlack) {
+      [](const std::string& name, int maxIterations, double timeBudget, double damping, double violationSlack,
+         double softHold) {
         if (!(timeBudget >= 0.0)) throw nb::value_error("time_budget must be >= 0 (seconds)");
         if (!(damping >= 0.0)) throw nb::value_error("damping must be >= 0");
         if (!(violationSlack >= 0.0) || !std::isfinite(violationSlack))
           throw nb::value_error("violation_slack must be finite and >= 0");
+        if (!(softHold >= 0.0) || !std::isfinite(softHold)) throw nb::value_error("soft_hold must be finite and >= 0");
         SolverSettings settings = SolverSettings::withMaxIterations(maxIterations);
         settings.native.timeBudget = timeBudget;
         settings.setDamping(damping);
         settings.setViolationSlack(violationSlack);
+        settings.setSoftHold(softHold);
         return makeSolver(name, settings);
       },
       "name"_a, "max_iterations"_a = 0, "time_budget"_a = 0.0, "damping"_a = 0.0,
-      "violation_slack"_a = NativeSettings{}.violationSlack,
+      "violation_slack"_a = NativeSettings{}.violationSlack, "soft_hold"_a = NativeSettings{}.softHold,
       "'native' (hqp's hierarchical solver, the default) | 'eiquadprog' | 'proxqp' | 'qpoases' (the cascade on "
       "that QP backend). max_iterations > 0 bounds working-set changes (native) or backend iterations per level "
       "(cascade); 0 keeps the solver's default. time_budget > 0 (native only): seconds a solve may take; when it "
       "runs out the status is TimeLimit and the levels with status Optimal are solved (solvedLevels()). damping > 0: "
       "every soft level minimises ||w||^2 + damping^2 ||x||^2 (damped least squares); the levels below a violated "
-      "inequality row may then add at most violation_slack of its violation (1 %: NativeSettings::violationSlack).");
+      "inequality row may then add at most violation_slack of its violation (1 %: NativeSettings::violationSlack), "
+      "and a level's directions of singular value below soft_hold x damping hold the levels below softly "
+      "(NativeSettings::softHold; 0: exactly).");
   m.def("solverNames", &solverNames, "The names makeSolver accepts.");
   m.def(
       "defaultSolverName", [] { return std::string(defaultSolverName()); },

@@ -235,6 +235,24 @@ def test_violation_slack_reaches_every_solver():
         hqp.makeSolver("native", damping=0.05, violation_slack=-1.0)
 
 
+def test_soft_hold_reaches_every_solver():
+    """A level that barely weighs x0 (0.01 x0 = 0.01, damping 0.05) above
+    x0 = -2: held exactly (soft_hold=0) the level below cannot move x0 from the
+    value the damped level reached; held softly (the default, 2) it takes x0
+    nearly to -2. A negative soft hold is refused."""
+    h = hqp.Hierarchy(2)
+    h.addLevel("weak", np.array([[0.01, 0.0]]), np.array([0.01]), np.array([0.01]))
+    h.addLevel("pull", np.array([[1.0, 0.0]]), np.array([-2.0]), np.array([-2.0]))
+    reached = 0.01 * 0.01 / (0.01**2 + 0.05**2)
+    for name in ("native", "eiquadprog", "qpoases"):
+        exact = hqp.makeSolver(name, damping=0.05, soft_hold=0.0).solve(h).x
+        soft = hqp.makeSolver(name, damping=0.05).solve(h).x
+        assert abs(exact[0] - reached) < 1e-6, name
+        assert soft[0] < -1.8, name
+    with pytest.raises(ValueError, match="soft_hold"):
+        hqp.makeSolver("native", damping=0.05, soft_hold=-1.0)
+
+
 @pytest.mark.parametrize("name", ["talos", "go2"])
 def test_floating_base_robots_load_and_fall_freely(name):
     robot = hqp.RobotModel.load(name)

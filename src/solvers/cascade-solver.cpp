@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "jacobi.hpp"
+
 namespace hqp {
 
 void DenseQp::resize(int vars, int cons) {
@@ -53,6 +55,8 @@ CascadeSolver::CascadeSolver(BackendFactory factory, CascadeSettings settings)
     throw std::invalid_argument("CascadeSettings::damping must be finite and >= 0");
   if (!(settings_.violationSlack >= 0.0) || !std::isfinite(settings_.violationSlack))
     throw std::invalid_argument("CascadeSettings::violationSlack must be finite and >= 0");
+  if (!(settings_.softHold >= 0.0) || !std::isfinite(settings_.softHold))
+    throw std::invalid_argument("CascadeSettings::softHold must be finite and >= 0");
   const auto probe = factory_();
   backendName_ = probe->name();
   imposeHardFirst_ = !probe->traits().feasibleConstraintsOnly;
@@ -82,6 +86,20 @@ void CascadeSolver::setup(const Hierarchy& shape) {
   const int M = offset_[L];
   fixedLower_.setConstant(M, -kInf);
   fixedUpper_.setConstant(M, kInf);
+  fixedA_.setZero(M, n_);
+  int maxRows = 0, maxSoft = 0;
+  for (int k = 0; k < L; ++k) {
+    maxRows = std::max(maxRows, rows_[k]);
+    maxSoft += std::min(rows_[k], n_);
+  }
+  softD_.setZero(std::max(n_, 1), std::max(maxSoft, 1));
+  softF_.setZero(std::max(n_, 1), std::max(maxRows, 1));
+  softC_.setZero(std::max(maxSoft, 1));
+  softW_.setZero(std::max(maxSoft, 1));
+  softWork_.setZero(std::max(n_, 1));
+  nSoft_ = 0;
+  softEnd_.assign(L, 0);
+  eqRows_.assign(std::max(maxRows, 1), 0);
   stages_.clear();
   stages_.resize(L);
   for (int k = 0; k < L; ++k) {
@@ -120,6 +138,7 @@ void CascadeSolver::imposeHard(const Hierarchy& h) {
   const Level& l0 = h.levels[0];
   fixedLower_.head(rows_[0]) = l0.lower;
   fixedUpper_.head(rows_[0]) = l0.upper;
+  fixedA_.topRows(rows_[0]) = l0.A;
   for (int i = 0; i < rows_[0]; ++i)
     if (l0.lower[i] == l0.upper[i]) fixedEq_.add(l0.A.row(i).transpose(), settings_.rankTolerance);
 }
@@ -141,6 +160,9 @@ void CascadeSolver::fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x
   // The slack is for the levels below that optimise something; the final
   // least-norm stage must not trade the last such level's violation for norm.
   const double give = k < lastOptimising_ ? settings_.violationSlack : 0.0;
+  const bool soft = holdsSoftly(k);
+  int equalities = 0;
+  if (rows_[k] > 0) fixedA_.middleRows(offset_[k], rows_[k]) = lv.A;
   for (int i = 0; i < rows_[k]; ++i) {
     const double lo = lv.lower[i], up = lv.upper[i];
     const int r = offset_[k] + i;
@@ -149,7 +171,12 @@ void CascadeSolver::fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x
         fixedLower_[r] = -kInf;
         fixedUpper_[r] = kInf;
         break;
-      case RowKind::Equality: fixEquality(lv, i, r, x); break;
+      case RowKind::Equality:
+        if (soft)
+          eqRows_[equalities++] = i;
+        else
+          fixEquality(lv, i, r, x);
+        break;
       case RowKind::Inequality: {
         const double a = lv.A.row(i).dot(x);
         const double below = lo - a, above = a - up;
@@ -169,13 +196,72 @@ void CascadeSolver::fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x
       }
     }
   }
+  if (soft) {
+    for (int j = 0; j < equalities; ++j) eqRows_[j] += offset_[k];  // stacked rows from here
+    holdSoftly(h, k, x, equalities);
+  }
+  softEnd_[k] = nSoft_;
+}
+
+void CascadeSolver::holdSoftly(const Hierarchy& h, int k, const Eigen::VectorXd& x, int m) {
+  // The equality rows' parts in the freedom the fixed equalities leave,
+  // turned into σ_j d_j by one-sided Jacobi (d_j the level's singular
+  // directions there). σ >= κλ: fixed exactly (a row of its own, in the
+  // slots of the level's equality rows); weaker: held with weight ω in the
+  // levels below (NativeSettings::softHold).
+  const Level& lv = h.levels[k];
+  double big = 0.0;
+  for (int j = 0; j < m; ++j) {
+    const int r = eqRows_[j];
+    softWork_ = lv.A.row(r - offset_[k]).transpose();
+    big = std::max(big, softWork_.norm());
+    fixedEq_.removeProjection(softWork_);
+    softF_.col(j) = softWork_;
+    fixedLower_[r] = -kInf;  // free unless a strong direction takes the slot
+    fixedUpper_[r] = kInf;
+  }
+  jacobi::orthogonaliseColumns(softF_.data(), static_cast<int>(softF_.rows()), n_, m);
+  const double lambda = settings_.damping, strong = settings_.softHold * lambda;
+  int slot = 0;
+  for (int j = 0; j < m; ++j) {
+    const double sigma = softF_.col(j).norm();
+    if (!(sigma > 1e-10 * big)) continue;  // no direction
+    const double ratio = sigma / strong;
+    const double omega = ratio < 1.0 ? (sigma / lambda) * (sigma / lambda) / (1.0 - ratio * ratio) : 0.0;
+    softWork_ = softF_.col(j) / sigma;
+    if (ratio >= 1.0 || omega >= 1e12) {
+      if (!fixedEq_.add(softWork_, settings_.rankTolerance)) continue;
+      const int r = eqRows_[slot++];
+      fixedA_.row(r) = softWork_.transpose();
+      fixedLower_[r] = fixedUpper_[r] = softWork_.dot(x);
+      continue;
+    }
+    softD_.col(nSoft_) = softWork_;
+    softC_[nSoft_] = softWork_.dot(x);
+    softW_[nSoft_] = omega;
+    ++nSoft_;
+  }
 }
 
 QpStatus CascadeSolver::solveLevel(const Hierarchy& h, int k, Stage& st, HierarchySolution& out) {
   DenseQp& qp = st.qp;
   const int prev = offset_[k], m = rows_[k];
-  for (int j = 0; j < k; ++j)
-    if (rows_[j] > 0) qp.C.block(offset_[j], 0, rows_[j], n_) = h.levels[j].A;
+  if (prev > 0) qp.C.topLeftCorner(prev, n_) = fixedA_.topRows(prev);
+  if (holdsSoftly(k)) {  // the directions held softly above weigh in this level's objective
+    const int held = k > 0 ? softEnd_[k - 1] : 0;
+    auto Hx = qp.H.topLeftCorner(n_, n_);
+    Hx.setZero();
+    Hx.diagonal().setConstant(settings_.damping * settings_.damping);
+    qp.g.head(n_).setZero();
+    for (int j = 0; j < held; ++j) {
+      const double* d = softD_.data() + static_cast<long>(j) * softD_.rows();
+      const double w = softW_[j];
+      for (int c = 0; c < n_; ++c) {
+        for (int r = 0; r < n_; ++r) Hx(r, c) += w * d[r] * d[c];
+        qp.g[c] -= w * softC_[j] * d[c];
+      }
+    }
+  }
   qp.l.head(prev) = fixedLower_.head(prev);
   qp.u.head(prev) = fixedUpper_.head(prev);
   qp.C.block(prev, 0, m, n_) = h.levels[k].A;
@@ -195,8 +281,13 @@ QpStatus CascadeSolver::solveLeastNorm(const Hierarchy& h, int levelsFixed, Hier
     return QpStatus::Optimal;
   }
   const int L = static_cast<int>(rows_.size());
-  for (int j = 0; j < L; ++j)
-    if (rows_[j] > 0) qp.C.block(offset_[j], 0, rows_[j], n_) = h.levels[j].A;
+  for (int j = 0; j < L; ++j) {
+    if (rows_[j] == 0) continue;
+    if (j < levelsFixed)
+      qp.C.block(offset_[j], 0, rows_[j], n_) = fixedA_.middleRows(offset_[j], rows_[j]);
+    else
+      qp.C.block(offset_[j], 0, rows_[j], n_) = h.levels[j].A;
+  }
   const int fixedRows = offset_[levelsFixed];
   qp.l.head(fixedRows) = fixedLower_.head(fixedRows);
   qp.u.head(fixedRows) = fixedUpper_.head(fixedRows);
@@ -239,6 +330,12 @@ SolveStatus CascadeSolver::solveSharedLevels(const Hierarchy& h, const Hierarchi
   fixedEq_.copyPrefix(donor->fixedEq_, donor->ckEqRank_[k]);
   fixedLower_.head(offset_[sharedLevels]) = donor->fixedLower_.head(offset_[sharedLevels]);
   fixedUpper_.head(offset_[sharedLevels]) = donor->fixedUpper_.head(offset_[sharedLevels]);
+  fixedA_.topRows(offset_[sharedLevels]) = donor->fixedA_.topRows(offset_[sharedLevels]);
+  nSoft_ = donor->softEnd_[k];
+  softD_.leftCols(nSoft_) = donor->softD_.leftCols(nSoft_);
+  softC_.head(nSoft_) = donor->softC_.head(nSoft_);
+  softW_.head(nSoft_) = donor->softW_.head(nSoft_);
+  std::copy(donor->softEnd_.begin(), donor->softEnd_.begin() + sharedLevels, softEnd_.begin());
   xPrev_ = donor->ckX_.col(k);
   out.status = donor->ckStatus_[k];
   return run(h, out, sharedLevels);
@@ -266,6 +363,7 @@ SolveStatus CascadeSolver::run(const Hierarchy& h, HierarchySolution& out, int s
     out.status = SolveStatus::Optimal;
     for (auto& lr : out.levels) lr = LevelResult{};
     fixedEq_.clear();
+    nSoft_ = 0;
   }
 
   const double hardTol = settings_.hardTolerance;
@@ -328,6 +426,7 @@ SolveStatus CascadeSolver::run(const Hierarchy& h, HierarchySolution& out, int s
   for (int k = first; k < L && !failed && !determined; ++k) {
     if (rows_[k] == 0 || allFree(h.levels[k])) {  // no bound to meet: nothing to solve
       if (rows_[k] > 0) fixLevel(h, k, xPrev_);
+      softEnd_[k] = nSoft_;
       out.levels[k].status = rows_[k] ? LevelStatus::Optimal : LevelStatus::Empty;
       levelsFixed = k + 1;
       if (!hardImposed) checkpoint(k, out);
@@ -365,8 +464,11 @@ SolveStatus CascadeSolver::run(const Hierarchy& h, HierarchySolution& out, int s
     for (int j = levelsFixed; j < L; ++j) out.levels[j].status = rows_[j] ? LevelStatus::Optimal : LevelStatus::Empty;
   }
 
-  QpStatus fs = determined ? QpStatus::Optimal : solveLeastNorm(h, levelsFixed, out);
-  if (determined) final_.z = xPrev_;
+  // Every damped level's solution is a point; with directions held softly
+  // the least-norm stage would trade them for norm: the last level's x stands.
+  const bool lastStands = determined || (nSoft_ > 0 && !hardImposed && !failed);
+  QpStatus fs = lastStands ? QpStatus::Optimal : solveLeastNorm(h, levelsFixed, out);
+  if (lastStands) final_.z = xPrev_;
   if (hardImposed && (fs != QpStatus::Optimal || hardResidualTooLarge(final_.z))) {
     // Only a hard level with rows: it could not hold as constraints.
     if (relaxHard())

@@ -91,7 +91,7 @@ void TransitionStack::Impl::fixProfile() {
 }
 
 bool TransitionStack::Impl::fixedAbove(int level) {
-  if (level <= 0) return false;
+  if (level <= 0 || !main.solver->capabilities().fullRankFixes) return false;
   if (!fixKnown) fixProfile();
   return fixRank[level - 1] == n;
 }

@@ -45,13 +45,17 @@ struct CascadeSettings {
   /// λ > 0: every soft level's QP minimises ||w||^2 + λ^2 ||x||^2 instead
   /// (damped least squares: a near-singular task direction of singular value
   /// σ gets σ/(σ² + λ²) of its target, not 1/σ); its equality rows are then
-  /// fixed at the values it reached, its inequality rows keep their bounds
+  /// fixed at the values it reached in its directions of singular value
+  /// σ >= softHold λ and held softly in the weaker ones, its inequality rows keep their bounds
   /// widened to the value reached. 0: the strict hierarchy.
   /// (NativeSettings::damping has the same semantics.)
   double damping = 0.0;
   /// Damped mode only: the levels below a violated inequality row may add
   /// up to this fraction of its violation (NativeSettings::violationSlack).
   double violationSlack = 0.01;
+  /// Damped mode only: a soft level's equality directions of singular value
+  /// σ < κλ hold the levels below softly (NativeSettings::softHold).
+  double softHold = 2.0;
   double fixTolerance = 1e-6;     ///< a row violated by more than this (x (1 + |bound|)) is fixed as equality
   double hardTolerance = 1e-7;    ///< hard level counts as feasible if its residual is below this (x scale)
   double rankTolerance = 1e-8;    ///< relative tolerance of the rank count
@@ -69,7 +73,9 @@ class CascadeSolver final : public HierarchicalSolver {
   /// SharedLevels: the shared levels' QPs are not solved again (the
   /// donor's slacks and active sets are taken over); SameRows: a full solve.
   SolveStatus solveReusing(const Hierarchy& h, const Reuse& hint, HierarchySolution& out) override;
-  SolverCapabilities capabilities() const override { return {true, false}; }
+  SolverCapabilities capabilities() const override {
+    return {true, false, !(settings_.damping > 0.0 && settings_.softHold > 0.0)};
+  }
 
   const CascadeSettings& settings() const { return settings_; }
   /// The backend's traits (from one instance).
@@ -91,6 +97,9 @@ class CascadeSolver final : public HierarchicalSolver {
   QpStatus solveLeastNorm(const Hierarchy& h, int levelsFixed, HierarchySolution& out);
   void fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x);
   void fixEquality(const Level& lv, int i, int r, const Eigen::VectorXd& x);
+  // A damped level's m equality rows (stacked ids in eqRows_), by direction.
+  void holdSoftly(const Hierarchy& h, int k, const Eigen::VectorXd& x, int m);
+  bool holdsSoftly(int k) const { return settings_.damping > 0.0 && settings_.softHold > 0.0 && !(hard_ && k == 0); }
   void imposeHard(const Hierarchy& h);
   void computeRanks(const Hierarchy& h, HierarchySolution& out);
 
@@ -103,8 +112,18 @@ class CascadeSolver final : public HierarchicalSolver {
   std::vector<int> rows_;
   bool hard_ = false;
   std::vector<int> offset_;  // first row of each level in the stacked rows
-  // Stacked fixed bounds of all rows (levels in order).
+  // Stacked fixed bounds of all rows (levels in order), and the rows they
+  // bound (a level's rows; for a softly holding level's equality rows, its
+  // strong directions and free rows).
   Eigen::VectorXd fixedLower_, fixedUpper_;
+  Eigen::MatrixXd fixedA_;
+  // Softly held directions (CascadeSettings::softHold): unit d (columns),
+  // the value held c, the weight ω; softEnd_[k]: how many levels up to k
+  // hold. softF_: a level's equality rows' parts in the freedom left.
+  Eigen::MatrixXd softD_, softF_;
+  Eigen::VectorXd softC_, softW_, softWork_;
+  int nSoft_ = 0;
+  std::vector<int> softEnd_, eqRows_;
   std::vector<Stage> stages_;  // one per level (slack form)
   Stage final_;                // least-norm stage
   Eigen::VectorXd xPrev_;

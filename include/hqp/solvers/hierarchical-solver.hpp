@@ -34,6 +34,9 @@ struct HierarchySolution {
 struct SolverCapabilities {
   bool sharedLevels = false;  ///< leading levels identical to the donor's (rows and bounds)
   bool sameRows = false;      ///< every level's rows equal to the donor's, only bounds differ
+  /// Levels whose equality rows reach rank n fix x: no level below them
+  /// changes it (not so where weak directions are held softly).
+  bool fullRankFixes = true;
 };
 
 /// A hint for a solve: what the problem shares with the one `donor` solved

@@ -38,6 +38,11 @@ struct SolverSettings {
     cascade.violationSlack = native.violationSlack = rho;
     return *this;
   }
+  /// The damped mode's soft hold κ (NativeSettings::softHold) for every solver.
+  SolverSettings& setSoftHold(double kappa) {
+    cascade.softHold = native.softHold = kappa;
+    return *this;
+  }
 };
 
 /// "native": hqp's hierarchical solver; "proxqp" | "eiquadprog" | "qpoases":

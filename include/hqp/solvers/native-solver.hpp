@@ -99,8 +99,8 @@ struct NativeSettings {
   double timeBudget = 0.0;
   /// λ > 0: damped levels, with the damped cascade's semantics (every soft
   /// level minimises ½‖w‖² + ½λ²‖x‖², its equality rows then keep the
-  /// values reached, its inequality rows their bounds widened to the value
-  /// reached): a near-
+  /// values reached in the directions it weighs (softHold), its inequality
+  /// rows their bounds widened to the value reached): a near-
   /// singular direction of singular value σ gets σ/(σ² + λ²) of its target,
   /// not 1/σ, and no rank decision is needed within a level. Solved level by
   /// level (src/solvers/native/damped.cpp). 0: the strict hierarchy.
@@ -113,6 +113,17 @@ struct NativeSettings {
   /// through zero the bound recedes instead of flipping sides (with ρ = 0
   /// the lower levels' optimum jumps there). 0: they may only lessen it.
   double violationSlack = 0.01;
+  /// κ >= 0, damped mode only: how a soft level's equality rows hold for
+  /// the levels below. In the freedom the levels above left, those rows have
+  /// singular directions d of singular value σ: a direction with σ >= κλ
+  /// keeps the value reached exactly, a weaker one is held with weight
+  /// ω = (σ/λ)² / (1 − (σ/κλ)²) on the square of its change in every level
+  /// below (0 at σ = 0, growing without bound as σ nears κλ). Directions the
+  /// level barely weighs then leave the levels below their freedom instead
+  /// of fencing them into a sliver whose shape turns as 1/σ (their optimum
+  /// jumps there), and nothing jumps as σ crosses κλ. 0: every direction
+  /// exactly.
+  double softHold = 2.0;
 };
 
 class NativeSolver final : public HierarchicalSolver {

@@ -3,10 +3,13 @@
 // solved level by level in the null space of what the levels above fixed.
 //
 // Level k minimises  ½ Σ_i dist(a_i x, [l_i, u_i])² + ½ λ² ‖x‖²  (its rows
-// soft) subject to the levels above: their equality rows are fixed at the
-// values they reached (the frozen rows: x = x₀ + Z d with Z an orthonormal
-// basis of their null space, grown by one Householder reflection per
-// independent row); their inequality rows keep their bounds, widened to hold
+// soft) plus the soft holds of the levels above, subject to the levels
+// above: their equality rows' singular directions in the freedom left (by
+// one-sided Jacobi) with σ >= κλ (NativeSettings::softHold) are fixed at the
+// values reached (the frozen span: x = x₀ + Z d with Z an orthonormal basis
+// of its complement, grown by one Householder reflection per direction), the
+// weaker ones d are held softly, ½ ω (dᵀx − dᵀx_k)² in every level below
+// (rows of the stacked least squares); their inequality rows keep their bounds, widened to hold
 // the value reached and NativeSettings::violationSlack of its violation
 // beyond (the constraint rows): a lower level may lessen a violation above
 // it and add at most that fraction to it, and nothing jumps as a row crosses
@@ -29,8 +32,9 @@
 // the wrong sign; none: the level is optimal and freezes. Every iteration
 // lowers the level's objective (the least-squares surrogate equals it at the
 // start of each step and bounds it above along the step), so levels finished
-// are final: lower levels never change their equality rows' values nor add
-// to the violation of their inequality rows.
+// are final: lower levels never change their equality rows' values in the
+// directions held exactly nor add to the violation of their inequality rows
+// (beyond the slack); directions held softly they change at a cost.
 //
 // The hard level is solved the same way with a tiny damping (1e-9 of its
 // largest row norm): it only has to reach a point of least violation, from
@@ -38,8 +42,8 @@
 // level's. Since every soft level's solution is a point, the last one is
 // also the least-norm point of what all levels leave: no final stage.
 //
-// A level's rank is the number of directions its fixed rows add (with
-// NativeSettings::rankHysteresis on that decision). Iterations are counted
+// A level's rank is the number of directions it fixes exactly (with
+// NativeSettings::rankHysteresis on that decision where κ = 0). Iterations are counted
 // over all levels against maxIterations, with the time budget checked after
 // each; an early exit keeps the levels finished (status Optimal) and the
 // point reached, feasible for them. solveReusing starts a problem whose first
@@ -52,16 +56,26 @@
 #include <cmath>
 
 #include "../householder.hpp"
+#include "../jacobi.hpp"
 #include "native-impl.hpp"
 
 namespace hqp {
 
 namespace hh = householder;
 
+namespace {
+// A softly held direction this heavy is held exactly instead (its weight
+// differs from an exact hold by less than the rounding of the solve).
+constexpr double kHardWeight = 1e12;
+}  // namespace
+
 void NativeSolver::Impl::setupDamped() {
   const int n1 = std::max(n_, 1);
-  int maxRows = 0;
-  for (int k = 0; k < L_; ++k) maxRows = std::max(maxRows, rows_[k]);
+  int maxRows = 0, maxSoft = 0;
+  for (int k = 0; k < L_; ++k) {
+    maxRows = std::max(maxRows, rows_[k]);
+    maxSoft += std::min(rows_[k], n_);
+  }
   U_.setIdentity(n_, n_);
   nF_ = 0;
   nW_ = 0;
@@ -73,12 +87,19 @@ void NativeSolver::Impl::setupDamped() {
   cUp_.setZero(M_);
   Bt_.setZero(n1, n1);
   Y_.setZero(n1, n1);
-  G_.setZero(maxRows + n1, n1);
+  G_.setZero(maxRows + maxSoft + n1, n1);
   tauW_.setZero(n1);
   tauG_.setZero(n1);
   u_.setZero(n1);
   Sm_.setZero(2 * n1, n1);
-  rhs_.setZero(maxRows + n1);
+  rhs_.setZero(maxRows + maxSoft + n1);
+  softD_.setZero(n1, std::max(maxSoft, 1));
+  softF_.setZero(n1, std::max(maxRows, 1));
+  softC_.setZero(std::max(maxSoft, 1));
+  softW_.setZero(std::max(maxSoft, 1));
+  nSoft_ = 0;
+  softEnd_.assign(L_, 0);
+  eqRows_.assign(std::max(maxRows, 1), 0);
   e_.setZero(n1);
   p_.setZero(n_);
   ckX_.setZero(n_, L_);
@@ -142,7 +163,7 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedStep(const Hierarchy& h, int k, 
   const double* Y = Y_.data() + static_cast<long>(nW_) * n_;
   const int ldG = static_cast<int>(G_.rows());
   double* G = G_.data();
-  int m = 0;
+  int m = nSoft_;
   for (int i = 0; i < rows_[k]; ++i) {
     const int row = off_[k] + i;
     if (role_[row] == RoleOwn && status_[row] != Off) ++m;
@@ -159,6 +180,12 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedStep(const Hierarchy& h, int k, 
     for (int c = 0; c < q; ++c) G[m + static_cast<long>(c) * ldG] = hh::dot(a, Y + static_cast<long>(c) * n_, n_);
     rhs_[m] = dampedTarget(lv, row) - hh::dot(a, x_.data(), n_);
     ++m;
+  }
+  for (int j = 0; j < nSoft_; ++j, ++m) {  // the directions held softly above
+    const double* d = softD_.data() + static_cast<long>(j) * n_;
+    const double w = softW_[j];
+    for (int c = 0; c < q; ++c) G[m + static_cast<long>(c) * ldG] = w * hh::dot(d, Y + static_cast<long>(c) * n_, n_);
+    rhs_[m] = w * (softC_[j] - hh::dot(d, x_.data(), n_));
   }
   for (int c = 0; c < q; ++c) {
     double* col = G + static_cast<long>(c) * ldG + m;
@@ -199,6 +226,13 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedStepFewRows(const Level& lv, int
     for (int j = 0; j < q; ++j) col[j] = hh::dot(a, Y + static_cast<long>(j) * n_, n_);
     rhs_[m] = dampedTarget(lv, row) - hh::dot(a, x_.data(), n_) + hh::dot(col, c, q);
     ++m;
+  }
+  for (int s = 0; s < nSoft_; ++s, ++m) {  // the directions held softly above
+    const double* d = softD_.data() + static_cast<long>(s) * n_;
+    const double w = softW_[s];
+    double* col = Gt + static_cast<long>(m) * ldG;
+    for (int j = 0; j < q; ++j) col[j] = w * hh::dot(d, Y + static_cast<long>(j) * n_, n_);
+    rhs_[m] = w * (softC_[s] - hh::dot(d, x_.data(), n_)) + hh::dot(col, c, q);
   }
   for (int j = 0; j < m; ++j) {
     double* col = Gt + static_cast<long>(j) * ldG;
@@ -263,6 +297,11 @@ HQP_MULTIVERSION int NativeSolver::Impl::dampedRelease(const Hierarchy& h, int k
     const double r = rowValue(row, x_) - dampedTarget(lv, row);
     g_.noalias() += r * Ar_.row(row).transpose();
   }
+  for (int j = 0; j < nSoft_; ++j) {
+    const double* d = softD_.data() + static_cast<long>(j) * n_;
+    const double r = softW_[j] * softW_[j] * (hh::dot(d, x_.data(), n_) - softC_[j]);
+    for (int i = 0; i < n_; ++i) g_[i] += r * d[i];
+  }
   const int nz = n_ - nF_;
   const double* Z = U_.data() + static_cast<long>(nF_) * n_;
   const int ldB = static_cast<int>(Bt_.rows());
@@ -289,6 +328,8 @@ HQP_MULTIVERSION int NativeSolver::Impl::dampedRelease(const Hierarchy& h, int k
 HQP_MULTIVERSION void NativeSolver::Impl::dampedFreeze(const Hierarchy& h, int k) {
   const Level& lv = h.levels[k];
   const double hyst = std::max(1.0, s_.rankHysteresis);
+  const bool soft = s_.softHold > 0.0 && !(k == 0 && h.hasHardLevel());
+  int equalities = 0;
   for (int i = 0; i < rows_[k]; ++i) {
     const int row = off_[k] + i;
     if (role_[row] != RoleOwn) continue;
@@ -304,6 +345,11 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedFreeze(const Hierarchy& h, int k
       continue;
     }
     role_[row] = RoleFrozen;
+    if (soft) {
+      wasFrozen_[row] = 0;
+      eqRows_[equalities++] = row;
+      continue;
+    }
     const int nz = n_ - nF_;
     if (nz == 0) continue;
     // Its component in Z; if independent, a reflection turns Z so that its
@@ -320,6 +366,95 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedFreeze(const Hierarchy& h, int k
     ++nF_;
     ++frozen_[k];
   }
+  if (equalities > 0) dampedHoldSoftly(k, equalities);
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::dampedHoldSoftly(int k, int equalities) {
+  // The level's singular directions in the freedom left, by one-sided
+  // Jacobi on whichever side is smaller: on F = Z Zᵀ Eᵀ (n x m, its columns
+  // turn into σ_j d_j) when m <= nz, else on B = E Z (m x nz, its columns
+  // turn into σ_j u_j, and the rotations into the identity give v_j: d_j =
+  // Z v_j). Strong directions join the frozen span (one reflection each),
+  // weak ones are held with their weight.
+  const int nz = n_ - nF_;
+  if (nz == 0) return;
+  double* Z = U_.data() + static_cast<long>(nF_) * n_;
+  double* F = softF_.data();
+  double big = 0.0;
+  const bool rowsSide = equalities > nz;  // Jacobi on B's nz columns
+  double* B = G_.data();                  // m x nz, leading dimension m (workspace)
+  double* V = Y_.data();                  // nz x nz
+  for (int j = 0; j < equalities; ++j) {
+    const int row = eqRows_[j];
+    big = std::max(big, scale_[row]);
+    const double* a = Ar_.data() + static_cast<long>(row) * n_;
+    for (int c = 0; c < nz; ++c) h_[c] = hh::dot(Z + static_cast<long>(c) * n_, a, n_);
+    if (rowsSide) {
+      for (int c = 0; c < nz; ++c) B[j + static_cast<long>(c) * equalities] = h_[c];
+      continue;
+    }
+    double* f = F + static_cast<long>(j) * n_;
+    for (int i = 0; i < n_; ++i) f[i] = 0.0;
+    for (int c = 0; c < nz; ++c) {
+      const double hc = h_[c];
+      const double* z = Z + static_cast<long>(c) * n_;
+      for (int i = 0; i < n_; ++i) f[i] += hc * z[i];
+    }
+  }
+  int count = equalities;
+  if (rowsSide) {
+    for (int c = 0; c < nz; ++c)
+      for (int i = 0; i < nz; ++i) V[i + static_cast<long>(c) * nz] = i == c ? 1.0 : 0.0;
+    jacobi::orthogonaliseColumns(B, equalities, equalities, nz, V, nz, nz);
+    // F's column c = σ_c d_c = Z (σ_c v_c), σ_c = |B's column c|.
+    for (int c = 0; c < nz; ++c) {
+      const double* bc = B + static_cast<long>(c) * equalities;
+      const double sc = std::sqrt(hh::dot(bc, bc, equalities));
+      double* f = F + static_cast<long>(c) * n_;
+      for (int i = 0; i < n_; ++i) f[i] = 0.0;
+      for (int r = 0; r < nz; ++r) {
+        const double w = sc * V[r + static_cast<long>(c) * nz];
+        const double* z = Z + static_cast<long>(r) * n_;
+        for (int i = 0; i < n_; ++i) f[i] += w * z[i];
+      }
+    }
+    count = nz;
+  } else {
+    jacobi::orthogonaliseColumns(F, n_, n_, equalities);
+  }
+  const double lambda = s_.damping, strong = s_.softHold * lambda;
+  int nStrong = 0;
+  for (int j = 0; j < count; ++j) {
+    double* f = F + static_cast<long>(j) * n_;
+    const double sigma = std::sqrt(hh::dot(f, f, n_));
+    if (!(sigma > s_.rankTolerance * big)) continue;  // no direction
+    for (int i = 0; i < n_; ++i) f[i] /= sigma;
+    const double r = sigma / strong;
+    const double omega = r < 1.0 ? (sigma / lambda) * (sigma / lambda) / (1.0 - r * r) : 0.0;
+    if (r >= 1.0 || omega >= kHardWeight) {  // held exactly: moved to the front for the reflections
+      if (j != nStrong) {
+        double* g = F + static_cast<long>(nStrong) * n_;
+        for (int i = 0; i < n_; ++i) std::swap(f[i], g[i]);
+      }
+      ++nStrong;
+      continue;
+    }
+    double* d = softD_.data() + static_cast<long>(nSoft_) * n_;
+    for (int i = 0; i < n_; ++i) d[i] = f[i];
+    softC_[nSoft_] = hh::dot(d, x_.data(), n_);
+    softW_[nSoft_] = std::sqrt(omega);
+    ++nSoft_;
+  }
+  for (int j = 0; j < nStrong && nF_ < n_; ++j) {
+    const double* d = F + static_cast<long>(j) * n_;
+    const int left = n_ - nF_;
+    Z = U_.data() + static_cast<long>(nF_) * n_;
+    for (int c = 0; c < left; ++c) h_[c] = hh::dot(Z + static_cast<long>(c) * n_, d, n_);
+    const double tau = hh::make(h_.data(), left);
+    hh::applyRight(Z, n_, n_, left, h_.data() + 1, tau, work_.data());
+    ++nF_;
+    ++frozen_[k];
+  }
 }
 
 SolveStatus NativeSolver::Impl::solveSharedLevels(const Hierarchy& h, const HierarchicalSolver& donorBase, int shared,
@@ -328,8 +463,9 @@ SolveStatus NativeSolver::Impl::solveSharedLevels(const Hierarchy& h, const Hier
   const int L = static_cast<int>(h.levels.size());
   bool fits = s_.damping > 0.0 && d && d != this && shared > 0 && shared <= L && d->ckReusable_ &&
               d->ckLevels_ >= shared && d->n_ == h.n && d->s_.damping == s_.damping &&
-              d->s_.violationSlack == s_.violationSlack && d->s_.rankTolerance == s_.rankTolerance &&
-              d->s_.feasibilityTolerance == s_.feasibilityTolerance && d->s_.rankHysteresis == s_.rankHysteresis;
+              d->s_.violationSlack == s_.violationSlack && d->s_.softHold == s_.softHold &&
+              d->s_.rankTolerance == s_.rankTolerance && d->s_.feasibilityTolerance == s_.feasibilityTolerance &&
+              d->s_.rankHysteresis == s_.rankHysteresis;
   for (int k = 0; fits && k < shared; ++k) fits = d->rows_[k] == h.levels[k].rows();
   if (!fits) return solve(h, out);
   using Clock = std::chrono::steady_clock;
@@ -352,6 +488,11 @@ SolveStatus NativeSolver::Impl::solveSharedLevels(const Hierarchy& h, const Hier
   cLo_.head(rowsAbove) = d->cLo_.head(rowsAbove);
   cUp_.head(rowsAbove) = d->cUp_.head(rowsAbove);
   ckX_.leftCols(shared) = d->ckX_.leftCols(shared);
+  nSoft_ = d->softEnd_[shared - 1];
+  softD_.leftCols(nSoft_) = d->softD_.leftCols(nSoft_);
+  softC_.head(nSoft_) = d->softC_.head(nSoft_);
+  softW_.head(nSoft_) = d->softW_.head(nSoft_);
+  std::copy(d->softEnd_.begin(), d->softEnd_.begin() + shared, softEnd_.begin());
   return solveDamped(h, out, start, shared);
 }
 
@@ -363,6 +504,7 @@ SolveStatus NativeSolver::Impl::solveDamped(const Hierarchy& h, HierarchySolutio
     if (!warm) x_.setZero();
     U_.setIdentity();
     nF_ = 0;
+    nSoft_ = 0;
     std::fill(frozen_.begin(), frozen_.end(), 0);
   }
   nW_ = 0;  // a working set is only a start: every level may begin without one
@@ -376,7 +518,10 @@ SolveStatus NativeSolver::Impl::solveDamped(const Hierarchy& h, HierarchySolutio
   bool stopped = false;
   for (int k = first; k < L_ && !stopped; ++k) {
     if (nF_ == n_) {  // x is fixed: no level below can change it
-      for (int j = k; j < L_; ++j) ckX_.col(j) = x_;
+      for (int j = k; j < L_; ++j) {
+        ckX_.col(j) = x_;
+        softEnd_[j] = nSoft_;
+      }
       ckLevels_ = L_;
       solved = L_;
       break;
@@ -466,6 +611,7 @@ SolveStatus NativeSolver::Impl::solveDamped(const Hierarchy& h, HierarchySolutio
     }
     if (stopped) break;
     dampedFreeze(h, k);
+    softEnd_[k] = nSoft_;
     if (any && !(k == 0 && h.hasHardLevel())) ++levelSolves;
     ckX_.col(k) = x_;
     ckLevels_ = solved = k + 1;

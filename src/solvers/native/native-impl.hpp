@@ -86,6 +86,7 @@ class NativeSolver::Impl {
   bool dampedUpdateOwn(const Hierarchy& h, int k);              // level k's inequality rows in/out of its least squares
   int dampedRelease(const Hierarchy& h, int k, double lambda);  // W position of a wrong-sign multiplier, or -1
   void dampedFreeze(const Hierarchy& h, int k);                 // level k done: fix or bound its rows
+  void dampedHoldSoftly(int k, int equalities);                 // its equality rows (eqRows_) by direction
   double dampedTarget(const Level& lv, int row) const;
   bool impliedInFreedom(int row, int q) const;  // the row's part in the freedom W leaves is below the rank tolerance
 
@@ -145,8 +146,16 @@ class NativeSolver::Impl {
   Eigen::VectorXd cLo_, cUp_;        // per row: a constraint row's bounds
   Eigen::MatrixXd Bt_, Y_, G_;       // Zᵀ C_Wᵀ and its QR; Z Q; the level's stacked least squares and its QR
   Eigen::VectorXd tauW_, rhs_, e_, p_, tauG_, u_;
-  Eigen::MatrixXd Sm_;       // 2n x n: the few-rows step's small least squares
-  Eigen::MatrixXd ckX_;      // n x L: x after each level of the last damped solve
+  Eigen::MatrixXd Sm_;   // 2n x n: the few-rows step's small least squares
+  Eigen::MatrixXd ckX_;  // n x L: x after each level of the last damped solve
+  // Softly held directions (NativeSettings::softHold): unit d (columns of
+  // softD_), the value held c, the square root of the weight; softEnd_[k]:
+  // how many the levels up to k hold. eqRows_/softF_: a level's equality
+  // rows and their parts in Z (n x rows) while it freezes.
+  Eigen::MatrixXd softD_, softF_;
+  Eigen::VectorXd softC_, softW_;
+  int nSoft_ = 0;
+  std::vector<int> softEnd_, eqRows_;
   int ckLevels_ = 0;         // levels of the last damped solve with a checkpoint
   bool ckReusable_ = false;  // the last solve left a checkpoint a later solve may start from
 };

@@ -19,6 +19,8 @@ NativeSolver::Impl::Impl(NativeSettings settings) : s_(settings) {
     throw std::invalid_argument("NativeSettings::damping must be finite and >= 0");
   if (!(s_.violationSlack >= 0.0) || !std::isfinite(s_.violationSlack))
     throw std::invalid_argument("NativeSettings::violationSlack must be finite and >= 0");
+  if (!(s_.softHold >= 0.0) || !std::isfinite(s_.softHold))
+    throw std::invalid_argument("NativeSettings::softHold must be finite and >= 0");
 }
 
 void NativeSolver::Impl::reset() {
@@ -395,7 +397,7 @@ SolveStatus NativeSolver::solveReusing(const Hierarchy& h, const Reuse& hint, Hi
 }
 SolverCapabilities NativeSolver::capabilities() const {
   const double damping = impl_->s_.damping;
-  return {damping > 0.0, damping == 0.0};
+  return {damping > 0.0, damping == 0.0, !(damping > 0.0 && impl_->s_.softHold > 0.0)};
 }
 bool NativeSolver::lastReusedFactorization() const { return impl_->reusedFactors_; }
 void NativeSolver::reset() { impl_->reset(); }
