@@ -15,10 +15,12 @@ constexpr double kMaxBraking = 1e4;
 
 // The largest q̈ after which a joint `room` (>= 0) short of its limit,
 // moving toward it at v, can still stop before it braking at a (> 0).
+// Past stopping (no q̈ can), the q̈ that comes closest, −v/dt − a/2: the
+// same value the bound reaches as stopping becomes impossible, so the
+// bound is continuous in the state.
 double viableUpper(double room, double v, double a, double dt) {
   const double disc = a * (a * dt * dt - 4.0 * v * dt + 8.0 * room);
-  if (disc < 0.0) return -a;  // past stopping: brake as hard as counted on
-  return -v / dt - 0.5 * a + std::sqrt(disc) / (2.0 * dt);
+  return -v / dt - 0.5 * a + (disc > 0.0 ? std::sqrt(disc) / (2.0 * dt) : 0.0);
 }
 
 // The deceleration of joint j alone (the others held) that the torque

@@ -17,7 +17,9 @@
 //             the limit); the margin takes the overshoot that costs.
 //             a_b is brakingShare of the deceleration of that joint alone
 //             (the others held) that the torque limits allow at this state,
-//             min_i (τ_max,i ∓ h_i) / |M_ij|, at least minBraking.
+//             min_i (τ_max,i ∓ h_i) / |M_ij|, at least minBraking. Where
+//             no q̈ can stop it in time, the bound is the q̈ that comes
+//             closest (continuous with the bound where one still can).
 // Inverse kinematics (x = q̇):
 //   max(−v_max, (q_min − q)/dt) <= q̇ <= min(v_max, (q_max − q)/dt).
 //
