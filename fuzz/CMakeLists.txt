@@ -27,12 +27,12 @@ foreach(t IN LISTS HQP_FUZZ_TARGETS)
       add_test(NAME fuzz.mutants.${t} COMMAND replay-${t} --mutations 40 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t}
                                               ${hqp_fuzz_seeds_${t}})
     endif()
-    # Every solver (and the native solver's damped mode); in Debug (the sanitizer build) without ProxQP, whose
+    # Every solver (and the native solver's damped mode, exact and soft); in Debug (the sanitizer build) without ProxQP, whose
     # unoptimised templates take minutes on the corpus there.
     if(CMAKE_BUILD_TYPE STREQUAL "Debug")
-      set(solvers "native,native-damped,qpoases,eiquadprog")
+      set(solvers "native,native-damped,native-soft,qpoases,eiquadprog")
     else()
-      set(solvers "native,native-damped,proxqp,qpoases,eiquadprog")
+      set(solvers "native,native-damped,native-soft,proxqp,qpoases,eiquadprog")
     endif()
     set_tests_properties(fuzz.replay.${t} PROPERTIES ENVIRONMENT "HQP_FUZZ_SOLVERS=${solvers}")
   endif()

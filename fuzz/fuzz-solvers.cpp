@@ -12,9 +12,12 @@
 //    active set; the fuzzer found such a case (native, a rank-4-vs-3 level; kept in fuzz/regressions/solvers/), the
 //    remedy being damping or rank hysteresis.
 // HQP_FUZZ_SOLVERS (comma-separated) picks the solvers ("native-damped": the
-// native solver with damping 0.05; the strict-priority check holds there as
-// the damped semantics defines it, with its violation slack). The default, for libFuzzer, is native,
-// native-damped and qpoases: ProxQP's header-only templates, compiled
+// native solver with damping 0.05 and every direction held exactly, soft
+// hold 0: the strict-priority check holds there as the damped semantics
+// defines it, with its violation slack; "native-soft": damping 0.05 with the
+// default soft hold, whose lower levels may move a higher level's weak
+// directions by design: every check but strict priority). The default, for libFuzzer, is native,
+// native-damped, native-soft and qpoases: ProxQP's header-only templates, compiled
 // with the fuzzer's instrumentation, take ~3 s per input (0 exec/s), and
 // eiquadprog's active-set loop can cycle forever on degenerate input (the
 // library's limitation: 1 problem in 100 000 of `make stress`). The replay of
@@ -106,16 +109,17 @@ double levelScale(const Level& l, const Eigen::VectorXd& x) {
 std::vector<std::string> solversToFuzz() {
   std::vector<std::string> out;
   const char* env = std::getenv("HQP_FUZZ_SOLVERS");
-  std::stringstream ss(env ? env : "native,native-damped,qpoases");
+  std::stringstream ss(env ? env : "native,native-damped,native-soft,qpoases");
   for (std::string name; std::getline(ss, name, ',');)
     if (!name.empty()) out.push_back(name);
   return out;
 }
 
 std::unique_ptr<hqp::HierarchicalSolver> makeFuzzSolver(const std::string& name) {
-  if (name == "native-damped") {
+  if (name == "native-damped" || name == "native-soft") {
     hqp::SolverSettings s;
     s.native.damping = 0.05;
+    if (name == "native-damped") s.native.softHold = 0.0;
     return hqp::makeSolver("native", s);
   }
   return hqp::makeSolver(name);
@@ -144,7 +148,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // Strict priority: levels below k leave level k's residual as it is on 0..k alone
     // (damped: they may add the violation slack to it).
     const double give = name == "native-damped" ? hqp::NativeSettings{}.violationSlack : 0.0;
-    for (std::size_t k = 0; k + 1 < h.levels.size(); ++k) {
+    for (std::size_t k = 0; name != "native-soft" && k + 1 < h.levels.size(); ++k) {
       Hierarchy top(h.n);
       top.levels.assign(h.levels.begin(), h.levels.begin() + static_cast<long>(k) + 1);
       auto fresh = makeFuzzSolver(name);

@@ -184,6 +184,7 @@ foreach(case
     "bad-key-for-type:12: transitions.0..level: unknown key; known here: at, type, duration, profile, task"
     "bad-nesting:11: nested deeper than 64 levels of brackets"
     "bad-floating-base:2: robot: 'go2' has a floating base; scenarios run fixed-base robots only"
+    "bad-soft-hold-strict:5: soft_hold: applies to the damped mode only: set damping > 0"
     "bad-reorder-split:10: transitions.0..order: task 'ee' is split against singularities and keeps its rank in a reorder; here it would move against 'posture'")
   string(FIND "${case}" ":" colon)
   string(SUBSTRING "${case}" 0 ${colon} file)

@@ -10,8 +10,9 @@
 // those that start inside), no joint faster than 1.05 x its URDF limit. Reported: the distribution of the worst torque
 // step at 2R / at R, limit excess, speed ratio, requests queued and their waits.
 //
-//   hqp-scenario-stress [--scenarios N] [--seed S] [--keep DIR] [--quiet] [--damping L]
-// (--damping: every scenario with damping L, the strict hierarchy otherwise)
+//   hqp-scenario-stress [--scenarios N] [--seed S] [--keep DIR] [--quiet] [--damping L] [--soft-hold K]
+// (--damping: every scenario with damping L, the strict hierarchy otherwise;
+// --soft-hold: with it, the damped mode's soft hold K instead of the default)
 // exit 0 when every check holds.
 #include <algorithm>
 #include <cmath>
@@ -79,7 +80,7 @@ std::string levels(const std::vector<std::vector<std::string>>& st) {
 }
 
 // A random scenario and the number of requests in it.
-std::string drawScenario(std::mt19937& rng, int index, double rate, double damping, int& requests) {
+std::string drawScenario(std::mt19937& rng, int index, double rate, double damping, double softHold, int& requests) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const RobotInfo& info = robots()[index % 3];
   const hqp::RobotModel& robot = [&]() -> const hqp::RobotModel& {
@@ -91,6 +92,7 @@ std::string drawScenario(std::mt19937& rng, int index, double rate, double dampi
   std::ostringstream y;
   y << "name: stress" << index << "\nrobot: " << info.name << "\nrate_hz: " << rate << "\n";
   if (damping > 0.0) y << "damping: " << damping << "\n";
+  if (damping > 0.0 && softHold >= 0.0) y << "soft_hold: " << softHold << "\n";
   std::vector<double> q0;
   for (const hqp::JointInfo& j : robot.joints()) {
     if (j.continuous()) {
@@ -311,7 +313,7 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   std::string keep;
   bool quiet = false;
-  double damping = 0.0;
+  double damping = 0.0, softHold = -1.0;  // < 0: the default
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--scenarios" && i + 1 < argc)
@@ -324,8 +326,12 @@ int main(int argc, char** argv) {
       quiet = true;
     else if (a == "--damping" && i + 1 < argc)
       damping = std::atof(argv[++i]);
+    else if (a == "--soft-hold" && i + 1 < argc)
+      softHold = std::atof(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--scenarios N] [--seed S] [--keep DIR] [--quiet] [--damping L]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--scenarios N] [--seed S] [--keep DIR] [--quiet] [--damping L] [--soft-hold K]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -342,9 +348,9 @@ int main(int argc, char** argv) {
     int n = 0;
     std::mt19937 draw(rng());
     std::mt19937 again = draw;
-    const std::string coarse = drawScenario(draw, i, rate, damping, n);
+    const std::string coarse = drawScenario(draw, i, rate, damping, softHold, n);
     int n2 = 0;
-    const std::string fine = drawScenario(again, i, 2 * rate, damping, n2);
+    const std::string fine = drawScenario(again, i, 2 * rate, damping, softHold, n2);
     const std::string dir = root + "/" + std::to_string(i);
     const Metrics a = runOne(coarse, dir + "/1000", true), b = runOne(fine, dir + "/2000", true);
     requests += n;

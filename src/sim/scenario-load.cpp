@@ -352,8 +352,8 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
   }
   if (!root.IsMap()) throw ScenarioError(path + ": expected a mapping at the top level");
   doc.only(root, "",
-           {"name", "robot", "rate_hz", "duration", "initial_q_deg", "solver", "damping", "formulation", "tasks",
-            "stack", "joint_limits", "joint_bounds", "obstacles", "obstacle_avoidance", "transitions"});
+           {"name", "robot", "rate_hz", "duration", "initial_q_deg", "solver", "damping", "soft_hold", "formulation",
+            "tasks", "stack", "joint_limits", "joint_bounds", "obstacles", "obstacle_avoidance", "transitions"});
 
   const std::string scenarioName = doc.get<std::string>(root, "name", std::filesystem::path(path).stem().string(), "");
   const std::string robotName = doc.as<std::string>(doc.req(root, "robot", ""), "robot");
@@ -405,10 +405,17 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
   sc.solver = solver;
   const double damping = doc.num(root, "damping", 0.0, "");
   if (!(damping >= 0.0) || !std::isfinite(damping)) doc.fail(root["damping"], "damping", "must be finite and >= 0");
+  const double softHold = doc.num(root, "soft_hold", NativeSettings{}.softHold, "");
+  if (root["soft_hold"]) {
+    if (!(softHold >= 0.0) || !std::isfinite(softHold))
+      doc.fail(root["soft_hold"], "soft_hold", "must be finite and >= 0");
+    if (damping == 0.0) doc.fail(root["soft_hold"], "soft_hold", "applies to the damped mode only: set damping > 0");
+  }
   TransitionStack::SolverFactory factory;
   try {
     SolverSettings settings;
     settings.setDamping(damping);
+    settings.setSoftHold(softHold);
     factory = solverFactory(solver, settings);
   } catch (const std::invalid_argument& e) {
     if (!opt.solver.empty()) throw ScenarioError(path + ": --solver " + opt.solver + ": " + e.what());
