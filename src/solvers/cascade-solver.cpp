@@ -173,7 +173,7 @@ void CascadeSolver::fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x
         break;
       case RowKind::Equality:
         if (soft)
-          eqRows_[equalities++] = i;
+          eqRows_[equalities++] = r;
         else
           fixEquality(lv, i, r, x);
         break;
@@ -196,10 +196,7 @@ void CascadeSolver::fixLevel(const Hierarchy& h, int k, const Eigen::VectorXd& x
       }
     }
   }
-  if (soft) {
-    for (int j = 0; j < equalities; ++j) eqRows_[j] += offset_[k];  // stacked rows from here
-    holdSoftly(h, k, x, equalities);
-  }
+  if (soft) holdSoftly(h, k, x, equalities);
   softEnd_[k] = nSoft_;
 }
 

@@ -354,17 +354,11 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedFreeze(const Hierarchy& h, int k
     if (nz == 0) continue;
     // Its component in Z; if independent, a reflection turns Z so that its
     // first column is that direction, which then joins the frozen span.
-    double* Z = U_.data() + static_cast<long>(nF_) * n_;
-    const double* a = Ar_.data() + static_cast<long>(row) * n_;
-    for (int c = 0; c < nz; ++c) h_[c] = hh::dot(Z + static_cast<long>(c) * n_, a, n_);
+    zCoordinates(Ar_.data() + static_cast<long>(row) * n_);
     const double tol = s_.rankTolerance * scale_[row] / (wasFrozen_[row] ? hyst : 1.0);
     const bool independent = std::sqrt(hh::dot(h_.data(), h_.data(), nz)) > tol;
     wasFrozen_[row] = independent;
-    if (!independent) continue;
-    const double tau = hh::make(h_.data(), nz);
-    hh::applyRight(Z, n_, n_, nz, h_.data() + 1, tau, work_.data());
-    ++nF_;
-    ++frozen_[k];
+    if (independent) freezeCoordinates(k);
   }
   if (equalities > 0) dampedHoldSoftly(k, equalities);
 }
@@ -378,7 +372,6 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedHoldSoftly(int k, int equalities
   // weak ones are held with their weight.
   const int nz = n_ - nF_;
   if (nz == 0) return;
-  double* Z = U_.data() + static_cast<long>(nF_) * n_;
   double* F = softF_.data();
   double big = 0.0;
   const bool rowsSide = equalities > nz;  // Jacobi on B's nz columns
@@ -387,19 +380,12 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedHoldSoftly(int k, int equalities
   for (int j = 0; j < equalities; ++j) {
     const int row = eqRows_[j];
     big = std::max(big, scale_[row]);
-    const double* a = Ar_.data() + static_cast<long>(row) * n_;
-    for (int c = 0; c < nz; ++c) h_[c] = hh::dot(Z + static_cast<long>(c) * n_, a, n_);
+    zCoordinates(Ar_.data() + static_cast<long>(row) * n_);
     if (rowsSide) {
       for (int c = 0; c < nz; ++c) B[j + static_cast<long>(c) * equalities] = h_[c];
       continue;
     }
-    double* f = F + static_cast<long>(j) * n_;
-    for (int i = 0; i < n_; ++i) f[i] = 0.0;
-    for (int c = 0; c < nz; ++c) {
-      const double hc = h_[c];
-      const double* z = Z + static_cast<long>(c) * n_;
-      for (int i = 0; i < n_; ++i) f[i] += hc * z[i];
-    }
+    fromZ(h_.data(), 1.0, F + static_cast<long>(j) * n_);
   }
   int count = equalities;
   if (rowsSide) {
@@ -409,14 +395,7 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedHoldSoftly(int k, int equalities
     // F's column c = σ_c d_c = Z (σ_c v_c), σ_c = |B's column c|.
     for (int c = 0; c < nz; ++c) {
       const double* bc = B + static_cast<long>(c) * equalities;
-      const double sc = std::sqrt(hh::dot(bc, bc, equalities));
-      double* f = F + static_cast<long>(c) * n_;
-      for (int i = 0; i < n_; ++i) f[i] = 0.0;
-      for (int r = 0; r < nz; ++r) {
-        const double w = sc * V[r + static_cast<long>(c) * nz];
-        const double* z = Z + static_cast<long>(r) * n_;
-        for (int i = 0; i < n_; ++i) f[i] += w * z[i];
-      }
+      fromZ(V + static_cast<long>(c) * nz, std::sqrt(hh::dot(bc, bc, equalities)), F + static_cast<long>(c) * n_);
     }
     count = nz;
   } else {
@@ -446,14 +425,34 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedHoldSoftly(int k, int equalities
     ++nSoft_;
   }
   for (int j = 0; j < nStrong && nF_ < n_; ++j) {
-    const double* d = F + static_cast<long>(j) * n_;
-    const int left = n_ - nF_;
-    Z = U_.data() + static_cast<long>(nF_) * n_;
-    for (int c = 0; c < left; ++c) h_[c] = hh::dot(Z + static_cast<long>(c) * n_, d, n_);
-    const double tau = hh::make(h_.data(), left);
-    hh::applyRight(Z, n_, n_, left, h_.data() + 1, tau, work_.data());
-    ++nF_;
-    ++frozen_[k];
+    zCoordinates(F + static_cast<long>(j) * n_);
+    freezeCoordinates(k);
+  }
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::zCoordinates(const double* a) {
+  const double* Z = U_.data() + static_cast<long>(nF_) * n_;
+  for (int c = 0; c < n_ - nF_; ++c) h_[c] = hh::dot(Z + static_cast<long>(c) * n_, a, n_);
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::freezeCoordinates(int k) {
+  // A reflection turns Z so that its first column is the direction h_
+  // gives; that column joins the frozen span.
+  const int nz = n_ - nF_;
+  double* Z = U_.data() + static_cast<long>(nF_) * n_;
+  const double tau = hh::make(h_.data(), nz);
+  hh::applyRight(Z, n_, n_, nz, h_.data() + 1, tau, work_.data());
+  ++nF_;
+  ++frozen_[k];
+}
+
+void NativeSolver::Impl::fromZ(const double* coords, double scale, double* out) const {
+  const double* Z = U_.data() + static_cast<long>(nF_) * n_;
+  for (int i = 0; i < n_; ++i) out[i] = 0.0;
+  for (int c = 0; c < n_ - nF_; ++c) {
+    const double w = scale * coords[c];
+    const double* z = Z + static_cast<long>(c) * n_;
+    for (int i = 0; i < n_; ++i) out[i] += w * z[i];
   }
 }
 
