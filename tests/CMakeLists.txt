@@ -155,6 +155,26 @@ foreach(sc joint_limit:2.5 singularity:6.5 obstacle:4 swap:7)
   set_tests_properties(${setups} PROPERTIES FIXTURES_SETUP runs.${name})
   set_tests_properties(run.${name}.check PROPERTIES FIXTURES_REQUIRED runs.${name})
 endforeach()
+# The legged scenarios (a floating base on the contact plant, a foot lifted
+# and put back by lift / place requests), whole, both ways, then checked by
+# check-legged-runs.py: torque and force steps 10x below the abrupt run's,
+# forces in their cones, the contact off and unloaded, then back on where it
+# was lifted, references tracked, no allocation (where counted). Under the
+# sanitizers the Go2 only (a Talos run takes minutes there).
+set(legged_runs go2_lift_leg)
+if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
+  list(APPEND legged_runs talos_lift_foot)
+endif()
+foreach(name ${legged_runs})
+  set(o ${CMAKE_CURRENT_BINARY_DIR}/runs/${name})
+  set(yaml ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml)
+  add_test(NAME run.${name}.transition COMMAND ${HQP_BIN} run ${yaml} --no-plots --out ${o}/with)
+  add_test(NAME run.${name}.abrupt COMMAND ${HQP_BIN} run ${yaml} --no-plots --no-transition --out ${o}/without)
+  add_test(NAME run.${name}.check COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check-legged-runs.py
+           ${o}/with ${o}/without --places 1 --counted ${counted})
+  set_tests_properties(run.${name}.transition run.${name}.abrupt PROPERTIES FIXTURES_SETUP runs.${name})
+  set_tests_properties(run.${name}.check PROPERTIES FIXTURES_REQUIRED runs.${name})
+endforeach()
 # Values the parser passes but the run refuses, and files or output
 # directories that cannot be used: a message naming the file, exit 2, no abort.
 set(BADS ${CMAKE_CURRENT_SOURCE_DIR}/bad-scenarios)
@@ -183,7 +203,14 @@ foreach(case
     "bad-replace-gone:13: transitions.1..task: task 'posture' is not in the stack; the stack then holds ..ee.."
     "bad-key-for-type:12: transitions.0..level: unknown key; known here: at, type, duration, profile, task"
     "bad-nesting:11: nested deeper than 64 levels of brackets"
-    "bad-floating-base:2: robot: 'go2' has a floating base; scenarios run fixed-base robots only"
+    "bad-floating-base:2: robot: 'go2' has a floating base: give its"
+    "bad-contacts-fixed-base:6: contacts: 'panda' is fixed to the world; contacts need a floating base"
+    "bad-com-fixed-base:6: tasks.0..type: a 'com' task needs a floating-base robot"
+    "bad-motion-order:7: tasks.0..motion.1..start: starts before the piece before it ends"
+    "bad-lift-unknown-contact:17: transitions.0..contact: unknown contact 'FX' .contacts: FL, FR, RL, RR."
+    "bad-lift-twice:18: transitions.1..contact: contact 'FL' is off by then .lifted before."
+    "bad-place-contact-on:17: transitions.0..contact: contact 'FL' is on by then .not lifted before."
+    "bad-lift-during-com-motion:17: transitions.0..at: the centre-of-mass task 'com' follows its motion until 1.5"
     "bad-soft-hold-strict:5: soft_hold: applies to the damped mode only: set damping > 0"
     "bad-reorder-split:10: transitions.0..order: task 'ee' is split against singularities and keeps its rank in a reorder; here it would move against 'posture'")
   string(FIND "${case}" ":" colon)

@@ -3,7 +3,8 @@ expects: joint torques, the joint with the largest torque jump with and
 without transitions (Fig. 7b, 10b), joint angles against the limits the run
 kept, the activation beta of every task that moved and the task errors,
 end-effector tracking (Fig. 7c, 8b), the manipulability of split tasks
-(Fig. 8b) and the obstacle distance against d_ref (Fig. 9c).
+(Fig. 8b), the obstacle distance against d_ref (Fig. 9c) and, for a floating
+base, the contact forces with their activations and the base height.
 
 Usage: python -m hqp.plot DIR [DIR_WITHOUT_TRANSITION [DIR_WITHOUT_AVOIDANCE]]
 """
@@ -130,6 +131,22 @@ def plot_run(run_dir, other=None, no_avoidance=None):
         a1.legend(loc="lower left", fontsize=7)
         a2.legend(loc="lower right", fontsize=7)
         written.append(save(fig, run_dir, f"singularity_{task}.png"))
+
+    contacts = [k[3:] for k in columns(log, "fz_")]
+    if contacts:  # a floating base: each contact's normal force and activation, the base's height
+        fig, (a1, a2, a3) = plt.subplots(3, 1, sharex=True, figsize=(9, 7))
+        for c in contacts:
+            line, = a1.plot(t, log[f"fz_{c}"], label=c)
+            if olog is not None and f"fz_{c}" in olog:
+                a1.plot(olog["time"], olog[f"fz_{c}"], "--", color=line.get_color(), alpha=0.7,
+                        label=f"{c} without transition")
+            a2.plot(t, log[f"gamma_{c}"], color=line.get_color(), label=c)
+        a1.set(ylabel="normal force [N]", title=f"{name}: contact forces (world z) and activations")
+        a1.legend(fontsize=7, ncol=2)
+        a2.set(ylabel="γ", ylim=(-0.05, 1.05))
+        a3.plot(t, log["base_z"], color="tab:blue", label="base height")
+        a3.set(xlabel="time [s]", ylabel="base z [m]")
+        written.append(save(fig, run_dir, "contacts.png"))
 
     if "obstacle_distance" in log:
         fig, ax = plt.subplots(figsize=(9, 4))

@@ -448,5 +448,7 @@ NB_MODULE(_hqp, m) {
       .def("queuedContactChanges", &InverseDynamics::queuedContactChanges, "contact"_a,
            "Changes of the contact waiting for the one running to end.")
       .def("droppedContactChanges", &InverseDynamics::droppedContactChanges,
-           "Queued changes no longer valid at their turn, with the reason.");
+           "Queued changes no longer valid at their turn, with the reason.")
+      .def("tookUpContactRequest", &InverseDynamics::tookUpContactRequest,
+           "The last step started a queued contact change or a lift's task swap (a stack request: it allocates).");
 }

@@ -137,12 +137,14 @@ ContactPhase InverseDynamics::contactPhase(const std::string& contact) const {
 }
 
 void InverseDynamics::advanceChanges(double t) {
+  tookUpContactRequest_ = false;
   for (int i = 0; i < contacts_.count(); ++i) {
     // A queued change whose turn has come: the contact is free and its time reached.
     while (changes_[i].phase == ContactPhase::Idle && !ramps_[i] && !pending_[i].empty() &&
            t >= pending_[i].front().t) {
       const PendingChange p = pending_[i].front();
       pending_[i].erase(pending_[i].begin());
+      tookUpContactRequest_ = true;
       try {
         startChange(i, p, t);
       } catch (const std::logic_error& e) {  // invalid_argument from the checks, logic_error from the stack
@@ -166,6 +168,7 @@ void InverseDynamics::advanceChanges(double t) {
         break;
       case ContactPhase::Releasing:
         if (!ramps_[i]) {  // γ reached 0 at the last step
+          tookUpContactRequest_ = true;
           try {
             replace(*c.leaving, c.coming, t, c.how.taskDuration, c.how.profile);
             c.phase = ContactPhase::Freeing;

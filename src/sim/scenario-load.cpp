@@ -9,6 +9,7 @@
 
 #include "hqp/solvers/make-solver.hpp"
 #include "hqp/tasks/joint-task.hpp"
+#include "hqp/tasks/momentum-task.hpp"
 #include "scenario-setup.hpp"
 #include "yaml-doc.hpp"
 
@@ -32,6 +33,12 @@ void motionAt(const Motion& m, double t, Eigen::Vector3d& p, Eigen::Vector3d& v,
   p = Eigen::Vector3d(m.a * (1.0 - c), m.b * sn, 0.0);
   v = Eigen::Vector3d(m.a * sn * thd, m.b * c * thd, 0.0);
   a = Eigen::Vector3d(m.a * (c * thd * thd + sn * thdd), m.b * (-sn * thd * thd + c * thdd), 0.0);
+}
+
+Eigen::Vector3d motionEndOffset(const Motion& m) {
+  Eigen::Vector3d p, v, a;
+  motionAt(m, m.start + m.duration, p, v, a);
+  return p;
 }
 
 TaskEntry* Scenario::find(const std::string& name) {
@@ -134,6 +141,45 @@ Obstacles loadObstacles(const Doc& doc, const YAML::Node& root, const RobotModel
   return out;
 }
 
+// A motion: one piece (a mapping) or a list of them in time order, each
+// offset_m counted from the start pose (an ellipse from where it begins).
+std::vector<Motion> loadMotion(const Doc& doc, const YAML::Node& mv, const std::string& where) {
+  std::vector<Motion> out;
+  Eigen::Vector3d reached = Eigen::Vector3d::Zero();  // the offset the pieces so far end at
+  auto piece = [&](const YAML::Node& n, const std::string& mw) {
+    Motion mo;
+    doc.only(n, mw, {"offset_m", "ellipse_m", "cycles", "start", "duration", "profile"});
+    if (const YAML::Node el = n["ellipse_m"]) {
+      const Eigen::VectorXd ab = doc.vector(el, mw + ".ellipse_m", 2);
+      mo.ellipse = true;
+      mo.a = ab[0];
+      mo.b = ab[1];
+      mo.cycles = doc.num(n, "cycles", 1.0, mw);
+      if (!(mo.cycles > 0)) doc.fail(n, mw + ".cycles", "must be > 0");
+      if (n["offset_m"]) doc.fail(n, mw, "give either offset_m or ellipse_m, not both");
+    } else {
+      mo.offset = doc.vector(doc.req(n, "offset_m", mw), mw + ".offset_m", 3) - reached;
+    }
+    mo.start = doc.num(n, "start", 0.0, mw);
+    mo.duration = doc.num(n, "duration", 1.0, mw);
+    if (!(mo.duration > 0)) doc.fail(n, mw + ".duration", "must be > 0");
+    mo.profile = n["profile"] ? doc.profile(n, mw) : Profile::Quintic;
+    if (!out.empty() && mo.start < out.back().start + out.back().duration)
+      doc.fail(n, mw + ".start",
+               "starts before the piece before it ends (at " + std::to_string(out.back().start + out.back().duration) +
+                   " s); list the pieces in time order");
+    reached += motionEndOffset(mo);
+    out.push_back(mo);
+  };
+  if (mv.IsSequence()) {
+    if (mv.size() == 0) doc.fail(mv, where, "an empty list; give one piece or more");
+    for (std::size_t i = 0; i < mv.size(); ++i) piece(mv[i], where + "[" + std::to_string(i) + "]");
+  } else {
+    piece(mv, where);
+  }
+  return out;
+}
+
 // A task of the file (tasks[i] at `where`): a frame or joint task with its
 // gains and motion, split against singularities when asked.
 TaskEntry loadTask(const Doc& doc, const YAML::Node& t, const std::string& where, std::string name,
@@ -145,6 +191,10 @@ TaskEntry loadTask(const Doc& doc, const YAML::Node& t, const std::string& where
     doc.only(t, where, {"name", "type", "frame", "mode", "kp", "kd", "motion", "singularity"});
   else if (type == "joints")
     doc.only(t, where, {"name", "type", "joints", "kp", "kd", "offset_deg", "singularity"});
+  else if (type == "com")
+    doc.only(t, where, {"name", "type", "kp", "kd", "motion"});
+  else if (type == "momentum")
+    doc.only(t, where, {"name", "type", "mode", "kd"});
   const double kp = doc.num(t, "kp", 100.0, where), kd = doc.num(t, "kd", 20.0, where);
   try {
     if (type == "frame") {
@@ -159,27 +209,7 @@ TaskEntry loadTask(const Doc& doc, const YAML::Node& t, const std::string& where
                                             doc.as<std::string>(doc.req(t, "frame", where), where + ".frame"), m);
       e.frame->setGains(kp, kd);
       e.task = e.frame;
-      if (const YAML::Node mv = t["motion"]) {
-        Motion mo;
-        const std::string mw = where + ".motion";
-        doc.only(mv, mw, {"offset_m", "ellipse_m", "cycles", "start", "duration", "profile"});
-        if (const YAML::Node el = mv["ellipse_m"]) {
-          const Eigen::VectorXd ab = doc.vector(el, mw + ".ellipse_m", 2);
-          mo.ellipse = true;
-          mo.a = ab[0];
-          mo.b = ab[1];
-          mo.cycles = doc.num(mv, "cycles", 1.0, mw);
-          if (!(mo.cycles > 0)) doc.fail(mv, mw + ".cycles", "must be > 0");
-          if (mv["offset_m"]) doc.fail(mv, mw, "give either offset_m or ellipse_m, not both");
-        } else {
-          mo.offset = doc.vector(doc.req(mv, "offset_m", mw), mw + ".offset_m", 3);
-        }
-        mo.start = doc.num(mv, "start", 0.0, where + ".motion");
-        mo.duration = doc.num(mv, "duration", 1.0, where + ".motion");
-        if (!(mo.duration > 0)) doc.fail(mv, where + ".motion.duration", "must be > 0");
-        mo.profile = mv["profile"] ? doc.profile(mv, where + ".motion") : Profile::Quintic;
-        e.motion = mo;
-      }
+      if (const YAML::Node mv = t["motion"]) e.motion = loadMotion(doc, mv, where + ".motion");
     } else if (type == "joints") {
       std::vector<std::string> joints;
       if (const YAML::Node j = t["joints"]) {
@@ -193,8 +223,26 @@ TaskEntry loadTask(const Doc& doc, const YAML::Node& t, const std::string& where
       if (const YAML::Node off = t["offset_deg"]) ref += doc.vector(off, where + ".offset_deg", jt->dim()) * kDeg;
       jt->setReference(ref);
       e.task = jt;
+    } else if (type == "com" || type == "momentum") {
+      if (!robot.floatingBase())
+        doc.fail(t["type"], where + ".type",
+                 "a '" + type + "' task needs a floating-base robot; '" + robot.name() + "' is fixed to the world");
+      if (type == "com") {
+        e.com = std::make_shared<CenterOfMassTask>(e.name, robot);
+        e.com->setGains(kp, kd);
+        e.task = e.com;
+        if (const YAML::Node mv = t["motion"]) e.motion = loadMotion(doc, mv, where + ".motion");
+      } else {
+        const std::string mode = doc.get<std::string>(t, "mode", "angular", where);
+        if (mode != "angular" && mode != "full") doc.fail(t["mode"], where + ".mode", "expected angular or full");
+        auto mt = std::make_shared<MomentumTask>(e.name, robot,
+                                                 mode == "full" ? MomentumTaskMode::Full : MomentumTaskMode::Angular);
+        mt->setGain(doc.num(t, "kd", 10.0, where));
+        e.task = mt;
+      }
     } else {
-      doc.fail(t["type"], where + ".type", "unknown task type '" + type + "' (expected frame or joints)");
+      doc.fail(t["type"], where + ".type",
+               "unknown task type '" + type + "' (expected frame, joints, com or momentum)");
     }
     e.parts = {e.task};
     if (const YAML::Node sg = t["singularity"]) {
@@ -314,6 +362,49 @@ std::vector<std::vector<std::string>> loadStack(const Doc& doc, const YAML::Node
   return planStack;
 }
 
+// The file's contacts (a floating base's feet): each a point or a surface
+// (four corners) with its friction pyramid and normal-force bounds.
+std::vector<ContactSettings> loadContacts(const Doc& doc, const YAML::Node& cn, const RobotModel& robot) {
+  std::vector<ContactSettings> out;
+  if (!cn.IsSequence() || cn.size() == 0) doc.fail(cn, "contacts", "expected a non-empty list of contacts");
+  for (std::size_t i = 0; i < cn.size(); ++i) {
+    const YAML::Node c = cn[i];
+    const std::string where = "contacts[" + std::to_string(i) + "]";
+    doc.only(c, where,
+             {"name", "frame", "type", "half_length_m", "half_width_m", "friction", "facets", "normal",
+              "min_normal_force_n", "max_normal_force_n"});
+    ContactSettings s;
+    s.frame = doc.as<std::string>(doc.req(c, "frame", where), where + ".frame");
+    s.name = doc.get<std::string>(c, "name", s.frame, where);
+    const std::string type = doc.get<std::string>(c, "type", "point", where);
+    if (type != "point" && type != "surface") doc.fail(c["type"], where + ".type", "expected point or surface");
+    s.surface = type == "surface";
+    if (!s.surface && (c["half_length_m"] || c["half_width_m"]))
+      doc.fail(c, where, "half_length_m and half_width_m are for a surface contact");
+    s.halfLength = doc.num(c, "half_length_m", s.halfLength, where);
+    s.halfWidth = doc.num(c, "half_width_m", s.halfWidth, where);
+    s.friction = doc.num(c, "friction", s.friction, where);
+    s.facets = doc.get<int>(c, "facets", s.facets, where);
+    if (const YAML::Node n = c["normal"]) s.normal = doc.vector(n, where + ".normal", 3);
+    // Any point may carry the whole weight unless told: the cap a placement opens up to.
+    s.minNormalForce = doc.num(c, "min_normal_force_n", s.minNormalForce, where);
+    s.maxNormalForce = doc.num(c, "max_normal_force_n", robot.mass() * 9.81, where);
+    if (!(s.halfLength > 0) || !(s.halfWidth > 0)) doc.fail(c, where, "half_length_m and half_width_m must be > 0");
+    for (const auto& other : out)
+      if (other.name == s.name)
+        doc.fail(c, where + ".name", "contact '" + s.name + "' defined twice");
+      else if (other.frame == s.frame)
+        doc.fail(c, where + ".frame", "frame '" + s.frame + "' already has a contact ('" + other.name + "')");
+    out.push_back(s);
+    try {
+      Contacts(robot, {s});
+    } catch (const std::invalid_argument& e) {
+      doc.fail(c, where, e.what());
+    }
+  }
+  return out;
+}
+
 // Refuses, before parsing, a text over the size limit or nested too deep.
 void checkLimits(const std::string& path, const std::string& text) {
   if (text.size() > kMaxFileBytes)
@@ -353,7 +444,8 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
   if (!root.IsMap()) throw ScenarioError(path + ": expected a mapping at the top level");
   doc.only(root, "",
            {"name", "robot", "rate_hz", "duration", "initial_q_deg", "solver", "damping", "soft_hold", "formulation",
-            "tasks", "stack", "joint_limits", "joint_bounds", "obstacles", "obstacle_avoidance", "transitions"});
+            "tasks", "stack", "joint_limits", "joint_bounds", "obstacles", "obstacle_avoidance", "contacts",
+            "force_regularization", "transitions"});
 
   const std::string scenarioName = doc.get<std::string>(root, "name", std::filesystem::path(path).stem().string(), "");
   const std::string robotName = doc.as<std::string>(doc.req(root, "robot", ""), "robot");
@@ -366,11 +458,13 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
   }());
   sc.name = scenarioName;
   RobotModel& robot = sc.robot;
-  if (robot.floatingBase())
-    doc.fail(root["robot"], "robot",
-             "'" + robotName +
-                 "' has a floating base; scenarios run fixed-base robots only (contacts are not "
-                 "modelled yet, so the robot would fall)");
+  const bool floating = robot.floatingBase();
+  if (floating && !root["contacts"])
+    doc.fail(
+        root["robot"], "robot",
+        "'" + robotName + "' has a floating base: give its `contacts` (where the world holds it), or it would fall");
+  if (!floating && root["contacts"])
+    doc.fail(root["contacts"], "contacts", "'" + robotName + "' is fixed to the world; contacts need a floating base");
   const int nv = robot.nv();
   const double rate = doc.num(root, "rate_hz", 2000.0, "");
   if (!(rate > 0) || !std::isfinite(rate)) doc.fail(root["rate_hz"], "rate_hz", "must be finite and > 0");
@@ -381,8 +475,11 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
   if (!(duration > 0)) doc.fail(root["duration"], "duration", "must be > 0");
   sc.duration = duration;
   // Joint angles in degrees, one per 1-dof joint (a continuous joint's too:
-  // q holds its (cos, sin)); q0 from them.
+  // q holds its (cos, sin)); q0 from them. A floating base starts at the
+  // robot's default configuration (the SRDF's standing pose), its joints
+  // there unless initial_q_deg gives them.
   sc.joints = robot.joints();
+  if (floating) sc.joints.erase(sc.joints.begin());  // the free flyer: logged as base_*, not as a joint
   for (const JointInfo& j : sc.joints)
     if (j.nv != 1)
       doc.fail(root["robot"], "robot",
@@ -390,10 +487,12 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
                    " degrees of freedom; `hqp run` takes robots with 1-dof joints only");
   Eigen::VectorXd& angles0 = sc.angles0;
   Eigen::VectorXd& q0 = sc.q0;
+  q0 = floating ? robot.defaultConfiguration() : robot.neutral();
   angles0 = Eigen::VectorXd::Zero(nv);
-  q0 = robot.neutral();
+  robot.anglesOf(q0, angles0);
+  const int joints = floating ? robot.actuatedDofs() : nv;
   if (root["initial_q_deg"]) {
-    angles0 = doc.vector(root["initial_q_deg"], "initial_q_deg (degrees, one per joint)", nv) * kDeg;
+    angles0.tail(joints) = doc.vector(root["initial_q_deg"], "initial_q_deg (degrees, one per joint)", joints) * kDeg;
     robot.fromAngles(angles0, q0);
   }
   if (duration * rate > static_cast<double>(kMaxTicks))
@@ -447,6 +546,10 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
   ids.period = dt;
   if (const YAML::Node jb = root["joint_bounds"]) loadJointBounds(doc, jb, robot, ids.jointBounds);
   if (opt.noJointBounds) ids.jointBounds.position = ids.jointBounds.velocity = false;
+  if (const YAML::Node cn = root["contacts"]) ids.contacts = loadContacts(doc, cn, robot);
+  ids.forceRegularization = doc.get<bool>(root, "force_regularization", ids.forceRegularization, "");
+  if (root["force_regularization"] && !floating)
+    doc.fail(root["force_regularization"], "force_regularization", "applies to contacts: a floating base only");
   sc.controller = std::make_unique<InverseDynamics>(robot, levels, factory, ids);
   InverseDynamics& id = *sc.controller;
   for (const auto& [part, level] : singularParts) id.insertStateDriven(part, level, false);

@@ -10,6 +10,62 @@
 
 namespace hqp::scenario {
 
+namespace {
+
+// A lift or place request's own fields (r at `where`) into q: the contact,
+// its hold and free tasks (q.task, q.other), the centre-of-mass task that
+// shifts (named, or the file's only one; null: none) and the durations.
+void loadContactChange(const Doc& doc, const YAML::Node& r, const std::string& where, Scenario& sc, Request& q,
+                       const RunOptions& opt) {
+  q.contact = doc.as<std::string>(doc.req(r, "contact", where), where + ".contact");
+  std::string known;
+  bool found = false;
+  for (const ContactSettings& c : sc.settings.contacts) {
+    found |= c.name == q.contact;
+    known += (known.empty() ? "" : ", ") + c.name;
+  }
+  if (!found)
+    doc.fail(r["contact"], where + ".contact", "unknown contact '" + q.contact + "' (contacts: " + known + ")");
+  q.task = doc.as<std::string>(doc.req(r, "hold", where), where + ".hold");
+  q.other = doc.as<std::string>(doc.req(r, "free", where), where + ".free");
+  for (const char* key : {"hold", "free"}) {
+    const std::string& name = std::string(key) == "hold" ? q.task : q.other;
+    const TaskEntry* e = sc.find(name);
+    if (!e) doc.fail(r[key], where + "." + key, "unknown task '" + name + "'");
+    if (e->singular) doc.fail(r[key], where + "." + key, "a split task (singularity) cannot be a contact's task");
+  }
+  if (q.task == q.other) doc.fail(r["free"], where + ".free", "the same task as hold");
+  if (const YAML::Node c = r["com"]) {
+    if (!c.IsNull()) {
+      q.com = doc.as<std::string>(c, where + ".com");
+      const TaskEntry* e = sc.find(q.com);
+      if (!e || !e->com) doc.fail(c, where + ".com", "'" + q.com + "' is not a centre-of-mass task of the file");
+    }
+  } else {
+    for (const TaskEntry& e : sc.tasks)
+      if (e.com) {
+        if (!q.com.empty())
+          doc.fail(r, where + ".com", "several centre-of-mass tasks: name the one that shifts (or com: null)");
+        q.com = e.name;
+      }
+  }
+  if (!q.com.empty() && sc.task(q.com).motionEnd() + sc.dt > q.at)
+    doc.fail(r["at"], where + ".at",
+             "the centre-of-mass task '" + q.com + "' follows its motion until " +
+                 std::to_string(sc.task(q.com).motionEnd()) + " s; a contact change that shifts it starts after");
+  auto seconds = [&](const char* key, double def) {
+    const double v = doc.num(r, key, def, where);
+    if (v < 0.0) doc.fail(r[key], where + "." + key, "must be >= 0");
+    return v;
+  };
+  const ContactChange how;
+  q.duration = opt.noTransition ? 0.0 : seconds("duration", how.duration);
+  q.taskDuration = opt.noTransition ? 0.0 : seconds("task_duration", how.taskDuration);
+  q.shiftDuration = seconds("shift_duration", how.shiftDuration);  // a reference's motion: kept without transitions
+}
+
+}  // namespace
+
 std::vector<Request> loadRequests(const Doc& doc, const YAML::Node& root, Scenario& sc,
                                   std::vector<std::vector<std::string>> planStack, const RunOptions& opt) {
   const double duration = sc.duration, rate = sc.rate;
@@ -38,8 +94,13 @@ std::vector<Request> loadRequests(const Doc& doc, const YAML::Node& root, Scenar
         doc.only(r, where, {"at", "type", "duration", "profile", "task"});
       else if (q.type == "replace")
         doc.only(r, where, {"at", "type", "duration", "profile", "task", "with"});
+      else if (q.type == "lift" || q.type == "place")
+        doc.only(
+            r, where,
+            {"at", "type", "duration", "profile", "contact", "hold", "free", "com", "shift_duration", "task_duration"});
       else
-        doc.fail(r["type"], where + ".type", "unknown request '" + q.type + "' (insert, remove, replace, reorder)");
+        doc.fail(r["type"], where + ".type",
+                 "unknown request '" + q.type + "' (insert, remove, replace, reorder, lift, place)");
       q.at = doc.number(doc.req(r, "at", where), where + ".at");
       if (q.at < 0.0 || q.at >= duration)
         doc.fail(r["at"], where + ".at", "must be within [0, " + std::to_string(duration) + ") s, the run's duration");
@@ -48,7 +109,9 @@ std::vector<Request> loadRequests(const Doc& doc, const YAML::Node& root, Scenar
       q.duration = opt.noTransition ? 0.0 : d;
       q.profile = doc.profile(r, where);
       q.tick = std::lround(q.at * rate);
-      if (q.type == "reorder") {
+      if (q.type == "lift" || q.type == "place") {
+        loadContactChange(doc, r, where, sc, q, opt);
+      } else if (q.type == "reorder") {
         const YAML::Node o = doc.req(r, "order", where);
         if (!o.IsSequence()) doc.fail(o, where + ".order", "expected a list of levels (lists of task names)");
         for (std::size_t k = 0; k < o.size(); ++k) {
@@ -93,12 +156,42 @@ std::vector<Request> loadRequests(const Doc& doc, const YAML::Node& root, Scenar
       }
       return out + "]";
     };
+    std::vector<bool> on(sc.settings.contacts.size(), true);  // the contacts' plan: on (γ > 0) or off
+    auto contactIndex = [&](const std::string& name) {
+      for (std::size_t c = 0; c < sc.settings.contacts.size(); ++c)
+        if (sc.settings.contacts[c].name == name) return c;
+      return sc.settings.contacts.size();
+    };
     for (std::size_t i : planOrder) {
       const Request& q = requests[i];
       const YAML::Node& r = requestNodes[i];
       const std::string where = "transitions[" + std::to_string(i) + "]";
       const std::string then = "; the stack then holds " + shown();
-      if (q.type == "insert") {
+      if (q.type == "lift" || q.type == "place") {
+        // The task swap of a contact change: hold -> free (lift) or back (place).
+        const bool lift = q.type == "lift";
+        const std::size_t c = contactIndex(q.contact);
+        if (on[c] != lift)
+          doc.fail(r["contact"], where + ".contact",
+                   "contact '" + q.contact + "' is " +
+                       (lift ? "off by then (lifted before)" : "on by then (not lifted before)"));
+        if (lift && std::count(on.begin(), on.end(), true) < 2)
+          doc.fail(r["contact"], where + ".contact",
+                   "lifting '" + q.contact + "' would leave no contact on to stand on");
+        const std::string& leaving = lift ? q.task : q.other;
+        const std::string& coming = lift ? q.other : q.task;
+        const char* leavingKey = lift ? "hold" : "free";
+        if (!holds(leaving))
+          doc.fail(r[leavingKey], where + "." + leavingKey, "task '" + leaving + "' is not in the stack" + then);
+        if (holds(coming))
+          doc.fail(r[lift ? "free" : "hold"], where + "." + (lift ? "free" : "hold"),
+                   "task '" + coming + "' is already in the stack" + then);
+        if (!q.com.empty() && !holds(q.com))
+          doc.fail(r["com"] ? r["com"] : r, where + ".com",
+                   "the centre-of-mass task '" + q.com + "' is not in the stack" + then);
+        for (auto& lv : planStack) std::replace(lv.begin(), lv.end(), leaving, coming);
+        on[c] = !lift;
+      } else if (q.type == "insert") {
         if (holds(q.task)) doc.fail(r["task"], where + ".task", "task '" + q.task + "' is already in the stack" + then);
         const int top = static_cast<int>(planStack.size()) - (q.newLevel ? 0 : 1);
         if (q.level < 0 || q.level > top)

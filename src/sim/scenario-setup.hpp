@@ -14,6 +14,7 @@
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/robot/collision.hpp"
 #include "hqp/sim/scenario.hpp"
+#include "hqp/tasks/center-of-mass-task.hpp"
 #include "hqp/tasks/frame-task.hpp"
 #include "hqp/tasks/joint-limit-task.hpp"
 #include "hqp/tasks/obstacle-task.hpp"
@@ -33,9 +34,11 @@ constexpr long kMaxTicks = 2'000'000;
 constexpr std::uintmax_t kMaxFileBytes = 1 << 20;
 constexpr int kMaxNesting = 64;
 
-// A frame task's reference: the start pose plus an offset reached along a
-// profile, or an ellipse in the xy plane through the start pose
+// One piece of a reference's motion: an offset (from where the pieces before
+// it left the reference) reached along a profile over [start, start +
+// duration], or an ellipse in the xy plane through that point
 // (offset(θ) = (a (1 − cos θ), b sin θ, 0), θ from 0 to 2π·cycles along the profile).
+// A task's motion is a list of pieces in time order; its offset is their sum.
 struct Motion {
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   double start = 0.0, duration = 1.0;
@@ -50,21 +53,28 @@ struct TaskEntry {
   std::vector<std::shared_ptr<Task>> parts;  // what the stack holds: the task, or its split parts
   std::shared_ptr<Task> singular;            // the state-driven singular part of a split task
   std::shared_ptr<SingularitySplit> split;
-  std::shared_ptr<FrameTask> frame;  // set for frame tasks
-  std::optional<Motion> motion;
+  std::shared_ptr<FrameTask> frame;       // set for frame tasks
+  std::shared_ptr<CenterOfMassTask> com;  // set for centre-of-mass tasks
+  std::vector<Motion> motion;             // a frame's or the centre of mass's (empty: it stays)
   FrameReference startPose;
+  CenterOfMassReference startCom;
+  double motionEnd() const { return motion.empty() ? 0.0 : motion.back().start + motion.back().duration; }
 };
 
-// Position, velocity and acceleration offsets of a motion at time t.
+// Position, velocity and acceleration offsets of a piece of motion at time t.
 void motionAt(const Motion& m, double t, Eigen::Vector3d& p, Eigen::Vector3d& v, Eigen::Vector3d& a);
+// The offset a piece has added at its end.
+Eigen::Vector3d motionEndOffset(const Motion& m);
 
 /// A timed request of the file, checked against the plan.
 struct Request {
   double at = 0.0, duration = 1.0;
   Profile profile = Profile::Cubic;
   std::string type;
-  std::vector<std::vector<std::string>> order;  // reorder
-  std::string task, other;                      // insert/remove/replace
+  std::vector<std::vector<std::string>> order;     // reorder
+  std::string task, other;                         // insert/remove/replace; lift/place: hold, free
+  std::string contact, com;                        // lift/place: the contact, the centre-of-mass task ("" none)
+  double shiftDuration = 1.0, taskDuration = 0.2;  // lift/place (duration: γ's ramp)
   int level = 0;
   bool newLevel = true;
   long tick = 0;
@@ -103,8 +113,8 @@ struct Scenario {
   RobotModel robot;
   std::vector<JointInfo> joints;
   double rate = 0.0, dt = 0.0, duration = 0.0;
-  Eigen::VectorXd angles0, q0;  // the start: joint angles (rad) and q
-  IdSettings settings;
+  Eigen::VectorXd angles0, q0;  // the start: joint coordinates (RobotModel::anglesOf, rad) and q
+  IdSettings settings;          // settings.contacts: where the world pushes (held by the plant from the start)
   std::unique_ptr<InverseDynamics> controller;
   std::vector<TaskEntry> tasks;            // as the file lists them
   std::vector<std::shared_ptr<Task>> top;  // the avoidance tasks' level (joint limits, obstacles)

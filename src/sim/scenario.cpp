@@ -51,9 +51,17 @@ struct Totals {
   std::vector<double> waits;          // s, how long each request that waited did
   std::size_t allocs = 0;             // in the control steps
   std::size_t requestAllocs = 0;      // in ticks that started a queued request (requests allocate)
+  // Contacts: per contact the smallest friction margin μ f_n − |f_t| of any
+  // of its points (N; < 0 outside the cone) and the largest total normal
+  // force; over all force variables the largest change in a tick.
+  std::vector<double> coneMargin, peakNormal;
+  double maxForceStep = 0.0;
+  double placementOffset = 0.0;  // m: how far a placed contact was from where it was lifted
+  int placements = 0;
 };
 
-// Every frame task starts at the pose of q0.
+// Every frame task starts at the pose of q0, a centre-of-mass task at q0's
+// centre of mass.
 void setStartPoses(Scenario& sc) {
   RobotData d = sc.robot.createData();
   sc.robot.update(d, sc.q0, Eigen::VectorXd::Zero(sc.robot.nv()));
@@ -61,21 +69,41 @@ void setStartPoses(Scenario& sc) {
     if (t.frame) {
       t.startPose = t.frame->currentAsReference(sc.robot, d);
       t.frame->setReference(t.startPose);
+    } else if (t.com) {
+      t.startCom = t.com->currentAsReference(sc.robot, d);
+      t.com->setReference(t.startCom);
     }
 }
 
-// The frame tasks' references at time t (start pose plus motion).
+// The references of the tasks with a motion at time t: the start pose plus
+// the motion's offset, written until the motion's end (after it the
+// reference stays where the motion left it, unless a contact change moves
+// a centre of mass's).
 void setReferences(Scenario& sc, double t) {
-  for (auto& e : sc.tasks)
-    if (e.motion) {
+  for (auto& e : sc.tasks) {
+    if (e.motion.empty() || t > e.motionEnd() + sc.dt) continue;  // (one tick at or past the end: at rest)
+    Eigen::Vector3d p = Eigen::Vector3d::Zero(), v = p, a = p;
+    for (const Motion& m : e.motion) {
       Eigen::Vector3d dp, dv, da;
-      motionAt(*e.motion, t, dp, dv, da);
-      FrameReference ref = e.startPose;
-      ref.position += dp;
-      ref.velocity.head<3>() = dv;
-      ref.acceleration.head<3>() = da;
-      e.frame->setReference(ref);
+      motionAt(m, t, dp, dv, da);
+      p += dp;
+      v += dv;
+      a += da;
     }
+    if (e.frame) {
+      FrameReference ref = e.startPose;
+      ref.position += p;
+      ref.velocity.head<3>() = v;
+      ref.acceleration.head<3>() = a;
+      e.frame->setReference(ref);
+    } else {
+      CenterOfMassReference ref = e.startCom;
+      ref.position += p;
+      ref.velocity = v;
+      ref.acceleration = a;
+      e.com->setReference(ref);
+    }
+  }
 }
 
 // A request of the file made to the controller at t (it may queue there).
@@ -97,6 +125,17 @@ void makeRequest(Scenario& sc, const Request& r, double t, const std::string& pa
       id.reorder(order, t, r.duration, r.profile);
     } else if (r.type == "insert") {
       id.insert(sc.task(r.task).task, r.level + (top.empty() ? 0 : 1), r.newLevel, t, r.duration, r.profile);
+    } else if (r.type == "lift" || r.type == "place") {
+      ContactChange how;
+      if (!r.com.empty()) how.com = sc.task(r.com).com;
+      how.shiftDuration = r.shiftDuration;
+      how.duration = r.duration;
+      how.taskDuration = r.taskDuration;
+      how.profile = r.profile;
+      if (r.type == "lift")
+        id.liftContact(r.contact, *sc.task(r.task).task, sc.task(r.other).task, t, how);
+      else
+        id.placeContact(r.contact, *sc.task(r.other).task, sc.task(r.task).task, t, how);
     } else if (r.type == "remove") {
       id.remove(*sc.task(r.task).task, t, r.duration, r.profile);
     } else {
@@ -108,19 +147,37 @@ void makeRequest(Scenario& sc, const Request& r, double t, const std::string& pa
   }
 }
 
+// The first entry of v that is a joint's (6 with a floating base).
+int firstJoint(const Scenario& sc) { return sc.robot.floatingBase() ? 6 : 0; }
+
+// Roll, pitch and yaw (rad, z-y-x) of a floating base's quaternion (x, y, z, w) in q.
+Eigen::Vector3d baseRpy(const Eigen::VectorXd& q) {
+  const double x = q[3], y = q[4], z = q[5], w = q[6];
+  return {std::atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+          std::asin(std::clamp(2.0 * (w * y - z * x), -1.0, 1.0)),
+          std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))};
+}
+
+// A task whose position log.csv shows beside its reference (x_, xd_): a
+// frame task that controls its frame's position, a centre-of-mass task.
+bool tracksPosition(const TaskEntry& e) { return e.com || (e.frame && e.frame->mode() != FrameTaskMode::Orientation); }
+
 void writeHeader(std::ostream& csv, const Scenario& sc) {
-  const int nv = sc.robot.nv();
+  const int joints = static_cast<int>(sc.joints.size());
   const TransitionStack& stack = sc.controller->transitions();
   csv << "time";
-  for (int j = 0; j < nv; ++j) csv << ",q" << j + 1;
-  for (int j = 0; j < nv; ++j) csv << ",dq" << j + 1;
-  for (int j = 0; j < nv; ++j) csv << ",tau" << j + 1;
+  for (int j = 0; j < joints; ++j) csv << ",q" << j + 1;
+  for (int j = 0; j < joints; ++j) csv << ",dq" << j + 1;
+  for (int j = 0; j < joints; ++j) csv << ",tau" << j + 1;
+  if (sc.robot.floatingBase()) csv << ",base_x,base_y,base_z,base_roll,base_pitch,base_yaw";
+  for (const ContactSettings& c : sc.settings.contacts)
+    csv << ",gamma_" << c.name << ",fx_" << c.name << ",fy_" << c.name << ",fz_" << c.name;
   for (int i = 0; i < stack.taskCount(); ++i) csv << ",beta_" << stack.taskName(i);
   for (const auto& t : sc.tasks) csv << ",err_" << t.name;
   for (const auto& t : sc.tasks)
     if (t.split) csv << ",manipulability_" << t.name;
   for (const auto& t : sc.tasks)
-    if (t.frame)
+    if (tracksPosition(t))
       csv << ",x_" << t.name << ",y_" << t.name << ",z_" << t.name << ",xd_" << t.name << ",yd_" << t.name << ",zd_"
           << t.name;
   if (!sc.obstacles.list.empty()) csv << ",obstacle_distance";
@@ -164,7 +221,8 @@ void writeSummary(const Scenario& sc, const RunOptions& opt, const Totals& tot) 
       lim.push_back(j.continuous() ? nlohmann::json(nullptr)
                                    : nlohmann::json({sc.robot.positionLower()[j.idxQ] / kDeg,
                                                      sc.robot.positionUpper()[j.idxQ] / kDeg}));
-    for (const auto& l : sc.limits) lim[l->jointIndex()] = {l->lowerLimit() / kDeg, l->upperLimit() / kDeg};
+    for (const auto& l : sc.limits)
+      lim[l->jointIndex() - firstJoint(sc)] = {l->lowerLimit() / kDeg, l->upperLimit() / kDeg};
     js["joint_limits_deg"] = lim;
     js["joint_limit_tasks"] = !sc.limits.empty();
     js["joint_limit_tasks_skipped"] = sc.limitsSkipped;  // joints without position limits
@@ -180,6 +238,25 @@ void writeSummary(const Scenario& sc, const RunOptions& opt, const Totals& tot) 
     js["obstacle_d_ref_m"] = sc.obstacles.settings.dRef;
     js["obstacle_avoidance"] = !sc.obstacles.tasks.empty();
     js["collision"] = sum.minObstacleDistance < 0.0;
+  }
+  js["floating_base"] = sc.robot.floatingBase();
+  if (!sc.settings.contacts.empty()) {
+    // Forces are the controller's (world axes); the plant holds the contacts that are on.
+    nlohmann::json cs = nlohmann::json::array();
+    const Contacts& c = sc.controller->contacts();
+    for (int i = 0; i < c.count(); ++i)
+      cs.push_back({{"name", c.settings(i).name},
+                    {"frame", c.settings(i).frame},
+                    {"surface", c.settings(i).surface},
+                    {"friction", c.settings(i).friction},
+                    {"min_cone_margin_n", tot.coneMargin[i]},
+                    {"peak_normal_force_n", tot.peakNormal[i]},
+                    {"activation_at_end", c.activation(i)}});
+    js["contacts"] = cs;
+    js["max_contact_force_step_n"] = tot.maxForceStep;
+    js["contact_placements"] = tot.placements;
+    js["max_placement_offset_m"] = tot.placementOffset;  // where a placed contact was held again vs where it was lifted
+    js["contact_changes_dropped"] = sc.controller->droppedContactChanges();
   }
   nlohmann::json rms;
   for (std::size_t i = 0; i < sc.tasks.size(); ++i)
@@ -205,11 +282,18 @@ void writeSummary(const Scenario& sc, const RunOptions& opt, const Totals& tot) 
 // moved; log.csv row by row, summary.json at the end.
 RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
   const RobotModel& robot = sc.robot;
-  const int nv = robot.nv();
+  const int nv = robot.nv(), off = firstJoint(sc), joints = nv - off;
   const double rate = sc.rate, dt = sc.dt;
   InverseDynamics& id = *sc.controller;
   const TransitionStack& stack = id.transitions();
   Plant plant(robot, sc.q0, Eigen::VectorXd::Zero(nv), PlantSettings{dt});
+  // The world holds every contact from the start, lets go of one once the
+  // controller has shed its load (γ = 0) and holds it again, where it is,
+  // when a placement gives it load (γ > 0): the plant has no ground.
+  const std::vector<ContactSettings>& contacts = sc.settings.contacts;
+  for (const ContactSettings& c : contacts) plant.hold(c.frame, c.surface);
+  std::vector<Eigen::Vector3d> releasedAt(contacts.size(), Eigen::Vector3d::Zero());
+  Eigen::MatrixXd Jcom(3, nv);
   setStartPoses(sc);
   std::filesystem::create_directories(opt.outDir);
   std::ofstream csv(opt.outDir + "/log.csv");
@@ -225,8 +309,10 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
   tot.times.reserve(ticks);
   tot.solves.reserve(ticks);
   tot.errSq.assign(sc.tasks.size(), 0.0);
-  tot.peak = Eigen::VectorXd::Zero(nv);
-  Eigen::VectorXd prevTau = Eigen::VectorXd::Zero(nv), angles = sc.angles0, raw(nv);
+  tot.peak = Eigen::VectorXd::Zero(joints);
+  tot.coneMargin.assign(contacts.size(), std::numeric_limits<double>::infinity());
+  tot.peakNormal.assign(contacts.size(), 0.0);
+  Eigen::VectorXd prevTau = Eigen::VectorXd::Zero(nv), angles = sc.angles0.tail(joints), raw(nv), prevF;
   std::deque<double> queuedAt;  // when each waiting request was queued (they start in order)
   double minDistance = std::numeric_limits<double>::infinity();
   for (long k = 0; k < ticks; ++k) {
@@ -235,10 +321,12 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
     while (next < sc.requests.size() && sc.requests[next].tick == k) {
       const Request& r = sc.requests[next++];
       const int queuedBefore = stack.queuedRequests();
+      const int changesBefore = r.contact.empty() ? 0 : id.queuedContactChanges(r.contact);
       makeRequest(sc, r, t, path);
-      if (stack.queuedRequests() > queuedBefore) {
+      if (stack.queuedRequests() > queuedBefore ||
+          (!r.contact.empty() && id.queuedContactChanges(r.contact) > changesBefore)) {
         ++tot.waited;
-        queuedAt.push_back(t);
+        if (stack.queuedRequests() > queuedBefore) queuedAt.push_back(t);
         if (opt.progress)
           std::printf("  %s t = %5.2f s  %s waits (%d queued)\n", sc.name.c_str(), t, r.type.c_str(),
                       stack.queuedRequests());
@@ -254,7 +342,8 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
       throw RunError(path + ": the control step at t = " + std::to_string(t) + " s failed: " + ex.what());
     }
     const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-    if (opt.allocations) (stack.tookUpQueue() ? tot.requestAllocs : tot.allocs) += opt.allocations->stop();
+    if (opt.allocations)
+      (stack.tookUpQueue() || id.tookUpContactRequest() ? tot.requestAllocs : tot.allocs) += opt.allocations->stop();
     while (static_cast<int>(queuedAt.size()) > stack.queuedRequests()) {  // started (or dropped) this tick
       tot.waits.push_back(t - queuedAt.front());
       queuedAt.pop_front();
@@ -272,13 +361,37 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
     prevTau = tau;
     sum.maxAbsTorque = std::max(sum.maxAbsTorque, tau.cwiseAbs().maxCoeff());
     robot.anglesOf(plant.q(), raw);  // continuous joints: unwrapped from the start angle, no 360° jumps
-    for (int j = 0; j < nv; ++j)
-      angles[j] = sc.joints[j].continuous() ? angles[j] + std::remainder(raw[j] - angles[j], 2.0 * kPi) : raw[j];
+    for (int j = 0; j < joints; ++j)
+      angles[j] =
+          sc.joints[j].continuous() ? angles[j] + std::remainder(raw[off + j] - angles[j], 2.0 * kPi) : raw[off + j];
     tot.peak = tot.peak.cwiseMax(angles.cwiseAbs() / kDeg);
     csv << t;
-    for (int j = 0; j < nv; ++j) csv << ',' << angles[j];
-    for (int j = 0; j < nv; ++j) csv << ',' << plant.v()[j];
-    for (int j = 0; j < nv; ++j) csv << ',' << tau[j];
+    for (int j = 0; j < joints; ++j) csv << ',' << angles[j];
+    for (int j = 0; j < joints; ++j) csv << ',' << plant.v()[off + j];
+    for (int j = 0; j < joints; ++j) csv << ',' << tau[off + j];
+    if (robot.floatingBase()) {
+      const Eigen::Vector3d rpy = baseRpy(plant.q());
+      csv << ',' << plant.q()[0] << ',' << plant.q()[1] << ',' << plant.q()[2] << ',' << rpy[0] << ',' << rpy[1] << ','
+          << rpy[2];
+    }
+    if (!contacts.empty()) {
+      const Contacts& cs = id.contacts();
+      const Eigen::VectorXd& f = id.contactForces();
+      if (k > 0) tot.maxForceStep = std::max(tot.maxForceStep, (f - prevF).cwiseAbs().maxCoeff());
+      prevF = f;
+      for (int c = 0; c < cs.count(); ++c) {
+        const ContactSettings& s = cs.settings(c);
+        const Eigen::Vector3d n = s.normal.normalized();
+        for (int p = 0; p < cs.pointsOf(c); ++p) {
+          const Eigen::Vector3d fp = f.segment<3>(cs.offset(c) + 3 * p);
+          const double fn = fp.dot(n);
+          tot.coneMargin[c] = std::min(tot.coneMargin[c], s.friction * fn - (fp - fn * n).norm());
+        }
+        const Eigen::Vector3d total = cs.force(c, f);
+        tot.peakNormal[c] = std::max(tot.peakNormal[c], total.dot(n));
+        csv << ',' << cs.activation(c) << ',' << total[0] << ',' << total[1] << ',' << total[2];
+      }
+    }
     for (int i = 0; i < stack.taskCount(); ++i) csv << ',' << stack.beta(i);
     for (std::size_t i = 0; i < sc.tasks.size(); ++i) {
       const double e = sc.tasks[i].task->error().norm();
@@ -288,9 +401,10 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
     for (const auto& e : sc.tasks)
       if (e.split) csv << ',' << e.split->manipulability();
     for (const auto& e : sc.tasks)
-      if (e.frame) {
-        const Eigen::Vector3d x = robot.framePose(id.data(), e.frame->frame()).translation,
-                              xd = e.frame->reference().position;
+      if (tracksPosition(e)) {
+        const Eigen::Vector3d x = e.frame ? robot.framePose(id.data(), e.frame->frame()).translation
+                                          : robot.centerOfMass(id.data(), Jcom).position,
+                              xd = e.frame ? e.frame->reference().position : e.com->reference().position;
         csv << ',' << x[0] << ',' << x[1] << ',' << x[2] << ',' << xd[0] << ',' << xd[1] << ',' << xd[2];
       }
     if (!sc.obstacles.list.empty()) {
@@ -299,6 +413,18 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
       csv << ',' << dist;
     }
     csv << ',' << us << ',' << stack.hqpSolves() << ',' << toString(st) << '\n';
+    for (std::size_t c = 0; c < contacts.size(); ++c) {  // the world lets go, or takes hold again
+      const bool loaded = id.contacts().activation(static_cast<int>(c)) > 0.0;
+      const Eigen::Vector3d at = robot.framePose(id.data(), id.contacts().frame(static_cast<int>(c))).translation;
+      if (plant.held(contacts[c].frame) && !loaded) {
+        plant.release(contacts[c].frame);
+        releasedAt[c] = at;
+      } else if (!plant.held(contacts[c].frame) && loaded) {
+        plant.hold(contacts[c].frame, contacts[c].surface);
+        tot.placementOffset = std::max(tot.placementOffset, (at - releasedAt[c]).norm());
+        ++tot.placements;
+      }
+    }
     if (!plant.step(tau)) throw RunError(path + ": the simulation diverged at t = " + std::to_string(t) + " s");
     if (opt.progress && k % static_cast<long>(rate) == 0)
       std::printf("  %s t = %5.2f s  max|tau| %7.2f N m  solve %6.1f us\n", sc.name.c_str(), t,

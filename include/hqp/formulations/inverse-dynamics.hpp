@@ -125,6 +125,10 @@ class InverseDynamics final : public Formulation {
   /// Queued changes that were no longer valid at their turn, and lifts whose
   /// task swap could not be made (the hold task left the stack), with the reason.
   const std::vector<std::string>& droppedContactChanges() const { return droppedChanges_; }
+  /// The last step() started a queued contact change or a lift's task swap:
+  /// a stack request, which allocates (the problems' shapes are rebuilt), as
+  /// TransitionStack::tookUpQueue() says of the stack's own queue.
+  bool tookUpContactRequest() const { return tookUpContactRequest_; }
 
  private:
   InverseDynamics(const RobotModel& robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory solver,
@@ -154,6 +158,7 @@ class InverseDynamics final : public Formulation {
   };
   std::vector<std::vector<PendingChange>> pending_;  // per contact, in request order
   std::vector<std::string> droppedChanges_;
+  bool tookUpContactRequest_ = false;
   bool stepped_ = false;
   int contactIndex(const std::string& name) const;  // throws for an unknown contact
   void rampContact(const std::string& contact, double t, double duration, Profile p, double to);
