@@ -176,7 +176,7 @@ fuzz: $(FUZZ_DIR)/build.ninja
 # The reach demo, then the paper's four experiments (DESIGN.md §5), each with
 # and without transitions (the obstacle one also without its avoidance task),
 # their plots, and out/report.md beside the paper's figures.
-DEMO_SCENARIOS := joint_limit singularity obstacle swap
+DEMO_SCENARIOS := joint_limit singularity obstacle swap talos_lift_foot go2_lift_leg
 demo: build
 	$(BUILD_DIR)/bin/hqp demo --out out/demo
 	@for s in $(DEMO_SCENARIOS); do \

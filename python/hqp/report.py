@@ -1,5 +1,6 @@
 """out/report.md: our runs of the paper's four experiments beside the
-paper's figures (Kim et al., RA-L 2019, Sec. V). Reads the summary.json of
+paper's figures (Kim et al., RA-L 2019, Sec. V), and the legged runs (a
+foot lifted and put back on a floating base). Reads the summary.json of
 every run `make demo` wrote: DIR/<scenario> (with transitions),
 DIR/<scenario>_no_transition and DIR/obstacle_no_avoidance.
 
@@ -11,6 +12,7 @@ import platform
 import sys
 
 SCENARIOS = ["joint_limit", "singularity", "obstacle", "swap"]
+LEGGED = ["talos_lift_foot", "go2_lift_leg"]
 
 # What the paper reports (text of Sec. V and Figs. 7-10); None: not given as a number.
 PAPER = {
@@ -75,7 +77,21 @@ def write_report(out):
             f"problems solved per tick median {w['solves_per_tick']['median']:.0f} max {w['solves_per_tick']['max']:.0f}, "
             f"heap allocations per tick {fmt(allocs)}, non-optimal ticks {w.get('non_optimal_ticks', '?')}. "
             f"Plots: {figs}")
-    if not rows:
+    legged = []
+    for name in LEGGED:
+        w, wo = load(os.path.join(out, name)), load(os.path.join(out, name + "_no_transition"))
+        if w is None:
+            continue
+        both = lambda key, unit: (f"{fmt(w[key])} vs {fmt(wo[key]) if wo else '–'} {unit} "
+                                  f"({ratio(w[key], wo[key] if wo else None)} smaller)")
+        margin = min(c["min_cone_margin_n"] for c in w["contacts"])
+        st = w["solve_time_us"]
+        figs = " · ".join(f"[{p[:-4]}]({name}/{p})" for p in plots(out, name))
+        legged.append(f"| {name} | {w['robot']} | {both('max_torque_step', 'N·m')} | "
+                      f"{both('max_contact_force_step_n', 'N')} | {margin:.2g} N | "
+                      f"{fmt(w['task_error_rms'].get('com'), ' m', 2)} | {w['non_optimal_ticks']} | "
+                      f"{st['median']:.1f} / {st['p99']:.1f} µs | {figs} |")
+    if not rows and not legged:
         raise SystemExit(f"no runs found in {out}: run `make demo`")
     text = [
         "# hqp: the paper's four experiments on a simulated Panda",
@@ -101,6 +117,22 @@ def write_report(out):
         *details,
         "",
     ]
+    if legged:
+        text += [
+            "## Beyond the paper: a foot lifted and put back",
+            "",
+            "Floating-base robots on a plant that holds the feet (Pinocchio's contact dynamics), 1 kHz: the "
+            "centre of mass 5 cm sideways and back, then over the support that stays; one foot sheds its load, "
+            "lifts and comes down again (`lift` and `place` requests: shift, γ ramp, task swap), takes its load "
+            "back, and the centre of mass returns. The same run with γ and the task swaps made at once "
+            "(`--no-transition`) beside it.",
+            "",
+            "| scenario | robot | max torque step, with vs without | max contact-force step | worst friction "
+            "margin | centre of mass error (rms) | non-optimal ticks | solve median / p99 | plots |",
+            "|---|---|---|---|---|---|---|---|---|",
+            *legged,
+            "",
+        ]
     path = os.path.join(out, "report.md")
     with open(path, "w") as f:
         f.write("\n".join(text))
