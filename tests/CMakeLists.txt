@@ -210,6 +210,7 @@ foreach(case
     "bad-lift-unknown-contact:17: transitions.0..contact: unknown contact 'FX' .contacts: FL, FR, RL, RR."
     "bad-lift-twice:18: transitions.1..contact: contact 'FL' is off by then .lifted before."
     "bad-place-contact-on:17: transitions.0..contact: contact 'FL' is on by then .not lifted before."
+    "bad-lift-at-start:17: transitions.0..at: a contact change that shifts the centre of mass starts after the first tick"
     "bad-lift-during-com-motion:17: transitions.0..at: the centre-of-mass task 'com' follows its motion until 1.5"
     "bad-soft-hold-strict:5: soft_hold: applies to the damped mode only: set damping > 0"
     "bad-reorder-split:10: transitions.0..order: task 'ee' is split against singularities and keeps its rank in a reorder; here it would move against 'posture'")

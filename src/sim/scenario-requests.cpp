@@ -49,10 +49,13 @@ void loadContactChange(const Doc& doc, const YAML::Node& r, const std::string& w
         q.com = e.name;
       }
   }
-  if (!q.com.empty() && sc.task(q.com).motionEnd() + sc.dt > q.at)
+  if (!q.com.empty() && sc.task(q.com).motionEnd() + sc.dt > q.at) {
+    if (sc.task(q.com).motion.empty())
+      doc.fail(r["at"], where + ".at", "a contact change that shifts the centre of mass starts after the first tick");
     doc.fail(r["at"], where + ".at",
              "the centre-of-mass task '" + q.com + "' follows its motion until " +
                  std::to_string(sc.task(q.com).motionEnd()) + " s; a contact change that shifts it starts after");
+  }
   auto seconds = [&](const char* key, double def) {
     const double v = doc.num(r, key, def, where);
     if (v < 0.0) doc.fail(r[key], where + "." + key, "must be >= 0");
