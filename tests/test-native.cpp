@@ -92,6 +92,49 @@ TEST(NativeSolver, AgreesWithTheCascadeOnRandomProblems) {
   EXPECT_LE(borderline, compared / 200 + 1);
 }
 
+// The two ways to a level's null space (an explicit basis, or the levels'
+// reflections applied to each row) are the same hierarchy: on random
+// problems of every size, cold and warm-started along a drift, the same
+// status, x and residuals to rounding, and Auto picks each of them somewhere.
+TEST(NativeSolver, BothWaysToTheNullSpaceGiveTheSameHierarchy) {
+  std::mt19937 rng(20261224);
+  int compared = 0, basisPicked = 0, reflectionsPicked = 0;
+  double worstX = 0.0;
+  NativeSettings basis, reflections;
+  basis.nullSpace = NullSpace::Basis;
+  reflections.nullSpace = NullSpace::Reflections;
+  for (int p = 0; p < count(600); ++p) {
+    test::RandomProblemSettings s;
+    s.infeasibleHard = 0.05;
+    if (p % 2) {  // larger: up to 40 variables, 8 levels, 12 rows a level
+      s.maxN = 40;
+      s.maxLevels = 8;
+      s.maxRows = 12;
+    }
+    const Hierarchy h = test::randomProblem(rng, s);
+    NativeSolver a(basis), b(reflections), automatic;
+    HierarchySolution sa, sb, sc;
+    const SolveStatus ta = a.solve(h, sa), tb = b.solve(h, sb), tc = automatic.solve(h, sc);
+    ASSERT_EQ(ta, tb) << "problem " << p;
+    ASSERT_EQ(ta, tc) << "problem " << p;
+    const double gx = (sa.x - sb.x).norm() / (1.0 + sa.x.norm());
+    worstX = std::max(worstX, gx);
+    EXPECT_LT(gx, 1e-8) << "problem " << p << " n=" << h.n << " levels " << h.levels.size();
+    EXPECT_LT(residualGap(h, sa, sb), 1e-8) << "problem " << p;
+    // Auto is one of the two, bitwise.
+    const bool likeBasis = sc.x == sa.x, likeReflections = sc.x == sb.x;
+    EXPECT_TRUE(likeBasis || likeReflections) << "problem " << p;
+    if (likeBasis != likeReflections) (likeBasis ? basisPicked : reflectionsPicked)++;
+    ++compared;
+  }
+  std::printf(
+      "null space: %d problems, worst x gap %.2e between the two ways; Auto took the basis %d times, "
+      "the reflections %d times (where they differ in the last bits)\n",
+      compared, worstX, basisPicked, reflectionsPicked);
+  EXPECT_GT(basisPicked, 0);
+  EXPECT_GT(reflectionsPicked, 0);
+}
+
 // Two `make stress` problems with rows of very different norms in one
 // level, where the native solver's tolerances once ended a level at a point
 // that cost the lower levels (see docs/solvers.md): native must be as good as

@@ -80,6 +80,14 @@
 
 namespace hqp {
 
+/// How the strict native solver reaches the null space the levels above a
+/// level leave (NativeSettings::nullSpace).
+enum class NullSpace {
+  Auto,         ///< per solve, the cheaper of the two for the working set (a rough count of instructions)
+  Basis,        ///< formed: an explicit basis Z per level, the rows times Z
+  Reflections,  ///< never formed: the rows through the Householder reflections of the levels above
+};
+
 struct NativeSettings {
   int maxIterations = 0;               ///< working-set changes per solve; 0: 50 + 4 (rows + n)
   double rankTolerance = 1e-10;        ///< a pivot below this x the level's largest row norm is rank-deficient
@@ -124,6 +132,10 @@ struct NativeSettings {
   /// jumps there), and nothing jumps as σ crosses κλ. 0: every direction
   /// exactly.
   double softHold = 2.0;
+  /// Strict mode: the way to each level's null space; the same hierarchy
+  /// either way (to rounding). Auto is the fastest for most problems:
+  /// Reflections for few rows per level, Basis for many short levels.
+  NullSpace nullSpace = NullSpace::Auto;
 };
 
 class NativeSolver final : public HierarchicalSolver {

@@ -1,6 +1,11 @@
 // The native solver's equality hierarchy of a working set: level by level
 // in the null space left above (Householder QR with column pivoting: rank,
-// least-squares least-norm step, the next basis).
+// least-squares least-norm step). The null space left above a level is
+// either formed (nextBasis: Z explicit) or kept as the reflections of the
+// levels above, through which a level's rows reach it (projectDown) and a
+// step in it comes back (liftUp): NativeSettings::nullSpace, by default
+// whichever a rough count of instructions finds cheaper for the working set
+// (chooseBasis, once a solve).
 #include "native-impl.hpp"
 
 #include "../householder.hpp"
@@ -56,6 +61,70 @@ const double* NativeSolver::Impl::basis(int k) const {
   return Z_[b].data() + static_cast<long>(zStart_[b]) * n_;
 }
 
+void NativeSolver::Impl::chooseBasis() {
+  // The cost of the two ways through this working set (last solve's ranks,
+  // or the rows' count, as the ranks to come), in rough instruction counts:
+  // a reflection on a vector of len entries (a dot and an update) 25 + 1.5
+  // len, a dot of length n 10 + n / 2, an update of length n 5 + n.
+  // Reflections: a level's rows, its step back and the gradients of the
+  // multipliers of the levels below through every reflection above. Basis:
+  // their products with Z, the step back, and forming the next Z
+  // (nextBasis, the cheaper of its two ways).
+  if (s_.nullSpace != NullSpace::Auto) {
+    explicitZ_ = s_.nullSpace == NullSpace::Basis;
+    return;
+  }
+  double viaBasis = 0.0, viaReflections = 0.0, above = 0.0;
+  const double n = n_;
+  int r = n_;
+  for (int k = 0; k < L_ && r > 0; ++k) {
+    int a = 0;
+    for (int i = 0; i < rows_[k]; ++i) a += status_[off_[k] + i] != Off;
+    if (a == 0) continue;
+    const int most = std::min(a, r), rho = lastRank_[k] > 0 ? std::min(lastRank_[k], most) : most;
+    const double S = static_cast<double>(rho) * r - 0.5 * rho * (rho - 1), q = r - rho;
+    const double U = 25.0 * rho + 1.5 * S;  // level k's reflections on one vector
+    if (above > 0.0) {
+      // The rows, the step back, and Zᵀ g of the multipliers of every level below (release()).
+      const double below = L_ - k;
+      viaReflections += (a + 1 + below) * above + static_cast<double>(a) * r;
+      viaBasis += (a + below) * r * (10.0 + 0.5 * n) + r * (5.0 + n);
+      if (q > 0) viaBasis += std::min(q * U + q * r * (5.0 + n), 1.5 * n * S + 20.0 * rho);
+    } else if (q > 0) {
+      viaBasis += q * U;
+    }
+    above += U;
+    r -= rho;
+  }
+  explicitZ_ = viaBasis < viaReflections;
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::projectDown(int k, double* A, int lda, int cols) const {
+  namespace hh = householder;
+  const int ldT = static_cast<int>(T_.rows());
+  for (int j = 0; j < k; ++j) {
+    const int r = rdim_[j], rho = rank_[j];
+    if (nAct_[j] == 0 || r == 0 || rho == 0) continue;
+    const double* Mt = T_.data() + static_cast<long>(off_[j]) * ldT;
+    double* seg = A + (n_ - r);
+    for (int i = 0; i < rho; ++i)
+      hh::applyLeft(seg + i, lda, r - i, cols, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
+  }
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::liftUp(int k, double* v) const {
+  namespace hh = householder;
+  const int ldT = static_cast<int>(T_.rows());
+  for (int j = k - 1; j >= 0; --j) {
+    const int r = rdim_[j], rho = rank_[j];
+    if (nAct_[j] == 0 || r == 0 || rho == 0) continue;
+    const double* Mt = T_.data() + static_cast<long>(off_[j]) * ldT;
+    double* seg = v + (n_ - r);
+    for (int i = rho - 1; i >= 0; --i)
+      hh::applyLeft(seg + i, n_, r - i, 1, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
+  }
+}
+
 HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
   namespace hh = householder;
   xStar_.setZero();
@@ -71,8 +140,8 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
     }
     const int a = nAct_[k];
     if (a == 0 || r == 0) continue;
-    const double* Z = basis(k);
-    const bool identity = zOf_[k] == 0;                         // no level above took freedom: Z = I
+    const bool identity = zOf_[k] == 0;  // no level above took freedom: Z = I
+    const double* Z = explicitZ_ ? basis(k) : nullptr;
     double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;  // r x a: (A_act Z)ᵀ
     const int* perm = &perm_[off_[k]];
     const double* tau = &tau_[off_[k]];
@@ -82,11 +151,18 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
         const int row = act_[off_[k] + j];
         const double* arow = Ar_.data() + static_cast<long>(row) * n_;
         double* col = Mt + static_cast<long>(j) * ldT;
-        if (identity)
+        if (identity || !explicitZ_)
           std::copy(arow, arow + n_, col);
         else
           for (int i = 0; i < r; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, arow, n_);
         maxNorm = std::max(maxNorm, scale_[row]);
+      }
+      if (!identity && !explicitZ_) {  // (A_act Z)ᵀ: the rows through the reflections above, their last r entries
+        projectDown(k, Mt, ldT, a);
+        for (int j = 0; j < a; ++j) {
+          double* col = Mt + static_cast<long>(j) * ldT;
+          std::copy(col + (n_ - r), col + n_, col);
+        }
       }
       // Rank with hysteresis: the rank of the last solve stays while its pivots
       // are above rankTolerance / rankHysteresis; more needs rankTolerance.
@@ -130,14 +206,20 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
       hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
     if (identity) {
       for (int i = 0; i < r; ++i) xStar_[i] += y[i];
-    } else {
+    } else if (explicitZ_) {
       for (int i = 0; i < r; ++i) {
         const double* z = Z + static_cast<long>(i) * n_;
         const double yi = y[i];
         for (int c = 0; c < n_; ++c) xStar_[c] += yi * z[c];
       }
+    } else {  // x += Z y
+      double* v = lift_.data();
+      std::fill(v, v + (n_ - r), 0.0);
+      std::copy(y, y + r, v + (n_ - r));
+      liftUp(k, v);
+      for (int c = 0; c < n_; ++c) xStar_[c] += v[c];
     }
-    if (rho < r && !factored) nextBasis(k, Z, identity, r, rho);
+    if (explicitZ_ && rho < r && !factored) nextBasis(k, Z, identity, r, rho);
     if (!factored) zOf_[k + 1] = k + 1;
     r -= rho;
   }

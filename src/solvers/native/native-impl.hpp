@@ -43,14 +43,27 @@ class NativeSolver::Impl {
 
   void collect(const Hierarchy& h);  // working set -> per-level active lists
   // The working set's hierarchy -> xStar_, rank_. The factorizations
-  // (T_, tau_, perm_, rank_, Z_, zOf_, zStart_) of levels [0, factored) are
-  // this working set's already (their rows and every level above unchanged).
+  // (T_, tau_, perm_, rank_, zOf_, and with explicitZ_ Z_, zStart_) of
+  // levels [0, factored) are this working set's already (their rows and
+  // every level above unchanged).
   void solveEquality(int factored = 0);
-  SolveStatus solveStrict(const Hierarchy& h, HierarchySolution& out, const Impl* rowsFrom);
-  bool determines(const Hierarchy& h, int k);  // level k alone fixes x (full-rank equalities)
-  const double* basis(int k) const;            // Z_{k-1}: n x rdim_[k], column-major
+  // Z_k, the basis of what the levels above k leave (rdim_[k] columns), is
+  // the product of their reflections (level j's in T_ on entries
+  // [n − rdim_[j], n)). With explicitZ_ it is formed (Z_, basis(k),
+  // nextBasis); else projectDown makes columns (n entries, leading
+  // dimension lda) their coordinates Zᵀ a, in entries [n − rdim_[k], n), and
+  // liftUp makes v (n; coordinates in [n − rdim_[k], n), zero before) Z v.
+  // chooseBasis() sets explicitZ_ for the working set, before its first
+  // solveEquality() of a solve (the factorizations kept across iterations
+  // are of one kind).
+  void chooseBasis();
+  void projectDown(int k, double* A, int lda, int cols) const;
+  void liftUp(int k, double* v) const;
+  const double* basis(int k) const;  // Z_{k-1}: n x rdim_[k], column-major
   // Z_[k+1] from level k's factorization (rank rho of r columns of freedom).
   void nextBasis(int k, const double* Z, bool identity, int r, int rho);
+  SolveStatus solveStrict(const Hierarchy& h, HierarchySolution& out, const Impl* rowsFrom);
+  bool determines(const Hierarchy& h, int k);  // level k alone fixes x (full-rank equalities)
   // Multipliers of the working rows of levels < k for the gradient g (n).
   void multipliers(int k, const Eigen::VectorXd& g);
   bool release(const Hierarchy& h);  // drops one row if the optimum needs it
@@ -111,10 +124,12 @@ class NativeSolver::Impl {
   void noteRelease(int row);       // release() is about to change row: remember it, mark it recent
   int maxIterations() const { return s_.maxIterations > 0 ? s_.maxIterations : 50 + 4 * (M_ + n_); }
   std::vector<int> act_, nAct_;  // working rows of each level (stacked row ids), counts
-  std::vector<int> perm_, rank_, lastRank_, rdim_, zOf_, zStart_;
-  Eigen::MatrixXd T_;               // n x M: per level, (A_act Z)ᵀ and its QR in place
-  Eigen::VectorXd tau_;             // M Householder coefficients
-  std::vector<Eigen::MatrixXd> Z_;  // L_ + 1 bases (n x n, from column zStart_), Z_[0] = I
+  std::vector<int> perm_, rank_, lastRank_, rdim_, zOf_, zStart_;  // zOf_[k]: 0 when no level above k took freedom
+  Eigen::MatrixXd T_;                                              // n x M: per level, (A_act Z)ᵀ and its QR in place
+  Eigen::VectorXd tau_;                                            // M Householder coefficients
+  Eigen::VectorXd lift_;                                           // n: projectDown / liftUp of one vector
+  bool explicitZ_ = true;                                          // this solve's way to the null spaces (chooseBasis)
+  std::vector<Eigen::MatrixXd> Z_;  // explicitZ_: L_ + 1 bases (n x n, from column zStart_), Z_[0] = I
   Eigen::MatrixXd qTrail_;          // n x n: Q's trailing columns, for nextBasis()
   Eigen::MatrixXd S_;               // M x n workspace
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ar_;  // M x n: every level's rows, contiguous

@@ -57,9 +57,10 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   rank_.assign(L_, 0);
   rdim_.assign(L_ + 1, 0);
   zOf_.assign(L_ + 1, 0);
-  zStart_.assign(L_ + 1, 0);
   T_.setZero(std::max(n_, 1), std::max(M_, 1));
   tau_.setZero(std::max(M_, 1));
+  lift_.setZero(std::max(n_, 1));
+  zStart_.assign(L_ + 1, 0);
   Z_.assign(L_ + 1, Eigen::MatrixXd::Zero(n_, n_));
   Z_[0].setIdentity();
   qTrail_.setZero(std::max(n_, 1), std::max(n_, 1));
@@ -204,15 +205,19 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
   // Levels whose factorization is the current working set's: an iteration
   // changes one row's status, and only its level and those below refactor.
   int factored = donorFactors ? L_ : 0;
+  if (!donorFactors) chooseBasis();
   if (donorFactors) {
     T_ = rowsFrom->T_;
     tau_ = rowsFrom->tau_;
     std::copy(rowsFrom->perm_.begin(), rowsFrom->perm_.end(), perm_.begin());
     std::copy(rowsFrom->rank_.begin(), rowsFrom->rank_.end(), rank_.begin());
     std::copy(rowsFrom->zOf_.begin(), rowsFrom->zOf_.end(), zOf_.begin());
-    std::copy(rowsFrom->zStart_.begin(), rowsFrom->zStart_.end(), zStart_.begin());
-    for (int k = 1; k <= L_; ++k)
-      if (zOf_[k] == k) Z_[k] = rowsFrom->Z_[k];
+    explicitZ_ = rowsFrom->explicitZ_;
+    if (explicitZ_) {
+      std::copy(rowsFrom->zStart_.begin(), rowsFrom->zStart_.end(), zStart_.begin());
+      for (int k = 1; k <= L_; ++k)
+        if (zOf_[k] == k) Z_[k] = rowsFrom->Z_[k];
+    }
     reusedFactors_ = true;
   }
   for (;;) {
