@@ -312,6 +312,7 @@ std::vector<std::shared_ptr<JointLimitTask>> loadJointLimits(const Doc& doc, con
       }
     }
   for (const JointInfo& j : joints) {
+    if (robot.floatingBase() && j.idxV == 0) continue;  // the free flyer: not a joint of the log
     double lo = JointLimitTask::kInfinity, up = JointLimitTask::kInfinity;
     const bool given = ov && ov[j.name];
     if (given) {
