@@ -67,7 +67,8 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
                           {"x", x},
                           {"levels", levels},
                           {"solve_time_us", us},
-                          {"qp_solves", sol.qpSolves}};
+                          {"qp_solves", sol.qpSolves},
+                          {"iterations", sol.iterations}};
     if (status == hqp::SolveStatus::HardInfeasible) {
       nlohmann::json rows = nlohmann::json::array();
       const auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
@@ -82,8 +83,8 @@ int runSolve(const std::string& file, const std::string& solverName, int maxIter
     }
     std::cout << out.dump(2) << "\n";
   } else {
-    std::printf("status: %s  (solver %s, %d QP solves, %.1f us)\n", hqp::toString(status), solver->name().c_str(),
-                sol.qpSolves, us);
+    std::printf("status: %s  (solver %s, %d QP solves, %d iterations, %.1f us)\n", hqp::toString(status),
+                solver->name().c_str(), sol.qpSolves, sol.iterations, us);
     std::printf("%-20s %14s %6s  %s\n", "level", "residual", "rank", "status");
     for (std::size_t k = 0; k < h.levels.size(); ++k)
       std::printf("%-20s %14.6g %6d  %s%s\n", h.levels[k].name.c_str(), sol.levels[k].residual, sol.levels[k].rank,

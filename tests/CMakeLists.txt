@@ -58,7 +58,7 @@ set(PROBLEM ${PROJECT_SOURCE_DIR}/examples/problems/panda-like-7dof.json)
 foreach(solver eiquadprog proxqp qpoases)
   add_test(NAME cli.solve.${solver} COMMAND ${HQP_BIN} solve ${PROBLEM} --solver ${solver} --json)
   set_tests_properties(cli.solve.${solver} PROPERTIES
-    PASS_REGULAR_EXPRESSION "\"status\": \"optimal\".*\"solve_time_us\"")
+    PASS_REGULAR_EXPRESSION "\"iterations\": [1-9][0-9]*.*\"status\": \"optimal\".*\"solve_time_us\"")
 endforeach()
 add_test(NAME cli.solve.default COMMAND ${HQP_BIN} solve ${PROBLEM})
 set_tests_properties(cli.solve.default PROPERTIES PASS_REGULAR_EXPRESSION "status: optimal.*ee_position")
