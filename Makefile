@@ -85,7 +85,22 @@ $(BENCH_STAMP): $(PIP_STAMP)
 	@if [ -f $(BUILD_DIR)/build.ninja ]; then $(CMAKE) -S . -B $(BUILD_DIR) > /dev/null; fi
 	@touch $@
 
-bench-deps: $(BENCH_STAMP)
+# DAQP for the same comparison: the C sources of its PyPI source package
+# (pip cannot fetch that without building it), checked against its sha256;
+# CMake compiles them into hqp-bench (bench/daqp-hierarchy.cpp).
+DAQP_VERSION := 0.11.0
+DAQP_SHA256  := 2f27baf18d2acca14186498e651b34e0bed455627e777d3fd8ba655e7e40f920
+DAQP_URL     := https://files.pythonhosted.org/packages/c2/5d/6ae925a74c02e68a1356a49261dc42af98fa1cda75c16428e49cb7b1f0f9/daqp-$(DAQP_VERSION).tar.gz
+DAQP_SRC     := $(VENV)/daqp-$(DAQP_VERSION)/csrc/src/daqp.c
+$(DAQP_SRC): | $(PIP_STAMP)
+	@echo "[hqp] fetching DAQP $(DAQP_VERSION)'s C sources for the benchmark"
+	curl -fsSL -o $(VENV)/daqp-$(DAQP_VERSION).tar.gz $(DAQP_URL)
+	echo "$(DAQP_SHA256)  $(VENV)/daqp-$(DAQP_VERSION).tar.gz" | sha256sum -c -
+	tar xzf $(VENV)/daqp-$(DAQP_VERSION).tar.gz -C $(VENV)
+	@touch $@
+	@if [ -f $(BUILD_DIR)/build.ninja ]; then $(CMAKE) -S . -B $(BUILD_DIR) > /dev/null; fi
+
+bench-deps: $(BENCH_STAMP) $(DAQP_SRC)
 
 # 100 000 random degenerate problems per solver (STRESS_PROBLEMS to change):
 # statuses, non-finite answers, dishonest "optimal", worst solve time.

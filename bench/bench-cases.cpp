@@ -1,6 +1,7 @@
 #include "bench-cases.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -27,9 +28,21 @@ bool haveTsid() {
 #endif
 }
 
+bool haveDaqp() {
+#ifdef HQP_HAVE_DAQP
+  return true;
+#else
+  return false;
+#endif
+}
+
 std::vector<std::string> benchSolvers() {
   std::vector<std::string> s = {"native", "native-damped", "eiquadprog", "proxqp", "qpoases", "qpoases-cold"};
   if (haveTsid()) s.push_back("tsid");
+  if (haveDaqp()) {
+    s.push_back("daqp");
+    s.push_back("native-unit");  // native on DAQP's (row-normalised) version of the random cases
+  }
   return s;
 }
 
@@ -39,6 +52,10 @@ TransitionStack::SolverFactory factoryFor(const std::string& solver) {
     cold.qp.warmStart = false;  // the paper's use: init() for every level of every tick
     return solverFactory("qpoases", cold);
   }
+#ifdef HQP_HAVE_DAQP
+  if (solver == "daqp") return [] { return makeDaqpHierarchy(); };
+#endif
+  if (solver == "native-unit") return solverFactory("native");
   if (solver == "native-damped") {
     SolverSettings damped;
     damped.native.damping = 0.01;
@@ -118,6 +135,59 @@ Runner randomRunner(int n, int levels, const std::string& solver, int ticks) {
     ++*k;
     return ok;
   };
+  if (solver == "daqp" || solver == "native-unit") {
+    // DAQP normalises every row, so where a level conflicts with those above
+    // it minimises the normalised violations: it gets the drift with every
+    // row normalised (untimed), and so does native-unit, native timed on
+    // that same problem; for DAQP native also solves it untimed, to say how
+    // often the two answers agree.
+    auto unit = std::make_shared<Hierarchy>(d->h);
+    auto normalise = [d, unit] {
+      for (std::size_t l = 0; l < d->h.levels.size(); ++l) {
+        const Level& from = d->h.levels[l];
+        Level& to = unit->levels[l];
+        for (int i = 0; i < from.A.rows(); ++i) {
+          const double norm = from.A.row(i).norm(), scale = norm > 0.0 ? 1.0 / norm : 1.0;
+          to.A.row(i) = scale * from.A.row(i);
+          to.lower[i] = scale * from.lower[i];
+          to.upper[i] = scale * from.upper[i];
+        }
+      }
+    };
+    r.tick = [unit, s, sol, k] {
+      const bool ok = s->solve(*unit, *sol) == SolveStatus::Optimal;
+      ++*k;
+      return ok;
+    };
+    if (solver == "native-unit") {
+      r.prepare = [d, k, ticks, normalise] {
+        driftTo(*d, *k % ticks);
+        normalise();
+      };
+      return r;
+    }
+    auto native = std::shared_ptr<HierarchicalSolver>(factoryFor("native")());
+    auto ref = std::make_shared<HierarchySolution>();
+    auto counts = std::make_shared<std::array<int, 2>>(std::array<int, 2>{0, 0});  // compared, agreed
+    auto compare = [sol, ref, counts] {
+      bool same = (sol->x - ref->x).norm() <= 1e-5 * (1.0 + ref->x.norm());
+      for (std::size_t l = 0; l < ref->levels.size(); ++l)
+        same = same &&
+               std::abs(sol->levels[l].residual - ref->levels[l].residual) <= 1e-5 * (1.0 + ref->levels[l].residual);
+      (*counts)[0] += 1;
+      (*counts)[1] += same;
+    };
+    r.prepare = [d, k, ticks, normalise, unit, native, ref, compare] {
+      if (*k > 0) compare();  // the last tick's answer, before the drift moves on
+      driftTo(*d, *k % ticks);
+      normalise();
+      native->solve(*unit, *ref);
+    };
+    r.agreement = [compare, counts] {
+      compare();
+      return (*counts)[0] ? static_cast<double>((*counts)[1]) / (*counts)[0] : 0.0;
+    };
+  }
   return r;
 }
 
@@ -270,7 +340,7 @@ std::vector<Case> allCases(bool quick) {
       const int t = n >= 60 && !quick ? 500 : ticks;
       cases.push_back({"random/n" + std::to_string(n) + "/L" + std::to_string(levels),
                        [n, levels, t](const std::string& s) { return randomRunner(n, levels, s, t); }, t, false,
-                       n >= 60 ? slow : std::vector<std::string>{}});
+                       n >= 60 ? slow : std::vector<std::string>{}, true});
     }
   cases.push_back({"panda-id/steady",
                    [ticks](const std::string& s) {
@@ -316,7 +386,8 @@ std::vector<Result> runAll(bool quick, const std::string& filter) {
         us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
         notOptimal += !ok;
       }
-      out.push_back({c.name, s, percentile(us, 0.5), percentile(us, 0.99), r.ticks, notOptimal});
+      out.push_back({c.name, s, percentile(us, 0.5), percentile(us, 0.99), r.ticks, notOptimal,
+                     r.agreement ? r.agreement() : -1.0});
       std::fprintf(stderr, "  %-22s %-13s median %9.2f us  p99 %9.2f us  not optimal %d/%d\n", c.name.c_str(),
                    s.c_str(), out.back().medianUs, out.back().p99Us, notOptimal, r.ticks);
     }
@@ -329,14 +400,16 @@ std::string table(const std::vector<Result>& results) {
     if (r.solver == "native") nativeMedian[r.bench] = r.medianUs;
   std::ostringstream os;
   char line[256];
-  std::snprintf(line, sizeof line, "%-22s %-13s %12s %12s %10s %12s\n", "case", "solver", "median [us]", "p99 [us]",
-                "x native", "not optimal");
+  std::snprintf(line, sizeof line, "%-22s %-13s %12s %12s %10s %12s %8s\n", "case", "solver", "median [us]", "p99 [us]",
+                "x native", "not optimal", "agrees");
   os << line;
   for (const auto& r : results) {
     const auto it = nativeMedian.find(r.bench);
     const double ratio = it != nativeMedian.end() && it->second > 0 ? r.medianUs / it->second : 0.0;
-    std::snprintf(line, sizeof line, "%-22s %-13s %12.2f %12.2f %10.2f %12d\n", r.bench.c_str(), r.solver.c_str(),
-                  r.medianUs, r.p99Us, ratio, r.notOptimal);
+    char agrees[16] = "";
+    if (r.agreement >= 0.0) std::snprintf(agrees, sizeof agrees, "%.1f%%", 100.0 * r.agreement);
+    std::snprintf(line, sizeof line, "%-22s %-13s %12.2f %12.2f %10.2f %12d %8s\n", r.bench.c_str(), r.solver.c_str(),
+                  r.medianUs, r.p99Us, ratio, r.notOptimal, agrees);
     os << line;
   }
   return os.str();
@@ -345,12 +418,14 @@ std::string table(const std::vector<Result>& results) {
 std::string json(const std::vector<Result>& results) {
   nlohmann::json js = nlohmann::json::array();
   for (const auto& r : results)
-    js.push_back({{"case", r.bench},
-                  {"solver", r.solver},
-                  {"median_us", r.medianUs},
-                  {"p99_us", r.p99Us},
-                  {"ticks", r.ticks},
-                  {"not_optimal", r.notOptimal}});
+    js.push_back(
+        {{"case", r.bench},
+         {"solver", r.solver},
+         {"median_us", r.medianUs},
+         {"p99_us", r.p99Us},
+         {"ticks", r.ticks},
+         {"not_optimal", r.notOptimal},
+         {"agreement_with_native", r.agreement >= 0.0 ? nlohmann::json(r.agreement) : nlohmann::json(nullptr)}});
   return js.dump(2);
 }
 

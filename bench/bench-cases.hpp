@@ -21,7 +21,10 @@
 // eiquadprog, qpoases (hot started); qpoases-cold, the paper's use of qpOASES
 // (a cold start for every level of every tick); tsid (TSID's own weighted
 // formulation of the same tick, when built with TSID: panda-id/steady,
-// bench/tsid-panda.cpp, and the humanoids standing, bench/tsid-humanoid.cpp).
+// bench/tsid-panda.cpp, and the humanoids standing, bench/tsid-humanoid.cpp);
+// daqp (DAQP's hierarchical mode, when built with DAQP: the random cases
+// with every row normalised, as DAQP solves them, bench/daqp-hierarchy.cpp)
+// and native-unit (native on those same normalised cases, to compare with).
 
 #include <algorithm>
 #include <functional>
@@ -37,10 +40,14 @@
 namespace hqp::bench {
 
 /// Names the cases accept: native, native-damped, eiquadprog, proxqp, qpoases,
-/// qpoases-cold, and tsid when built with TSID.
+/// qpoases-cold, tsid when built with TSID, daqp and native-unit when built
+/// with DAQP.
 std::vector<std::string> benchSolvers();
-/// Whether hqp-bench was built with TSID.
+/// Whether hqp-bench was built with TSID, with DAQP.
 bool haveTsid();
+bool haveDaqp();
+/// DAQP's hierarchical mode as a solver (bench/daqp-hierarchy.cpp; only with DAQP).
+std::unique_ptr<HierarchicalSolver> makeDaqpHierarchy();
 
 /// One case, prepared for one solver: prepare() (untimed, may be empty)
 /// sets up the next problem, tick() does one solve (or control tick) and
@@ -49,6 +56,10 @@ struct Runner {
   std::function<void()> prepare;
   std::function<bool()> tick;
   int ticks = 2000;  ///< how many ticks the case is defined for (it cycles beyond)
+  /// Where measured (a peer solver on the random cases): the share of ticks
+  /// whose answer is native's, every level's residual and x within 1e-5
+  /// (relative), native solving the same problem untimed in prepare().
+  std::function<double()> agreement;
 };
 
 struct Case {
@@ -57,8 +68,10 @@ struct Case {
   int ticks = 2000;               ///< the ticks its runners are defined for
   bool tsid = false;              ///< whether it has a TSID version (the others run hqp's solvers only)
   std::vector<std::string> skip;  ///< solvers too slow to time here (seconds a case)
+  bool daqp = false;  ///< whether DAQP's hierarchical mode (and native-unit beside it) runs it (a hard first level)
   bool accepts(const std::string& solver) const {
-    return (solver != "tsid" || tsid) && std::find(skip.begin(), skip.end(), solver) == skip.end();
+    return (solver != "tsid" || tsid) && ((solver != "daqp" && solver != "native-unit") || daqp) &&
+           std::find(skip.begin(), skip.end(), solver) == skip.end();
   }
 };
 
@@ -95,7 +108,8 @@ struct Result {
   std::string bench, solver;
   double medianUs = 0, p99Us = 0;
   int ticks = 0;
-  int notOptimal = 0;  ///< ticks whose solver did not claim an optimal answer (timed all the same)
+  int notOptimal = 0;       ///< ticks whose solver did not claim an optimal answer (timed all the same)
+  double agreement = -1.0;  ///< Runner::agreement, −1 where not measured
 };
 
 /// Times every case with every solver (filter: substring of "case/solver"),
