@@ -89,10 +89,10 @@ class DaqpHierarchy final : public HierarchicalSolver {
       res.lam = lam_.data();
       daqp_solve(&res, &work_);
       out.iterations = res.iter;
-      status = res.exitflag > 0                          ? SolveStatus::Optimal
-               : res.exitflag == DAQP_EXIT_INFEASIBLE    ? SolveStatus::HardInfeasible
-               : res.exitflag == DAQP_EXIT_ITERLIMIT     ? SolveStatus::IterationLimit
-                                                         : SolveStatus::NumericalFailure;
+      status = res.exitflag > 0                       ? SolveStatus::Optimal
+               : res.exitflag == DAQP_EXIT_INFEASIBLE ? SolveStatus::HardInfeasible
+               : res.exitflag == DAQP_EXIT_ITERLIMIT  ? SolveStatus::IterationLimit
+                                                      : SolveStatus::NumericalFailure;
     } else if (flag == DAQP_EXIT_INFEASIBLE) {
       status = SolveStatus::HardInfeasible;
     }
