@@ -61,3 +61,18 @@ def test_floating_base_files_are_refused_by_name(tmp_path):
         done = run(scenario(tmp_path, text, what.replace(" ", "_") + ".yaml"), tmp_path / "out")
         assert done.returncode == 2, (what, done.stdout, done.stderr)
         assert expected in done.stderr, (what, done.stderr)
+
+
+def test_a_contact_change_that_waits_reports_its_wait(tmp_path):
+    # The place comes while the lift still runs (shift 2.6-3.6 s, release to
+    # 4.1 s, task swap to 4.3 s): it waits, starts once the lift has ended,
+    # and the summary says how long.
+    text = GO2.replace("{at: 6.4, type: place", "{at: 3.0, type: place").replace("duration: 8.0", "duration: 6.0")
+    done = run(scenario(tmp_path, text), tmp_path / "out")
+    assert done.returncode == 0, done.stderr
+    summary, _ = outputs(tmp_path / "out")
+    assert summary["requests_waited"] == 1
+    assert len(summary["request_waits_s"]) == 1
+    assert 1.2 < summary["request_waits_s"][0] < 1.5, summary["request_waits_s"]
+    assert summary["contact_placements"] == 1 and not summary["contact_changes_dropped"]
+    assert all(c["activation_at_end"] == 1.0 for c in summary["contacts"])

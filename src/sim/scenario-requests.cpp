@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "scenario-setup.hpp"
@@ -18,18 +19,14 @@ namespace {
 void loadContactChange(const Doc& doc, const YAML::Node& r, const std::string& where, Scenario& sc, Request& q,
                        const RunOptions& opt) {
   q.contact = doc.as<std::string>(doc.req(r, "contact", where), where + ".contact");
-  std::string known;
-  bool found = false;
-  for (const ContactSettings& c : sc.settings.contacts) {
-    found |= c.name == q.contact;
-    known += (known.empty() ? "" : ", ") + c.name;
-  }
-  if (!found)
+  if (sc.controller->contacts().find(q.contact) < 0) {
+    std::string known;
+    for (const ContactSettings& c : sc.settings.contacts) known += (known.empty() ? "" : ", ") + c.name;
     doc.fail(r["contact"], where + ".contact", "unknown contact '" + q.contact + "' (contacts: " + known + ")");
+  }
   q.task = doc.as<std::string>(doc.req(r, "hold", where), where + ".hold");
   q.other = doc.as<std::string>(doc.req(r, "free", where), where + ".free");
-  for (const char* key : {"hold", "free"}) {
-    const std::string& name = std::string(key) == "hold" ? q.task : q.other;
+  for (const auto& [key, name] : {std::pair<const char*, const std::string&>{"hold", q.task}, {"free", q.other}}) {
     const TaskEntry* e = sc.find(name);
     if (!e) doc.fail(r[key], where + "." + key, "unknown task '" + name + "'");
     if (e->singular) doc.fail(r[key], where + "." + key, "a split task (singularity) cannot be a contact's task");
@@ -160,11 +157,6 @@ std::vector<Request> loadRequests(const Doc& doc, const YAML::Node& root, Scenar
       return out + "]";
     };
     std::vector<bool> on(sc.settings.contacts.size(), true);  // the contacts' plan: on (γ > 0) or off
-    auto contactIndex = [&](const std::string& name) {
-      for (std::size_t c = 0; c < sc.settings.contacts.size(); ++c)
-        if (sc.settings.contacts[c].name == name) return c;
-      return sc.settings.contacts.size();
-    };
     for (std::size_t i : planOrder) {
       const Request& q = requests[i];
       const YAML::Node& r = requestNodes[i];
@@ -173,7 +165,7 @@ std::vector<Request> loadRequests(const Doc& doc, const YAML::Node& root, Scenar
       if (q.type == "lift" || q.type == "place") {
         // The task swap of a contact change: hold -> free (lift) or back (place).
         const bool lift = q.type == "lift";
-        const std::size_t c = contactIndex(q.contact);
+        const std::size_t c = sc.controller->contacts().find(q.contact);
         if (on[c] != lift)
           doc.fail(r["contact"], where + ".contact",
                    "contact '" + q.contact + "' is " +

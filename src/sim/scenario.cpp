@@ -313,23 +313,26 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
   tot.coneMargin.assign(contacts.size(), std::numeric_limits<double>::infinity());
   tot.peakNormal.assign(contacts.size(), 0.0);
   Eigen::VectorXd prevTau = Eigen::VectorXd::Zero(nv), angles = sc.angles0.tail(joints), raw(nv), prevF;
-  std::deque<double> queuedAt;  // when each waiting request was queued (they start in order)
+  // When each waiting request was queued, per queue (the stack's, then each
+  // contact's changes): a queue's requests start in order.
+  std::vector<std::deque<double>> queuedAt(1 + contacts.size());
+  auto queued = [&](std::size_t queue) {
+    return queue == 0 ? stack.queuedRequests() : id.queuedContactChanges(contacts[queue - 1].name);
+  };
   double minDistance = std::numeric_limits<double>::infinity();
   for (long k = 0; k < ticks; ++k) {
     const double t = k * dt;
     setReferences(sc, t);
     while (next < sc.requests.size() && sc.requests[next].tick == k) {
       const Request& r = sc.requests[next++];
-      const int queuedBefore = stack.queuedRequests();
-      const int changesBefore = r.contact.empty() ? 0 : id.queuedContactChanges(r.contact);
+      const std::size_t queue = r.contact.empty() ? 0 : 1 + id.contacts().find(r.contact);
+      const int queuedBefore = queued(queue);
       makeRequest(sc, r, t, path);
-      if (stack.queuedRequests() > queuedBefore ||
-          (!r.contact.empty() && id.queuedContactChanges(r.contact) > changesBefore)) {
+      if (queued(queue) > queuedBefore) {
         ++tot.waited;
-        if (stack.queuedRequests() > queuedBefore) queuedAt.push_back(t);
+        queuedAt[queue].push_back(t);
         if (opt.progress)
-          std::printf("  %s t = %5.2f s  %s waits (%d queued)\n", sc.name.c_str(), t, r.type.c_str(),
-                      stack.queuedRequests());
+          std::printf("  %s t = %5.2f s  %s waits (%d queued)\n", sc.name.c_str(), t, r.type.c_str(), queued(queue));
       }
     }
     if (opt.allocations) opt.allocations->start();
@@ -344,10 +347,11 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
     const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     if (opt.allocations)
       (stack.tookUpQueue() || id.tookUpContactRequest() ? tot.requestAllocs : tot.allocs) += opt.allocations->stop();
-    while (static_cast<int>(queuedAt.size()) > stack.queuedRequests()) {  // started (or dropped) this tick
-      tot.waits.push_back(t - queuedAt.front());
-      queuedAt.pop_front();
-    }
+    for (std::size_t queue = 0; queue < queuedAt.size(); ++queue)
+      while (static_cast<int>(queuedAt[queue].size()) > queued(queue)) {  // started (or dropped) this tick
+        tot.waits.push_back(t - queuedAt[queue].front());
+        queuedAt[queue].pop_front();
+      }
     for (; nextDump < dumps.size() && dumps[nextDump] == k; ++nextDump) {
       std::ostringstream dir;
       dir << opt.outDir << "/problems/t=" << t;
