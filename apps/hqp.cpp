@@ -244,7 +244,8 @@ int main(int argc, char** argv) {
   std::string benchFilter;
   bench->add_flag("--json", benchJson, "print the results as JSON");
   bench->add_flag("--quick", benchQuick, "100 ticks per case instead of 2000 (a smoke test)");
-  bench->add_option("--filter", benchFilter, "only cases whose 'case/solver' contains this");
+  bench->add_option("--filter", benchFilter,
+                    "only cases whose 'case/solver' contains this (a trailing '$': ends with it)");
 
   try {
     app.parse(argc, argv);

@@ -370,11 +370,18 @@ std::vector<Case> allCases(bool quick) {
   return cases;
 }
 
+bool matchesFilter(const std::string& name, const std::string& filter) {
+  if (filter.empty()) return true;
+  if (filter.back() != '$') return name.find(filter) != std::string::npos;
+  const std::string tail = filter.substr(0, filter.size() - 1);
+  return name.size() >= tail.size() && name.compare(name.size() - tail.size(), tail.size(), tail) == 0;
+}
+
 std::vector<Result> runAll(bool quick, const std::string& filter) {
   std::vector<Result> out;
   for (const auto& c : allCases(quick))
     for (const auto& s : benchSolvers()) {
-      if (!c.accepts(s) || (!filter.empty() && (c.name + "/" + s).find(filter) == std::string::npos)) continue;
+      if (!c.accepts(s) || !matchesFilter(c.name + "/" + s, filter)) continue;
       Runner r = c.make(s);
       std::vector<double> us;
       us.reserve(r.ticks);

@@ -112,7 +112,11 @@ struct Result {
   double agreement = -1.0;  ///< Runner::agreement, −1 where not measured
 };
 
-/// Times every case with every solver (filter: substring of "case/solver"),
+/// Whether "case/solver" is selected by a filter: a substring, or with a
+/// trailing '$' a suffix ("talos-id/standing/native$" is not native-damped).
+bool matchesFilter(const std::string& name, const std::string& filter);
+
+/// Times every case with every solver (filter: as matchesFilter),
 /// printing a progress line per case to stderr.
 std::vector<Result> runAll(bool quick, const std::string& filter = "");
 /// The summary table, with each solver's ratio to native.

@@ -422,6 +422,93 @@ TEST(NativeSolver, AmbiguousMultipliersCostNoIterations) {
   expectNoSpuriousReleases(20, 8, count(400));  // many
 }
 
+// The cone test settled from the tight rows' dependence wherever it can be
+// (ConeTest::ByDependence) and in full give the same hierarchy. Problems where it matters: a box at the
+// hard level that rows below push against, rows below parallel to those
+// bounds (a posture on every variable: each bound row it presses is
+// dependent on a posture row), tasks in between and a last level below the
+// posture; drifting, warm-started, n and the levels drawn at random; and the
+// random problems of every kind, cold. Same statuses, x and residuals to
+// rounding, and as good as eiquadprog's cascade.
+TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
+  std::mt19937 rng(20261225);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  NativeSettings full, byDependence;
+  full.coneTest = ConeTest::Full;
+  byDependence.coneTest = ConeTest::ByDependence;
+  auto eiq = makeSolver("eiquadprog");
+  double worstX = 0.0;
+  long iterationsByDependence = 0, iterationsFull = 0;
+  int solves = 0;
+  for (int trial = 0; trial < count(40); ++trial) {
+    const int n = 4 + static_cast<int>(rng() % 27), tasks = 1 + static_cast<int>(rng() % 3);
+    Hierarchy h(n);
+    {
+      Level& box = h.addLevel("box", n, true);
+      box.A.setIdentity();
+      box.lower.setConstant(-1.0);
+      box.upper.setConstant(1.0);
+    }
+    std::vector<Eigen::MatrixXd> A0;
+    for (int k = 0; k < tasks; ++k) {
+      Level& l = h.addLevel("task" + std::to_string(k), 1 + static_cast<int>(rng() % std::max(1, n / 3)));
+      l.A = Eigen::MatrixXd::NullaryExpr(l.rows(), n, [&] { return U(rng); });
+      A0.push_back(l.A);
+    }
+    h.addLevel("posture", n).A.setIdentity();
+    const Eigen::VectorXd target = Eigen::VectorXd::NullaryExpr(n, [&] { return 1.6 * U(rng); });
+    Level& last = h.addLevel("last", 1 + static_cast<int>(rng() % 3));
+    last.A = Eigen::MatrixXd::NullaryExpr(last.rows(), n, [&] { return U(rng); });
+    Level& posture = h.levels[h.levels.size() - 2];
+    NativeSolver byDep(byDependence), fullTest(full);
+    for (int tick = 0; tick < 50; ++tick) {
+      const double t = 0.02 * tick;
+      for (int k = 0; k < tasks; ++k) {
+        Level& l = h.levels[1 + k];
+        l.A = A0[k] * (1.0 + 0.05 * std::sin(3.0 * t + k));
+        l.lower.setConstant(0.4 * std::sin(2.0 * t + k));
+        l.upper = k == 0 && trial % 2 ? Eigen::VectorXd::Constant(l.rows(), kInf) : l.lower;
+      }
+      posture.lower = (target.array() + 0.5 * std::sin(t)).matrix();
+      posture.upper = posture.lower;
+      h.levels.back().lower.setConstant(std::cos(t));
+      h.levels.back().upper = h.levels.back().lower;
+      HierarchySolution a, b, c;
+      const SolveStatus sa = byDep.solve(h, a), sb = fullTest.solve(h, b);
+      ASSERT_EQ(sa, sb) << "trial " << trial << " tick " << tick;
+      ASSERT_EQ(sa, SolveStatus::Optimal);
+      const double gx = (a.x - b.x).norm() / (1.0 + b.x.norm());
+      worstX = std::max(worstX, gx);
+      EXPECT_LT(gx, 1e-8) << "trial " << trial << " tick " << tick << " n=" << n;
+      EXPECT_LT(residualGap(h, a, b), 1e-8) << "trial " << trial << " tick " << tick;
+      if (eiq->solve(h, c) == SolveStatus::Optimal)
+        EXPECT_LE(lexCompare(h, a, c, 1e-7), 0) << "trial " << trial << " tick " << tick;
+      iterationsByDependence += byDep.lastIterations();
+      iterationsFull += fullTest.lastIterations();
+      ++solves;
+    }
+  }
+  for (int p = 0; p < count(1000); ++p) {
+    test::RandomProblemSettings s;
+    s.infeasibleHard = 0.05;
+    if (p % 2) {
+      s.maxN = 30;
+      s.maxLevels = 7;
+      s.maxRows = 10;
+    }
+    const Hierarchy h = test::randomProblem(rng, s);
+    NativeSolver byDep(byDependence), fullTest(full);
+    HierarchySolution a, b;
+    ASSERT_EQ(byDep.solve(h, a), fullTest.solve(h, b)) << "problem " << p;
+    const double gx = (a.x - b.x).norm() / (1.0 + b.x.norm());
+    worstX = std::max(worstX, gx);
+    EXPECT_LT(gx, 1e-8) << "problem " << p << " n=" << h.n;
+    EXPECT_LT(residualGap(h, a, b), 1e-8) << "problem " << p;
+  }
+  std::printf("cone test by dependence: %d drifting solves, iterations %ld (in full %ld); worst x gap %.2e\n", solves,
+              iterationsByDependence, iterationsFull, worstX);
+}
+
 // A pivot hovering about the rank tolerance: without hysteresis the rank
 // chatters between 1 and 2; with it, the rank once reached stays.
 TEST(NativeSolver, RankHysteresisStopsChatter) {

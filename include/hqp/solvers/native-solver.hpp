@@ -27,7 +27,13 @@
 // combination of the tight rows there, which a small nonnegative least-squares
 // problem settles. Optimal: no release. Not: a release by the basic
 // multipliers, the step deciding as before (a release on the basic sign alone
-// would often be blocked again at once). Within one optimality
+// would often be blocked again at once). With a few tight rows the test is
+// settled without P where that is cheaper (NativeSettings::coneTest): the
+// working rows' hierarchy, through the factorizations it has, is solved for
+// "tight row t +1, every other row as it is"; its residuals say which
+// combinations of tight rows can move (those they cancel in), and a small
+// nonnegative least squares over those decides; a row it moves inward is
+// released. Within one optimality
 // check the QR of those non-tight rows grows level by level, and once they
 // fix x (P = {0}) no level below is checked. Below a level of equality
 // rows with full column rank, x is fixed and no level is checked.
@@ -88,6 +94,14 @@ enum class NullSpace {
   Reflections,  ///< never formed: the rows through the Householder reflections of the levels above
 };
 
+/// How the strict native solver settles the cone test, where the
+/// multipliers above a level are not unique (NativeSettings::coneTest).
+enum class ConeTest {
+  Auto,          ///< by the tight rows' dependence where a rough count of flops finds it cheaper, else in full
+  ByDependence,  ///< by the tight rows' dependence wherever that is clear (a few tight rows), else in full
+  Full,          ///< always in full: a basis of P and a nonnegative least squares in it
+};
+
 struct NativeSettings {
   int maxIterations = 0;               ///< working-set changes per solve; 0: 50 + 4 (rows + n)
   double rankTolerance = 1e-10;        ///< a pivot below this x the level's largest row norm is rank-deficient
@@ -136,6 +150,9 @@ struct NativeSettings {
   /// either way (to rounding). Auto is the fastest for most problems:
   /// Reflections for few rows per level, Basis for many short levels.
   NullSpace nullSpace = NullSpace::Auto;
+  /// Strict mode: how the cone test is settled; the same decisions either
+  /// way (to rounding, in degenerate problems).
+  ConeTest coneTest = ConeTest::Auto;
 };
 
 class NativeSolver final : public HierarchicalSolver {

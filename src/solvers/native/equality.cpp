@@ -129,7 +129,6 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
   namespace hh = householder;
   xStar_.setZero();
   const int ldT = static_cast<int>(T_.rows());
-  double* y = h_.data();
   int r = n_;
   for (int k = 0; k < L_; ++k) {
     const bool factored = k < factoredLevels;
@@ -143,8 +142,6 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
     const bool identity = zOf_[k] == 0;  // no level above took freedom: Z = I
     const double* Z = explicitZ_ ? basis(k) : nullptr;
     double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;  // r x a: (A_act Z)ᵀ
-    const int* perm = &perm_[off_[k]];
-    const double* tau = &tau_[off_[k]];
     if (!factored) {
       double maxNorm = 0.0;
       for (int j = 0; j < a; ++j) {
@@ -172,58 +169,71 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
     }
     const int rho = rank_[k];
     if (rho == 0) continue;
-    auto R = [&](int i, int j) { return Mt[i + static_cast<long>(j) * ldT]; };
-    // Right-hand side in pivot order: target − A x of the rows so far.
-    for (int j = 0; j < a; ++j) {
-      const int row = act_[off_[k] + perm[j]];
-      c_[j] = target_[row] - rowValue(row, xStar_);
-    }
-    // M z = c with M = P Rᵀ Qᵀ; y = Qᵀ z = (y1, 0) is the least-norm choice.
-    if (rho == a) {  // Rᵀ y1 = c: forward substitution
-      for (int j = 0; j < rho; ++j) {
-        double v = c_[j];
-        for (int i = 0; i < j; ++i) v -= R(i, j) * y[i];
-        y[j] = v / R(j, j);
-      }
-    } else {  // more rows than rank: least squares on Rᵀ (a x rho), by a QR of its own
-      const int ldS = static_cast<int>(S_.rows());
-      double* S = S_.data();
-      for (int j = 0; j < rho; ++j) {
-        double* sc = S + static_cast<long>(j) * ldS;
-        for (int i = 0; i < j; ++i) sc[i] = 0.0;
-        for (int i = j; i < a; ++i) sc[i] = R(j, i);
-      }
-      for (int j = 0; j < rho; ++j) {
-        double* sc = S + static_cast<long>(j) * ldS;
-        const double t = hh::make(sc + j, a - j);
-        hh::applyLeft(c_.data() + j, a, a - j, 1, sc + j + 1, t);
-        if (j + 1 < rho) hh::applyLeft(sc + ldS + j, ldS, a - j, rho - j - 1, sc + j + 1, t);
-      }
-      hh::solveUpper(S, ldS, rho, c_.data(), y);  // R_S y1 = (Qᵀ c)_1
-    }
-    for (int i = rho; i < r; ++i) y[i] = 0.0;
-    for (int j = rho - 1; j >= 0; --j)
-      hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
-    if (identity) {
-      for (int i = 0; i < r; ++i) xStar_[i] += y[i];
-    } else if (explicitZ_) {
-      for (int i = 0; i < r; ++i) {
-        const double* z = Z + static_cast<long>(i) * n_;
-        const double yi = y[i];
-        for (int c = 0; c < n_; ++c) xStar_[c] += yi * z[c];
-      }
-    } else {  // x += Z y
-      double* v = lift_.data();
-      std::fill(v, v + (n_ - r), 0.0);
-      std::copy(y, y + r, v + (n_ - r));
-      liftUp(k, v);
-      for (int c = 0; c < n_; ++c) xStar_[c] += v[c];
-    }
+    levelStep(k, target_.data(), xStar_);
     if (explicitZ_ && rho < r && !factored) nextBasis(k, Z, identity, r, rho);
     if (!factored) zOf_[k + 1] = k + 1;
     r -= rho;
   }
   rdim_[L_] = r;
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::levelStep(int k, const double* target, Eigen::VectorXd& x) {
+  namespace hh = householder;
+  const int a = nAct_[k], r = rdim_[k], rho = rank_[k];
+  if (a == 0 || r == 0 || rho == 0) return;
+  const bool identity = zOf_[k] == 0;
+  const double* Z = explicitZ_ ? basis(k) : nullptr;
+  const int ldT = static_cast<int>(T_.rows());
+  const double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;
+  const int* perm = &perm_[off_[k]];
+  const double* tau = &tau_[off_[k]];
+  double* y = h_.data();
+  auto R = [&](int i, int j) { return Mt[i + static_cast<long>(j) * ldT]; };
+  // Right-hand side in pivot order: target − A x of the rows so far.
+  for (int j = 0; j < a; ++j) {
+    const int row = act_[off_[k] + perm[j]];
+    c_[j] = target[row] - rowValue(row, x);
+  }
+  // M z = c with M = P Rᵀ Qᵀ; y = Qᵀ z = (y1, 0) is the least-norm choice.
+  if (rho == a) {  // Rᵀ y1 = c: forward substitution
+    for (int j = 0; j < rho; ++j) {
+      double v = c_[j];
+      for (int i = 0; i < j; ++i) v -= R(i, j) * y[i];
+      y[j] = v / R(j, j);
+    }
+  } else {  // more rows than rank: least squares on Rᵀ (a x rho), by a QR of its own
+    const int ldS = static_cast<int>(S_.rows());
+    double* S = S_.data();
+    for (int j = 0; j < rho; ++j) {
+      double* sc = S + static_cast<long>(j) * ldS;
+      for (int i = 0; i < j; ++i) sc[i] = 0.0;
+      for (int i = j; i < a; ++i) sc[i] = R(j, i);
+    }
+    for (int j = 0; j < rho; ++j) {
+      double* sc = S + static_cast<long>(j) * ldS;
+      const double t = hh::make(sc + j, a - j);
+      hh::applyLeft(c_.data() + j, a, a - j, 1, sc + j + 1, t);
+      if (j + 1 < rho) hh::applyLeft(sc + ldS + j, ldS, a - j, rho - j - 1, sc + j + 1, t);
+    }
+    hh::solveUpper(S, ldS, rho, c_.data(), y);  // R_S y1 = (Qᵀ c)_1
+  }
+  for (int i = rho; i < r; ++i) y[i] = 0.0;
+  for (int j = rho - 1; j >= 0; --j) hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
+  if (identity) {
+    for (int i = 0; i < r; ++i) x[i] += y[i];
+  } else if (explicitZ_) {
+    for (int i = 0; i < r; ++i) {
+      const double* z = Z + static_cast<long>(i) * n_;
+      const double yi = y[i];
+      for (int c = 0; c < n_; ++c) x[c] += yi * z[c];
+    }
+  } else {  // x += Z y
+    double* v = lift_.data();
+    std::fill(v, v + (n_ - r), 0.0);
+    std::copy(y, y + r, v + (n_ - r));
+    liftUp(k, v);
+    for (int c = 0; c < n_; ++c) x[c] += v[c];
+  }
 }
 
 HQP_MULTIVERSION void NativeSolver::Impl::nextBasis(int k, const double* Z, bool identity, int r, int rho) {

@@ -57,6 +57,10 @@ class NativeSolver::Impl {
   // solveEquality() of a solve (the factorizations kept across iterations
   // are of one kind).
   void chooseBasis();
+  // x += level k's step toward target (indexed by stacked row) from x: its
+  // working rows' least squares, least norm, in the freedom the levels above
+  // leave (their factorization, solveEquality's).
+  void levelStep(int k, const double* target, Eigen::VectorXd& x);
   void projectDown(int k, double* A, int lda, int cols) const;
   void liftUp(int k, double* v) const;
   const double* basis(int k) const;  // Z_{k-1}: n x rdim_[k], column-major
@@ -69,7 +73,15 @@ class NativeSolver::Impl {
   bool release(const Hierarchy& h);  // drops one row if the optimum needs it
   // Exact optimality test for level k when the rows above are dependent.
   bool coneTest(int k, const Eigen::VectorXd& grad);
+  // Whether q (coneQ_, dim) is a nonnegative combination of E's mt columns
+  // (dim x mt, leading dimension ldE) within tol: a nonnegative least
+  // squares (Lawson and Hanson); leaves q − E μ in coneR_. gnorm: the scale of its rank decisions.
+  bool inCone(int dim, int mt, const double* E, int ldE, double tol, double gnorm);
   void coneExtend(int k);  // the cone test's basis of P up to level k
+  // The cone test decided from the tight rows' dependence on the other
+  // working rows above level k, where that is clear: 1 optimal, 0 not (with
+  // worst a row to release whose release frees a descent), -1 unclear.
+  int coneByDependence(int k, const Eigen::VectorXd& grad, int& worst);
   double rowValue(int row, const Eigen::VectorXd& x) const;
   // The feasibility tolerance at a bound b; the bound v violates beyond it (Lower, Upper) or Off.
   double feasTol(double b) const { return s_.feasibilityTolerance * (1.0 + std::abs(b)); }
@@ -140,7 +152,19 @@ class NativeSolver::Impl {
   Eigen::VectorXd coneQ_, coneR_, coneB_, coneMu_, coneZ_, coneTau_, coneTauB_;
   std::vector<int> coneIdx_, conePerm_;
   std::vector<char> conePassive_;
-  bool coneFixed_ = false;        // the last cone test found P = {0}: x fixed by the rows above
+  // coneByDependence: the tight rows (at most a few), unit targets, the
+  // step that moves one of them alone, the working rows' residuals of those steps.
+  static constexpr int kDependenceRows = 8;  // more tight rows go to the cone test
+  // Over one release() pass they grow level by level: levels [0, depK_)
+  // are in, with depRowsAbove_ working rows (the largest norm depBig_) and
+  // depM_ tight rows (kDependenceRows + 1: too many).
+  std::vector<int> depRows_, depPerm_;
+  int depK_ = 0, depM_ = 0, depRowsAbove_ = 0;
+  double depBig_ = 0.0;
+  Eigen::VectorXd depTarget_, depStep_, depGain_, depTau_;
+  Eigen::MatrixXd depSteps_, depRes_, depQr_;  // steps (n x tight); R (rows above x tight) and its QR
+  Eigen::MatrixXd depNull_, depE_;             // N (tight x d), E (d x tight)
+  bool coneFixed_ = false;                     // the last cone test found P = {0}: x fixed by the rows above
   int coneK_ = -1, coneRho_ = 0;  // B's QR (coneBt_, coneTauB_) covers levels < coneK_ (-1: none yet), rank coneRho_
   double coneBig_ = 0.0;          // the largest norm of its rows
   std::vector<signed char> fullRank_;   // per level: -1 unknown, else whether its rows have rank n

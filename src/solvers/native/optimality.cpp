@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace hqp {
@@ -74,6 +75,10 @@ bool NativeSolver::Impl::release(const Hierarchy& h) {
   // tight rows leaves as they are): no release helps any level below it.
   bool fixedAbove = false;
   coneK_ = -1;  // the cone test's basis starts over (at its first use)
+  depK_ = 0;    // and so do coneByDependence's steps
+  depM_ = 0;
+  depRowsAbove_ = 0;
+  depBig_ = 0.0;
   const double xnorm = x_.norm();
   for (int k = 0; k <= std::min(L_, determined_); ++k) {
     verified_ = std::min(k, doubt_);
@@ -158,9 +163,14 @@ bool NativeSolver::Impl::release(const Hierarchy& h) {
         rows += nAct_[j];
         rank += rank_[j];
       }
-      if (rows > rank && coneTest(k, grad)) {  // level k is optimal: no release helps it
-        fixedAbove = coneFixed_;
-        continue;
+      if (rows > rank) {
+        int freeing = worst;
+        const int decided = s_.coneTest != ConeTest::Full ? coneByDependence(k, grad, freeing) : -1;
+        if (decided == 1 || (decided < 0 && coneTest(k, grad))) {  // level k is optimal: no release helps it
+          fixedAbove = coneFixed_;
+          continue;
+        }
+        if (decided == 0) worst = freeing;
       }
       noteRelease(worst);
       status_[worst] = Off;
@@ -169,6 +179,150 @@ bool NativeSolver::Impl::release(const Hierarchy& h) {
   }
   verified_ = std::min(L_, doubt_);
   return false;
+}
+
+HQP_MULTIVERSION int NativeSolver::Impl::coneByDependence(int k, const Eigen::VectorXd& grad, int& worst) {
+  // Level k can improve iff some p keeps W's rows (the working rows of
+  // levels < k) but the tight ones t_i, moves those inward and has
+  // gradᵀp < 0. Such p have W p = Σ c_i e_{t_i}, which W's hierarchy
+  // (its factorization, levelStep) solves exactly iff its residual Σ c_i r_i
+  // vanishes (r_i: the residual of the target e_{t_i}, reached by the step
+  // p_i; both linear in the target). So c ranges over null(R), R = (r_i),
+  // the direction is Σ c_i p_i, its slope Σ c_i gradᵀp_i, and inward means
+  // s_i c_i >= 0 (s_i = +1 at a lower bound, −1 at an upper one): with N a
+  // basis of null(R), level k is optimal iff Nᵀγ (γ_i = gradᵀp_i) is a
+  // nonnegative combination of the rows s_i N(i, :) (Farkas; a nonnegative
+  // least squares of at most kDependenceRows). Where every r_i is zero the
+  // rows move alone and it is the sign of each s_i γ_i. null(W) needs no
+  // look: at the full step the gradient is orthogonal to it. −1 where a
+  // residual is neither clearly zero nor clearly not (the cone test
+  // decides); P = {0} (coneFixed_) when null(W) is and no c moves.
+  // The steps and residuals grow level by level over one release() pass
+  // (a tight row's step starts at its own level: the levels above hold 0).
+  if (depM_ > kDependenceRows) return -1;
+  if (depK_ == 0) {
+    // Once a pass: the cheaper of the two, in rough flops for this level (the
+    // later ones grow either incrementally). The cone test: the rows above
+    // through their QR; this: per tight row, a step through every level
+    // above (its rows, its reflections, and back through those above, or
+    // through Z) and the rows' residuals.
+    double rowsAbove = 0.0, rankAbove = 0.0, reflections = 0.0, back = 0.0;
+    int tight = 0;
+    for (int j = 0; j < k; ++j) {
+      rowsAbove += nAct_[j];
+      rankAbove += rank_[j];
+      for (int i = 0; i < nAct_[j]; ++i) tight += tightInequality(act_[off_[j] + i]);
+      const double own = 4.0 * rank_[j] * rdim_[j];
+      back += explicitZ_ ? 2.0 * rdim_[j] * n_ : reflections;
+      reflections += own;
+    }
+    const double shortcut = tight * (4.0 * rowsAbove * n_ + reflections + back);
+    const double cone = 2.0 * rowsAbove * n_ * std::min<double>(rankAbove + 1.0, n_);
+    if (tight > kDependenceRows || (s_.coneTest == ConeTest::Auto && shortcut >= cone)) {
+      depM_ = kDependenceRows + 1;
+      return -1;
+    }
+  }
+  for (; depK_ < k; ++depK_) {
+    const int j = depK_;
+    for (int i = 0; i < nAct_[j]; ++i) {
+      const int row = act_[off_[j] + i];
+      depBig_ = std::max(depBig_, scale_[row]);
+      if (!tightInequality(row)) continue;
+      if (depM_ == kDependenceRows) {
+        depM_ = kDependenceRows + 1;  // too many for this pass
+        return -1;
+      }
+      depRows_[depM_] = row;
+      depSteps_.col(depM_).setZero();
+      std::fill(depRes_.col(depM_).data(), depRes_.col(depM_).data() + depRowsAbove_, 0.0);
+      ++depM_;
+    }
+    for (int t = 0; t < depM_; ++t) {
+      depTarget_[depRows_[t]] = 1.0;
+      depStep_ = depSteps_.col(t);
+      levelStep(j, depTarget_.data(), depStep_);
+      depSteps_.col(t) = depStep_;
+      depTarget_[depRows_[t]] = 0.0;
+      double* res = depRes_.col(t).data() + depRowsAbove_;
+      for (int i = 0; i < nAct_[j]; ++i) {
+        const int row = act_[off_[j] + i];
+        res[i] = rowValue(row, depStep_) - (row == depRows_[t] ? 1.0 : 0.0);
+      }
+    }
+    depRowsAbove_ += nAct_[j];
+  }
+  const int m = depM_, rowsAbove = depRowsAbove_;
+  int fixed = 0;
+  double most = 0.0;
+  for (int t = 0; t < m; ++t) {
+    const double* res = depRes_.col(t).data();
+    double* qr = depQr_.col(t).data();
+    const double rn = std::sqrt(householder::dot(res, res, rowsAbove));
+    const double zero = 1e-10 + 1e-12 * depBig_ * depSteps_.col(t).norm();
+    depGain_[t] = grad.dot(depSteps_.col(t));
+    if (rn <= zero) {
+      std::fill(qr, qr + rowsAbove, 0.0);
+    } else if (rn >= std::max(1e-4, 1e3 * zero)) {
+      std::copy(res, res + rowsAbove, qr);
+      ++fixed;
+      most = std::max(most, rn);
+    } else {
+      return -1;
+    }
+  }
+  const double tol = s_.multiplierTolerance * (1.0 + grad.norm());
+  // N: null(R) from R's pivoted QR, R P = Q (R11 R12; 0 0): the columns
+  // P (−R11⁻¹ R12 e_j; e_j), as rows of depNull_ (d x m).
+  const int ld = static_cast<int>(depQr_.rows());
+  const int rho =
+      fixed == 0 ? 0 : householder::qrcp(depQr_.data(), ld, rowsAbove, m, 1e-9 * most, depPerm_.data(), depTau_.data());
+  const int d = m - rho;
+  if (d == 0) {  // no tight row can move: x stays where W holds it
+    coneFixed_ = rdim_[k] == 0;
+    return 1;
+  }
+  const int* perm = fixed == 0 ? nullptr : depPerm_.data();
+  for (int c = 0; c < d; ++c) {
+    double* y = depNull_.data() + static_cast<long>(c) * kDependenceRows;  // N's column c, in pivot order
+    std::fill(y, y + m, 0.0);
+    y[rho + c] = 1.0;
+    for (int i = rho - 1; i >= 0; --i) {  // R11 y1 = −R12 e_c
+      double v = -depQr_(i, rho + c);
+      for (int l = i + 1; l < rho; ++l) v -= depQr_(i, l) * y[l];
+      y[i] = v / depQr_(i, i);
+    }
+  }
+  // E = (s_i N(i, :)ᵀ) (d x m), q = Nᵀγ; in the cone: optimal.
+  for (int i = 0; i < m; ++i) {
+    const int t = perm ? perm[i] : i;  // the tight row at pivot position i
+    const double sgn = status_[depRows_[t]] == Lower ? 1.0 : -1.0;
+    for (int c = 0; c < d; ++c) depE_(c, t) = sgn * depNull_(i, c);
+  }
+  for (int c = 0; c < d; ++c) {
+    double v = 0.0;
+    for (int i = 0; i < m; ++i) v += depNull_(i, c) * depGain_[perm ? perm[i] : i];
+    coneQ_[c] = v;
+  }
+  if (inCone(d, m, depE_.data(), static_cast<int>(depE_.rows()), tol, grad.norm())) {
+    coneFixed_ = false;
+    return 1;
+  }
+  // Not optimal: the descent z = −r (r = q − E μ, coneR_) moves row t by
+  // s_t (N z)_t inward; release the one it moves most that is not kept.
+  int freeing = -1;
+  double inward = 0.0;
+  for (int i = 0; i < m; ++i) {
+    const int t = perm ? perm[i] : i;
+    double v = 0.0;
+    for (int c = 0; c < d; ++c) v -= depE_(c, t) * coneR_[c];
+    if (v > inward && !keep_[depRows_[t]]) {
+      inward = v;
+      freeing = depRows_[t];
+    }
+  }
+  if (freeing >= 0) worst = freeing;
+  return 0;
 }
 
 HQP_MULTIVERSION void NativeSolver::Impl::coneExtend(int k) {
@@ -227,8 +381,7 @@ HQP_MULTIVERSION bool NativeSolver::Impl::coneTest(int k, const Eigen::VectorXd&
                            coneTauB_[j]);
   // q = Vᵀg; G: the tight rows (unit, signed inward) in P's coordinates.
   const double gnorm = grad.norm(), tol = s_.multiplierTolerance * (1.0 + gnorm);
-  auto q = coneQ_.head(dim);
-  q.noalias() = V.transpose() * grad;
+  coneQ_.head(dim).noalias() = V.transpose() * grad;
   int mt = 0;
   for (int j = 0; j < k; ++j)
     for (int i = 0; i < nAct_[j]; ++i) {
@@ -238,7 +391,17 @@ HQP_MULTIVERSION bool NativeSolver::Impl::coneTest(int k, const Eigen::VectorXd&
       coneE_.col(mt).head(dim).noalias() = sgn * V.transpose() * Ar_.row(row).transpose();
       ++mt;
     }
-  // Nonnegative least squares (Lawson and Hanson): min ‖E μ − q‖, μ >= 0, E = Gᵀ.
+  // Vᵀg in the cone (E = Gᵀ): no descent keeps the tight rows, level k is optimal.
+  // Otherwise p = −V r descends, moving some tight rows inward, but perhaps
+  // only several of them together; which one to release is left to the
+  // basic multipliers and the step.
+  return inCone(dim, mt, coneE_.data(), static_cast<int>(coneE_.rows()), tol, gnorm);
+}
+
+HQP_MULTIVERSION bool NativeSolver::Impl::inCone(int dim, int mt, const double* Ep, int ldE, double tol, double gnorm) {
+  // Nonnegative least squares (Lawson and Hanson): min ‖E μ − q‖, μ >= 0.
+  const Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>> E(Ep, dim, mt, Eigen::OuterStride<>(ldE));
+  auto q = coneQ_.head(dim);
   auto r = coneR_.head(dim);
   for (int i = 0; i < mt; ++i) {
     coneMu_[i] = 0.0;
@@ -250,7 +413,7 @@ HQP_MULTIVERSION bool NativeSolver::Impl::coneTest(int k, const Eigen::VectorXd&
     double most = tol;
     for (int i = 0; i < mt; ++i) {
       if (conePassive_[i]) continue;
-      const double wi = coneE_.col(i).head(dim).dot(r);
+      const double wi = E.col(i).dot(r);
       if (wi > most) {
         most = wi;
         enter = i;
@@ -264,7 +427,7 @@ HQP_MULTIVERSION bool NativeSolver::Impl::coneTest(int k, const Eigen::VectorXd&
       for (int i = 0; i < mt; ++i)
         if (conePassive_[i]) {
           coneIdx_[p] = i;
-          coneW_.col(p).head(dim) = coneE_.col(i).head(dim);
+          coneW_.col(p).head(dim) = E.col(i);
           ++p;
         }
       const int ldW = static_cast<int>(coneW_.rows());
@@ -298,12 +461,8 @@ HQP_MULTIVERSION bool NativeSolver::Impl::coneTest(int k, const Eigen::VectorXd&
     }
     r = q;
     for (int i = 0; i < mt; ++i)
-      if (coneMu_[i] != 0.0) r.noalias() -= coneMu_[i] * coneE_.col(i).head(dim);
+      if (coneMu_[i] != 0.0) r.noalias() -= coneMu_[i] * E.col(i);
   }
-  // Vᵀg in the cone: no descent keeps the tight rows, level k is optimal.
-  // Otherwise p = −V r descends, moving some tight rows inward, but perhaps
-  // only several of them together; which one to release is left to the
-  // basic multipliers and the step.
   return r.norm() <= tol;
 }
 
