@@ -367,6 +367,10 @@ std::vector<Case> allCases(bool quick) {
                        return humanoidRunner(*h, s, legged);
                      },
                      legged, haveTsid(), slow});
+  for (const Humanoid* h : {&talosHumanoid(), &g1Humanoid()})
+    cases.push_back({std::string(h->robot) + "-id/standing-wrench",
+                     [h, legged](const std::string& s) { return humanoidRunner(*h, s, legged, true); }, legged, false,
+                     slow});
   return cases;
 }
 
@@ -395,7 +399,7 @@ std::vector<Result> runAll(bool quick, const std::string& filter) {
       }
       out.push_back({c.name, s, percentile(us, 0.5), percentile(us, 0.99), r.ticks, notOptimal,
                      r.agreement ? r.agreement() : -1.0});
-      std::fprintf(stderr, "  %-22s %-13s median %9.2f us  p99 %9.2f us  not optimal %d/%d\n", c.name.c_str(),
+      std::fprintf(stderr, "  %-26s %-13s median %9.2f us  p99 %9.2f us  not optimal %d/%d\n", c.name.c_str(),
                    s.c_str(), out.back().medianUs, out.back().p99Us, notOptimal, r.ticks);
     }
   return out;
@@ -407,7 +411,7 @@ std::string table(const std::vector<Result>& results) {
     if (r.solver == "native") nativeMedian[r.bench] = r.medianUs;
   std::ostringstream os;
   char line[256];
-  std::snprintf(line, sizeof line, "%-22s %-13s %12s %12s %10s %12s %8s\n", "case", "solver", "median [us]", "p99 [us]",
+  std::snprintf(line, sizeof line, "%-26s %-13s %12s %12s %10s %12s %8s\n", "case", "solver", "median [us]", "p99 [us]",
                 "x native", "not optimal", "agrees");
   os << line;
   for (const auto& r : results) {
@@ -415,7 +419,7 @@ std::string table(const std::vector<Result>& results) {
     const double ratio = it != nativeMedian.end() && it->second > 0 ? r.medianUs / it->second : 0.0;
     char agrees[16] = "";
     if (r.agreement >= 0.0) std::snprintf(agrees, sizeof agrees, "%.1f%%", 100.0 * r.agreement);
-    std::snprintf(line, sizeof line, "%-22s %-13s %12.2f %12.2f %10.2f %12d %8s\n", r.bench.c_str(), r.solver.c_str(),
+    std::snprintf(line, sizeof line, "%-26s %-13s %12.2f %12.2f %10.2f %12d %8s\n", r.bench.c_str(), r.solver.c_str(),
                   r.medianUs, r.p99Us, ratio, r.notOptimal, agrees);
     os << line;
   }

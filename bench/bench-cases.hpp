@@ -93,8 +93,9 @@ const Humanoid& g1Humanoid();
 /// (position, velocity, acceleration).
 void comSway(double t, const Eigen::Vector3d& start, Eigen::Vector3d& p, Eigen::Vector3d& v, Eigen::Vector3d& a);
 /// The humanoids standing (bench/legged-cases.cpp): inverse dynamics with
-/// both soles as surface contacts, five task levels, the contact plant.
-Runner humanoidRunner(const Humanoid& h, const std::string& solver, int ticks);
+/// both soles as surface contacts (four corner forces each, or with wrench
+/// each sole's wrench in its wrench cone), five task levels, the contact plant.
+Runner humanoidRunner(const Humanoid& h, const std::string& solver, int ticks, bool wrench = false);
 /// The same tick written with TSID (bench/tsid-humanoid.cpp; only with TSID).
 Runner tsidHumanoidRunner(const Humanoid& h, int ticks);
 /// The solver behind a benchmark solver name (native-damped: λ = 0.01;

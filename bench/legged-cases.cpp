@@ -1,5 +1,6 @@
 // The legged inverse-dynamics ticks of `hqp bench`: a humanoid standing on
-// both soles (surface contacts, four corner forces each), inverse dynamics
+// both soles (surface contacts, four corner forces each, or each sole's
+// wrench in its wrench cone: the "-wrench" cases), inverse dynamics
 // with the contact forces, five levels below the hard one:
 //   feet held (J_c q̈ + J̇_c q̇ = 0) | centre of mass (swaying 2 cm sideways
 //   at 0.5 Hz, velocity and acceleration fed forward) | base orientation |
@@ -53,7 +54,7 @@ void comSway(double t, const Eigen::Vector3d& start, Eigen::Vector3d& p, Eigen::
   a.y() = -amp * w * w * std::sin(w * t);
 }
 
-Runner humanoidRunner(const Humanoid& h, const std::string& solver, int ticks) {
+Runner humanoidRunner(const Humanoid& h, const std::string& solver, int ticks, bool wrench) {
   auto rig = std::make_shared<HumanoidRig>(HumanoidRig{RobotModel::load(h.robot), nullptr, nullptr, {}, nullptr, h.dt});
   const RobotModel& r = rig->robot;
   rig->plant =
@@ -68,6 +69,7 @@ Runner humanoidRunner(const Humanoid& h, const std::string& solver, int ticks) {
     ContactSettings c;
     c.name = c.frame = foot;
     c.surface = true;
+    c.wrench = wrench;
     c.halfLength = h.halfLength;
     c.halfWidth = h.halfWidth;
     c.friction = h.friction;

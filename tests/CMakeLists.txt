@@ -161,13 +161,22 @@ endforeach()
 # forces in their cones, the contact off and unloaded, then back on where it
 # was lifted, references tracked, no allocation (where counted). Under the
 # sanitizers the Go2 only (a Talos run takes minutes there).
+# talos_lift_foot_wrench: the Talos file with its soles' wrenches as the
+# contact variables (type: wrench) instead of four corner forces each.
 set(legged_runs go2_lift_leg)
 if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
-  list(APPEND legged_runs talos_lift_foot)
+  list(APPEND legged_runs talos_lift_foot talos_lift_foot_wrench)
 endif()
+file(READ ${PROJECT_SOURCE_DIR}/scenarios/talos_lift_foot.yaml talos_yaml)
+string(REPLACE "type: surface" "type: wrench" talos_yaml "${talos_yaml}")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/talos_lift_foot_wrench.yaml "${talos_yaml}")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/talos_lift_foot.yaml)
 foreach(name ${legged_runs})
   set(o ${CMAKE_CURRENT_BINARY_DIR}/runs/${name})
   set(yaml ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml)
+  if(name STREQUAL "talos_lift_foot_wrench")
+    set(yaml ${CMAKE_CURRENT_BINARY_DIR}/${name}.yaml)
+  endif()
   add_test(NAME run.${name}.transition COMMAND ${HQP_BIN} run ${yaml} --no-plots --out ${o}/with)
   add_test(NAME run.${name}.abrupt COMMAND ${HQP_BIN} run ${yaml} --no-plots --no-transition --out ${o}/without)
   add_test(NAME run.${name}.check COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check-legged-runs.py

@@ -19,7 +19,13 @@ namespace hqp::test {
 struct Legged {
   std::string robot;
   std::vector<std::string> feet;
-  bool surface;  // sole rectangles, else point feet
+  bool surface;         // sole rectangles, else point feet
+  bool wrench = false;  // the soles' wrenches in their wrench cones, else four corner forces
+  std::string label() const { return wrench ? robot + "/wrench" : robot; }
+  // Contact points: four corners, one point, or a wrench's one force.
+  double points() const { return static_cast<double>(feet.size() * (surface && !wrench ? 4 : 1)); }
+  // A point's share of a bound: a wrench's normal force has four points' bounds.
+  double pointsPerContact() const { return surface ? 4.0 : 1.0; }
 };
 
 inline const std::vector<Legged>& legged() {
@@ -29,6 +35,8 @@ inline const std::vector<Legged>& legged() {
       {"solo12", {"FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"}, false},
       {"anymal", {"LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"}, false},
       {"g1", {"left_ankle_roll_link", "right_ankle_roll_link"}, true},
+      {"talos", {"left_sole_link", "right_sole_link"}, true, true},
+      {"g1", {"left_ankle_roll_link", "right_ankle_roll_link"}, true, true},
   };
   return all;
 }
@@ -43,13 +51,13 @@ inline const RobotModel& robotNamed(const std::string& name) {
 // Each point may carry up to twice its share of the weight.
 inline std::vector<ContactSettings> contactsOf(const Legged& l, double friction = 0.7) {
   std::vector<ContactSettings> cs;
-  const double points = static_cast<double>(l.feet.size() * (l.surface ? 4 : 1));
-  const double maxForce = 2.0 * robotNamed(l.robot).mass() * 9.81 / points;
+  const double maxForce = 2.0 * robotNamed(l.robot).mass() * 9.81 / (l.feet.size() * l.pointsPerContact());
   for (const auto& foot : l.feet) {
     ContactSettings c;
     c.name = foot;
     c.frame = foot;
     c.surface = l.surface;
+    c.wrench = l.wrench;
     c.halfLength = 0.08;
     c.halfWidth = 0.04;
     c.friction = friction;
@@ -87,18 +95,26 @@ inline Standing standing(const Legged& l, const Eigen::VectorXd& q, IdSettings s
   return s;
 }
 
-// Every point force inside its cone (to tol) and its normal bounds.
+// Every point force inside its cone (to tol) and its normal bounds; a
+// wrench's force too, and its centre of pressure inside the sole.
 inline void expectInCones(const InverseDynamics& id, double tol, const std::string& what) {
   const Contacts& c = id.contacts();
-  for (int i = 0; i < c.count(); ++i)
+  for (int i = 0; i < c.count(); ++i) {
+    const ContactSettings& s = c.settings(i);
+    const Eigen::Matrix3d R = c.frameRotation(i);
     for (int p = 0; p < c.pointsOf(i); ++p) {
       const Eigen::Vector3d f = id.contactForces().segment<3>(c.offset(i) + 3 * p);
-      const Eigen::Vector3d n = c.settings(i).normal;
+      const Eigen::Vector3d n = s.wrench ? Eigen::Vector3d(R.col(2)) : s.normal;
       const double fn = f.dot(n), ft = (f - fn * n).norm();
-      EXPECT_GE(fn, -tol) << what << " " << c.settings(i).name;
-      EXPECT_LE(ft, c.settings(i).friction * fn + tol) << what << " " << c.settings(i).name;
-      EXPECT_LE(fn, c.activation(i) * c.settings(i).maxNormalForce + tol) << what;
+      EXPECT_GE(fn, -tol) << what << " " << s.name;
+      EXPECT_LE(ft, s.friction * fn + tol) << what << " " << s.name;
+      EXPECT_LE(fn, c.activation(i) * s.maxNormalForce * (s.wrench ? 4.0 : 1.0) + tol) << what;
+      if (!s.wrench) continue;
+      const Eigen::Vector3d tau = R.transpose() * id.contactForces().segment<3>(c.offset(i) + 3);
+      EXPECT_LE(std::abs(tau.x()), s.halfWidth * fn + tol) << what << " " << s.name << ": centre of pressure";
+      EXPECT_LE(std::abs(tau.y()), s.halfLength * fn + tol) << what << " " << s.name << ": centre of pressure";
     }
+  }
 }
 
 }  // namespace hqp::test

@@ -21,6 +21,7 @@ namespace {
 std::vector<Legged> plantRobots() {
   std::vector<Legged> robots{legged()[1]};                            // go2
   if (!std::getenv("HQP_FAST_TESTS")) robots.push_back(legged()[0]);  // talos
+  robots.push_back(legged()[6]);                                      // g1, its soles' wrenches
   return robots;
 }
 
@@ -51,13 +52,16 @@ struct OnPlant {
   }
 };
 
-// Every contact force's cone margin, and its gap to the plant's held force
-// (of the weight), worst so far.
+// Every contact force's cone margin (about the contact's normal: a
+// wrench's is its frame's z), and its gap to the plant's held force (of the
+// weight), worst so far.
 void trackForces(const InverseDynamics& id, const Plant& plant, double weight, double& worstCone, double& worstGap) {
   const Contacts& cs = id.contacts();
   for (int i = 0; i < cs.count(); ++i) {
     const Eigen::Vector3d f = id.contactForce(cs.settings(i).name);
-    worstCone = std::max(worstCone, f.head<2>().norm() - cs.settings(i).friction * f.z());
+    const Eigen::Vector3d n =
+        cs.settings(i).wrench ? Eigen::Vector3d(cs.frameRotation(i).col(2)) : Eigen::Vector3d::UnitZ();
+    worstCone = std::max(worstCone, (f - f.dot(n) * n).norm() - cs.settings(i).friction * f.dot(n));
     if (plant.held(cs.settings(i).name))
       worstGap = std::max(worstGap, (plant.heldForce(cs.settings(i).name).head<3>() - f).norm() / weight);
   }
@@ -203,15 +207,15 @@ TEST(Contacts, ShiftLiftAndPutDownAFootOnTheContactPlant) {
         "plant/controller force gap %.1e of the weight; largest per-tick change while a contact changes: "
         "torque %.3f N m (%.3f at once), force %.3f N (%.3f at once); over the whole run: torque %.3f N m "
         "(%.3f at once), force %.3f N (%.3f at once)\n",
-        l.robot.c_str(), with.ticks, 1e3 * with.worstCom, 1e3 * with.worstHand, with.worstCone, with.worstGap,
+        l.label().c_str(), with.ticks, 1e3 * with.worstCom, 1e3 * with.worstHand, with.worstCone, with.worstGap,
         with.changeTorqueStep, without.changeTorqueStep, with.changeForceStep, without.changeForceStep, with.torqueStep,
         without.torqueStep, with.forceStep, without.forceStep);
-    EXPECT_LT(with.worstCom, 0.01) << l.robot;
-    EXPECT_LT(with.worstHand, 0.01) << l.robot;
-    EXPECT_LT(with.worstCone, 1e-6) << l.robot;
-    EXPECT_LT(with.worstGap, 5e-3) << l.robot;
-    EXPECT_GE(without.changeTorqueStep, 10.0 * with.changeTorqueStep) << l.robot;
-    EXPECT_GE(without.changeForceStep, 10.0 * with.changeForceStep) << l.robot;
+    EXPECT_LT(with.worstCom, 0.01) << l.label();
+    EXPECT_LT(with.worstHand, 0.01) << l.label();
+    EXPECT_LT(with.worstCone, 1e-6) << l.label();
+    EXPECT_LT(with.worstGap, 5e-3) << l.label();
+    EXPECT_GE(without.changeTorqueStep, 10.0 * with.changeTorqueStep) << l.label();
+    EXPECT_GE(without.changeForceStep, 10.0 * with.changeForceStep) << l.label();
   }
 }
 
@@ -285,12 +289,12 @@ RequestRun liftAndPlaceByRequest(const Legged& l, bool transition, double dt) {
     }
     if (placed && out.idleAt < 0.0 && s.id->contactPhase(foot) == ContactPhase::Idle) out.idleAt = t;
     if (s.id->step(plant.q(), plant.v(), t) != SolveStatus::Optimal) {
-      ADD_FAILURE() << l.robot << ": not optimal at t = " << t;
+      ADD_FAILURE() << l.label() << ": not optimal at t = " << t;
       out.ok = false;
       return out;
     }
     if (!plant.step(s.id->torque())) {
-      ADD_FAILURE() << l.robot << ": the plant diverged at t = " << t;
+      ADD_FAILURE() << l.label() << ": the plant diverged at t = " << t;
       out.ok = false;
       return out;
     }
@@ -306,14 +310,14 @@ RequestRun liftAndPlaceByRequest(const Legged& l, bool transition, double dt) {
     trackForces(*s.id, plant, weight, out.worstCone, out.worstGap);
   }
   // Back where it started: the foot on, held by its task, the swing task gone.
-  EXPECT_EQ(s.id->contactActivation(foot), 1.0) << l.robot;
+  EXPECT_EQ(s.id->contactActivation(foot), 1.0) << l.label();
   bool holdIn = false, swingIn = false;
   for (const auto& level : s.id->order())
     for (const auto& name : level) {
       holdIn |= name == s.feet[0]->name();
       swingIn |= name == "swing";
     }
-  EXPECT_TRUE(holdIn && !swingIn) << l.robot;
+  EXPECT_TRUE(holdIn && !swingIn) << l.label();
   return out;
 }
 }  // namespace
@@ -332,22 +336,22 @@ TEST(Contacts, LiftAndPlaceAFootAsOneRequestOnTheContactPlant) {
     // The 2 kHz run not under the sanitizers (HQP_FAST_TESTS): it doubles the test's time there.
     const bool halving = !std::getenv("HQP_FAST_TESTS");
     const RequestRun fine = halving ? liftAndPlaceByRequest(l, true, 5e-4) : with;
-    ASSERT_TRUE(with.ok && without.ok && fine.ok) << l.robot;
+    ASSERT_TRUE(with.ok && without.ok && fine.ok) << l.label();
     std::printf(
         "%-6s lift and place by request: CoM %.2f mm from the support's centroid when the load comes off; "
         "lifted at %.3f s, placed at %.3f s, done at %.3f s; cone margin %.1e N, plant gap %.1e of the weight; "
         "largest per-tick change while the contact changes: torque %.3f N m (%.3f at 2 kHz, %.3f at once), force "
         "%.3f N (%.3f at 2 kHz, %.3f at once)\n",
-        l.robot.c_str(), 1e3 * with.comOverSupport, with.liftedAt, with.placedAt, with.idleAt, with.worstCone,
+        l.label().c_str(), 1e3 * with.comOverSupport, with.liftedAt, with.placedAt, with.idleAt, with.worstCone,
         with.worstGap, with.changeTorqueStep, fine.changeTorqueStep, without.changeTorqueStep, with.changeForceStep,
         fine.changeForceStep, without.changeForceStep);
-    EXPECT_LT(with.comOverSupport, 0.005) << l.robot;
-    EXPECT_GT(with.liftedAt, 0.5) << l.robot;
-    EXPECT_GT(with.idleAt, with.placedAt) << l.robot;
-    EXPECT_LT(with.worstCone, 1e-6) << l.robot;
-    EXPECT_LT(with.worstGap, 5e-3) << l.robot;
-    EXPECT_GE(without.changeTorqueStep, 10.0 * with.changeTorqueStep) << l.robot;
-    EXPECT_GE(without.changeForceStep, 10.0 * with.changeForceStep) << l.robot;
-    if (halving) EXPECT_LT(fine.changeTorqueStep, 0.7 * with.changeTorqueStep) << l.robot;
+    EXPECT_LT(with.comOverSupport, 0.005) << l.label();
+    EXPECT_GT(with.liftedAt, 0.5) << l.label();
+    EXPECT_GT(with.idleAt, with.placedAt) << l.label();
+    EXPECT_LT(with.worstCone, 1e-6) << l.label();
+    EXPECT_LT(with.worstGap, 5e-3) << l.label();
+    EXPECT_GE(without.changeTorqueStep, 10.0 * with.changeTorqueStep) << l.label();
+    EXPECT_GE(without.changeForceStep, 10.0 * with.changeForceStep) << l.label();
+    if (halving) EXPECT_LT(fine.changeTorqueStep, 0.7 * with.changeTorqueStep) << l.label();
   }
 }

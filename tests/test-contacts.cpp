@@ -50,9 +50,10 @@ TEST(Contacts, JacobiansMatchTheMotionOfTheContactPoints) {
       for (int i = 0; i < c.count(); ++i)
         for (int p = 0; p < c.pointsOf(i); ++p) {
           const auto& s = c.settings(i);
-          const Eigen::Vector3d local = s.surface ? Eigen::Vector3d((p & 1) ? -s.halfLength : s.halfLength,
-                                                                    (p & 2) ? -s.halfWidth : s.halfWidth, 0.0)
-                                                  : Eigen::Vector3d::Zero();
+          const Eigen::Vector3d local =
+              s.surface && !s.wrench
+                  ? Eigen::Vector3d((p & 1) ? -s.halfLength : s.halfLength, (p & 2) ? -s.halfWidth : s.halfWidth, 0.0)
+                  : Eigen::Vector3d::Zero();
           const int f = r.frameId(s.frame);
           auto at = [&](const RobotData& dd) {
             const FramePose X = r.framePose(dd, f);
@@ -60,7 +61,7 @@ TEST(Contacts, JacobiansMatchTheMotionOfTheContactPoints) {
           };
           const Eigen::Vector3d rate = (at(dp) - at(dm)) / (2 * eps);
           EXPECT_LT((Jc.middleRows(c.offset(i) + 3 * p, 3) * v - rate).norm(), 1e-5 * (1 + rate.norm()))
-              << l.robot << " " << s.name << " point " << p;
+              << l.label() << " " << s.name << " point " << p;
         }
     }
   }
@@ -76,24 +77,24 @@ TEST(Contacts, StandingStillCarriesTheWeight) {
     const Eigen::VectorXd q = r.defaultConfiguration(), v = Eigen::VectorXd::Zero(r.nv());
     Standing s = standing(l, q);
     InverseDynamics& id = *s.id;
-    ASSERT_EQ(id.step(q, v, 0.0), SolveStatus::Optimal) << l.robot;
-    EXPECT_LT(id.acceleration().norm(), 1e-6) << l.robot;
+    ASSERT_EQ(id.step(q, v, 0.0), SolveStatus::Optimal) << l.label();
+    EXPECT_LT(id.acceleration().norm(), 1e-6) << l.label();
     Eigen::Vector3d total = Eigen::Vector3d::Zero();
     for (const auto& foot : l.feet) total += id.contactForce(foot);
     const double weight = r.mass() * 9.81;
-    EXPECT_NEAR(total.z(), weight, 1e-3 * weight) << l.robot;
-    EXPECT_LT(total.head<2>().norm(), 1e-3 * weight) << l.robot;
+    EXPECT_NEAR(total.z(), weight, 1e-3 * weight) << l.label();
+    EXPECT_LT(total.head<2>().norm(), 1e-3 * weight) << l.label();
     RobotData d = r.createData();
     r.update(d, q, v);
     Contacts c(r, contactsOf(l));
     Eigen::MatrixXd Jc(c.variables(), r.nv());
     c.jacobian(r, d, Jc);
     const Eigen::VectorXd residual = d.M * id.acceleration() + d.h - id.torque() - Jc.transpose() * id.contactForces();
-    EXPECT_LT(residual.norm(), 1e-6 * (1.0 + d.h.norm())) << l.robot;
-    EXPECT_EQ(id.torque().head<6>(), Vector6d::Zero()) << l.robot;
-    for (int i = 6; i < r.nv(); ++i) EXPECT_LE(std::abs(id.torque()[i]), r.effortLimit()[i] + 1e-6) << l.robot;
+    EXPECT_LT(residual.norm(), 1e-6 * (1.0 + d.h.norm())) << l.label();
+    EXPECT_EQ(id.torque().head<6>(), Vector6d::Zero()) << l.label();
+    for (int i = 6; i < r.nv(); ++i) EXPECT_LE(std::abs(id.torque()[i]), r.effortLimit()[i] + 1e-6) << l.label();
     expectInCones(id, 1e-6, l.robot);
-    std::printf("%-7s standing: weight %7.1f N, carried %7.1f N, |qdd| %.1e\n", l.robot.c_str(), weight, total.z(),
+    std::printf("%-7s standing: weight %7.1f N, carried %7.1f N, |qdd| %.1e\n", l.label().c_str(), weight, total.z(),
                 id.acceleration().norm());
   }
 }
@@ -108,27 +109,27 @@ TEST(Contacts, AHardLevelThatCannotCarryTheRobotNamesItsRows) {
     const Eigen::VectorXd q = r.defaultConfiguration(), v = Eigen::VectorXd::Zero(r.nv());
     IdSettings settings;
     settings.contacts = contactsOf(l);
-    const double points = static_cast<double>(l.feet.size() * (l.surface ? 4 : 1));
+    const double points = l.feet.size() * l.pointsPerContact();
     for (ContactSettings& c : settings.contacts) c.maxNormalForce = 0.1 * r.mass() * 9.81 / points;
     settings.accelerationLimit = Eigen::VectorXd::Constant(r.nv(), 0.5);
     Standing s = standing(l, q, settings);
-    ASSERT_EQ(s.id->step(q, v, 0.0), SolveStatus::HardInfeasible) << l.robot;
+    ASSERT_EQ(s.id->step(q, v, 0.0), SolveStatus::HardInfeasible) << l.label();
     const HardConflict c = s.id->hardConflict();
-    EXPECT_TRUE(c.certified) << l.robot << ": stationarity " << c.stationarity;
+    EXPECT_TRUE(c.certified) << l.label() << ": stationarity " << c.stationarity;
     std::set<std::string> names;
     for (const ConflictRow& row : c.rows) names.insert(row.name);
-    EXPECT_TRUE(names.count("base_dynamics.force_z")) << l.robot;
+    EXPECT_TRUE(names.count("base_dynamics.force_z")) << l.label();
     for (const std::string& foot : l.feet) {
-      const std::string normal = "contact." + foot + (l.surface ? ".corner0" : "") + ".normal_force";
-      EXPECT_TRUE(names.count(normal)) << l.robot << ": " << normal;
+      const std::string normal = "contact." + foot + (l.surface && !l.wrench ? ".corner0" : "") + ".normal_force";
+      EXPECT_TRUE(names.count(normal)) << l.label() << ": " << normal;
     }
     bool acceleration = false;
     for (const std::string& n : names) acceleration |= n.rfind("acceleration_limit.", 0) == 0;
-    EXPECT_TRUE(acceleration) << l.robot;
+    EXPECT_TRUE(acceleration) << l.label();
     const Level& hard = s.id->problem().levels[0];
     ASSERT_EQ(static_cast<int>(hard.rowNames.size()), hard.rows());
-    EXPECT_EQ(hard.rowNames[6], "torque_limit." + r.joints()[1].name) << l.robot;
-    std::printf("%-7s cannot stand on weak feet: %zu rows conflict, first %s\n", l.robot.c_str(), c.rows.size(),
+    EXPECT_EQ(hard.rowNames[6], "torque_limit." + r.joints()[1].name) << l.label();
+    std::printf("%-7s cannot stand on weak feet: %zu rows conflict, first %s\n", l.label().c_str(), c.rows.size(),
                 c.rows.front().name.c_str());
   }
 }
@@ -220,7 +221,7 @@ TEST(Contacts, ActivationShedsTheLoadContinuouslyAndExactly) {
       still = 0;
       for (int k = 0; k <= steps; ++k) {
         s.id->contacts().setActivation(0, 1.0 - static_cast<double>(k) / steps);
-        EXPECT_EQ(s.id->step(q, v, 0.0), SolveStatus::Optimal) << l.robot << " step " << k;
+        EXPECT_EQ(s.id->step(q, v, 0.0), SolveStatus::Optimal) << l.label() << " step " << k;
         const Eigen::Vector3d f = s.id->contactForce(l.feet[0]);
         const bool isStill = s.id->acceleration().norm() < 1e-6;
         if (k > 0 && isStill && prevStill) worst = std::max(worst, (f - prev).norm());
@@ -234,20 +235,20 @@ TEST(Contacts, ActivationShedsTheLoadContinuouslyAndExactly) {
     };
     Eigen::Vector3d end1, end2;
     const double coarse = sweep(50, end1), fine = sweep(100, end2);
-    EXPECT_LT(end1.norm(), 1e-9 * weight) << l.robot << ": the force at γ = 0";
-    EXPECT_GT(still, 40) << l.robot << ": the robot stands still for most of the sweep";
-    EXPECT_LE(fine, 0.6 * coarse + 1e-6) << l.robot << ": largest force step " << coarse << " N at 1/50, " << fine
+    EXPECT_LT(end1.norm(), 1e-9 * weight) << l.label() << ": the force at γ = 0";
+    EXPECT_GT(still, 40) << l.label() << ": the robot stands still for most of the sweep";
+    EXPECT_LE(fine, 0.6 * coarse + 1e-6) << l.label() << ": largest force step " << coarse << " N at 1/50, " << fine
                                          << " N at 1/100";
     std::printf("%-7s shedding a contact: still in %d of 101 steps, largest step %.2f N (1/50) %.2f N (1/100)\n",
-                l.robot.c_str(), still, coarse, fine);
+                l.label().c_str(), still, coarse, fine);
     // Every contact off: no force, the base falls freely.
     Standing s = standing(l, q);
     for (int i = 0; i < s.id->contacts().count(); ++i) s.id->contacts().setActivation(i, 0.0);
-    ASSERT_EQ(s.id->step(q, v, 0.0), SolveStatus::Optimal) << l.robot;
-    EXPECT_LT(s.id->contactForces().norm(), 1e-9 * weight) << l.robot;
+    ASSERT_EQ(s.id->step(q, v, 0.0), SolveStatus::Optimal) << l.label();
+    EXPECT_LT(s.id->contactForces().norm(), 1e-9 * weight) << l.label();
     RobotData d = r.createData();
     r.update(d, q, v);
-    EXPECT_LT((d.M * s.id->acceleration() + d.h).head<6>().norm(), 1e-6 * (1.0 + d.h.norm())) << l.robot;
+    EXPECT_LT((d.M * s.id->acceleration() + d.h).head<6>().norm(), 1e-6 * (1.0 + d.h.norm())) << l.label();
   }
 }
 
@@ -270,13 +271,13 @@ TEST(Contacts, FrictionSaturatesAtTheCone) {
       push->setReference(ref);
       push->setGains(0.0, 0.0);
       s.id->insert(push, 1, true, 0.0, 0.0);
-      ASSERT_EQ(s.id->step(q, v, 0.0), SolveStatus::Optimal) << l.robot;
+      ASSERT_EQ(s.id->step(q, v, 0.0), SolveStatus::Optimal) << l.label();
       expectInCones(*s.id, 1e-6, l.robot);
       Eigen::Vector3d total = Eigen::Vector3d::Zero();
       for (const auto& foot : l.feet) total += s.id->contactForce(foot);
-      EXPECT_LE(std::abs(total.x()), mu * total.z() + 1e-6) << l.robot;
+      EXPECT_LE(std::abs(total.x()), mu * total.z() + 1e-6) << l.label();
       if (mu == 0.05) {
-        EXPECT_GT(std::abs(total.x()), 0.5 * mu * std::cos(M_PI / 4) * total.z()) << l.robot;
+        EXPECT_GT(std::abs(total.x()), 0.5 * mu * std::cos(M_PI / 4) * total.z()) << l.label();
       }
     }
   }
@@ -340,10 +341,10 @@ TEST(CenterOfMass, JacobianAndDriftMatchFiniteDifferences) {
     const RobotModel::CenterOfMass c = r.centerOfMass(d, J);
     const RobotModel::CenterOfMass cp = r.centerOfMass(dp, Jp), cm = r.centerOfMass(dm, Jm);
     const Eigen::Vector3d rate = (cp.position - cm.position) / (2 * eps);
-    EXPECT_LT((J * v - rate).norm(), 1e-5 * (1 + rate.norm())) << l.robot;
-    EXPECT_LT((c.velocity - J * v).norm(), 1e-9 * (1 + rate.norm())) << l.robot;
+    EXPECT_LT((J * v - rate).norm(), 1e-5 * (1 + rate.norm())) << l.label();
+    EXPECT_LT((c.velocity - J * v).norm(), 1e-9 * (1 + rate.norm())) << l.label();
     const Eigen::Vector3d drift = (Jp - Jm) * v / (2 * eps);
-    EXPECT_LT((c.drift - drift).norm(), 1e-4 * (1 + drift.norm())) << l.robot;
+    EXPECT_LT((c.drift - drift).norm(), 1e-4 * (1 + drift.norm())) << l.label();
   }
 }
 
@@ -378,7 +379,7 @@ Eigen::VectorXd shiftedOver(const Legged& l, const std::vector<std::string>& sta
   }
   r.update(d, q, zero);
   Eigen::MatrixXd J(3, r.nv());
-  EXPECT_LT((r.centerOfMass(d, J).position - target.position).head<2>().norm(), 5e-3) << l.robot;
+  EXPECT_LT((r.centerOfMass(d, J).position - target.position).head<2>().norm(), 5e-3) << l.label();
   return q;
 }
 }  // namespace
@@ -404,32 +405,32 @@ TEST(Contacts, ReleaseAfterTheLoadShiftIsContinuousAllTheWay) {
       Standing s = standing(l, q, settings);
       double worst = 0.0, t = 0.0;
       const double dt = 1.0 / steps;
-      EXPECT_EQ(s.id->step(q, v, -dt), SolveStatus::Optimal) << l.robot;  // the load before the release
+      EXPECT_EQ(s.id->step(q, v, -dt), SolveStatus::Optimal) << l.label();  // the load before the release
       const double before = s.id->contactForce(l.feet[0]).z();
-      EXPECT_GT(before, 0.02 * weight) << l.robot << ": the released contact carried a load";
+      EXPECT_GT(before, 0.02 * weight) << l.label() << ": the released contact carried a load";
       s.id->releaseContact(l.feet[0], 0.0, 1.0, Profile::Linear);
       Eigen::Vector3d prev;
       still = 0;
       for (int k = 0; k <= steps; ++k, t += dt) {
-        EXPECT_EQ(s.id->step(q, v, k * dt), SolveStatus::Optimal) << l.robot;
+        EXPECT_EQ(s.id->step(q, v, k * dt), SolveStatus::Optimal) << l.label();
         const Eigen::Vector3d f = s.id->contactForce(l.feet[0]);
         if (k > 0) worst = std::max(worst, (f - prev).norm());
         prev = f;
         still += s.id->acceleration().norm() < 1e-6;
       }
-      EXPECT_LT(prev.norm(), 1e-9 * weight) << l.robot;
-      EXPECT_FALSE(s.id->contactChanging(l.feet[0])) << l.robot;
+      EXPECT_LT(prev.norm(), 1e-9 * weight) << l.label();
+      EXPECT_FALSE(s.id->contactChanging(l.feet[0])) << l.label();
       return worst;
     };
     int still1 = 0, still2 = 0;
     const double coarse = sweep(50, still1), fine = sweep(100, still2);
-    EXPECT_EQ(still1, 51) << l.robot;
-    EXPECT_EQ(still2, 101) << l.robot;
+    EXPECT_EQ(still1, 51) << l.label();
+    EXPECT_EQ(still2, 101) << l.label();
     EXPECT_LE(fine, 0.6 * coarse + 1e-6 * weight)
-        << l.robot << ": " << coarse << " N at 1/50, " << fine << " N at 1/100";
-    std::printf("%-7s release after the load shift: largest force step %.2f N (1/50) %.2f N (1/100)\n", l.robot.c_str(),
-                coarse, fine);
-    EXPECT_GT(coarse, 0.0) << l.robot;
+        << l.label() << ": " << coarse << " N at 1/50, " << fine << " N at 1/100";
+    std::printf("%-7s release after the load shift: largest force step %.2f N (1/50) %.2f N (1/100)\n",
+                l.label().c_str(), coarse, fine);
+    EXPECT_GT(coarse, 0.0) << l.label();
   }
 }
 
@@ -453,8 +454,8 @@ TEST(Contacts, TorquesReproduceTheMotionThroughPinocchiosContactDynamics) {
     target.position.y() += 0.05;
     com->setReference(target);
     s.id->insert(com, 1, true, 0.0, 0.0);
-    ASSERT_EQ(s.id->step(q, v, 0.0), SolveStatus::Optimal) << l.robot;
-    ASSERT_LT(s.id->solution().levels[2].residual, 1e-6) << l.robot << ": the contacts are held";
+    ASSERT_EQ(s.id->step(q, v, 0.0), SolveStatus::Optimal) << l.label();
+    ASSERT_LT(s.id->solution().levels[2].residual, 1e-6) << l.label() << ": the contacts are held";
     const int rows = l.surface ? 6 : 3, m = rows * static_cast<int>(l.feet.size());
     Eigen::MatrixXd J(m, r.nv()), J6(6, r.nv());
     Eigen::VectorXd gamma(m), a(r.nv()), lambda(m);
@@ -465,13 +466,14 @@ TEST(Contacts, TorquesReproduceTheMotionThroughPinocchiosContactDynamics) {
       gamma.segment(rows * c, rows) = r.frameDrift(d, f).head(rows);
     }
     r.constrainedDynamics(d, q, v, s.id->torque(), J, gamma, a, lambda);
-    EXPECT_LT((a - s.id->acceleration()).norm(), 1e-6 * (1.0 + a.norm())) << l.robot;
+    EXPECT_LT((a - s.id->acceleration()).norm(), 1e-6 * (1.0 + a.norm())) << l.label();
     const Contacts& cs = s.id->contacts();
     for (std::size_t c = 0; c < l.feet.size(); ++c) {
       const int i = cs.find(l.feet[c]);
       Vector6d wrench = Vector6d::Zero();
       const FramePose X = r.framePose(d, r.frameId(l.feet[c]));
-      for (int p = 0; p < cs.pointsOf(i); ++p) {
+      if (cs.settings(i).wrench) wrench = s.id->contactForces().segment<6>(cs.offset(i));
+      for (int p = 0; p < cs.pointsOf(i) && !cs.settings(i).wrench; ++p) {
         const Eigen::Vector3d fp = s.id->contactForces().segment<3>(cs.offset(i) + 3 * p);
         const auto& st = cs.settings(i);
         const Eigen::Vector3d local = st.surface ? Eigen::Vector3d((p & 1) ? -st.halfLength : st.halfLength,
@@ -482,8 +484,152 @@ TEST(Contacts, TorquesReproduceTheMotionThroughPinocchiosContactDynamics) {
       }
       const double weight = r.mass() * 9.81;
       EXPECT_LT((lambda.segment(rows * c, rows) - wrench.head(rows)).norm(), 1e-6 * weight)
-          << l.robot << " " << l.feet[c] << ": Pinocchio " << lambda.segment(rows * c, rows).transpose() << ", ours "
+          << l.label() << " " << l.feet[c] << ": Pinocchio " << lambda.segment(rows * c, rows).transpose() << ", ours "
           << wrench.head(rows).transpose();
+    }
+  }
+}
+
+// A sole's wrench cone is the set of wrenches its four corners' pyramids can
+// carry. Random soles, friction and orientations; wrenches from random corner
+// forces inside their pyramids satisfy every row, and random wrenches satisfy
+// the rows exactly when a decomposition into such corner forces exists
+// (decided by qpOASES's cascade: the corner pyramids hard, the wrench
+// below; wrenches within 1e-6 of a face left out).
+TEST(Contacts, AWrenchConeIsWhatTheFourCornersCarry) {
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const RobotModel& r = robotNamed("talos");
+  auto solver = makeSolver("qpoases");
+  int inside = 0, outside = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    ContactSettings s;
+    s.name = s.frame = "left_sole_link";
+    s.surface = s.wrench = true;
+    s.halfLength = 0.05 + 0.1 * (1.0 + U(rng));
+    s.halfWidth = 0.03 + 0.05 * (1.0 + U(rng));
+    s.friction = 0.3 + 0.3 * (1.0 + U(rng));
+    s.maxNormalForce = 1e3;
+    Contacts c(r, {s});
+    Eigen::VectorXd q = r.defaultConfiguration(), dq(r.nv());
+    for (int i = 0; i < r.nv(); ++i) dq[i] = 0.5 * U(rng);
+    r.integrate(r.defaultConfiguration(), dq, q);
+    RobotData d = r.createData();
+    r.update(d, q, Eigen::VectorXd::Zero(r.nv()));
+    Eigen::MatrixXd J(6, r.nv());
+    c.jacobian(r, d, J);
+    const Eigen::Matrix3d R = c.frameRotation(0);
+    Level cone("cone", c.coneRows(), 6);
+    c.fillCones(cone, 0, 0);
+    const double mu = s.friction * std::cos(M_PI / 4.0), X = s.halfLength, Y = s.halfWidth;
+    // Corner k at (±X, ±Y, 0) in the frame; the wrench at the frame's origin in world axes.
+    Eigen::Matrix<double, 6, 12> carry = Eigen::Matrix<double, 6, 12>::Zero();
+    Hierarchy h(12);
+    Level& pyramids = h.addLevel("pyramids", 20, true);
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d corner((k & 1) ? -X : X, (k & 2) ? -Y : Y, 0.0);
+      Eigen::Matrix3d cross;
+      cross << 0, -corner.z(), corner.y(), corner.z(), 0, -corner.x(), -corner.y(), corner.x(), 0;
+      carry.block<3, 3>(0, 3 * k) = R;
+      carry.block<3, 3>(3, 3 * k) = R * cross;
+      const Eigen::RowVector3d rows[5] = {{0, 0, 1}, {1, 0, -mu}, {-1, 0, -mu}, {0, 1, -mu}, {0, -1, -mu}};
+      for (int j = 0; j < 5; ++j) {
+        pyramids.A.block<1, 3>(5 * k + j, 3 * k) = rows[j];
+        pyramids.lower[5 * k + j] = j == 0 ? 0.0 : -kInf;
+        pyramids.upper[5 * k + j] = j == 0 ? s.maxNormalForce : 0.0;
+      }
+    }
+    Level& target = h.addLevel("wrench", 6);
+    target.A = carry;
+    for (int sample = 0; sample < 50; ++sample) {
+      // Corner forces inside their pyramids: a wrench inside.
+      Eigen::VectorXd fc(12);
+      for (int k = 0; k < 4; ++k) {
+        const double fz = 100.0 * (1.0 + U(rng));
+        fc.segment<3>(3 * k) << mu * fz * U(rng), mu * fz * U(rng), fz;
+      }
+      Eigen::VectorXd w = carry * fc;
+      Eigen::VectorXd rows = cone.A * w;
+      for (int i = 0; i < cone.rows(); ++i) {
+        EXPECT_GE(rows[i], cone.lower[i] - 1e-9 * (1.0 + w.norm())) << "trial " << trial << " row " << i;
+        EXPECT_LE(rows[i], cone.upper[i] + 1e-9 * (1.0 + w.norm())) << "trial " << trial << " row " << i;
+      }
+      // A random wrench (frame axes), inside or not.
+      const double fz = 200.0 * (1.0 + U(rng));
+      Eigen::Matrix<double, 6, 1> local;
+      local << 1.2 * mu * fz * U(rng), 1.2 * mu * fz * U(rng), fz, 1.2 * Y * fz * U(rng), 1.2 * X * fz * U(rng),
+          0.8 * mu * (X + Y) * fz * U(rng);
+      w.head<3>() = R * local.head<3>();
+      w.tail<3>() = R * local.tail<3>();
+      rows = cone.A * w;
+      double margin = kInf;  // the smallest slack of a row (negative: outside)
+      for (int i = 0; i < cone.rows(); ++i)
+        margin = std::min({margin, rows[i] - cone.lower[i], cone.upper[i] - rows[i]});
+      if (std::abs(margin) < 1e-6 * fz) continue;
+      target.lower = w;
+      target.upper = w;
+      HierarchySolution sol;
+      ASSERT_EQ(solver->solve(h, sol), SolveStatus::Optimal);
+      const bool carried = sol.levels[1].residual < 1e-7 * fz;
+      EXPECT_EQ(carried, margin > 0.0) << "trial " << trial << " sample " << sample << ": margin " << margin
+                                       << ", the corners leave " << sol.levels[1].residual;
+      (margin > 0.0 ? inside : outside)++;
+    }
+  }
+  std::printf("wrench cone against the corners: %d wrenches inside, %d outside, every one decided alike\n", inside,
+              outside);
+  EXPECT_GT(inside, 50);
+  EXPECT_GT(outside, 50);
+}
+
+// The two models of a sole (four corner forces, or the wrench in its cone)
+// give the same tick where no cone row binds (checked): the same
+// accelerations, torques and wrenches at the soles (their regularisations
+// agree by construction). Small random velocities.
+TEST(Contacts, CornersAndWrenchGiveTheSameTick) {
+  std::mt19937 rng(43);
+  std::normal_distribution<double> N(0.0, 0.02);
+  for (const Legged& l : legged()) {
+    if (!l.wrench) continue;
+    Legged corners = l;
+    corners.wrench = false;
+    const RobotModel& r = robotNamed(l.robot);
+    const Eigen::VectorXd q = r.defaultConfiguration();
+    Eigen::VectorXd v(r.nv());
+    for (int i = 0; i < r.nv(); ++i) v[i] = N(rng);
+    IdSettings plain;
+    plain.torqueLimits = false;  // no bound but the cones
+    plain.contacts = contactsOf(corners);
+    IdSettings withWrench = plain;
+    withWrench.contacts = contactsOf(l);
+    Standing a = standing(corners, q, plain), b = standing(l, q, withWrench);
+    ASSERT_EQ(a.id->step(q, v, 0.0), SolveStatus::Optimal) << l.label();
+    ASSERT_EQ(b.id->step(q, v, 0.0), SolveStatus::Optimal) << l.label();
+    const Level& hard = a.id->problem().levels[0];
+    const Eigen::VectorXd rows = hard.A * a.id->solution().x;
+    for (int i = hard.rows() - a.id->contacts().coneRows(); i < hard.rows(); ++i)
+      ASSERT_GT(std::min(rows[i] - hard.lower[i], hard.upper[i] - rows[i]), 1e-3) << l.label() << ": a cone row binds";
+    const double weight = r.mass() * 9.81;
+    EXPECT_LT((a.id->acceleration() - b.id->acceleration()).norm(), 1e-6 * (1.0 + a.id->acceleration().norm()))
+        << l.label();
+    EXPECT_LT((a.id->torque() - b.id->torque()).norm(), 1e-6 * weight) << l.label();
+    const Contacts &ca = a.id->contacts(), &cb = b.id->contacts();
+    RobotData d = r.createData();
+    r.update(d, q, v);
+    for (const std::string& foot : l.feet) {
+      const int i = ca.find(foot), j = cb.find(foot);
+      const FramePose X = r.framePose(d, r.frameId(foot));
+      Eigen::Matrix<double, 6, 1> wa = Eigen::Matrix<double, 6, 1>::Zero();
+      for (int p = 0; p < 4; ++p) {
+        const auto& s = ca.settings(i);
+        const Eigen::Vector3d fp = a.id->contactForces().segment<3>(ca.offset(i) + 3 * p);
+        const Eigen::Vector3d local((p & 1) ? -s.halfLength : s.halfLength, (p & 2) ? -s.halfWidth : s.halfWidth, 0.0);
+        wa.head<3>() += fp;
+        wa.tail<3>() += (X.rotation * local).cross(fp);
+      }
+      const Eigen::Matrix<double, 6, 1> wb = b.id->contactForces().segment<6>(cb.offset(j));
+      EXPECT_LT((wa - wb).norm(), 1e-6 * weight)
+          << l.label() << " " << foot << ": corners " << wa.transpose() << ", wrench " << wb.transpose();
     }
   }
 }

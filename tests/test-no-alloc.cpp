@@ -168,15 +168,21 @@ TEST(NoAlloc, InverseKinematicsStep) {
 // (the contact forces act on nothing there: the robot falls): nothing
 // allocated after the first tick.
 TEST(NoAlloc, FloatingBaseTicks) {
-  for (const std::string name : {"talos", "go2"}) {
+  for (const std::string label : {"talos", "go2", "g1/wrench"}) {
+    const bool wrench = label == "g1/wrench";
+    const std::string name = wrench ? "g1" : label;
     const RobotModel robot = RobotModel::load(name);
     auto posture = std::make_shared<JointTask>("posture", robot);
     IdSettings withContacts;  // the feet as contacts: forces, cones, their regularisation
-    for (const std::string& foot : name == "talos" ? std::vector<std::string>{"left_sole_link", "right_sole_link"}
-                                                   : std::vector<std::string>{"FL_foot", "RR_foot"}) {
+    const std::vector<std::string> feet =
+        name == "talos" ? std::vector<std::string>{"left_sole_link", "right_sole_link"}
+        : wrench        ? std::vector<std::string>{"left_ankle_roll_link", "right_ankle_roll_link"}
+                        : std::vector<std::string>{"FL_foot", "RR_foot"};
+    for (const std::string& foot : feet) {
       ContactSettings c;
       c.name = c.frame = foot;
-      c.surface = name == "talos";
+      c.surface = name != "go2";
+      c.wrench = wrench;
       withContacts.contacts.push_back(c);
     }
     auto com = std::make_shared<CenterOfMassTask>("com", robot);
@@ -200,9 +206,9 @@ TEST(NoAlloc, FloatingBaseTicks) {
     id.liftContact(withContacts.contacts[1].name, *hold, swing, 0.0, how);
     diagnostics::startCountingAllocations();
     for (int k = 1; k <= 500; ++k) tick(k);
-    EXPECT_EQ(diagnostics::stopCountingAllocations(), 0u) << name;
-    EXPECT_EQ(id.contactPhase(withContacts.contacts[1].name), ContactPhase::Shifting) << name;
-    EXPECT_TRUE(plant.q().allFinite()) << name;
+    EXPECT_EQ(diagnostics::stopCountingAllocations(), 0u) << label;
+    EXPECT_EQ(id.contactPhase(withContacts.contacts[1].name), ContactPhase::Shifting) << label;
+    EXPECT_TRUE(plant.q().allFinite()) << label;
   }
 }
 

@@ -334,20 +334,27 @@ NB_MODULE(_hqp, m) {
       .def_rw("period", &IkSettings::period);
   nb::class_<ContactSettings>(m, "ContactSettings",
                               "A contact with the world: a point (the frame's origin) or a surface (its four corners "
-                              "in the frame's xy plane), each point's force in a friction pyramid.")
+                              "in the frame's xy plane), each point's force in a friction pyramid; or a surface's "
+                              "wrench (force and moment at the frame) in the rectangle's contact wrench cone.")
       .def(nb::init<>())
       .def_rw("name", &ContactSettings::name)
       .def_rw("frame", &ContactSettings::frame, "the contact frame (a sole or a foot tip)")
       .def_rw("surface", &ContactSettings::surface, "four corner points instead of one")
+      .def_rw("wrench", &ContactSettings::wrench,
+              "a surface's wrench (6 variables) in its wrench cone instead of four corner forces")
       .def_rw("halfLength", &ContactSettings::halfLength, "m, along the frame's x")
       .def_rw("halfWidth", &ContactSettings::halfWidth, "m, along the frame's y")
       .def_rw("friction", &ContactSettings::friction, "the friction coefficient mu")
       .def_rw("facets", &ContactSettings::facets, "faces of the friction pyramid (>= 3)")
       .def_rw("normal", &ContactSettings::normal, "(3) world axes")
-      .def_rw("minNormalForce", &ContactSettings::minNormalForce, "N per point (>= 0)")
-      .def_rw("maxNormalForce", &ContactSettings::maxNormalForce, "N per point")
+      .def_rw("minNormalForce", &ContactSettings::minNormalForce, "N per point (>= 0; a wrench: four points')")
+      .def_rw("maxNormalForce", &ContactSettings::maxNormalForce, "N per point (a wrench: four points')")
       .def("__repr__", [](const ContactSettings& c) {
-        return "ContactSettings(" + c.name + " at " + c.frame + (c.surface ? ", surface" : ", point") + ")";
+        return "ContactSettings(" + c.name + " at " + c.frame +
+               (c.wrench    ? ", wrench"
+                : c.surface ? ", surface"
+                            : ", point") +
+               ")";
       });
   nb::class_<IdSettings>(m, "IdSettings",
                          "Inverse-dynamics settings: torque limits, acceleration limits, the joint bounds level, the "

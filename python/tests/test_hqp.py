@@ -327,6 +327,42 @@ def test_standing_on_contacts_carries_the_weight():
     assert com.dim == 3 and np.all(np.isfinite(com.currentAsReference(robot, data).position))
 
 
+def test_soles_as_wrenches_carry_the_weight_with_the_pressure_inside():
+    robot = hqp.RobotModel.load("g1")
+    q, v = robot.defaultConfiguration(), np.zeros(robot.nv)
+    data = robot.createData()
+    robot.update(data, q, v)
+    settings, feet, contacts = hqp.IdSettings(), [], []
+    for name in ["left_ankle_roll_link", "right_ankle_roll_link"]:
+        c = hqp.ContactSettings()
+        c.name, c.frame, c.surface, c.wrench = name, name, True, True
+        c.halfLength, c.halfWidth = 0.08, 0.04
+        contacts.append(c)
+        foot = hqp.FrameTask(name, robot, name, hqp.FrameTaskMode.Full)
+        foot.setReference(foot.currentAsReference(robot, data))
+        foot.setGains(0.0, 0.0)
+        feet.append(foot)
+    assert "wrench" in repr(contacts[0])
+    settings.contacts = contacts
+    ctrl = hqp.InverseDynamics(robot, [feet, [hqp.JointTask("posture", robot)]], settings=settings)
+    assert ctrl.step(q, v, 0.0) == hqp.SolveStatus.Optimal
+    assert ctrl.contactForces.shape == (12,)  # force and moment of each sole
+    weight = robot.mass * 9.81
+    assert abs(sum(ctrl.contactForce(n)[2] for n in ["left_ankle_roll_link", "right_ankle_roll_link"]) - weight) \
+        < 1e-3 * weight
+    for i, name in enumerate(["left_ankle_roll_link", "right_ankle_roll_link"]):
+        w = ctrl.contactForces[6 * i:6 * i + 6]
+        rotation = robot.framePose(data, robot.frameId(name)).rotation
+        moment = rotation.T @ w[3:]
+        assert abs(moment[0]) <= 0.04 * w[2] + 1e-9 and abs(moment[1]) <= 0.08 * w[2] + 1e-9
+    bad = hqp.ContactSettings()
+    bad.name = bad.frame = "left_ankle_roll_link"
+    bad.wrench = True  # no surface
+    settings.contacts = [bad]
+    with pytest.raises(ValueError, match="a wrench needs a surface"):
+        hqp.InverseDynamics(robot, [feet[:1]], settings=settings)
+
+
 def test_a_contact_lift_and_placement_as_one_request_each():
     robot, q, v, data, settings, holds = _go2_standing()
     feet = ["FL_foot", "FR_foot", "RL_foot", "RR_foot"]

@@ -50,7 +50,7 @@ def test_floating_base_files_are_refused_by_name(tmp_path):
         "frame": (GO2.replace("{name: FL, frame: FL_foot, friction: 0.7}", "{name: FL, frame: FL_toe, friction: 0.7}"),
                   "FL_toe"),
         "type": (GO2.replace("{name: FL, frame: FL_foot, friction: 0.7}", "{name: FL, frame: FL_foot, type: disc}"),
-                 "expected point or surface"),
+                 "expected point, surface or wrench"),
         "twice": (GO2.replace("{name: FR, frame: FR_foot, friction: 0.7}", "{name: FR, frame: FL_foot, friction: 0.7}"),
                   "already has a contact"),
         "momentum mode": (GO2.replace("  - {name: posture, type: joints, kp: 25, kd: 10}",

@@ -11,6 +11,10 @@ void need(bool ok, const ContactSettings& c, const std::string& what) {
   if (!ok) throw std::invalid_argument("contact '" + c.name + "': " + what);
 }
 
+// A point's normal-force bounds, or a wrench's: four points'.
+double pointsPerBound(const ContactSettings& c) { return c.wrench ? 4.0 : 1.0; }
+double capOf(const ContactSettings& c) { return pointsPerBound(c) * c.maxNormalForce; }
+
 // An orthonormal pair spanning the plane normal to n.
 void tangents(const Eigen::Vector3d& n, Eigen::Vector3d& t1, Eigen::Vector3d& t2) {
   const Eigen::Vector3d seed = std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
@@ -34,14 +38,21 @@ Contacts::Contacts(const RobotModel& robot, const std::vector<ContactSettings>& 
     need(!c.surface ||
              (std::isfinite(c.halfLength) && std::isfinite(c.halfWidth) && c.halfLength > 0.0 && c.halfWidth > 0.0),
          c, "a surface needs halfLength and halfWidth finite and > 0");
+    need(!c.wrench || c.surface, c, "a wrench needs a surface (halfLength, halfWidth)");
+    need(!c.wrench || c.facets == 4, c, "a wrench's cone has 4 friction faces (facets = 4)");
+    need(!c.wrench || (c.normal - Eigen::Vector3d::UnitZ()).norm() < 1e-12, c,
+         "a wrench's normal is its frame's z axis: leave the normal as it is");
     c.normal.normalize();
+    const int k = static_cast<int>(i);
     frames_.push_back(robot.frameId(c.frame));
-    first_.push_back(3 * points_);
-    points_ += pointsOf(static_cast<int>(i));
-    coneRows_ += pointsOf(static_cast<int>(i)) * (c.facets + 1);
+    first_.push_back(variables_);
+    capFirst_.push_back(static_cast<int>(cap_.size()));
+    variables_ += variablesOf(k);
+    coneRows_ += c.wrench ? 17 : pointsOf(k) * (c.facets + 1);
+    cap_.insert(cap_.end(), pointsOf(k), capOf(c));
   }
   gamma_.assign(settings_.size(), 1.0);
-  for (int i = 0; i < count(); ++i) cap_.insert(cap_.end(), pointsOf(i), settings_[i].maxNormalForce);
+  rotation_.assign(settings_.size(), Eigen::Matrix3d::Identity());
   J6_.setZero(6, robot.nv());
 }
 
@@ -61,20 +72,27 @@ void Contacts::setActivation(int i, double gamma) {
 
 void Contacts::capAtForces(int i, const Eigen::Ref<const Eigen::VectorXd>& f) {
   const ContactSettings& c = settings_[i];
+  const Eigen::Vector3d n = c.wrench ? Eigen::Vector3d(rotation_[i].col(2)) : c.normal;
+  const double k = pointsPerBound(c);
   for (int p = 0; p < pointsOf(i); ++p) {
-    const double fn = c.normal.dot(f.segment<3>(first_[i] + 3 * p));
-    cap_[first_[i] / 3 + p] = std::clamp(fn, c.minNormalForce, c.maxNormalForce);
+    const double fn = n.dot(f.segment<3>(first_[i] + 3 * p));
+    cap_[capFirst_[i] + p] = std::clamp(fn, k * c.minNormalForce, k * c.maxNormalForce);
   }
 }
 
 void Contacts::uncap(int i) {
-  for (int p = 0; p < pointsOf(i); ++p) cap_[first_[i] / 3 + p] = settings_[i].maxNormalForce;
+  for (int p = 0; p < pointsOf(i); ++p) cap_[capFirst_[i] + p] = capOf(settings_[i]);
 }
 
 void Contacts::jacobian(const RobotModel& robot, const RobotData& d, Eigen::Ref<Eigen::MatrixXd> Jc) {
   for (int i = 0; i < count(); ++i) {
     const ContactSettings& c = settings_[i];
     robot.frameJacobian(d, frames_[i], J6_);
+    if (c.wrench) {
+      Jc.middleRows(first_[i], 6) = J6_;
+      rotation_[i] = robot.framePose(d, frames_[i]).rotation;
+      continue;
+    }
     if (!c.surface) {
       Jc.middleRows(first_[i], 3) = J6_.topRows(3);
       continue;
@@ -94,10 +112,48 @@ void Contacts::jacobian(const RobotModel& robot, const RobotData& d, Eigen::Ref<
   }
 }
 
+void Contacts::fillWrenchCone(int i, Level& level, int row, int col) const {
+  // Rows on (f, τ) from rows on the frame's (f_l, τ_l) = (Rᵀ f, Rᵀ τ).
+  const ContactSettings& c = settings_[i];
+  const Eigen::Matrix3d& R = rotation_[i];
+  const double mu = c.friction * std::cos(3.14159265358979323846 / 4.0);
+  const double X = c.halfLength, Y = c.halfWidth;
+  const int v = col + first_[i];
+  auto put = [&](const Eigen::Vector3d& fl, const Eigen::Vector3d& tl, double lo, double up) {
+    level.A.block(row, v, 1, 3) = (R * fl).transpose();
+    level.A.block(row, v + 3, 1, 3) = (R * tl).transpose();
+    level.lower[row] = lo;
+    level.upper[row] = up;
+    ++row;
+  };
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero(), ez = Eigen::Vector3d::UnitZ();
+  put(ez, zero, gamma_[i] * pointsPerBound(c) * c.minNormalForce, gamma_[i] * cap_[capFirst_[i]]);
+  for (const double s : {1.0, -1.0}) {  // friction: ±f_x, ±f_y <= μ' f_z
+    put(Eigen::Vector3d(s, 0.0, -mu), zero, -kInf, 0.0);
+    put(Eigen::Vector3d(0.0, s, -mu), zero, -kInf, 0.0);
+  }
+  for (const double s : {1.0, -1.0}) {  // centre of pressure: ±τ_x <= Y f_z, ±τ_y <= X f_z
+    put(Eigen::Vector3d(0.0, 0.0, -Y), Eigen::Vector3d(s, 0.0, 0.0), -kInf, 0.0);
+    put(Eigen::Vector3d(0.0, 0.0, -X), Eigen::Vector3d(0.0, s, 0.0), -kInf, 0.0);
+  }
+  // Yaw: −τ_z − μ'(X + Y) f_z + s1 (Y f_x − μ' τ_x) + s2 (X f_y − μ' τ_y) <= 0
+  // and τ_z − μ'(X + Y) f_z + s1 (Y f_x + μ' τ_x) + s2 (X f_y + μ' τ_y) <= 0.
+  for (const double side : {-1.0, 1.0})
+    for (const double s1 : {1.0, -1.0})
+      for (const double s2 : {1.0, -1.0})
+        put(Eigen::Vector3d(s1 * Y, s2 * X, -mu * (X + Y)), Eigen::Vector3d(side * s1 * mu, side * s2 * mu, side),
+            -kInf, 0.0);
+}
+
 void Contacts::fillCones(Level& level, int row, int col) const {
   const double pi = 3.14159265358979323846;
   for (int i = 0; i < count(); ++i) {
     const ContactSettings& c = settings_[i];
+    if (c.wrench) {
+      fillWrenchCone(i, level, row, col);
+      row += 17;
+      continue;
+    }
     Eigen::Vector3d t1, t2;
     tangents(c.normal, t1, t2);
     const double mu = c.friction * std::cos(pi / c.facets);  // the faces of the inscribed pyramid
@@ -105,7 +161,7 @@ void Contacts::fillCones(Level& level, int row, int col) const {
       const int v = col + first_[i] + 3 * p;
       level.A.block(row, v, 1, 3) = c.normal.transpose();
       level.lower[row] = gamma_[i] * c.minNormalForce;
-      level.upper[row] = gamma_[i] * cap_[first_[i] / 3 + p];
+      level.upper[row] = gamma_[i] * cap_[capFirst_[i] + p];
       ++row;
       for (int f = 0; f < c.facets; ++f) {
         const double a = 2.0 * pi * f / c.facets;
@@ -119,9 +175,34 @@ void Contacts::fillCones(Level& level, int row, int col) const {
   }
 }
 
+bool Contacts::hasWrench() const {
+  return std::any_of(settings_.begin(), settings_.end(), [](const ContactSettings& c) { return c.wrench; });
+}
+
+void Contacts::fillRegularization(Level& level, int col) const {
+  for (int i = 0; i < count(); ++i) {
+    const ContactSettings& c = settings_[i];
+    const int v = first_[i], m = variablesOf(i);
+    level.A.block(v, col + v, m, m).setIdentity();
+    if (!c.wrench) continue;
+    const double X = c.halfLength, Y = c.halfWidth;
+    const Eigen::Vector3d w(0.5 / Y, 0.5 / X, 0.5 / std::sqrt(X * X + Y * Y));
+    level.A.block(v, col + v, 3, 3) *= 0.5;
+    level.A.block(v + 3, col + v + 3, 3, 3) = w.asDiagonal() * rotation_[i].transpose();
+  }
+}
+
 void Contacts::coneRowNames(std::vector<std::string>& out) const {
   for (int i = 0; i < count(); ++i) {
     const ContactSettings& c = settings_[i];
+    if (c.wrench) {
+      const std::string w = "contact." + c.name;
+      out.push_back(w + ".normal_force");
+      for (int k = 0; k < 4; ++k) out.push_back(w + ".friction[" + std::to_string(k) + "]");
+      for (int k = 0; k < 4; ++k) out.push_back(w + ".cop[" + std::to_string(k) + "]");
+      for (int k = 0; k < 8; ++k) out.push_back(w + ".yaw[" + std::to_string(k) + "]");
+      continue;
+    }
     for (int p = 0; p < pointsOf(i); ++p) {
       const std::string point = "contact." + c.name + (c.surface ? ".corner" + std::to_string(p) : std::string());
       out.push_back(point + ".normal_force");

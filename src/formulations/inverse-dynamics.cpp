@@ -72,7 +72,7 @@ InverseDynamics::InverseDynamics(const RobotModel& robot, const std::vector<Stac
   if (nf > 0 && settings_.forceRegularization) {
     stack_.setBottomRows(nf, "contact_forces");
     Level& bottom = stack_.bottomRows();
-    bottom.A.rightCols(nf).setIdentity();
+    contacts_.fillRegularization(bottom, robot_.nv());
     bottom.lower.setZero();
     bottom.upper.setZero();
   }
@@ -150,6 +150,7 @@ void InverseDynamics::fillHard(Level& hard) {
     hard.A.block(0, nv, base, nf) = -Jc_.leftCols(base).transpose();
     hard.A.block(base, nv, joints, nf) = -Jc_.rightCols(joints).transpose();
     contacts_.fillCones(hard, hard.rows() - contacts_.coneRows(), nv);
+    if (settings_.forceRegularization && contacts_.hasWrench()) contacts_.fillRegularization(stack_.bottomRows(), nv);
   }
   if (base > 0) {
     hard.A.block(0, 0, base, nv) = data_.M.topRows(base);

@@ -363,8 +363,9 @@ std::vector<std::vector<std::string>> loadStack(const Doc& doc, const YAML::Node
   return planStack;
 }
 
-// The file's contacts (a floating base's feet): each a point or a surface
-// (four corners) with its friction pyramid and normal-force bounds.
+// The file's contacts (a floating base's feet): each a point, a surface
+// (four corners) or a surface's wrench, with its friction pyramid (or wrench
+// cone) and normal-force bounds.
 std::vector<ContactSettings> loadContacts(const Doc& doc, const YAML::Node& cn, const RobotModel& robot) {
   std::vector<ContactSettings> out;
   if (!cn.IsSequence() || cn.size() == 0) doc.fail(cn, "contacts", "expected a non-empty list of contacts");
@@ -378,10 +379,12 @@ std::vector<ContactSettings> loadContacts(const Doc& doc, const YAML::Node& cn, 
     s.frame = doc.as<std::string>(doc.req(c, "frame", where), where + ".frame");
     s.name = doc.get<std::string>(c, "name", s.frame, where);
     const std::string type = doc.get<std::string>(c, "type", "point", where);
-    if (type != "point" && type != "surface") doc.fail(c["type"], where + ".type", "expected point or surface");
-    s.surface = type == "surface";
+    if (type != "point" && type != "surface" && type != "wrench")
+      doc.fail(c["type"], where + ".type", "expected point, surface or wrench");
+    s.surface = type != "point";
+    s.wrench = type == "wrench";
     if (!s.surface && (c["half_length_m"] || c["half_width_m"]))
-      doc.fail(c, where, "half_length_m and half_width_m are for a surface contact");
+      doc.fail(c, where, "half_length_m and half_width_m are for a surface or wrench contact");
     s.halfLength = doc.num(c, "half_length_m", s.halfLength, where);
     s.halfWidth = doc.num(c, "half_width_m", s.halfWidth, where);
     s.friction = doc.num(c, "friction", s.friction, where);

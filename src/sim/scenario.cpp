@@ -52,8 +52,8 @@ struct Totals {
   std::size_t allocs = 0;             // in the control steps
   std::size_t requestAllocs = 0;      // in ticks that started a queued request (requests allocate)
   // Contacts: per contact the smallest friction margin μ f_n − |f_t| of any
-  // of its points (N; < 0 outside the cone) and the largest total normal
-  // force; over all force variables the largest change in a tick.
+  // of its points (a wrench: of its force; N, < 0 outside the cone) and the
+  // largest total normal force; over all those forces the largest change in a tick.
   std::vector<double> coneMargin, peakNormal;
   double maxForceStep = 0.0;
   double placementOffset = 0.0;  // m: how far a placed contact was from where it was lifted
@@ -248,6 +248,7 @@ void writeSummary(const Scenario& sc, const RunOptions& opt, const Totals& tot) 
       cs.push_back({{"name", c.settings(i).name},
                     {"frame", c.settings(i).frame},
                     {"surface", c.settings(i).surface},
+                    {"wrench", c.settings(i).wrench},
                     {"friction", c.settings(i).friction},
                     {"min_cone_margin_n", tot.coneMargin[i]},
                     {"peak_normal_force_n", tot.peakNormal[i]},
@@ -381,11 +382,15 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
     if (!contacts.empty()) {
       const Contacts& cs = id.contacts();
       const Eigen::VectorXd& f = id.contactForces();
-      if (k > 0) tot.maxForceStep = std::max(tot.maxForceStep, (f - prevF).cwiseAbs().maxCoeff());
+      for (int c = 0; k > 0 && c < cs.count(); ++c)  // forces only (not a wrench's moment)
+        for (int p = 0; p < cs.pointsOf(c); ++p)
+          tot.maxForceStep = std::max(
+              tot.maxForceStep,
+              (f.segment<3>(cs.offset(c) + 3 * p) - prevF.segment<3>(cs.offset(c) + 3 * p)).cwiseAbs().maxCoeff());
       prevF = f;
       for (int c = 0; c < cs.count(); ++c) {
         const ContactSettings& s = cs.settings(c);
-        const Eigen::Vector3d n = s.normal.normalized();
+        const Eigen::Vector3d n = s.wrench ? Eigen::Vector3d(cs.frameRotation(c).col(2)) : s.normal.normalized();
         for (int p = 0; p < cs.pointsOf(c); ++p) {
           const Eigen::Vector3d fp = f.segment<3>(cs.offset(c) + 3 * p);
           const double fn = fp.dot(n);
