@@ -16,12 +16,14 @@ using namespace hqp;
 using namespace hqp::test;
 
 namespace {
-// Go2 and Talos; under the sanitizers (HQP_FAST_TESTS) the Go2 only: a Talos
-// run there takes a quarter of an hour.
+// Go2, Talos and G1 (its soles' wrenches); under the sanitizers
+// (HQP_FAST_TESTS) the Go2 only: a Talos run there takes a quarter of an hour.
 std::vector<Legged> plantRobots() {
-  std::vector<Legged> robots{legged()[1]};                            // go2
-  if (!std::getenv("HQP_FAST_TESTS")) robots.push_back(legged()[0]);  // talos
-  robots.push_back(legged()[6]);                                      // g1, its soles' wrenches
+  std::vector<Legged> robots{legged()[1]};  // go2
+  if (!std::getenv("HQP_FAST_TESTS")) {
+    robots.push_back(legged()[0]);  // talos
+    robots.push_back(legged()[6]);  // g1, its soles' wrenches
+  }
   return robots;
 }
 
@@ -352,6 +354,8 @@ TEST(Contacts, LiftAndPlaceAFootAsOneRequestOnTheContactPlant) {
     EXPECT_LT(with.worstGap, 5e-3) << l.label();
     EXPECT_GE(without.changeTorqueStep, 10.0 * with.changeTorqueStep) << l.label();
     EXPECT_GE(without.changeForceStep, 10.0 * with.changeForceStep) << l.label();
-    if (halving) EXPECT_LT(fine.changeTorqueStep, 0.7 * with.changeTorqueStep) << l.label();
+    if (halving) {
+      EXPECT_LT(fine.changeTorqueStep, 0.7 * with.changeTorqueStep) << l.label();
+    }
   }
 }

@@ -22,6 +22,24 @@ using test::scaleOf;
 // Fewer problems under sanitizers (HQP_FAST_TESTS set by make test-sanitize).
 int count(int full) { return std::getenv("HQP_FAST_TESTS") ? std::max(1, full / 10) : full; }
 
+// A box [−1, 1]ⁿ (hard), `tasks` levels of 1..maxRows random rows (their
+// rows also in A0, to drift from) and a posture I x (bounds left to the caller).
+Hierarchy boxTasksPosture(std::mt19937& rng, int n, int tasks, int maxRows, std::vector<Eigen::MatrixXd>& A0) {
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  Hierarchy h(n);
+  Level& box = h.addLevel("box", n, true);
+  box.A.setIdentity();
+  box.lower.setConstant(-1.0);
+  box.upper.setConstant(1.0);
+  for (int k = 0; k < tasks; ++k) {
+    Level& l = h.addLevel("task" + std::to_string(k), 1 + static_cast<int>(rng() % maxRows));
+    l.A = Eigen::MatrixXd::NullaryExpr(l.rows(), n, [&] { return U(rng); });
+    A0.push_back(l.A);
+  }
+  h.addLevel("posture", n).A.setIdentity();
+  return h;
+}
+
 }  // namespace
 
 // Native and the two cascade backends on thousands of random problems. When
@@ -442,20 +460,8 @@ TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
   int solves = 0;
   for (int trial = 0; trial < count(40); ++trial) {
     const int n = 4 + static_cast<int>(rng() % 27), tasks = 1 + static_cast<int>(rng() % 3);
-    Hierarchy h(n);
-    {
-      Level& box = h.addLevel("box", n, true);
-      box.A.setIdentity();
-      box.lower.setConstant(-1.0);
-      box.upper.setConstant(1.0);
-    }
     std::vector<Eigen::MatrixXd> A0;
-    for (int k = 0; k < tasks; ++k) {
-      Level& l = h.addLevel("task" + std::to_string(k), 1 + static_cast<int>(rng() % std::max(1, n / 3)));
-      l.A = Eigen::MatrixXd::NullaryExpr(l.rows(), n, [&] { return U(rng); });
-      A0.push_back(l.A);
-    }
-    h.addLevel("posture", n).A.setIdentity();
+    Hierarchy h = boxTasksPosture(rng, n, tasks, std::max(1, n / 3), A0);
     const Eigen::VectorXd target = Eigen::VectorXd::NullaryExpr(n, [&] { return 1.6 * U(rng); });
     Level& last = h.addLevel("last", 1 + static_cast<int>(rng() % 3));
     last.A = Eigen::MatrixXd::NullaryExpr(last.rows(), n, [&] { return U(rng); });
@@ -507,6 +513,55 @@ TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
   }
   std::printf("cone test by dependence: %d drifting solves, iterations %ld (in full %ld); worst x gap %.2e\n", solves,
               iterationsByDependence, iterationsFull, worstX);
+}
+
+// A last level of rows I x = t (a posture over every variable) is solved in
+// closed form (x += Z Zᵀ (t − x)); the same level written 2 I x = 2 t goes
+// the general way. Both give the same hierarchy, warm along a drift (a box,
+// a one-sided level, tasks, the posture), both ways to the null space, n and
+// the levels drawn at random.
+TEST(NativeSolver, AnIdentityLevelInClosedFormIsTheGeneralSolve) {
+  std::mt19937 rng(20261226);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  double worstX = 0.0;
+  int solves = 0;
+  for (int trial = 0; trial < count(24); ++trial) {
+    const int n = 3 + static_cast<int>(rng() % 40), tasks = 1 + static_cast<int>(rng() % 4);
+    std::vector<Eigen::MatrixXd> A0;
+    Hierarchy h = boxTasksPosture(rng, n, tasks, 5, A0);
+    const Eigen::VectorXd target = Eigen::VectorXd::NullaryExpr(n, [&] { return 1.5 * U(rng); });
+    Hierarchy scaled = h;
+    scaled.levels.back().A *= 2.0;
+    for (const NullSpace way : {NullSpace::Basis, NullSpace::Reflections}) {
+      NativeSettings settings;
+      settings.nullSpace = way;
+      NativeSolver closed(settings), general(settings);
+      for (int tick = 0; tick < 40; ++tick) {
+        const double t = 0.03 * tick;
+        for (Hierarchy* p : {&h, &scaled}) {
+          for (int k = 0; k < tasks; ++k) {
+            Level& l = p->levels[1 + k];
+            l.A = A0[k] * (1.0 + 0.05 * std::sin(2.0 * t + k));
+            l.lower.setConstant(0.5 * std::sin(t + k));
+            l.upper = k == 0 ? Eigen::VectorXd::Constant(l.rows(), kInf) : l.lower;
+          }
+          const double f = p == &h ? 1.0 : 2.0;
+          p->levels.back().lower = f * (target.array() + 0.4 * std::sin(1.7 * t)).matrix();
+          p->levels.back().upper = p->levels.back().lower;
+        }
+        HierarchySolution a, b;
+        ASSERT_EQ(closed.solve(h, a), general.solve(scaled, b)) << "trial " << trial << " tick " << tick;
+        const double gx = (a.x - b.x).norm() / (1.0 + b.x.norm());
+        worstX = std::max(worstX, gx);
+        EXPECT_LT(gx, 1e-9) << "trial " << trial << " tick " << tick << " n=" << n;
+        for (std::size_t k = 0; k + 1 < h.levels.size(); ++k)
+          EXPECT_NEAR(a.levels[k].residual, b.levels[k].residual, 1e-9 * (1.0 + b.levels[k].residual));
+        EXPECT_NEAR(a.levels.back().residual, 0.5 * b.levels.back().residual, 1e-9 * (1.0 + b.levels.back().residual));
+        ++solves;
+      }
+    }
+  }
+  std::printf("identity level: %d solves, worst x gap %.2e to the general way\n", solves, worstX);
 }
 
 // A pivot hovering about the rank tolerance: without hysteresis the rank

@@ -36,7 +36,9 @@
 // released. Within one optimality
 // check the QR of those non-tight rows grows level by level, and once they
 // fix x (P = {0}) no level below is checked. Below a level of equality
-// rows with full column rank, x is fixed and no level is checked.
+// rows with full column rank, x is fixed and no level is checked; when those
+// rows are the identity (a posture over every variable), that level is
+// solved in closed form, x += Z Zᵀ (t − x), without a factorization.
 //
 // Cycling: a row released since x last made real progress that blocks the
 // step (almost) at once stays until x moves (keep_). A working set that

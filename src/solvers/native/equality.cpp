@@ -41,6 +41,10 @@ bool NativeSolver::Impl::determines(const Hierarchy& h, int k) {
   Eigen::MatrixXd& seen = seenA_[k];
   if (fullRank_[k] >= 0 && std::equal(seen.data(), seen.data() + seen.size(), lv.A.data())) return fullRank_[k] == 1;
   seen = lv.A;
+  bool unit = rows_[k] == n_;
+  for (int j = 0; j < n_ && unit; ++j)
+    for (int i = 0; i < n_ && unit; ++i) unit = lv.A(i, j) == (i == j ? 1.0 : 0.0);
+  identity_[k] = unit;
   basisB_.clear();
   for (int i = 0; i < rows_[k] && basisB_.rank() < n_; ++i) basisB_.add(lv.A.row(i).transpose(), s_.rankTolerance, 0.0);
   fullRank_[k] = basisB_.rank() == n_ ? 1 : 0;
@@ -81,6 +85,11 @@ void NativeSolver::Impl::chooseBasis() {
     int a = 0;
     for (int i = 0; i < rows_[k]; ++i) a += status_[off_[k] + i] != Off;
     if (a == 0) continue;
+    if (k == determined_ && identity_[k]) {  // one vector down and back (solveEquality), then nothing
+      viaReflections += 2.0 * above;
+      viaBasis += 2.0 * r * (5.0 + n);
+      break;
+    }
     const int most = std::min(a, r), rho = lastRank_[k] > 0 ? std::min(lastRank_[k], most) : most;
     const double S = static_cast<double>(rho) * r - 0.5 * rho * (rho - 1), q = r - rho;
     const double U = 25.0 * rho + 1.5 * S;  // level k's reflections on one vector
@@ -141,6 +150,30 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
     if (a == 0 || r == 0) continue;
     const bool identity = zOf_[k] == 0;  // no level above took freedom: Z = I
     const double* Z = explicitZ_ ? basis(k) : nullptr;
+    if (k == determined_ && identity_[k]) {
+      // Rows I x = t, every one an equality: x* += Z Zᵀ (t − x*), rank r,
+      // nothing left below; no factorization (no check uses this level's).
+      double* v = lift_.data();
+      for (int i = 0; i < n_; ++i) v[i] = target_[off_[k] + i] - xStar_[i];
+      if (identity) {
+        xStar_ += lift_;
+      } else if (explicitZ_) {
+        for (int i = 0; i < r; ++i) {
+          const double* z = Z + static_cast<long>(i) * n_;
+          const double yi = hh::dot(z, v, n_);
+          for (int c = 0; c < n_; ++c) xStar_[c] += yi * z[c];
+        }
+      } else {
+        projectDown(k, v, n_, 1);
+        std::fill(v, v + (n_ - r), 0.0);
+        liftUp(k, v);
+        xStar_ += lift_;
+      }
+      rank_[k] = r;
+      zOf_[k + 1] = k + 1;
+      r = 0;
+      continue;
+    }
     double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;  // r x a: (A_act Z)ᵀ
     if (!factored) {
       double maxNorm = 0.0;

@@ -67,7 +67,7 @@ class NativeSolver::Impl {
   // Z_[k+1] from level k's factorization (rank rho of r columns of freedom).
   void nextBasis(int k, const double* Z, bool identity, int r, int rho);
   SolveStatus solveStrict(const Hierarchy& h, HierarchySolution& out, const Impl* rowsFrom);
-  bool determines(const Hierarchy& h, int k);  // level k alone fixes x (full-rank equalities)
+  bool determines(const Hierarchy& h, int k);  // level k alone fixes x (full-rank equalities; identity_[k])
   // Multipliers of the working rows of levels < k for the gradient g (n).
   void multipliers(int k, const Eigen::VectorXd& g);
   bool release(const Hierarchy& h);  // drops one row if the optimum needs it
@@ -168,6 +168,7 @@ class NativeSolver::Impl {
   int coneK_ = -1, coneRho_ = 0;  // B's QR (coneBt_, coneTauB_) covers levels < coneK_ (-1: none yet), rank coneRho_
   double coneBig_ = 0.0;          // the largest norm of its rows
   std::vector<signed char> fullRank_;   // per level: -1 unknown, else whether its rows have rank n
+  std::vector<char> identity_;          // per level, with fullRank_: whether its rows are I (n x n)
   std::vector<Eigen::MatrixXd> seenA_;  // the rows fullRank_ was decided for
   int determined_ = 0;                  // the first level that fixes x, or L_
   double roundoff_ = 0.0;               // release(): 1e-14 |x|, the rounding of A x per unit of |a|

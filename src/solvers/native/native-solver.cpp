@@ -89,6 +89,7 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   Ar_.setZero(M_, n_);
   ax_.setZero(M_);
   fullRank_.assign(L_, -1);
+  identity_.assign(L_, 0);
   seenA_.assign(L_, Eigen::MatrixXd());
   for (int k = 0; k < L_; ++k)
     if (rows_[k] >= n_) seenA_[k].setZero(rows_[k], n_);
