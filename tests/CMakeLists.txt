@@ -215,6 +215,7 @@ foreach(case
     "bad-floating-base:2: robot: 'go2' has a floating base: give its"
     "bad-contacts-fixed-base:6: contacts: 'panda' is fixed to the world; contacts need a floating base"
     "bad-com-fixed-base:6: tasks.0..type: a 'com' task needs a floating-base robot"
+    "bad-wrench-facets:7: contacts.1.: contact 'right_sole': a wrench's cone has 4 friction faces .facets = 4."
     "bad-motion-order:7: tasks.0..motion.1..start: starts before the piece before it ends"
     "bad-lift-unknown-contact:17: transitions.0..contact: unknown contact 'FX' .contacts: FL, FR, RL, RR."
     "bad-lift-twice:18: transitions.1..contact: contact 'FL' is off by then .lifted before."
