@@ -382,26 +382,47 @@ bool matchesFilter(const std::string& name, const std::string& filter) {
 }
 
 std::vector<Result> runAll(bool quick, const std::string& filter) {
+  // A case's solvers run tick by tick in an order shuffled every tick (fixed
+  // seed), each on its own copy of the problems: no solver is timed right
+  // after a second instance of itself, and the machine's drift is shared.
   std::vector<Result> out;
-  for (const auto& c : allCases(quick))
-    for (const auto& s : benchSolvers()) {
-      if (!c.accepts(s) || !matchesFilter(c.name + "/" + s, filter)) continue;
-      Runner r = c.make(s);
-      std::vector<double> us;
-      us.reserve(r.ticks);
-      int notOptimal = 0;
-      for (int k = 0; k < r.ticks; ++k) {
+  std::mt19937 rng(20261224);
+  for (const auto& c : allCases(quick)) {
+    std::vector<std::string> solvers;
+    std::vector<Runner> runners;
+    for (const auto& s : benchSolvers())
+      if (c.accepts(s) && matchesFilter(c.name + "/" + s, filter)) {
+        solvers.push_back(s);
+        runners.push_back(c.make(s));
+      }
+    const int m = static_cast<int>(runners.size());
+    if (m == 0) continue;
+    std::vector<std::vector<double>> us(m);
+    std::vector<int> notOptimal(m, 0), order(m);
+    for (int i = 0; i < m; ++i) us[i].reserve(runners[i].ticks);
+    int ticks = 0;
+    for (const Runner& r : runners) ticks = std::max(ticks, r.ticks);
+    for (int k = 0; k < ticks; ++k) {
+      for (int i = 0; i < m; ++i) order[i] = i;
+      std::shuffle(order.begin(), order.end(), rng);
+      for (const int i : order) {
+        Runner& r = runners[i];
+        if (k >= r.ticks) continue;
         if (r.prepare) r.prepare();
         const auto t0 = std::chrono::steady_clock::now();
         const bool ok = r.tick();
-        us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
-        notOptimal += !ok;
+        us[i].push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+        notOptimal[i] += !ok;
       }
-      out.push_back({c.name, s, percentile(us, 0.5), percentile(us, 0.99), r.ticks, notOptimal,
+    }
+    for (int i = 0; i < m; ++i) {
+      const Runner& r = runners[i];
+      out.push_back({c.name, solvers[i], percentile(us[i], 0.5), percentile(us[i], 0.99), r.ticks, notOptimal[i],
                      r.agreement ? r.agreement() : -1.0});
       std::fprintf(stderr, "  %-26s %-13s median %9.2f us  p99 %9.2f us  not optimal %d/%d\n", c.name.c_str(),
-                   s.c_str(), out.back().medianUs, out.back().p99Us, notOptimal, r.ticks);
+                   solvers[i].c_str(), out.back().medianUs, out.back().p99Us, notOptimal[i], r.ticks);
     }
+  }
   return out;
 }
 

@@ -117,8 +117,9 @@ struct Result {
 /// trailing '$' a suffix ("talos-id/standing/native$" is not native-damped).
 bool matchesFilter(const std::string& name, const std::string& filter);
 
-/// Times every case with every solver (filter: as matchesFilter),
-/// printing a progress line per case to stderr.
+/// Times every case with every solver (filter: as matchesFilter), a case's
+/// solvers tick by tick in an order shuffled every tick, printing a
+/// progress line per case and solver to stderr.
 std::vector<Result> runAll(bool quick, const std::string& filter = "");
 /// The summary table, with each solver's ratio to native.
 std::string table(const std::vector<Result>& results);
