@@ -65,11 +65,13 @@ test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j$(JOBS)
 	$(PYTHON) -m pytest -q python/tests
 
-# Every solver on the benchmark cases (Release, Google Benchmark), then the
-# summary table with each solver's ratio to native (bench/bench-cases.hpp),
-# then the Python binding's overhead per Panda tick (python -m hqp.bench).
+# Every solver on the benchmark cases (Release; a case's solvers tick by
+# tick in an order shuffled every tick), the summary table with each
+# solver's ratio to native (bench/bench-cases.hpp), then the Python
+# binding's overhead per Panda tick (python -m hqp.bench). hqp-bench runs
+# the same cases one solver after another as Google Benchmarks.
 bench: bench-deps build
-	$(BUILD_DIR)/bin/hqp-bench --benchmark_counters_tabular=true
+	$(BUILD_DIR)/bin/hqp bench
 	$(PYTHON) -m hqp.bench --hqp $(BUILD_DIR)/bin/hqp
 
 # TSID for the benchmark's comparison: PyPI has only a source package of
