@@ -183,6 +183,30 @@ TEST(NativeSolver, RowsOfVeryDifferentNormsAgreeWithTheCascades) {
   }
 }
 
+// A soft level of rows (1, 1, 1) scaled from 52 to 5e9 (found by
+// fuzz-solvers): the largest row sits at its bound with a multiplier of
+// 1e-11, a gradient of 0.1 through that row's norm. The multipliers' test
+// weighs a row by its part of the gradient (μ ‖a‖); weighed by μ alone the
+// row stayed and level 1 ended at 29.72 where the levels 0..1 alone reach
+// 3.146. Every level as good as on its prefix alone, and level 1 as
+// eiquadprog's cascade.
+TEST(NativeSolver, AHugeRowWithATinyMultiplierIsReleased) {
+  const Hierarchy h = io::readProblemFile(std::string(HQP_TEST_DATA "/native-huge-row-multiplier.json"));
+  NativeSolver native;
+  HierarchySolution a, ref;
+  ASSERT_EQ(native.solve(h, a), SolveStatus::Optimal);
+  for (std::size_t k = 0; k + 1 < h.levels.size(); ++k) {
+    Hierarchy prefix(h.n);
+    prefix.levels.assign(h.levels.begin(), h.levels.begin() + static_cast<long>(k) + 1);
+    NativeSolver alone;
+    HierarchySolution b;
+    ASSERT_EQ(alone.solve(prefix, b), SolveStatus::Optimal) << "levels 0.." << k;
+    EXPECT_LE(a.levels[k].residual, b.levels[k].residual + 1e-6 * (1.0 + b.levels[k].residual)) << "level " << k;
+  }
+  ASSERT_EQ(makeSolver("eiquadprog")->solve(h, ref), SolveStatus::Optimal);
+  EXPECT_NEAR(a.levels[1].residual, ref.levels[1].residual, 1e-6 * ref.levels[1].residual);
+}
+
 // A warm start from a neighbouring problem gives the cold answer (strict and
 // damped; the strict mode's warm start also saves working-set changes).
 TEST(NativeSolver, WarmStartMatchesColdOnDriftingProblems) {

@@ -148,7 +148,8 @@ bool NativeSolver::Impl::release(const Hierarchy& h) {
       for (int i = 0; i < nAct_[j]; ++i) {
         const int row = act_[off_[j] + i];
         if (status_[row] == Equal || !tight(row)) continue;  // equalities and saturated rows stay
-        const double wrong = status_[row] == Lower ? -mu_[row] : mu_[row];
+        // Its part of the gradient, μ ‖a‖: a row of norm 1e9 with μ = 1e-11 weighs as much as a unit row with 0.01.
+        const double wrong = (status_[row] == Lower ? -mu_[row] : mu_[row]) * scale_[row];
         if (wrong > tol && keep_[row]) doubt_ = std::min(doubt_, k);
         if (wrong > tol && wrong > most && !keep_[row]) {
           most = wrong;
@@ -260,13 +261,16 @@ HQP_MULTIVERSION int NativeSolver::Impl::coneByDependence(int k, const Eigen::Ve
     double* qr = depQr_.col(t).data();
     const double rn = std::sqrt(householder::dot(res, res, rowsAbove));
     const double zero = 1e-10 + 1e-12 * depBig_ * depSteps_.col(t).norm();
-    depGain_[t] = grad.dot(depSteps_.col(t));
+    // Per unit distance along the row's normal (c_t scaled by its norm), as
+    // the multipliers' test and the full cone test weigh a row.
+    const double norm = scale_[depRows_[t]];
+    depGain_[t] = norm * grad.dot(depSteps_.col(t));
     if (rn <= zero) {
       std::fill(qr, qr + rowsAbove, 0.0);
     } else if (rn >= std::max(1e-4, 1e3 * zero)) {
-      std::copy(res, res + rowsAbove, qr);
+      for (int w = 0; w < rowsAbove; ++w) qr[w] = norm * res[w];
       ++fixed;
-      most = std::max(most, rn);
+      most = std::max(most, norm * rn);
     } else {
       return -1;
     }
