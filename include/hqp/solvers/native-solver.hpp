@@ -108,7 +108,7 @@ struct NativeSettings {
   int maxIterations = 0;               ///< working-set changes per solve; 0: 50 + 4 (rows + n)
   double rankTolerance = 1e-10;        ///< a pivot below this x the level's largest row norm is rank-deficient
   double feasibilityTolerance = 1e-9;  ///< x (1 + |bound|): an off row this close to its bound is satisfied
-  double multiplierTolerance = 1e-9;   ///< x (1 + |gradient|): smaller wrong-sign multipliers are ignored
+  double multiplierTolerance = 1e-9;   ///< x (1 + |gradient|): wrong-sign μ ‖row‖ below it are ignored
   double hardTolerance = 1e-7;         ///< the hard level is feasible if its residual is below this
   bool warmStart = true;               ///< start from the last solve's working set and x
   /// >= 1: a level keeps the rank it had in the last solve while its pivots
