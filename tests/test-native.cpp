@@ -255,6 +255,42 @@ TEST(NativeSolver, WarmStartMatchesColdOnDriftingProblems) {
   }
 }
 
+// The rows of a level equal to the last solve's are not copied again; after
+// a solve on a donor's rows (solveReusing) they are. a, then b on the rows a
+// donor solved b with, then a again (whose rows the solver copied before the
+// donor's), then a with one entry changed: each as a fresh solver's answer
+// (a warm start: statuses equal, residuals and x to the warm-start tests'
+// tolerances).
+TEST(NativeSolver, RowsKeptFromTheLastSolveAreTheProblemsRows) {
+  std::mt19937 rng(2026);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int p = 0; p < count(300); ++p) {
+    test::RandomProblemSettings s;
+    s.maxLogScale = 0.0;
+    const Hierarchy a = test::randomProblem(rng, s);
+    Hierarchy b = a, c = a;
+    for (auto& l : b.levels) l.A *= 1.0 + 0.2 * U(rng);
+    Level& last = c.levels.back();
+    if (last.rows() > 0) last.A(0, 0) += 0.25;
+    NativeSolver donor, solver;
+    HierarchySolution sd;
+    donor.solve(b, sd);
+    for (int step = 0; step < 4; ++step) {
+      const Hierarchy& h = step == 1 ? b : step == 3 ? c : a;
+      HierarchySolution got, want;
+      if (step == 1)
+        solver.solveReusing(b, Reuse::rows(donor), got);
+      else
+        solver.solve(h, got);
+      NativeSolver fresh;
+      fresh.solve(h, want);
+      EXPECT_EQ(got.status, want.status) << "problem " << p << " step " << step;
+      EXPECT_LT(residualGap(h, got, want), 1e-7) << "problem " << p << " step " << step;
+      EXPECT_LT((got.x - want.x).norm(), 1e-5 * (1.0 + want.x.norm())) << "problem " << p << " step " << step;
+    }
+  }
+}
+
 // A transition's main problem and its old-order auxiliary have the same rows
 // and different bounds: solveReusing(Reuse::rows) takes the donor's rows and, when the
 // working sets match, its factorization. Bitwise the result of solve().

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace hqp {
@@ -39,7 +40,8 @@ bool NativeSolver::Impl::determines(const Hierarchy& h, int k) {
   for (int i = 0; i < rows_[k]; ++i)
     if (status_[off_[k] + i] != Equal) return false;
   Eigen::MatrixXd& seen = seenA_[k];
-  if (fullRank_[k] >= 0 && std::equal(seen.data(), seen.data() + seen.size(), lv.A.data())) return fullRank_[k] == 1;
+  if (fullRank_[k] >= 0 && std::memcmp(seen.data(), lv.A.data(), sizeof(double) * seen.size()) == 0)
+    return fullRank_[k] == 1;
   seen = lv.A;
   bool unit = rows_[k] == n_;
   for (int j = 0; j < n_ && unit; ++j)

@@ -170,6 +170,8 @@ class NativeSolver::Impl {
   std::vector<signed char> fullRank_;   // per level: -1 unknown, else whether its rows have rank n
   std::vector<char> identity_;          // per level, with fullRank_: whether its rows are I (n x n)
   std::vector<Eigen::MatrixXd> seenA_;  // the rows fullRank_ was decided for
+  std::vector<Eigen::MatrixXd> lastA_;  // per level: the rows loadRows() last copied into Ar_
+  std::vector<char> loaded_;            // per level: whether Ar_ holds lastA_ (not after a donor's rows)
   int determined_ = 0;                  // the first level that fixes x, or L_
   double roundoff_ = 0.0;               // release(): 1e-14 |x|, the rounding of A x per unit of |a|
   int verified_ = 0, doubt_ = 0;        // release(): leading levels found optimal; first level relying on keep_

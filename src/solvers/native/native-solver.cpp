@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace hqp {
@@ -91,6 +92,9 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   fullRank_.assign(L_, -1);
   identity_.assign(L_, 0);
   seenA_.assign(L_, Eigen::MatrixXd());
+  lastA_.resize(L_);
+  for (int k = 0; k < L_; ++k) lastA_[k].setZero(rows_[k], n_);
+  loaded_.assign(L_, 0);
   for (int k = 0; k < L_; ++k)
     if (rows_[k] >= n_) seenA_[k].setZero(rows_[k], n_);
   S_.setZero(std::max(M_, 1), std::max(n_, 1));
@@ -131,8 +135,14 @@ void copyRowsWithNorms(const double* src, int m, int n, double* dst, double* nor
 void NativeSolver::Impl::loadRows(const Hierarchy& h) {
   if (!fitsShape(h)) setup(h);
   // Plain loops: for a few columns Eigen's block assignment costs more in
-  // dispatch; a 7-joint arm's n unrolled.
+  // dispatch; a 7-joint arm's n unrolled. A level whose rows are bitwise
+  // those of the last load (a posture, bounds, a regularisation) is kept.
   for (int k = 0; k < L_; ++k) {
+    const Eigen::MatrixXd& A = h.levels[k].A;
+    const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(A.size());
+    if (loaded_[k] && std::memcmp(A.data(), lastA_[k].data(), bytes) == 0) continue;
+    lastA_[k] = A;  // same size: no allocation
+    loaded_[k] = 1;
     double* dst = Ar_.data() + static_cast<long>(off_[k]) * n_;
     if (n_ == 7)
       copyRowsWithNorms<7>(h.levels[k].A.data(), rows_[k], n_, dst, scale_.data() + off_[k]);
@@ -166,6 +176,7 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
     if (!fitsShape(h)) setup(h);
     Ar_ = rowsFrom->Ar_;
     scale_ = rowsFrom->scale_;
+    std::fill(loaded_.begin(), loaded_.end(), 0);  // Ar_ is the donor's now
   } else {
     loadRows(h);
   }
