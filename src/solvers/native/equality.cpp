@@ -40,7 +40,8 @@ bool NativeSolver::Impl::determines(const Hierarchy& h, int k) {
   for (int i = 0; i < rows_[k]; ++i)
     if (status_[off_[k] + i] != Equal) return false;
   Eigen::MatrixXd& seen = seenA_[k];
-  if (fullRank_[k] >= 0 && std::memcmp(seen.data(), lv.A.data(), sizeof(double) * seen.size()) == 0)
+  if (fullRank_[k] >= 0 &&
+      (seen.size() == 0 || std::memcmp(seen.data(), lv.A.data(), sizeof(double) * seen.size()) == 0))
     return fullRank_[k] == 1;
   seen = lv.A;
   bool unit = rows_[k] == n_;

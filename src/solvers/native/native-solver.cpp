@@ -140,7 +140,7 @@ void NativeSolver::Impl::loadRows(const Hierarchy& h) {
   for (int k = 0; k < L_; ++k) {
     const Eigen::MatrixXd& A = h.levels[k].A;
     const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(A.size());
-    if (loaded_[k] && std::memcmp(A.data(), lastA_[k].data(), bytes) == 0) continue;
+    if (bytes == 0 || (loaded_[k] && std::memcmp(A.data(), lastA_[k].data(), bytes) == 0)) continue;
     lastA_[k] = A;  // same size: no allocation
     loaded_[k] = 1;
     double* dst = Ar_.data() + static_cast<long>(off_[k]) * n_;
