@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <random>
 #include <sstream>
 
@@ -403,7 +404,7 @@ std::vector<Result> runAll(bool quick, const std::string& filter) {
     int ticks = 0;
     for (const Runner& r : runners) ticks = std::max(ticks, r.ticks);
     for (int k = 0; k < ticks; ++k) {
-      for (int i = 0; i < m; ++i) order[i] = i;
+      std::iota(order.begin(), order.end(), 0);
       std::shuffle(order.begin(), order.end(), rng);
       for (const int i : order) {
         Runner& r = runners[i];

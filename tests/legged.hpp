@@ -95,6 +95,25 @@ inline Standing standing(const Legged& l, const Eigen::VectorXd& q, IdSettings s
   return s;
 }
 
+// Contact i's wrench at its frame's origin (world axes) from the force
+// variables f: a wrench's own, or its points' forces and moments about the
+// origin (X the frame's pose).
+inline Eigen::Matrix<double, 6, 1> wrenchAtFrame(const Contacts& c, int i, const Eigen::VectorXd& f,
+                                                 const FramePose& X) {
+  const ContactSettings& s = c.settings(i);
+  if (s.wrench) return f.segment<6>(c.offset(i));
+  Eigen::Matrix<double, 6, 1> w = Eigen::Matrix<double, 6, 1>::Zero();
+  for (int p = 0; p < c.pointsOf(i); ++p) {
+    const Eigen::Vector3d fp = f.segment<3>(c.offset(i) + 3 * p);
+    const Eigen::Vector3d local =
+        s.surface ? Eigen::Vector3d((p & 1) ? -s.halfLength : s.halfLength, (p & 2) ? -s.halfWidth : s.halfWidth, 0.0)
+                  : Eigen::Vector3d::Zero();
+    w.head<3>() += fp;
+    w.tail<3>() += (X.rotation * local).cross(fp);
+  }
+  return w;
+}
+
 // Every point force inside its cone (to tol) and its normal bounds; a
 // wrench's force too, and its centre of pressure inside the sole.
 inline void expectInCones(const InverseDynamics& id, double tol, const std::string& what) {
@@ -102,9 +121,9 @@ inline void expectInCones(const InverseDynamics& id, double tol, const std::stri
   for (int i = 0; i < c.count(); ++i) {
     const ContactSettings& s = c.settings(i);
     const Eigen::Matrix3d R = c.frameRotation(i);
+    const Eigen::Vector3d n = c.normal(i);
     for (int p = 0; p < c.pointsOf(i); ++p) {
       const Eigen::Vector3d f = id.contactForces().segment<3>(c.offset(i) + 3 * p);
-      const Eigen::Vector3d n = s.wrench ? Eigen::Vector3d(R.col(2)) : s.normal;
       const double fn = f.dot(n), ft = (f - fn * n).norm();
       EXPECT_GE(fn, -tol) << what << " " << s.name;
       EXPECT_LE(ft, s.friction * fn + tol) << what << " " << s.name;

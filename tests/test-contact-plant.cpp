@@ -61,8 +61,7 @@ void trackForces(const InverseDynamics& id, const Plant& plant, double weight, d
   const Contacts& cs = id.contacts();
   for (int i = 0; i < cs.count(); ++i) {
     const Eigen::Vector3d f = id.contactForce(cs.settings(i).name);
-    const Eigen::Vector3d n =
-        cs.settings(i).wrench ? Eigen::Vector3d(cs.frameRotation(i).col(2)) : Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d n = cs.normal(i);
     worstCone = std::max(worstCone, (f - f.dot(n) * n).norm() - cs.settings(i).friction * f.dot(n));
     if (plant.held(cs.settings(i).name))
       worstGap = std::max(worstGap, (plant.heldForce(cs.settings(i).name).head<3>() - f).norm() / weight);

@@ -470,18 +470,7 @@ TEST(Contacts, TorquesReproduceTheMotionThroughPinocchiosContactDynamics) {
     const Contacts& cs = s.id->contacts();
     for (std::size_t c = 0; c < l.feet.size(); ++c) {
       const int i = cs.find(l.feet[c]);
-      Vector6d wrench = Vector6d::Zero();
-      const FramePose X = r.framePose(d, r.frameId(l.feet[c]));
-      if (cs.settings(i).wrench) wrench = s.id->contactForces().segment<6>(cs.offset(i));
-      for (int p = 0; p < cs.pointsOf(i) && !cs.settings(i).wrench; ++p) {
-        const Eigen::Vector3d fp = s.id->contactForces().segment<3>(cs.offset(i) + 3 * p);
-        const auto& st = cs.settings(i);
-        const Eigen::Vector3d local = st.surface ? Eigen::Vector3d((p & 1) ? -st.halfLength : st.halfLength,
-                                                                   (p & 2) ? -st.halfWidth : st.halfWidth, 0.0)
-                                                 : Eigen::Vector3d::Zero();
-        wrench.head<3>() += fp;
-        wrench.tail<3>() += (X.rotation * local).cross(fp);
-      }
+      const Vector6d wrench = wrenchAtFrame(cs, i, s.id->contactForces(), r.framePose(d, r.frameId(l.feet[c])));
       const double weight = r.mass() * 9.81;
       EXPECT_LT((lambda.segment(rows * c, rows) - wrench.head(rows)).norm(), 1e-6 * weight)
           << l.label() << " " << l.feet[c] << ": Pinocchio " << lambda.segment(rows * c, rows).transpose() << ", ours "
@@ -619,15 +608,8 @@ TEST(Contacts, CornersAndWrenchGiveTheSameTick) {
     for (const std::string& foot : l.feet) {
       const int i = ca.find(foot), j = cb.find(foot);
       const FramePose X = r.framePose(d, r.frameId(foot));
-      Eigen::Matrix<double, 6, 1> wa = Eigen::Matrix<double, 6, 1>::Zero();
-      for (int p = 0; p < 4; ++p) {
-        const auto& s = ca.settings(i);
-        const Eigen::Vector3d fp = a.id->contactForces().segment<3>(ca.offset(i) + 3 * p);
-        const Eigen::Vector3d local((p & 1) ? -s.halfLength : s.halfLength, (p & 2) ? -s.halfWidth : s.halfWidth, 0.0);
-        wa.head<3>() += fp;
-        wa.tail<3>() += (X.rotation * local).cross(fp);
-      }
-      const Eigen::Matrix<double, 6, 1> wb = b.id->contactForces().segment<6>(cb.offset(j));
+      const Eigen::Matrix<double, 6, 1> wa = wrenchAtFrame(ca, i, a.id->contactForces(), X),
+                                        wb = wrenchAtFrame(cb, j, b.id->contactForces(), X);
       EXPECT_LT((wa - wb).norm(), 1e-6 * weight)
           << l.label() << " " << foot << ": corners " << wa.transpose() << ", wrench " << wb.transpose();
     }

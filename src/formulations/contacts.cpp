@@ -11,6 +11,10 @@ void need(bool ok, const ContactSettings& c, const std::string& what) {
   if (!ok) throw std::invalid_argument("contact '" + c.name + "': " + what);
 }
 
+// The rows of a wrench's cone: its normal force, 4 friction faces, 4 of the
+// centre of pressure, 8 of the yaw moment.
+constexpr int kWrenchConeRows = 17;
+
 // A point's normal-force bounds, or a wrench's: four points'.
 double pointsPerBound(const ContactSettings& c) { return c.wrench ? 4.0 : 1.0; }
 double capOf(const ContactSettings& c) { return pointsPerBound(c) * c.maxNormalForce; }
@@ -48,7 +52,7 @@ Contacts::Contacts(const RobotModel& robot, const std::vector<ContactSettings>& 
     first_.push_back(variables_);
     capFirst_.push_back(static_cast<int>(cap_.size()));
     variables_ += variablesOf(k);
-    coneRows_ += c.wrench ? 17 : pointsOf(k) * (c.facets + 1);
+    coneRows_ += c.wrench ? kWrenchConeRows : pointsOf(k) * (c.facets + 1);
     cap_.insert(cap_.end(), pointsOf(k), capOf(c));
   }
   gamma_.assign(settings_.size(), 1.0);
@@ -72,7 +76,7 @@ void Contacts::setActivation(int i, double gamma) {
 
 void Contacts::capAtForces(int i, const Eigen::Ref<const Eigen::VectorXd>& f) {
   const ContactSettings& c = settings_[i];
-  const Eigen::Vector3d n = c.wrench ? Eigen::Vector3d(rotation_[i].col(2)) : c.normal;
+  const Eigen::Vector3d n = normal(i);
   const double k = pointsPerBound(c);
   for (int p = 0; p < pointsOf(i); ++p) {
     const double fn = n.dot(f.segment<3>(first_[i] + 3 * p));
@@ -151,7 +155,7 @@ void Contacts::fillCones(Level& level, int row, int col) const {
     const ContactSettings& c = settings_[i];
     if (c.wrench) {
       fillWrenchCone(i, level, row, col);
-      row += 17;
+      row += kWrenchConeRows;
       continue;
     }
     Eigen::Vector3d t1, t2;

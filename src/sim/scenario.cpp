@@ -382,24 +382,22 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
     if (!contacts.empty()) {
       const Contacts& cs = id.contacts();
       const Eigen::VectorXd& f = id.contactForces();
-      for (int c = 0; k > 0 && c < cs.count(); ++c)  // forces only (not a wrench's moment)
-        for (int p = 0; p < cs.pointsOf(c); ++p)
-          tot.maxForceStep = std::max(
-              tot.maxForceStep,
-              (f.segment<3>(cs.offset(c) + 3 * p) - prevF.segment<3>(cs.offset(c) + 3 * p)).cwiseAbs().maxCoeff());
-      prevF = f;
       for (int c = 0; c < cs.count(); ++c) {
         const ContactSettings& s = cs.settings(c);
-        const Eigen::Vector3d n = s.wrench ? Eigen::Vector3d(cs.frameRotation(c).col(2)) : s.normal.normalized();
-        for (int p = 0; p < cs.pointsOf(c); ++p) {
+        const Eigen::Vector3d n = cs.normal(c);
+        for (int p = 0; p < cs.pointsOf(c); ++p) {  // the point forces (not a wrench's moment)
           const Eigen::Vector3d fp = f.segment<3>(cs.offset(c) + 3 * p);
           const double fn = fp.dot(n);
           tot.coneMargin[c] = std::min(tot.coneMargin[c], s.friction * fn - (fp - fn * n).norm());
+          if (k > 0)
+            tot.maxForceStep =
+                std::max(tot.maxForceStep, (fp - prevF.segment<3>(cs.offset(c) + 3 * p)).cwiseAbs().maxCoeff());
         }
         const Eigen::Vector3d total = cs.force(c, f);
         tot.peakNormal[c] = std::max(tot.peakNormal[c], total.dot(n));
         csv << ',' << cs.activation(c) << ',' << total[0] << ',' << total[1] << ',' << total[2];
       }
+      prevF = f;
     }
     for (int i = 0; i < stack.taskCount(); ++i) csv << ',' << stack.beta(i);
     for (std::size_t i = 0; i < sc.tasks.size(); ++i) {

@@ -78,6 +78,10 @@ class Contacts {
   int frame(int i) const { return frames_[i]; }
   /// Its frame's orientation at the last jacobian() of a wrench (identity before, and for the others).
   const Eigen::Matrix3d& frameRotation(int i) const { return rotation_[i]; }
+  /// Its normal, world axes: the settings' (normalised), a wrench's its frame's z.
+  Eigen::Vector3d normal(int i) const {
+    return settings_[i].wrench ? Eigen::Vector3d(rotation_[i].col(2)) : settings_[i].normal;
+  }
 
   /// γ of contact i, in [0, 1] (throws otherwise).
   void setActivation(int i, double gamma);

@@ -158,20 +158,8 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
       // nothing left below; no factorization (no check uses this level's).
       double* v = lift_.data();
       for (int i = 0; i < n_; ++i) v[i] = target_[off_[k] + i] - xStar_[i];
-      if (identity) {
-        xStar_ += lift_;
-      } else if (explicitZ_) {
-        for (int i = 0; i < r; ++i) {
-          const double* z = Z + static_cast<long>(i) * n_;
-          const double yi = hh::dot(z, v, n_);
-          for (int c = 0; c < n_; ++c) xStar_[c] += yi * z[c];
-        }
-      } else {
-        projectDown(k, v, n_, 1);
-        std::fill(v, v + (n_ - r), 0.0);
-        liftUp(k, v);
-        xStar_ += lift_;
-      }
+      toNullSpace(k, v, h_.data());
+      addFromNullSpace(k, h_.data(), xStar_);
       rank_[k] = r;
       zOf_[k + 1] = k + 1;
       r = 0;
@@ -217,8 +205,6 @@ HQP_MULTIVERSION void NativeSolver::Impl::levelStep(int k, const double* target,
   namespace hh = householder;
   const int a = nAct_[k], r = rdim_[k], rho = rank_[k];
   if (a == 0 || r == 0 || rho == 0) return;
-  const bool identity = zOf_[k] == 0;
-  const double* Z = explicitZ_ ? basis(k) : nullptr;
   const int ldT = static_cast<int>(T_.rows());
   const double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;
   const int* perm = &perm_[off_[k]];
@@ -255,15 +241,36 @@ HQP_MULTIVERSION void NativeSolver::Impl::levelStep(int k, const double* target,
   }
   for (int i = rho; i < r; ++i) y[i] = 0.0;
   for (int j = rho - 1; j >= 0; --j) hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
-  if (identity) {
+  addFromNullSpace(k, y, x);
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::toNullSpace(int k, const double* v, double* y) {
+  const int r = rdim_[k];
+  if (zOf_[k] == 0) {  // no level above took freedom: Z = I
+    std::copy(v, v + n_, y);
+  } else if (explicitZ_) {
+    const double* Z = basis(k);
+    for (int i = 0; i < r; ++i) y[i] = householder::dot(Z + static_cast<long>(i) * n_, v, n_);
+  } else {  // through the reflections above: the last r entries
+    double* w = lift_.data();
+    if (w != v) std::copy(v, v + n_, w);
+    projectDown(k, w, n_, 1);
+    std::copy(w + (n_ - r), w + n_, y);
+  }
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::addFromNullSpace(int k, const double* y, Eigen::VectorXd& x) {
+  const int r = rdim_[k];
+  if (zOf_[k] == 0) {
     for (int i = 0; i < r; ++i) x[i] += y[i];
   } else if (explicitZ_) {
+    const double* Z = basis(k);
     for (int i = 0; i < r; ++i) {
       const double* z = Z + static_cast<long>(i) * n_;
       const double yi = y[i];
       for (int c = 0; c < n_; ++c) x[c] += yi * z[c];
     }
-  } else {  // x += Z y
+  } else {
     double* v = lift_.data();
     std::fill(v, v + (n_ - r), 0.0);
     std::copy(y, y + r, v + (n_ - r));

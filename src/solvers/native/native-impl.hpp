@@ -61,6 +61,10 @@ class NativeSolver::Impl {
   // working rows' least squares, least norm, in the freedom the levels above
   // leave (their factorization, solveEquality's).
   void levelStep(int k, const double* target, Eigen::VectorXd& x);
+  // y (rdim_[k] entries) = Zᵀ v, and x += Z y, Z the basis of what the levels
+  // above k leave, whichever way it is kept (v may be lift_).
+  void toNullSpace(int k, const double* v, double* y);
+  void addFromNullSpace(int k, const double* y, Eigen::VectorXd& x);
   void projectDown(int k, double* A, int lda, int cols) const;
   void liftUp(int k, double* v) const;
   const double* basis(int k) const;  // Z_{k-1}: n x rdim_[k], column-major

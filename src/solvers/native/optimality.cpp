@@ -25,17 +25,7 @@ HQP_MULTIVERSION void NativeSolver::Impl::multipliers(int k, const Eigen::Vector
     for (int i = 0; i < a; ++i) mu_[act_[off_[j] + i]] = 0.0;
     if (a == 0 || rho == 0) continue;
     const double* Mt = T_.data() + static_cast<long>(off_[j]) * ldT;
-    if (zOf_[j] == 0) {  // Z = I
-      std::copy(g_.data(), g_.data() + n_, hv);
-    } else if (explicitZ_) {
-      const double* Z = basis(j);
-      for (int i = 0; i < r; ++i) hv[i] = hh::dot(Z + static_cast<long>(i) * n_, g_.data(), n_);
-    } else {  // Zᵀ g
-      double* v = lift_.data();
-      std::copy(g_.data(), g_.data() + n_, v);
-      projectDown(j, v, n_, 1);
-      std::copy(v + (n_ - r), v + n_, hv);
-    }
+    toNullSpace(j, g_.data(), hv);  // Zᵀ g
     for (int i = 0; i < rho; ++i)
       hh::applyLeft(hv + i, r, r - i, 1, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
     for (int i = rho - 1; i >= 0; --i) {  // R μ = (Qᵀ Zᵀ g)_1
