@@ -111,12 +111,13 @@ TEST(NativeSolver, AgreesWithTheCascadeOnRandomProblems) {
 }
 
 // The two ways to a level's null space (an explicit basis, or the levels'
-// reflections applied to each row) are the same hierarchy: on random
-// problems of every size, cold and warm-started along a drift, the same
-// status, x and residuals to rounding, and Auto picks each of them somewhere.
+// reflections applied to each row, the steps and multipliers in their
+// coordinates) are the same hierarchy: on random problems of every size,
+// the same status, x and residuals to rounding; the default is the
+// reflections, bitwise.
 TEST(NativeSolver, BothWaysToTheNullSpaceGiveTheSameHierarchy) {
   std::mt19937 rng(20261224);
-  int compared = 0, basisPicked = 0, reflectionsPicked = 0;
+  int compared = 0;
   double worstX = 0.0;
   NativeSettings basis, reflections;
   basis.nullSpace = NullSpace::Basis;
@@ -130,27 +131,19 @@ TEST(NativeSolver, BothWaysToTheNullSpaceGiveTheSameHierarchy) {
       s.maxRows = 12;
     }
     const Hierarchy h = test::randomProblem(rng, s);
-    NativeSolver a(basis), b(reflections), automatic;
+    NativeSolver a(basis), b(reflections), byDefault;
     HierarchySolution sa, sb, sc;
-    const SolveStatus ta = a.solve(h, sa), tb = b.solve(h, sb), tc = automatic.solve(h, sc);
+    const SolveStatus ta = a.solve(h, sa), tb = b.solve(h, sb), tc = byDefault.solve(h, sc);
     ASSERT_EQ(ta, tb) << "problem " << p;
     ASSERT_EQ(ta, tc) << "problem " << p;
     const double gx = (sa.x - sb.x).norm() / (1.0 + sa.x.norm());
     worstX = std::max(worstX, gx);
     EXPECT_LT(gx, 1e-8) << "problem " << p << " n=" << h.n << " levels " << h.levels.size();
     EXPECT_LT(residualGap(h, sa, sb), 1e-8) << "problem " << p;
-    // Auto is one of the two, bitwise.
-    const bool likeBasis = sc.x == sa.x, likeReflections = sc.x == sb.x;
-    EXPECT_TRUE(likeBasis || likeReflections) << "problem " << p;
-    if (likeBasis != likeReflections) (likeBasis ? basisPicked : reflectionsPicked)++;
+    EXPECT_TRUE(sc.x == sb.x) << "problem " << p;
     ++compared;
   }
-  std::printf(
-      "null space: %d problems, worst x gap %.2e between the two ways; Auto took the basis %d times, "
-      "the reflections %d times (where they differ in the last bits)\n",
-      compared, worstX, basisPicked, reflectionsPicked);
-  EXPECT_GT(basisPicked, 0);
-  EXPECT_GT(reflectionsPicked, 0);
+  std::printf("null space: %d problems, worst x gap %.2e between the two ways\n", compared, worstX);
 }
 
 // Two `make stress` problems with rows of very different norms in one

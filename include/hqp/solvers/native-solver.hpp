@@ -10,7 +10,11 @@
 // null space left by the levels above (a Householder QR with column
 // pivoting of (A_k Z_{k-1})ᵀ gives the level's rank, its least-squares
 // least-norm step and the next basis Z_k); rows of a level that conflict
-// keep their least-squares slack. The minimum-norm objective is the last
+// keep their least-squares slack. The reflections are kept, never
+// multiplied out: in the coordinates they define the working rows are block
+// lower triangular, so a step, a residual or a multiplier needs no pass
+// through them (each level's rows go down once, x comes back once).
+// The minimum-norm objective is the last
 // level. A primal step toward that solution stops at the first off row it
 // would violate (the row joins the working set); at the solution, a row
 // leaves when its own slack has the wrong sign (it is over-satisfied) or
@@ -91,9 +95,8 @@ namespace hqp {
 /// How the strict native solver reaches the null space the levels above a
 /// level leave (NativeSettings::nullSpace).
 enum class NullSpace {
-  Auto,         ///< per solve, the cheaper of the two for the working set (a rough count of instructions)
-  Basis,        ///< formed: an explicit basis Z per level, the rows times Z
   Reflections,  ///< never formed: the rows through the Householder reflections of the levels above
+  Basis,        ///< formed: an explicit basis Z per level, the rows times Z (slower; a second way, for checks)
 };
 
 /// How the strict native solver settles the cone test, where the
@@ -149,9 +152,9 @@ struct NativeSettings {
   /// exactly.
   double softHold = 2.0;
   /// Strict mode: the way to each level's null space; the same hierarchy
-  /// either way (to rounding). Auto is the fastest for most problems:
-  /// Reflections for few rows per level, Basis for many short levels.
-  NullSpace nullSpace = NullSpace::Auto;
+  /// either way (to rounding). Reflections is the faster on every case of
+  /// `hqp bench` (docs/benchmarks.md).
+  NullSpace nullSpace = NullSpace::Reflections;
   /// Strict mode: how the cone test is settled; the same decisions either
   /// way (to rounding, in degenerate problems).
   ConeTest coneTest = ConeTest::Auto;

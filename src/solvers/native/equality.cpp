@@ -1,11 +1,10 @@
 // The native solver's equality hierarchy of a working set: level by level
 // in the null space left above (Householder QR with column pivoting: rank,
 // least-squares least-norm step). The null space left above a level is
-// either formed (nextBasis: Z explicit) or kept as the reflections of the
-// levels above, through which a level's rows reach it (projectDown) and a
-// step in it comes back (liftUp): NativeSettings::nullSpace, by default
-// whichever a rough count of instructions finds cheaper for the working set
-// (chooseBasis, once a solve).
+// kept as the reflections of the levels above, through which a level's rows
+// reach it (projectDown) and x* comes back (liftUp), the steps in
+// coordinates (native-impl.hpp); or, with NativeSettings::nullSpace =
+// Basis, formed (nextBasis: Z explicit), the steps in x.
 #include "native-impl.hpp"
 
 #include "../householder.hpp"
@@ -68,49 +67,6 @@ const double* NativeSolver::Impl::basis(int k) const {
   return Z_[b].data() + static_cast<long>(zStart_[b]) * n_;
 }
 
-void NativeSolver::Impl::chooseBasis() {
-  // The cost of the two ways through this working set (last solve's ranks,
-  // or the rows' count, as the ranks to come), in rough instruction counts:
-  // a reflection on a vector of len entries (a dot and an update) 25 + 1.5
-  // len, a dot of length n 10 + n / 2, an update of length n 5 + n.
-  // Reflections: a level's rows, its step back and the gradients of the
-  // multipliers of the levels below through every reflection above. Basis:
-  // their products with Z, the step back, and forming the next Z
-  // (nextBasis, the cheaper of its two ways).
-  if (s_.nullSpace != NullSpace::Auto) {
-    explicitZ_ = s_.nullSpace == NullSpace::Basis;
-    return;
-  }
-  double viaBasis = 0.0, viaReflections = 0.0, above = 0.0;
-  const double n = n_;
-  int r = n_;
-  for (int k = 0; k < L_ && r > 0; ++k) {
-    int a = 0;
-    for (int i = 0; i < rows_[k]; ++i) a += status_[off_[k] + i] != Off;
-    if (a == 0) continue;
-    if (k == determined_ && identity_[k]) {  // one vector down and back (solveEquality), then nothing
-      viaReflections += 2.0 * above;
-      viaBasis += 2.0 * r * (5.0 + n);
-      break;
-    }
-    const int most = std::min(a, r), rho = lastRank_[k] > 0 ? std::min(lastRank_[k], most) : most;
-    const double S = static_cast<double>(rho) * r - 0.5 * rho * (rho - 1), q = r - rho;
-    const double U = 25.0 * rho + 1.5 * S;  // level k's reflections on one vector
-    if (above > 0.0) {
-      // The rows, the step back, and Zᵀ g of the multipliers of every level below (release()).
-      const double below = L_ - k;
-      viaReflections += (a + 1 + below) * above + static_cast<double>(a) * r;
-      viaBasis += (a + below) * r * (10.0 + 0.5 * n) + r * (5.0 + n);
-      if (q > 0) viaBasis += std::min(q * U + q * r * (5.0 + n), 1.5 * n * S + 20.0 * rho);
-    } else if (q > 0) {
-      viaBasis += q * U;
-    }
-    above += U;
-    r -= rho;
-  }
-  explicitZ_ = viaBasis < viaReflections;
-}
-
 HQP_MULTIVERSION void NativeSolver::Impl::projectDown(int k, double* A, int lda, int cols) const {
   namespace hh = householder;
   const int ldT = static_cast<int>(T_.rows());
@@ -139,9 +95,9 @@ HQP_MULTIVERSION void NativeSolver::Impl::liftUp(int k, double* v) const {
 
 HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
   namespace hh = householder;
-  xStar_.setZero();
+  xStar_.setZero();  // without explicitZ_: its coordinates until the end
   const int ldT = static_cast<int>(T_.rows());
-  int r = n_;
+  int r = n_, lifted = L_;  // x* = Q s through the reflections of levels < lifted
   for (int k = 0; k < L_; ++k) {
     const bool factored = k < factoredLevels;
     rdim_[k] = r;
@@ -156,10 +112,16 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
     if (k == determined_ && identity_[k]) {
       // Rows I x = t, every one an equality: x* += Z Zᵀ (t − x*), rank r,
       // nothing left below; no factorization (no check uses this level's).
+      // In coordinates Zᵀ x* = 0: the entries below the blocks above are Zᵀ t.
       double* v = lift_.data();
-      for (int i = 0; i < n_; ++i) v[i] = target_[off_[k] + i] - xStar_[i];
+      for (int i = 0; i < n_; ++i) v[i] = target_[off_[k] + i] - (explicitZ_ ? xStar_[i] : 0.0);
       toNullSpace(k, v, h_.data());
-      addFromNullSpace(k, h_.data(), xStar_);
+      if (explicitZ_) {
+        addFromNullSpace(k, h_.data(), xStar_);
+      } else {
+        std::copy(h_.data(), h_.data() + r, xStar_.data() + (n_ - r));
+        lifted = k;
+      }
       rank_[k] = r;
       zOf_[k + 1] = k + 1;
       r = 0;
@@ -182,6 +144,7 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
         projectDown(k, Mt, ldT, a);
         for (int j = 0; j < a; ++j) {
           double* col = Mt + static_cast<long>(j) * ldT;
+          std::copy(col, col + (n_ - r), Up_.data() + static_cast<long>(off_[k] + j) * n_);
           std::copy(col + (n_ - r), col + n_, col);
         }
       }
@@ -199,9 +162,19 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
     r -= rho;
   }
   rdim_[L_] = r;
+  if (!explicitZ_) liftUp(lifted, xStar_.data());
 }
 
-HQP_MULTIVERSION void NativeSolver::Impl::levelStep(int k, const double* target, Eigen::VectorXd& x) {
+double NativeSolver::Impl::rowOnStep(int k, int p, const double* s) const {
+  const int up = n_ - rdim_[k], rho = rank_[k];
+  const int ldT = static_cast<int>(T_.rows());
+  const double* R = T_.data() + static_cast<long>(off_[k] + p) * ldT;  // R's column p (on and above the diagonal)
+  double v = householder::dot(Up_.data() + static_cast<long>(off_[k] + perm_[off_[k] + p]) * n_, s, up);
+  for (int l = 0; l <= std::min(p, rho - 1); ++l) v += R[l] * s[up + l];
+  return v;
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::levelStep(int k, const double* target, Eigen::VectorXd& s) {
   namespace hh = householder;
   const int a = nAct_[k], r = rdim_[k], rho = rank_[k];
   if (a == 0 || r == 0 || rho == 0) return;
@@ -210,11 +183,14 @@ HQP_MULTIVERSION void NativeSolver::Impl::levelStep(int k, const double* target,
   const int* perm = &perm_[off_[k]];
   const double* tau = &tau_[off_[k]];
   double* y = h_.data();
+  const int up = n_ - r;  // in coordinates: the blocks above
   auto R = [&](int i, int j) { return Mt[i + static_cast<long>(j) * ldT]; };
-  // Right-hand side in pivot order: target − A x of the rows so far.
+  // Right-hand side in pivot order: target − A s of the rows so far.
   for (int j = 0; j < a; ++j) {
     const int row = act_[off_[k] + perm[j]];
-    c_[j] = target[row] - rowValue(row, x);
+    const double as =
+        explicitZ_ ? rowValue(row, s) : hh::dot(Up_.data() + static_cast<long>(off_[k] + perm[j]) * n_, s.data(), up);
+    c_[j] = target[row] - as;
   }
   // M z = c with M = P Rᵀ Qᵀ; y = Qᵀ z = (y1, 0) is the least-norm choice.
   if (rho == a) {  // Rᵀ y1 = c: forward substitution
@@ -239,9 +215,13 @@ HQP_MULTIVERSION void NativeSolver::Impl::levelStep(int k, const double* target,
     }
     hh::solveUpper(S, ldS, rho, c_.data(), y);  // R_S y1 = (Qᵀ c)_1
   }
+  if (!explicitZ_) {  // in coordinates the step is (y1, 0) on level k's block
+    for (int i = 0; i < rho; ++i) s[up + i] += y[i];
+    return;
+  }
   for (int i = rho; i < r; ++i) y[i] = 0.0;
   for (int j = rho - 1; j >= 0; --j) hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
-  addFromNullSpace(k, y, x);
+  addFromNullSpace(k, y, s);
 }
 
 HQP_MULTIVERSION void NativeSolver::Impl::toNullSpace(int k, const double* v, double* y) {

@@ -43,9 +43,9 @@ class NativeSolver::Impl {
 
   void collect(const Hierarchy& h);  // working set -> per-level active lists
   // The working set's hierarchy -> xStar_, rank_. The factorizations
-  // (T_, tau_, perm_, rank_, zOf_, and with explicitZ_ Z_, zStart_) of
-  // levels [0, factored) are this working set's already (their rows and
-  // every level above unchanged).
+  // (T_, tau_, perm_, rank_, zOf_, and with explicitZ_ Z_, zStart_, else
+  // Up_) of levels [0, factored) are this working set's already (their rows
+  // and every level above unchanged).
   void solveEquality(int factored = 0);
   // Z_k, the basis of what the levels above k leave (rdim_[k] columns), is
   // the product of their reflections (level j's in T_ on entries
@@ -53,14 +53,22 @@ class NativeSolver::Impl {
   // nextBasis); else projectDown makes columns (n entries, leading
   // dimension lda) their coordinates Zᵀ a, in entries [n − rdim_[k], n), and
   // liftUp makes v (n; coordinates in [n − rdim_[k], n), zero before) Z v.
-  // chooseBasis() sets explicitZ_ for the working set, before its first
-  // solveEquality() of a solve (the factorizations kept across iterations
-  // are of one kind).
-  void chooseBasis();
-  // x += level k's step toward target (indexed by stacked row) from x: its
+  //
+  // Without explicitZ_, steps are kept in coordinates: s = Qᵀ x, Q the
+  // product of every level's reflections, where level j's part is its block
+  // of entries [n − rdim_[j], n − rdim_[j] + rank_[j]) and a working row of
+  // level k is (its column of Up_ on the blocks above, its column of R on
+  // its own block, nothing below): the hierarchy is block triangular there,
+  // and a step, a residual or a multiplier needs no pass through the
+  // reflections. x = Q s once, at the end (liftUp).
+  // s += level k's step toward target (indexed by stacked row) from s: its
   // working rows' least squares, least norm, in the freedom the levels above
-  // leave (their factorization, solveEquality's).
-  void levelStep(int k, const double* target, Eigen::VectorXd& x);
+  // leave (their factorization, solveEquality's). s is x with explicitZ_,
+  // else x's coordinates (above; only the blocks above k may be nonzero).
+  void levelStep(int k, const double* target, Eigen::VectorXd& s);
+  // Without explicitZ_: the working row at pivot position p of level k
+  // times the step s in coordinates (blocks up to k's).
+  double rowOnStep(int k, int p, const double* s) const;
   // y (rdim_[k] entries) = Zᵀ v, and x += Z y, Z the basis of what the levels
   // above k leave, whichever way it is kept (v may be lift_).
   void toNullSpace(int k, const double* v, double* y);
@@ -72,7 +80,8 @@ class NativeSolver::Impl {
   void nextBasis(int k, const double* Z, bool identity, int r, int rho);
   SolveStatus solveStrict(const Hierarchy& h, HierarchySolution& out, const Impl* rowsFrom);
   bool determines(const Hierarchy& h, int k);  // level k alone fixes x (full-rank equalities; identity_[k])
-  // Multipliers of the working rows of levels < k for the gradient g (n).
+  // Multipliers of the working rows of levels < k for the gradient g (n);
+  // without explicitZ_ g's coordinates on the blocks above k stay in gHat_.
   void multipliers(int k, const Eigen::VectorXd& g);
   bool release(const Hierarchy& h);  // drops one row if the optimum needs it
   // Exact optimality test for level k when the rows above are dependent.
@@ -144,7 +153,12 @@ class NativeSolver::Impl {
   Eigen::MatrixXd T_;                                              // n x M: per level, (A_act Z)ᵀ and its QR in place
   Eigen::VectorXd tau_;                                            // M Householder coefficients
   Eigen::VectorXd lift_;                                           // n: projectDown / liftUp of one vector
-  bool explicitZ_ = true;                                          // this solve's way to the null spaces (chooseBasis)
+  // Without explicitZ_: n x M, per working row of level k (column off_[k] +
+  // its index in act_), its coordinates on the blocks above, entries
+  // [0, n − rdim_[k]) (the rows projected down, before their own QR).
+  Eigen::MatrixXd Up_;
+  Eigen::VectorXd gHat_;            // multipliers(): the gradient's coordinates
+  bool explicitZ_ = false;          // this solve's way to the null spaces (NullSpace::Basis)
   std::vector<Eigen::MatrixXd> Z_;  // explicitZ_: L_ + 1 bases (n x n, from column zStart_), Z_[0] = I
   Eigen::MatrixXd qTrail_;          // n x n: Q's trailing columns, for nextBasis()
   Eigen::MatrixXd S_;               // M x n workspace

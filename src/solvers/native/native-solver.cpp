@@ -61,6 +61,8 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   T_.setZero(std::max(n_, 1), std::max(M_, 1));
   tau_.setZero(std::max(M_, 1));
   lift_.setZero(std::max(n_, 1));
+  Up_.setZero(std::max(n_, 1), std::max(M_, 1));
+  gHat_.setZero(std::max(n_, 1));
   zStart_.assign(L_ + 1, 0);
   Z_.assign(L_ + 1, Eigen::MatrixXd::Zero(n_, n_));
   Z_[0].setIdentity();
@@ -229,7 +231,7 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
   // Levels whose factorization is the current working set's: an iteration
   // changes one row's status, and only its level and those below refactor.
   int factored = donorFactors ? L_ : 0;
-  if (!donorFactors) chooseBasis();
+  if (!donorFactors) explicitZ_ = s_.nullSpace == NullSpace::Basis;
   if (donorFactors) {
     T_ = rowsFrom->T_;
     tau_ = rowsFrom->tau_;
@@ -237,6 +239,7 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
     std::copy(rowsFrom->rank_.begin(), rowsFrom->rank_.end(), rank_.begin());
     std::copy(rowsFrom->zOf_.begin(), rowsFrom->zOf_.end(), zOf_.begin());
     explicitZ_ = rowsFrom->explicitZ_;
+    if (!explicitZ_) Up_ = rowsFrom->Up_;
     if (explicitZ_) {
       std::copy(rowsFrom->zStart_.begin(), rowsFrom->zStart_.end(), zStart_.begin());
       for (int k = 1; k <= L_; ++k)

@@ -16,10 +16,31 @@ HQP_MULTIVERSION void NativeSolver::Impl::multipliers(int k, const Eigen::Vector
   // Σ_{j<k} A_jᵀ μ_j = g, level by level from k − 1 up: the part of g in
   // span(Z_{j−1}) is level j's (rows above vanish there), μ_j = R⁻¹ Qᵀ Zᵀ g
   // through level j's factorization (the basic solution: dependent rows get 0).
+  // Without explicitZ_ in coordinates (native-impl.hpp): g's coordinates
+  // once, then level j's part is its block, and A_jᵀ μ_j leaves the blocks
+  // above as its rows' columns of Up_ say.
   namespace hh = householder;
   const int ldT = static_cast<int>(T_.rows());
   g_ = g;
   double* hv = h_.data();
+  if (!explicitZ_) {
+    projectDown(k, g_.data(), n_, 1);
+    gHat_ = g_;
+    for (int j = k - 1; j >= 0; --j) {
+      const int a = nAct_[j], rho = rank_[j], up = n_ - rdim_[j];
+      for (int i = 0; i < a; ++i) mu_[act_[off_[j] + i]] = 0.0;
+      if (a == 0 || rho == 0) continue;
+      const double* Mt = T_.data() + static_cast<long>(off_[j]) * ldT;
+      hh::solveUpper(Mt, ldT, rho, g_.data() + up, hv);  // R μ = the block
+      for (int i = 0; i < rho; ++i) {
+        const int p = off_[j] + perm_[off_[j] + i];
+        mu_[act_[p]] = hv[i];
+        const double* u = Up_.data() + static_cast<long>(p) * n_;
+        for (int l = 0; l < up; ++l) g_[l] -= hv[i] * u[l];
+      }
+    }
+    return;
+  }
   for (int j = k - 1; j >= 0; --j) {
     const int a = nAct_[j], rho = rank_[j], r = rdim_[j];
     for (int i = 0; i < a; ++i) mu_[act_[off_[j] + i]] = 0.0;
@@ -196,7 +217,9 @@ HQP_MULTIVERSION int NativeSolver::Impl::coneByDependence(int k, const Eigen::Ve
     // later ones grow either incrementally). The cone test: the rows above
     // through their QR; this: per tight row, a step through every level
     // above (its rows, its reflections, and back through those above, or
-    // through Z) and the rows' residuals.
+    // through Z) and the rows' residuals. (In coordinates the steps need
+    // no way back; counting it anyway keeps the shortcut where it is the
+    // faster on the random cases of `hqp bench`.)
     double rowsAbove = 0.0, rankAbove = 0.0, reflections = 0.0, back = 0.0;
     int tight = 0;
     for (int j = 0; j < k; ++j) {
@@ -236,9 +259,23 @@ HQP_MULTIVERSION int NativeSolver::Impl::coneByDependence(int k, const Eigen::Ve
       depSteps_.col(t) = depStep_;
       depTarget_[depRows_[t]] = 0.0;
       double* res = depRes_.col(t).data() + depRowsAbove_;
-      for (int i = 0; i < nAct_[j]; ++i) {
-        const int row = act_[off_[j] + i];
-        res[i] = rowValue(row, depStep_) - (row == depRows_[t] ? 1.0 : 0.0);
+      if (explicitZ_ || rdim_[j] == 0) {
+        // In x (x fixed above level j: its rows were not taken down, the step is lifted).
+        const Eigen::VectorXd* x = &depStep_;
+        if (!explicitZ_) {
+          lift_ = depStep_;
+          liftUp(j, lift_.data());
+          x = &lift_;
+        }
+        for (int i = 0; i < nAct_[j]; ++i) {
+          const int row = act_[off_[j] + i];
+          res[i] = rowValue(row, *x) - (row == depRows_[t] ? 1.0 : 0.0);
+        }
+      } else {  // in coordinates, by pivot position
+        for (int p = 0; p < nAct_[j]; ++p) {
+          const int row = act_[off_[j] + perm_[off_[j] + p]];
+          res[p] = rowOnStep(j, p, depStep_.data()) - (row == depRows_[t] ? 1.0 : 0.0);
+        }
       }
     }
     depRowsAbove_ += nAct_[j];
@@ -254,7 +291,8 @@ HQP_MULTIVERSION int NativeSolver::Impl::coneByDependence(int k, const Eigen::Ve
     // Per unit distance along the row's normal (c_t scaled by its norm), as
     // the multipliers' test and the full cone test weigh a row.
     const double norm = scale_[depRows_[t]];
-    depGain_[t] = norm * grad.dot(depSteps_.col(t));
+    depGain_[t] = norm * (explicitZ_ ? grad.dot(depSteps_.col(t))
+                                     : householder::dot(gHat_.data(), depSteps_.col(t).data(), n_ - rdim_[k]));
     if (rn <= zero) {
       std::fill(qr, qr + rowsAbove, 0.0);
     } else if (rn >= std::max(1e-4, 1e3 * zero)) {
