@@ -58,6 +58,104 @@ inline void applyLeft(double* A, int lda, int rows, int cols, const double* ess,
   }
 }
 
+/// applyLeft on vectors of W doubles (GCC's and Clang's vector extensions:
+/// W = 2 is SSE2 or NEON; W = 4 wants AVX2, a caller compiled for it), four
+/// columns at a time: each load of ess serves four columns, and four sums
+/// run side by side. The same arithmetic but for the order of the sums.
+template <int W>
+struct Doubles;  // W doubles, loaded and stored unaligned
+template <>
+struct Doubles<2> {
+  typedef double type __attribute__((vector_size(16), aligned(8)));
+};
+template <>
+struct Doubles<4> {
+  typedef double type __attribute__((vector_size(32), aligned(8)));
+};
+
+template <int W>
+[[gnu::always_inline]] inline void applyLeftWide(double* A, int lda, int rows, int cols, const double* ess,
+                                                 double tau) {
+  using V = typename Doubles<W>::type;  // no function takes or returns one (their ABI differs by instruction set)
+#define HQP_LD(p) (*reinterpret_cast<const V*>(p))
+#define HQP_ST(p) (*reinterpret_cast<V*>(p))
+  if (tau == 0.0) return;
+  const int m = rows - 1;  // below the first entry, where ess applies
+  int c = 0;
+  for (; c + 4 <= cols; c += 4) {
+    double* a0 = A + static_cast<long>(c) * lda + 1;
+    double *a1 = a0 + lda, *a2 = a1 + lda, *a3 = a2 + lda;
+    V c0 = {}, c1 = {}, c2 = {}, c3 = {};
+    int i = 0;
+    for (; i + W <= m; i += W) {
+      const V e = HQP_LD(ess + i);
+      c0 += e * HQP_LD(a0 + i);
+      c1 += e * HQP_LD(a1 + i);
+      c2 += e * HQP_LD(a2 + i);
+      c3 += e * HQP_LD(a3 + i);
+    }
+    double s0 = a0[-1], s1 = a1[-1], s2 = a2[-1], s3 = a3[-1];
+    if constexpr (W == 4) {
+      s0 += (c0[0] + c0[2]) + (c0[1] + c0[3]);
+      s1 += (c1[0] + c1[2]) + (c1[1] + c1[3]);
+      s2 += (c2[0] + c2[2]) + (c2[1] + c2[3]);
+      s3 += (c3[0] + c3[2]) + (c3[1] + c3[3]);
+    } else {
+      s0 += c0[0] + c0[1];
+      s1 += c1[0] + c1[1];
+      s2 += c2[0] + c2[1];
+      s3 += c3[0] + c3[1];
+    }
+    for (; i < m; ++i) {
+      const double e = ess[i];
+      s0 += e * a0[i];
+      s1 += e * a1[i];
+      s2 += e * a2[i];
+      s3 += e * a3[i];
+    }
+    s0 *= tau;
+    s1 *= tau;
+    s2 *= tau;
+    s3 *= tau;
+    a0[-1] -= s0;
+    a1[-1] -= s1;
+    a2[-1] -= s2;
+    a3[-1] -= s3;
+    for (i = 0; i + W <= m; i += W) {
+      const V e = HQP_LD(ess + i);
+      HQP_ST(a0 + i) = HQP_LD(a0 + i) - s0 * e;
+      HQP_ST(a1 + i) = HQP_LD(a1 + i) - s1 * e;
+      HQP_ST(a2 + i) = HQP_LD(a2 + i) - s2 * e;
+      HQP_ST(a3 + i) = HQP_LD(a3 + i) - s3 * e;
+    }
+    for (; i < m; ++i) {
+      const double e = ess[i];
+      a0[i] -= s0 * e;
+      a1[i] -= s1 * e;
+      a2[i] -= s2 * e;
+      a3[i] -= s3 * e;
+    }
+  }
+  for (; c < cols; ++c) {
+    double* a = A + static_cast<long>(c) * lda + 1;
+    V c0 = {};
+    int i = 0;
+    for (; i + W <= m; i += W) c0 += HQP_LD(ess + i) * HQP_LD(a + i);
+    double s = a[-1];
+    if constexpr (W == 4)
+      s += (c0[0] + c0[2]) + (c0[1] + c0[3]);
+    else
+      s += c0[0] + c0[1];
+    for (; i < m; ++i) s += ess[i] * a[i];
+    s *= tau;
+    a[-1] -= s;
+    for (i = 0; i + W <= m; i += W) HQP_ST(a + i) = HQP_LD(a + i) - s * HQP_LD(ess + i);
+    for (; i < m; ++i) a[i] -= s * ess[i];
+  }
+#undef HQP_LD
+#undef HQP_ST
+}
+
 /// W (rows x cols, leading dimension ldw) := W H; ess has cols − 1 entries,
 /// tmp room for rows.
 inline void applyRight(double* W, int ldw, int rows, int cols, const double* ess, double tau, double* tmp) {
@@ -90,7 +188,9 @@ inline void solveUpper(const double* R, int ld, int n, const double* b, double* 
 /// stopping at the first pivot of norm <= tol (<= tolKeep for the first
 /// `keep` pivots: a rank kept with hysteresis): returns that rank. perm gets
 /// the column order, tau the coefficients; R is on and above the diagonal.
-/// Always inlined, so it runs with its caller's instruction set.
+/// Always inlined, so it runs with its caller's instruction set; W > 0: its
+/// reflections by applyLeftWide<W>.
+template <int W = 0>
 [[gnu::always_inline]] inline int qrcp(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau,
                                        int keep = 0, double tolKeep = 0.0) {
   for (int j = 0; j < cols; ++j) perm[j] = j;
@@ -120,7 +220,12 @@ inline void solveUpper(const double* R, int ld, int n, const double* b, double* 
       perm[p] = t;
     }
     tau[j] = make(aj + j, rows - j);
-    if (j + 1 < cols) applyLeft(aj + lda + j, lda, rows - j, cols - j - 1, aj + j + 1, tau[j]);
+    if (j + 1 < cols) {
+      if constexpr (W > 0)
+        applyLeftWide<W>(aj + lda + j, lda, rows - j, cols - j - 1, aj + j + 1, tau[j]);
+      else
+        applyLeft(aj + lda + j, lda, rows - j, cols - j - 1, aj + j + 1, tau[j]);
+    }
   }
   return steps;
 }

@@ -67,17 +67,61 @@ const double* NativeSolver::Impl::basis(int k) const {
   return Z_[b].data() + static_cast<long>(zStart_[b]) * n_;
 }
 
-HQP_MULTIVERSION void NativeSolver::Impl::projectDown(int k, double* A, int lda, int cols) const {
-  namespace hh = householder;
-  const int ldT = static_cast<int>(T_.rows());
+namespace {
+// The reflections of levels < k (projectDown's), as raw arrays.
+struct Reflections {
+  const double* T;
+  int ldT, n;
+  const double* tau;
+  const int *off, *rdim, *rank, *nAct;
+};
+
+template <int W>
+[[gnu::always_inline]] inline void reflectDown(const Reflections& R, int k, double* A, int lda, int cols) {
   for (int j = 0; j < k; ++j) {
-    const int r = rdim_[j], rho = rank_[j];
-    if (nAct_[j] == 0 || r == 0 || rho == 0) continue;
-    const double* Mt = T_.data() + static_cast<long>(off_[j]) * ldT;
-    double* seg = A + (n_ - r);
+    const int r = R.rdim[j], rho = R.rank[j];
+    if (R.nAct[j] == 0 || r == 0 || rho == 0) continue;
+    const double* Mt = R.T + static_cast<long>(R.off[j]) * R.ldT;
+    double* seg = A + (R.n - r);
     for (int i = 0; i < rho; ++i)
-      hh::applyLeft(seg + i, lda, r - i, cols, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
+      householder::applyLeftWide<W>(seg + i, lda, r - i, cols, Mt + static_cast<long>(i) * R.ldT + i + 1,
+                                    R.tau[R.off[j] + i]);
   }
+}
+
+void reflectDownBase(const Reflections& R, int k, double* A, int lda, int cols) { reflectDown<2>(R, k, A, lda, cols); }
+// A level's QR (householder::qrcp) on the wide kernels.
+int qrcpBase(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep, double tolKeep) {
+  return householder::qrcp<2>(A, lda, rows, cols, tol, perm, tau, keep, tolKeep);
+}
+#if HQP_DISPATCH_V3
+HQP_TARGET_V3 void reflectDownV3(const Reflections& R, int k, double* A, int lda, int cols) {
+  reflectDown<4>(R, k, A, lda, cols);
+}
+HQP_TARGET_V3 int qrcpV3(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep,
+                         double tolKeep) {
+  return householder::qrcp<4>(A, lda, rows, cols, tol, perm, tau, keep, tolKeep);
+}
+const bool kHaveV3 = [] {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("x86-64-v3") != 0;
+}();
+#endif
+int levelQr(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep, double tolKeep) {
+#if HQP_DISPATCH_V3
+  if (kHaveV3) return qrcpV3(A, lda, rows, cols, tol, perm, tau, keep, tolKeep);
+#endif
+  return qrcpBase(A, lda, rows, cols, tol, perm, tau, keep, tolKeep);
+}
+}  // namespace
+
+void NativeSolver::Impl::projectDown(int k, double* A, int lda, int cols) const {
+  const Reflections R{
+      T_.data(), static_cast<int>(T_.rows()), n_, tau_.data(), off_.data(), rdim_.data(), rank_.data(), nAct_.data()};
+#if HQP_DISPATCH_V3
+  if (kHaveV3) return reflectDownV3(R, k, A, lda, cols);
+#endif
+  reflectDownBase(R, k, A, lda, cols);
 }
 
 HQP_MULTIVERSION void NativeSolver::Impl::liftUp(int k, double* v) const {
@@ -151,11 +195,12 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
       // Rank with hysteresis: the rank of the last solve stays while its pivots
       // are above rankTolerance / rankHysteresis; more needs rankTolerance.
       const double tol = s_.rankTolerance * maxNorm;
-      rank_[k] = hh::qrcp(Mt, ldT, r, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
-                          tol / std::max(1.0, s_.rankHysteresis));
+      rank_[k] = levelQr(Mt, ldT, r, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
+                         tol / std::max(1.0, s_.rankHysteresis));
     }
     const int rho = rank_[k];
     if (rho == 0) continue;
+    if (!factored && rho < a) factorLeastSquares(k);
     levelStep(k, target_.data(), xStar_);
     if (explicitZ_ && rho < r && !factored) nextBasis(k, Z, identity, r, rho);
     if (!factored) zOf_[k + 1] = k + 1;
@@ -199,20 +244,11 @@ HQP_MULTIVERSION void NativeSolver::Impl::levelStep(int k, const double* target,
       for (int i = 0; i < j; ++i) v -= R(i, j) * y[i];
       y[j] = v / R(j, j);
     }
-  } else {  // more rows than rank: least squares on Rᵀ (a x rho), by a QR of its own
+  } else {  // more rows than rank: least squares on Rᵀ (a x rho), by its QR (factorLeastSquares)
     const int ldS = static_cast<int>(S_.rows());
-    double* S = S_.data();
-    for (int j = 0; j < rho; ++j) {
-      double* sc = S + static_cast<long>(j) * ldS;
-      for (int i = 0; i < j; ++i) sc[i] = 0.0;
-      for (int i = j; i < a; ++i) sc[i] = R(j, i);
-    }
-    for (int j = 0; j < rho; ++j) {
-      double* sc = S + static_cast<long>(j) * ldS;
-      const double t = hh::make(sc + j, a - j);
-      hh::applyLeft(c_.data() + j, a, a - j, 1, sc + j + 1, t);
-      if (j + 1 < rho) hh::applyLeft(sc + ldS + j, ldS, a - j, rho - j - 1, sc + j + 1, t);
-    }
+    const double* S = S_.data() + off_[k];
+    for (int j = 0; j < rho; ++j)
+      hh::applyLeft(c_.data() + j, a, a - j, 1, S + static_cast<long>(j) * ldS + j + 1, sTau_[off_[k] + j]);
     hh::solveUpper(S, ldS, rho, c_.data(), y);  // R_S y1 = (Qᵀ c)_1
   }
   if (!explicitZ_) {  // in coordinates the step is (y1, 0) on level k's block
@@ -222,6 +258,25 @@ HQP_MULTIVERSION void NativeSolver::Impl::levelStep(int k, const double* target,
   for (int i = rho; i < r; ++i) y[i] = 0.0;
   for (int j = rho - 1; j >= 0; --j) hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
   addFromNullSpace(k, y, s);
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::factorLeastSquares(int k) {
+  namespace hh = householder;
+  const int a = nAct_[k], rho = rank_[k];
+  const int ldT = static_cast<int>(T_.rows()), ldS = static_cast<int>(S_.rows());
+  const double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;
+  double* S = S_.data() + off_[k];
+  for (int j = 0; j < rho; ++j) {
+    double* sc = S + static_cast<long>(j) * ldS;
+    for (int i = 0; i < j; ++i) sc[i] = 0.0;
+    for (int i = j; i < a; ++i) sc[i] = Mt[j + static_cast<long>(i) * ldT];
+  }
+  for (int j = 0; j < rho; ++j) {
+    double* sc = S + static_cast<long>(j) * ldS;
+    const double t = hh::make(sc + j, a - j);
+    sTau_[off_[k] + j] = t;
+    if (j + 1 < rho) hh::applyLeft(sc + ldS + j, ldS, a - j, rho - j - 1, sc + j + 1, t);
+  }
 }
 
 HQP_MULTIVERSION void NativeSolver::Impl::toNullSpace(int k, const double* v, double* y) {

@@ -17,11 +17,18 @@
 // between the two in the last bits only (fused multiply-adds). Off
 // elsewhere, under the sanitizers (the test-sanitize build runs the
 // baseline code) and with HQP_NO_MULTIVERSION defined.
+//
+// HQP_DISPATCH_V3: kernels that differ by more than the instruction set
+// (wider vectors) are compiled twice by hand, one of them with
+// HQP_TARGET_V3 (x86-64-v3 alone), and picked at run time by the CPU.
 #if defined(__x86_64__) && defined(__ELF__) && defined(__GNUC__) && !defined(__clang__) && \
     !defined(__SANITIZE_ADDRESS__) && !defined(HQP_NO_MULTIVERSION)
 #define HQP_MULTIVERSION __attribute__((target_clones("default", "arch=x86-64-v3")))
+#define HQP_DISPATCH_V3 1
+#define HQP_TARGET_V3 __attribute__((target("arch=x86-64-v3")))
 #else
 #define HQP_MULTIVERSION
+#define HQP_DISPATCH_V3 0
 #endif
 
 namespace hqp {
@@ -66,6 +73,9 @@ class NativeSolver::Impl {
   // leave (their factorization, solveEquality's). s is x with explicitZ_,
   // else x's coordinates (above; only the blocks above k may be nonzero).
   void levelStep(int k, const double* target, Eigen::VectorXd& s);
+  // Level k with more working rows than rank: the QR of its Rᵀ (a x rank),
+  // for levelStep's least squares, into S_ (rows from off_[k]) and sTau_.
+  void factorLeastSquares(int k);
   // Without explicitZ_: the working row at pivot position p of level k
   // times the step s in coordinates (blocks up to k's).
   double rowOnStep(int k, int p, const double* s) const;
@@ -161,7 +171,8 @@ class NativeSolver::Impl {
   bool explicitZ_ = false;          // this solve's way to the null spaces (NullSpace::Basis)
   std::vector<Eigen::MatrixXd> Z_;  // explicitZ_: L_ + 1 bases (n x n, from column zStart_), Z_[0] = I
   Eigen::MatrixXd qTrail_;          // n x n: Q's trailing columns, for nextBasis()
-  Eigen::MatrixXd S_;               // M x n workspace
+  Eigen::MatrixXd S_;               // M x n: per level, factorLeastSquares()'s QR (rows from off_[k])
+  Eigen::VectorXd sTau_;            // M: its Householder coefficients
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ar_;  // M x n: every level's rows, contiguous
   Eigen::VectorXd ax_;                                                         // M: A x at the end
   OrthogonalBasis basisB_;                                                     // determines(): the rank of a level

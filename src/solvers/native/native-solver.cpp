@@ -100,6 +100,7 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   for (int k = 0; k < L_; ++k)
     if (rows_[k] >= n_) seenA_[k].setZero(rows_[k], n_);
   S_.setZero(std::max(M_, 1), std::max(n_, 1));
+  sTau_.setZero(std::max(M_, 1));
   lastRank_.assign(L_, 0);
   rankHint_.assign(L_, 0);
   factorsFinal_ = false;
@@ -118,11 +119,34 @@ bool NativeSolver::Impl::fitsShape(const Hierarchy& h) const {
 
 namespace {
 // Column-major rows (m x n) into row-major dst, their norms on the way. N > 0:
-// n known at compile time (unrolled; the same sums in the same order).
+// n known at compile time (unrolled; the same sums in the same order). Four
+// rows at a time: contiguous reads, and four sums instead of one chain.
 template <int N>
 void copyRowsWithNorms(const double* src, int m, int n, double* dst, double* norms) {
   const int cols = N > 0 ? N : n;
-  for (int i = 0; i < m; ++i) {
+  int i = 0;
+  for (; i + 4 <= m; i += 4) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    double* d0 = dst + static_cast<long>(i) * cols;
+    double *d1 = d0 + cols, *d2 = d1 + cols, *d3 = d2 + cols;
+    for (int c = 0; c < cols; ++c) {
+      const double* p = src + i + static_cast<long>(c) * m;
+      const double v0 = p[0], v1 = p[1], v2 = p[2], v3 = p[3];
+      d0[c] = v0;
+      d1[c] = v1;
+      d2[c] = v2;
+      d3[c] = v3;
+      s0 += v0 * v0;
+      s1 += v1 * v1;
+      s2 += v2 * v2;
+      s3 += v3 * v3;
+    }
+    norms[i] = std::sqrt(s0);
+    norms[i + 1] = std::sqrt(s1);
+    norms[i + 2] = std::sqrt(s2);
+    norms[i + 3] = std::sqrt(s3);
+  }
+  for (; i < m; ++i) {
     double sq = 0.0;
     for (int c = 0; c < cols; ++c) {
       const double v = src[i + static_cast<long>(c) * m];
@@ -240,6 +264,8 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
     std::copy(rowsFrom->zOf_.begin(), rowsFrom->zOf_.end(), zOf_.begin());
     explicitZ_ = rowsFrom->explicitZ_;
     if (!explicitZ_) Up_ = rowsFrom->Up_;
+    S_ = rowsFrom->S_;
+    sTau_ = rowsFrom->sTau_;
     if (explicitZ_) {
       std::copy(rowsFrom->zStart_.begin(), rowsFrom->zStart_.end(), zStart_.begin());
       for (int k = 1; k <= L_; ++k)
