@@ -2,7 +2,7 @@
 //   hqp solve FILE [--solver NAME] [--json]
 //   hqp demo [--out DIR] [--ticks N] [--solver NAME] [--no-plots]   (hqp run scenarios/reach.yaml)
 //   hqp run SCENARIO [options]
-//   hqp bench [--json] [--quick] [--filter S]
+//   hqp bench [--json] [--quick] [--filter S] [--alone]
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
@@ -240,12 +240,15 @@ int main(int argc, char** argv) {
       "write the problems of the tick at this time (s) to OUT/problems/t=TIME/ for `hqp solve`; repeatable");
 
   auto* bench = app.add_subcommand("bench", "Time every solver on the benchmark cases (median, p99, ratio to native)");
-  bool benchJson = false, benchQuick = false;
+  bool benchJson = false, benchQuick = false, benchAlone = false;
   std::string benchFilter;
   bench->add_flag("--json", benchJson, "print the results as JSON");
   bench->add_flag("--quick", benchQuick, "100 ticks per case instead of 2000 (a smoke test)");
   bench->add_option("--filter", benchFilter,
                     "only cases whose 'case/solver' contains this (a trailing '$': ends with it)");
+  bench->add_flag("--alone", benchAlone,
+                  "each solver's ticks by themselves, one solver after another (default: a case's solvers tick by "
+                  "tick in a shuffled order, sharing the caches)");
 
   try {
     app.parse(argc, argv);
@@ -262,7 +265,7 @@ int main(int argc, char** argv) {
     }
     if (*run) return runRun(scenario, runOpt, !noPlots);
     if (*bench) {
-      const auto results = hqp::bench::runAll(benchQuick, benchFilter);
+      const auto results = hqp::bench::runAll(benchQuick, benchFilter, benchAlone);
       std::printf("%s\n", benchJson ? hqp::bench::json(results).c_str() : hqp::bench::table(results).c_str());
       return 0;
     }

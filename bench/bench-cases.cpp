@@ -382,10 +382,11 @@ bool matchesFilter(const std::string& name, const std::string& filter) {
   return name.size() >= tail.size() && name.compare(name.size() - tail.size(), tail.size(), tail) == 0;
 }
 
-std::vector<Result> runAll(bool quick, const std::string& filter) {
+std::vector<Result> runAll(bool quick, const std::string& filter, bool alone) {
   // A case's solvers run tick by tick in an order shuffled every tick (fixed
   // seed), each on its own copy of the problems: no solver is timed right
   // after a second instance of itself, and the machine's drift is shared.
+  // Alone: each solver's ticks one after another, the solvers in turn.
   std::vector<Result> out;
   std::mt19937 rng(20261224);
   for (const auto& c : allCases(quick)) {
@@ -403,17 +404,23 @@ std::vector<Result> runAll(bool quick, const std::string& filter) {
     for (int i = 0; i < m; ++i) us[i].reserve(runners[i].ticks);
     int ticks = 0;
     for (const Runner& r : runners) ticks = std::max(ticks, r.ticks);
-    for (int k = 0; k < ticks; ++k) {
-      std::iota(order.begin(), order.end(), 0);
-      std::shuffle(order.begin(), order.end(), rng);
-      for (const int i : order) {
-        Runner& r = runners[i];
-        if (k >= r.ticks) continue;
-        if (r.prepare) r.prepare();
-        const auto t0 = std::chrono::steady_clock::now();
-        const bool ok = r.tick();
-        us[i].push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
-        notOptimal[i] += !ok;
+    auto tick = [&](int i) {
+      Runner& r = runners[i];
+      if (r.prepare) r.prepare();
+      const auto t0 = std::chrono::steady_clock::now();
+      const bool ok = r.tick();
+      us[i].push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+      notOptimal[i] += !ok;
+    };
+    if (alone) {
+      for (int i = 0; i < m; ++i)
+        for (int k = 0; k < runners[i].ticks; ++k) tick(i);
+    } else {
+      for (int k = 0; k < ticks; ++k) {
+        std::iota(order.begin(), order.end(), 0);
+        std::shuffle(order.begin(), order.end(), rng);
+        for (const int i : order)
+          if (k < runners[i].ticks) tick(i);
       }
     }
     for (int i = 0; i < m; ++i) {

@@ -117,10 +117,12 @@ struct Result {
 /// trailing '$' a suffix ("talos-id/standing/native$" is not native-damped).
 bool matchesFilter(const std::string& name, const std::string& filter);
 
-/// Times every case with every solver (filter: as matchesFilter), a case's
-/// solvers tick by tick in an order shuffled every tick, printing a
-/// progress line per case and solver to stderr.
-std::vector<Result> runAll(bool quick, const std::string& filter = "");
+/// Times every case with every solver (filter: as matchesFilter), printing
+/// a progress line per case and solver to stderr. A case's solvers run tick
+/// by tick in an order shuffled every tick (the machine's drift is shared;
+/// each tick finds the caches holding the other solvers' data), or, alone,
+/// one solver's ticks after another's (a controller by itself).
+std::vector<Result> runAll(bool quick, const std::string& filter = "", bool alone = false);
 /// The summary table, with each solver's ratio to native.
 std::string table(const std::vector<Result>& results);
 std::string json(const std::vector<Result>& results);

@@ -98,6 +98,8 @@ add_test(NAME example.id-controller COMMAND $<TARGET_FILE:example-id-controller>
 set_tests_properties(example.id-controller PROPERTIES PASS_REGULAR_EXPRESSION "position error after 1 s: 0\\.[0-9]+ mm")
 add_test(NAME cli.bench.quick COMMAND ${HQP_BIN} bench --quick --filter panda-id --json)
 set_tests_properties(cli.bench.quick PROPERTIES PASS_REGULAR_EXPRESSION "\"solver\": \"native\".*\"solver\": \"qpoases-cold\"")
+add_test(NAME cli.bench.alone COMMAND ${HQP_BIN} bench --quick --alone --filter panda-id/steady --json)
+set_tests_properties(cli.bench.alone PROPERTIES PASS_REGULAR_EXPRESSION "\"case\": \"panda-id/steady\".*\"ticks\": 100")
 add_test(NAME cli.demo.short COMMAND ${HQP_BIN} demo --ticks 400 --no-plots --out ${CMAKE_CURRENT_BINARY_DIR}/demo-out)
 set_tests_properties(cli.demo.short PROPERTIES PASS_REGULAR_EXPRESSION " 0 non-optimal ticks")
 
