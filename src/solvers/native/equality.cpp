@@ -207,7 +207,10 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
     r -= rho;
   }
   rdim_[L_] = r;
-  if (!explicitZ_) liftUp(lifted, xStar_.data());
+  if (!explicitZ_) {
+    xCoordinates_ = xStar_;
+    liftUp(lifted, xStar_.data());
+  }
 }
 
 double NativeSolver::Impl::rowOnStep(int k, int p, const double* s) const {

@@ -91,8 +91,9 @@ class NativeSolver::Impl {
   SolveStatus solveStrict(const Hierarchy& h, HierarchySolution& out, const Impl* rowsFrom);
   bool determines(const Hierarchy& h, int k);  // level k alone fixes x (full-rank equalities; identity_[k])
   // Multipliers of the working rows of levels < k for the gradient g (n);
-  // without explicitZ_ g's coordinates on the blocks above k stay in gHat_.
-  void multipliers(int k, const Eigen::VectorXd& g);
+  // without explicitZ_ g's coordinates on the blocks above k stay in gHat_
+  // (coordinates: they are there already).
+  void multipliers(int k, const Eigen::VectorXd& g, bool coordinates = false);
   bool release(const Hierarchy& h);  // drops one row if the optimum needs it
   // Exact optimality test for level k when the rows above are dependent.
   bool coneTest(int k, const Eigen::VectorXd& grad);
@@ -168,6 +169,7 @@ class NativeSolver::Impl {
   // [0, n − rdim_[k]) (the rows projected down, before their own QR).
   Eigen::MatrixXd Up_;
   Eigen::VectorXd gHat_;            // multipliers(): the gradient's coordinates
+  Eigen::VectorXd xCoordinates_;    // without explicitZ_: x*'s coordinates (solveEquality)
   bool explicitZ_ = false;          // this solve's way to the null spaces (NullSpace::Basis)
   std::vector<Eigen::MatrixXd> Z_;  // explicitZ_: L_ + 1 bases (n x n, from column zStart_), Z_[0] = I
   Eigen::MatrixXd qTrail_;          // n x n: Q's trailing columns, for nextBasis()

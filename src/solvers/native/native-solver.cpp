@@ -63,6 +63,7 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   lift_.setZero(std::max(n_, 1));
   Up_.setZero(std::max(n_, 1), std::max(M_, 1));
   gHat_.setZero(std::max(n_, 1));
+  xCoordinates_.setZero(std::max(n_, 1));
   zStart_.assign(L_ + 1, 0);
   Z_.assign(L_ + 1, Eigen::MatrixXd::Zero(n_, n_));
   Z_[0].setIdentity();

@@ -12,7 +12,7 @@
 #include <stdexcept>
 
 namespace hqp {
-HQP_MULTIVERSION void NativeSolver::Impl::multipliers(int k, const Eigen::VectorXd& g) {
+HQP_MULTIVERSION void NativeSolver::Impl::multipliers(int k, const Eigen::VectorXd& g, bool coordinates) {
   // Σ_{j<k} A_jᵀ μ_j = g, level by level from k − 1 up: the part of g in
   // span(Z_{j−1}) is level j's (rows above vanish there), μ_j = R⁻¹ Qᵀ Zᵀ g
   // through level j's factorization (the basic solution: dependent rows get 0).
@@ -24,8 +24,12 @@ HQP_MULTIVERSION void NativeSolver::Impl::multipliers(int k, const Eigen::Vector
   g_ = g;
   double* hv = h_.data();
   if (!explicitZ_) {
-    projectDown(k, g_.data(), n_, 1);
-    gHat_ = g_;
+    if (coordinates) {
+      std::copy(gHat_.data(), gHat_.data() + (n_ - rdim_[k]), g_.data());
+    } else {
+      projectDown(k, g_.data(), n_, 1);
+      gHat_ = g_;
+    }
     for (int j = k - 1; j >= 0; --j) {
       const int a = nAct_[j], rho = rank_[j], up = n_ - rdim_[j];
       for (int i = 0; i < a; ++i) mu_[act_[off_[j] + i]] = 0.0;
@@ -134,9 +138,15 @@ bool NativeSolver::Impl::release(const Hierarchy& h) {
         candidates = status_[row] != Equal && !keep_[row] && tight(row);
       }
     if (!candidates) continue;
-    // The gradient of level k's objective (or of ½‖x‖² after the last level).
+    // The gradient of level k's objective (or of ½‖x‖² after the last level);
+    // in coordinates also its part on the blocks above (gHat_), from the
+    // level's rows there (Up_) or x*'s (xCoordinates_), where they are kept.
     Eigen::VectorXd& grad = d_;
+    bool coordinates = false;
     if (k < L_) {
+      const int up = n_ - rdim_[k];
+      coordinates = !explicitZ_ && rdim_[k] > 0 && !(k == determined_ && identity_[k]);
+      if (coordinates) std::fill(gHat_.data(), gHat_.data() + up, 0.0);
       grad.setZero();
       for (int j = 0; j < nAct_[k]; ++j) {
         const int row = act_[off_[k] + j];
@@ -145,13 +155,19 @@ bool NativeSolver::Impl::release(const Hierarchy& h) {
         // once and, kept against cycling, stop the releases lower levels need).
         if (tight(row)) continue;
         grad.noalias() -= w_[row] * Ar_.row(row).transpose();
+        if (coordinates) {
+          const double* u = Up_.data() + static_cast<long>(off_[k] + j) * n_;
+          for (int l = 0; l < up; ++l) gHat_[l] -= w_[row] * u[l];
+        }
       }
     } else {
       grad = x_;
+      coordinates = !explicitZ_;
+      if (coordinates) gHat_ = xCoordinates_;
     }
     const double gnorm = grad.norm();
     if (gnorm == 0.0) continue;
-    multipliers(k, grad);
+    multipliers(k, grad, coordinates);
     const double tol = s_.multiplierTolerance * (1.0 + gnorm);
     int worst = -1;
     double most = 0.0;
