@@ -189,22 +189,35 @@ inline void solveUpper(const double* R, int ld, int n, const double* b, double* 
 /// `keep` pivots: a rank kept with hysteresis): returns that rank. perm gets
 /// the column order, tau the coefficients; R is on and above the diagonal.
 /// Always inlined, so it runs with its caller's instruction set; W > 0: its
-/// reflections by applyLeftWide<W>.
+/// reflections by applyLeftWide<W>. With work (2 cols entries) the columns'
+/// norms are downdated from step to step (recomputed where that lost half
+/// the digits, as LAPACK's xLAQP2), else recomputed every step; the pivot's
+/// own norm, which decides the rank, is computed either way.
 template <int W = 0>
 [[gnu::always_inline]] inline int qrcp(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau,
-                                       int keep = 0, double tolKeep = 0.0) {
+                                       int keep = 0, double tolKeep = 0.0, double* work = nullptr) {
   for (int j = 0; j < cols; ++j) perm[j] = j;
+  double *nrm = work, *ref = work ? work + cols : nullptr;  // squared norms below row j; at their last computation
+  if (work)
+    for (int c = 0; c < cols; ++c) {
+      const double* a = A + static_cast<long>(c) * lda;
+      nrm[c] = ref[c] = dot(a, a, rows);
+    }
   const int steps = rows < cols ? rows : cols;
   for (int j = 0; j < steps; ++j) {
     int p = j;
     double best = -1.0;
     for (int c = j; c < cols; ++c) {
       const double* a = A + static_cast<long>(c) * lda;
-      const double nrm = dot(a + j, a + j, rows - j);
-      if (nrm > best) {
-        best = nrm;
+      const double v = work ? nrm[c] : dot(a + j, a + j, rows - j);
+      if (v > best) {
+        best = v;
         p = c;
       }
+    }
+    if (work) {
+      const double* a = A + static_cast<long>(p) * lda;
+      best = dot(a + j, a + j, rows - j);
     }
     if (std::sqrt(best) <= (j < keep ? tolKeep : tol)) return j;
     double* aj = A + static_cast<long>(j) * lda;
@@ -218,6 +231,10 @@ template <int W = 0>
       const int t = perm[j];
       perm[j] = perm[p];
       perm[p] = t;
+      if (work) {
+        nrm[p] = nrm[j];
+        ref[p] = ref[j];
+      }
     }
     tau[j] = make(aj + j, rows - j);
     if (j + 1 < cols) {
@@ -226,6 +243,12 @@ template <int W = 0>
       else
         applyLeft(aj + lda + j, lda, rows - j, cols - j - 1, aj + j + 1, tau[j]);
     }
+    if (work)
+      for (int c = j + 1; c < cols; ++c) {
+        const double* a = A + static_cast<long>(c) * lda;
+        nrm[c] -= a[j] * a[j];
+        if (!(nrm[c] > 1.5e-8 * ref[c])) nrm[c] = ref[c] = dot(a + j + 1, a + j + 1, rows - j - 1);
+      }
   }
   return steps;
 }

@@ -91,27 +91,30 @@ template <int W>
 
 void reflectDownBase(const Reflections& R, int k, double* A, int lda, int cols) { reflectDown<2>(R, k, A, lda, cols); }
 // A level's QR (householder::qrcp) on the wide kernels.
-int qrcpBase(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep, double tolKeep) {
-  return householder::qrcp<2>(A, lda, rows, cols, tol, perm, tau, keep, tolKeep);
+int qrcpBase(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep, double tolKeep,
+             double* work) {
+  return householder::qrcp<2>(A, lda, rows, cols, tol, perm, tau, keep, tolKeep, work);
 }
 #if HQP_DISPATCH_V3
 HQP_TARGET_V3 void reflectDownV3(const Reflections& R, int k, double* A, int lda, int cols) {
   reflectDown<4>(R, k, A, lda, cols);
 }
 HQP_TARGET_V3 int qrcpV3(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep,
-                         double tolKeep) {
-  return householder::qrcp<4>(A, lda, rows, cols, tol, perm, tau, keep, tolKeep);
+                         double tolKeep, double* work) {
+  return householder::qrcp<4>(A, lda, rows, cols, tol, perm, tau, keep, tolKeep, work);
 }
 const bool kHaveV3 = [] {
   __builtin_cpu_init();
   return __builtin_cpu_supports("x86-64-v3") != 0;
 }();
 #endif
-int levelQr(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep, double tolKeep) {
+// work: 2 cols entries (the norms downdated).
+int levelQr(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep, double tolKeep,
+            double* work) {
 #if HQP_DISPATCH_V3
-  if (kHaveV3) return qrcpV3(A, lda, rows, cols, tol, perm, tau, keep, tolKeep);
+  if (kHaveV3) return qrcpV3(A, lda, rows, cols, tol, perm, tau, keep, tolKeep, work);
 #endif
-  return qrcpBase(A, lda, rows, cols, tol, perm, tau, keep, tolKeep);
+  return qrcpBase(A, lda, rows, cols, tol, perm, tau, keep, tolKeep, work);
 }
 }  // namespace
 
@@ -196,7 +199,7 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
       // are above rankTolerance / rankHysteresis; more needs rankTolerance.
       const double tol = s_.rankTolerance * maxNorm;
       rank_[k] = levelQr(Mt, ldT, r, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
-                         tol / std::max(1.0, s_.rankHysteresis));
+                         tol / std::max(1.0, s_.rankHysteresis), qrWork_.data());
     }
     const int rho = rank_[k];
     if (rho == 0) continue;

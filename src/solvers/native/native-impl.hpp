@@ -175,6 +175,7 @@ class NativeSolver::Impl {
   Eigen::MatrixXd qTrail_;          // n x n: Q's trailing columns, for nextBasis()
   Eigen::MatrixXd S_;               // M x n: per level, factorLeastSquares()'s QR (rows from off_[k])
   Eigen::VectorXd sTau_;            // M: its Householder coefficients
+  Eigen::VectorXd qrWork_;          // 2 M: a level's QR's column norms
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ar_;  // M x n: every level's rows, contiguous
   Eigen::VectorXd ax_;                                                         // M: A x at the end
   OrthogonalBasis basisB_;                                                     // determines(): the rank of a level

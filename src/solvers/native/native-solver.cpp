@@ -102,6 +102,7 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
     if (rows_[k] >= n_) seenA_[k].setZero(rows_[k], n_);
   S_.setZero(std::max(M_, 1), std::max(n_, 1));
   sTau_.setZero(std::max(M_, 1));
+  qrWork_.setZero(2 * std::max(M_, 1));
   lastRank_.assign(L_, 0);
   rankHint_.assign(L_, 0);
   factorsFinal_ = false;
