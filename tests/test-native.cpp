@@ -568,6 +568,73 @@ TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
               iterationsByDependence, iterationsFull, worstX);
 }
 
+// Friction pyramids that a force regularisation drives to their apex (five
+// rows through one point, three of them independent): the rows that join
+// or leave there are dependent on the level's others, which the solver
+// takes into the level's factorization without refactoring the levels
+// below. The same hierarchy as the explicit basis (which refactors) and as
+// good as eiquadprog's cascade, warm along a drift; the points, the
+// friction and the tasks drawn at random.
+TEST(NativeSolver, RowsJoiningAtAPyramidsApexGiveTheSameHierarchy) {
+  std::mt19937 rng(20261227);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  NativeSettings basis;
+  basis.nullSpace = NullSpace::Basis;
+  auto eiq = makeSolver("eiquadprog");
+  double worstX = 0.0;
+  int solves = 0;
+  for (int trial = 0; trial < count(30); ++trial) {
+    const int points = 2 + static_cast<int>(rng() % 5), n = 3 * points + 2;
+    const double mu = 0.3 + 0.5 * (0.5 + 0.5 * U(rng));
+    Hierarchy h(n);
+    {
+      Level& hard = h.addLevel("pyramids", 5 * points + 3, true);
+      hard.A.setZero();
+      for (int p = 0; p < points; ++p) {
+        const int f = 3 * p, r = 5 * p;
+        hard.A(r, f + 2) = 1.0;  // f_z >= 0 and four facets mu f_z ± f_x, mu f_z ± f_y >= 0
+        for (int s = 0; s < 4; ++s) {
+          hard.A(r + 1 + s, f + 2) = mu;
+          hard.A(r + 1 + s, f + s / 2) = s % 2 ? -1.0 : 1.0;
+        }
+        for (int c = 0; c < 3; ++c) hard.A(5 * points + c, f + c) = 1.0;  // the forces' sum
+      }
+      hard.A.block(5 * points, 3 * points, 3, 2) = Eigen::MatrixXd::NullaryExpr(3, 2, [&] { return 0.3 * U(rng); });
+      hard.lower.setZero();
+      hard.upper.setConstant(kInf);
+    }
+    const int taskRows = 1 + static_cast<int>(rng() % 3);
+    h.addLevel("task", taskRows);
+    const Eigen::MatrixXd A0 = Eigen::MatrixXd::NullaryExpr(taskRows, n, [&] { return U(rng); });
+    Level& reg = h.addLevel("regularisation", n);
+    reg.A.setIdentity();
+    reg.lower.setZero();
+    reg.upper.setZero();
+    NativeSolver reflections, explicitBasis(basis);
+    for (int tick = 0; tick < 60; ++tick) {
+      Level &hard = h.levels[0], &task = h.levels[1];  // (addLevel may move the levels)
+      const double t = 0.05 * tick;
+      const int r = 5 * points;
+      hard.lower.segment(r, 3) << 0.3 * std::sin(t), 0.3 * std::cos(1.3 * t), 1.0 + 0.2 * std::sin(0.7 * t);
+      hard.upper.segment(r, 3) = hard.lower.segment(r, 3);
+      task.A = A0 * (1.0 + 0.1 * std::sin(t));
+      task.lower.setConstant(0.5 * std::sin(2.0 * t));
+      task.upper = task.lower;
+      HierarchySolution a, b, c;
+      const SolveStatus sa = reflections.solve(h, a);
+      ASSERT_EQ(sa, explicitBasis.solve(h, b)) << "trial " << trial << " tick " << tick;
+      const double gx = (a.x - b.x).norm() / (1.0 + b.x.norm());
+      worstX = std::max(worstX, gx);
+      EXPECT_LT(gx, 1e-8) << "trial " << trial << " tick " << tick << " points " << points;
+      EXPECT_LT(residualGap(h, a, b), 1e-8) << "trial " << trial << " tick " << tick;
+      if (sa == SolveStatus::Optimal && eiq->solve(h, c) == SolveStatus::Optimal)
+        EXPECT_LE(lexCompare(h, a, c, 1e-7), 0) << "trial " << trial << " tick " << tick;
+      ++solves;
+    }
+  }
+  std::printf("pyramids at their apex: %d solves, worst x gap %.2e to the explicit basis\n", solves, worstX);
+}
+
 // A last level of rows I x = t (a posture over every variable) is solved in
 // closed form (x += Z Zᵀ (t − x)); the same level written 2 I x = 2 t goes
 // the general way. Both give the same hierarchy, warm along a drift (a box,

@@ -198,12 +198,16 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
       // Rank with hysteresis: the rank of the last solve stays while its pivots
       // are above rankTolerance / rankHysteresis; more needs rankTolerance.
       const double tol = s_.rankTolerance * maxNorm;
+      levelNorm_[k] = maxNorm;
+      lsStale_[k] = 0;
+      updated_[k] = 0;
       rank_[k] = levelQr(Mt, ldT, r, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
                          tol / std::max(1.0, s_.rankHysteresis), qrWork_.data());
     }
     const int rho = rank_[k];
     if (rho == 0) continue;
-    if (!factored && rho < a) factorLeastSquares(k);
+    if ((!factored || lsStale_[k]) && rho < a) factorLeastSquares(k);
+    lsStale_[k] = 0;
     levelStep(k, target_.data(), xStar_);
     if (explicitZ_ && rho < r && !factored) nextBasis(k, Z, identity, r, rho);
     if (!factored) zOf_[k + 1] = k + 1;
@@ -264,6 +268,40 @@ HQP_MULTIVERSION void NativeSolver::Impl::levelStep(int k, const double* target,
   for (int i = rho; i < r; ++i) y[i] = 0.0;
   for (int j = rho - 1; j >= 0; --j) hh::applyLeft(y + j, r, r - j, 1, Mt + static_cast<long>(j) * ldT + j + 1, tau[j]);
   addFromNullSpace(k, y, s);
+}
+
+bool NativeSolver::Impl::addDependentRow(int row) {
+  namespace hh = householder;
+  const int j = levelOf_[row], a = nAct_[j], rho = rank_[j], r = rdim_[j], up = n_ - r;
+  if (explicitZ_ || a == 0 || rho == 0 || r == 0 || (j == determined_ && identity_[j]) ||
+      !(scale_[row] <= levelNorm_[j]))
+    return false;
+  // Its column: down through the levels above, then through level j's reflections.
+  double* v = lift_.data();
+  std::copy(Ar_.data() + static_cast<long>(row) * n_, Ar_.data() + static_cast<long>(row + 1) * n_, v);
+  if (zOf_[j] != 0) projectDown(j, v, n_, 1);
+  double* tail = v + up;
+  const int ldT = static_cast<int>(T_.rows());
+  double* Mt = T_.data() + static_cast<long>(off_[j]) * ldT;
+  for (int i = 0; i < rho; ++i)
+    hh::applyLeft(tail + i, r, r - i, 1, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
+  const double tol = s_.rankTolerance * levelNorm_[j];
+  const double next = rho < lastRank_[j] ? tol / std::max(1.0, s_.rankHysteresis) : tol;  // the QR's next pivot test
+  if (!(std::sqrt(hh::dot(tail + rho, tail + rho, r - rho)) <= 0.01 * next)) return false;
+  // Its place among the level's working rows (collect() keeps the stacked order).
+  int q = 0;
+  while (q < a && act_[off_[j] + q] < row) ++q;
+  int* perm = &perm_[off_[j]];
+  for (int p = 0; p < a; ++p)
+    if (perm[p] >= q) ++perm[p];
+  perm[a] = q;
+  std::copy(tail, tail + r, Mt + static_cast<long>(a) * ldT);
+  double* U = Up_.data() + static_cast<long>(off_[j]) * n_;
+  for (int c = a; c > q; --c)
+    std::copy(U + static_cast<long>(c - 1) * n_, U + static_cast<long>(c - 1) * n_ + up, U + static_cast<long>(c) * n_);
+  std::copy(v, v + up, U + static_cast<long>(q) * n_);
+  lsStale_[j] = updated_[j] = 1;
+  return true;
 }
 
 HQP_MULTIVERSION void NativeSolver::Impl::factorLeastSquares(int k) {

@@ -73,6 +73,13 @@ class NativeSolver::Impl {
   // leave (their factorization, solveEquality's). s is x with explicitZ_,
   // else x's coordinates (above; only the blocks above k may be nonzero).
   void levelStep(int k, const double* target, Eigen::VectorXd& s);
+  // A row of level j joins the working set dependent on the level's pivots
+  // (what is left of it after them below a hundredth of the rank tolerance,
+  // and no larger than the level's largest row; without explicitZ_): the
+  // level's basis, and so every level below, stays. Its columns (T_,
+  // perm_, Up_) are updated for the next collect() and its least squares
+  // redone; false: nothing changed, refactor from level j.
+  bool addDependentRow(int row);
   // Level k with more working rows than rank: the QR of its Rᵀ (a x rank),
   // for levelStep's least squares, into S_ (rows from off_[k]) and sTau_.
   void factorLeastSquares(int k);
@@ -176,6 +183,9 @@ class NativeSolver::Impl {
   Eigen::MatrixXd S_;               // M x n: per level, factorLeastSquares()'s QR (rows from off_[k])
   Eigen::VectorXd sTau_;            // M: its Householder coefficients
   Eigen::VectorXd qrWork_;          // 2 M: a level's QR's column norms
+  std::vector<double> levelNorm_;   // per level: the largest row norm its QR's tolerance was taken from
+  std::vector<char> lsStale_;       // per level: factorLeastSquares() to redo (rows changed, basis not)
+  std::vector<char> updated_;       // per level: its columns updated since its QR (not what a QR would give bitwise)
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ar_;  // M x n: every level's rows, contiguous
   Eigen::VectorXd ax_;                                                         // M: A x at the end
   OrthogonalBasis basisB_;                                                     // determines(): the rank of a level

@@ -103,6 +103,9 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   S_.setZero(std::max(M_, 1), std::max(n_, 1));
   sTau_.setZero(std::max(M_, 1));
   qrWork_.setZero(2 * std::max(M_, 1));
+  levelNorm_.assign(L_, 0.0);
+  lsStale_.assign(L_, 0);
+  updated_.assign(L_, 0);
   lastRank_.assign(L_, 0);
   rankHint_.assign(L_, 0);
   factorsFinal_ = false;
@@ -263,6 +266,9 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
     tau_ = rowsFrom->tau_;
     std::copy(rowsFrom->perm_.begin(), rowsFrom->perm_.end(), perm_.begin());
     std::copy(rowsFrom->rank_.begin(), rowsFrom->rank_.end(), rank_.begin());
+    std::copy(rowsFrom->levelNorm_.begin(), rowsFrom->levelNorm_.end(), levelNorm_.begin());
+    std::copy(rowsFrom->lsStale_.begin(), rowsFrom->lsStale_.end(), lsStale_.begin());
+    std::copy(rowsFrom->updated_.begin(), rowsFrom->updated_.end(), updated_.begin());
     std::copy(rowsFrom->zOf_.begin(), rowsFrom->zOf_.end(), zOf_.begin());
     explicitZ_ = rowsFrom->explicitZ_;
     if (!explicitZ_) Up_ = rowsFrom->Up_;
@@ -324,7 +330,7 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
       }
       x_.noalias() += step * d_;
       status_[block] = blockAs;
-      factored = std::min(factored, levelOf_[block]);
+      if (!addDependentRow(block)) factored = std::min(factored, levelOf_[block]);
     } else {
       x_ = xStar_;
       // The same working set and anti-cycling state as at an earlier release:
@@ -344,7 +350,9 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
       }
       releasedRow_ = -1;
       const bool released = release(h);
-      if (released) factored = std::min(factored, levelOf_[releasedRow_]);
+      // A row that moved to its other bound stays in the working set: the
+      // same rows, another target.
+      if (released && status_[releasedRow_] == Off) factored = std::min(factored, levelOf_[releasedRow_]);
       if (released && seen < 0 && nVisited_ < static_cast<int>(visitedKey_.size())) {
         if (nVisited_ == 0) {  // the first: the key of the state before this release
           const int r = releasedRow_;
@@ -371,7 +379,9 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
         continue;
       }
       if (!released) {
-        factorsFinal_ = true;  // the last factorization is the final working set's
+        // The last factorization is the final working set's (bitwise a QR's
+        // unless a level was updated).
+        factorsFinal_ = std::find(updated_.begin(), updated_.end(), 1) == updated_.end();
         break;
       }
     }
