@@ -70,9 +70,14 @@
 // Damping (NativeSettings::damping) runs a different algorithm with the
 // damped cascade's semantics: see src/solvers/native/damped.cpp.
 //
-// Not done: rank-1 factorization updates between iterations (a working-set
-// change refactors the levels; in the damped mode, the level's stacked least
-// squares); in the strict mode, reuse of a shared prefix across the
+// Between iterations a working-set change refactors its level and those
+// below, except a row that joins dependent on its level's rows (at a
+// friction pyramid's apex, say): the level's basis stays, the row joins its
+// columns, the levels below are kept.
+//
+// Not done: rank-1 factorization updates for the other changes (a row that
+// changes a level's rank or basis; in the damped mode, every change
+// refactors the level's stacked least squares); in the strict mode, reuse of a shared prefix across the
 // auxiliary problems of a transition (solveReusing solves in full there,
 // capabilities() says so; the damped mode reuses); a pivoting rule that
 // leaves degenerate points for sure (when only rows kept against cycling
