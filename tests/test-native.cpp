@@ -110,6 +110,50 @@ TEST(NativeSolver, AgreesWithTheCascadeOnRandomProblems) {
   EXPECT_LE(borderline, compared / 200 + 1);
 }
 
+// Cold solves where many rows sit at their bound at x = 0 (one-sided bounds
+// moved to 0, as a contact force's cone at zero force): the solver steps to
+// the working set's equality hierarchy first. Against both cascades on
+// random problems of every kind, as AgreesWithTheCascadeOnRandomProblems:
+// the same status, at least as good lexicographically (1e-7; a counted few
+// by at most 1e-4), and never the iteration limit.
+TEST(NativeSolver, ColdStartsAtZeroBoundsAgreeWithTheCascade) {
+  std::mt19937 rng(20261228);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  NativeSolver native;
+  auto eiq = makeSolver("eiquadprog"), qpo = makeSolver("qpoases");
+  int compared = 0, borderline = 0;
+  for (int p = 0; p < count(1500); ++p) {
+    test::RandomProblemSettings s;
+    s.infeasibleHard = 0.05;
+    Hierarchy h = test::randomProblem(rng, s);
+    const double share = 0.3 + 0.6 * U(rng);
+    for (Level& l : h.levels)
+      for (int i = 0; i < l.rows(); ++i) {
+        if (U(rng) > share) continue;
+        if (std::isfinite(l.lower[i]) && !std::isfinite(l.upper[i])) l.lower[i] = 0.0;
+        if (!std::isfinite(l.lower[i]) && std::isfinite(l.upper[i])) l.upper[i] = 0.0;
+      }
+    ASSERT_NO_THROW(h.validate());
+    HierarchySolution a, b, c;
+    native.reset();
+    const SolveStatus sn = native.solve(h, a);
+    ASSERT_TRUE(a.x.allFinite()) << "problem " << p;
+    EXPECT_NE(sn, SolveStatus::IterationLimit) << "problem " << p;
+    const SolveStatus se = eiq->solve(h, b), sq = qpo->solve(h, c);
+    if (se != sq || residualGap(h, b, c) > 1e-6 || (se != SolveStatus::Optimal && se != SolveStatus::HardInfeasible))
+      continue;
+    EXPECT_EQ(sn, se) << "problem " << p;
+    if (lexCompare(h, a, b, 1e-7) > 0) {
+      ++borderline;
+      EXPECT_LE(lexCompare(h, a, b, 1e-4), 0) << "problem " << p << ": a level's residual is worse than the cascade's";
+    }
+    ++compared;
+  }
+  std::printf("cold starts at zero bounds: %d compared, %d worse by 1e-7..1e-4\n", compared, borderline);
+  EXPECT_GT(compared, count(1500) * 7 / 10);
+  EXPECT_LE(borderline, compared / 200 + 1);
+}
+
 // The two ways to a level's null space (an explicit basis, or the levels'
 // reflections applied to each row, the steps and multipliers in their
 // coordinates) are the same hierarchy: on random problems of every size,
