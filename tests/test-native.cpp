@@ -111,8 +111,8 @@ TEST(NativeSolver, AgreesWithTheCascadeOnRandomProblems) {
 }
 
 // Cold solves where many rows sit at their bound at x = 0 (one-sided bounds
-// moved to 0, as a contact force's cone at zero force): the solver steps to
-// the working set's equality hierarchy first. Against both cascades on
+// moved to 0, as a contact force's cone at zero force: they join on
+// zero-length steps, a degenerate start). Against both cascades on
 // random problems of every kind, as AgreesWithTheCascadeOnRandomProblems:
 // the same status, at least as good lexicographically (1e-7; a counted few
 // by at most 1e-4), and never the iteration limit.

@@ -281,31 +281,6 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
     }
     reusedFactors_ = true;
   }
-  // A cold start with rows at their bound at x = 0 (a contact force's cone
-  // at zero force), which would join one zero-length step at a time, steps
-  // to the working set's equality hierarchy at once, and the rows violated
-  // there join.
-  int atBound = 0;
-  if (!warm)
-    for (int row = 0; row < M_ && atBound < 2; ++row) {
-      if (status_[row] != Off) continue;
-      const Level& lv = h.levels[levelOf_[row]];
-      const int i = local_[row];
-      atBound += lv.lower[i] == 0.0 || lv.upper[i] == 0.0;
-    }
-  if (atBound >= 2) {
-    collect(h);
-    solveEquality(factored);
-    factored = L_;
-    x_ = xStar_;
-    for (int row = 0; row < M_; ++row) {
-      if (status_[row] != Off) continue;
-      const Level& lv = h.levels[levelOf_[row]];
-      const int i = local_[row];
-      status_[row] = violatedSide(lv.lower[i], lv.upper[i], rowValue(row, x_));
-      if (status_[row] != Off) factored = std::min(factored, levelOf_[row]);
-    }
-  }
   for (;;) {
     collect(h);
     solveEquality(factored);
