@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdlib>
 
+#include "../src/solvers/householder.hpp"
 #include "hqp/io/problem-file.hpp"
 #include "hqp/solvers/make-solver.hpp"
 #include "hqp/solvers/native-solver.hpp"
@@ -41,6 +42,63 @@ Hierarchy boxTasksPosture(std::mt19937& rng, int n, int tasks, int maxRows, std:
 }
 
 }  // namespace
+
+// The kernels the solver runs on, against their plain forms: a reflection
+// on four columns at a time in vectors of 2 and 4 doubles (any rows,
+// columns, leading dimension) is the plain reflection to rounding; the
+// pivoted QR with downdated column norms has the same rank as the one that
+// recomputes them, and Q R is the matrix with its columns permuted.
+TEST(Householder, WideKernelsAndDowndatedNormsAreThePlainOnes) {
+  namespace hh = householder;
+  std::mt19937 rng(20261229);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  double worstReflection = 0.0, worstQr = 0.0;
+  for (int trial = 0; trial < count(2000); ++trial) {
+    const int rows = 1 + static_cast<int>(rng() % 40), cols = static_cast<int>(rng() % 10);
+    const int lda = rows + static_cast<int>(rng() % 3);
+    std::vector<double> A(static_cast<std::size_t>(lda) * std::max(cols, 1)), ess(std::max(rows - 1, 1));
+    for (double& v : A) v = U(rng);
+    for (double& v : ess) v = U(rng);
+    const double tau = 1.0 + U(rng);
+    std::vector<double> plain = A, two = A, four = A;
+    hh::applyLeft(plain.data(), lda, rows, cols, ess.data(), tau);
+    hh::applyLeftWide<2>(two.data(), lda, rows, cols, ess.data(), tau);
+    hh::applyLeftWide<4>(four.data(), lda, rows, cols, ess.data(), tau);
+    for (std::size_t i = 0; i < A.size(); ++i) {
+      worstReflection = std::max({worstReflection, std::abs(two[i] - plain[i]), std::abs(four[i] - plain[i])});
+      ASSERT_NEAR(two[i], plain[i], 1e-12 * (1.0 + std::abs(plain[i]))) << "trial " << trial;
+      ASSERT_NEAR(four[i], plain[i], 1e-12 * (1.0 + std::abs(plain[i]))) << "trial " << trial;
+    }
+  }
+  for (int trial = 0; trial < count(1000); ++trial) {
+    // A random m x c matrix of rank at most k, its columns scaled over decades.
+    const int m = 1 + static_cast<int>(rng() % 30), c = 1 + static_cast<int>(rng() % 30);
+    const int k = 1 + static_cast<int>(rng() % std::min(m, c));
+    Eigen::MatrixXd B = Eigen::MatrixXd::NullaryExpr(m, k, [&] { return U(rng); }) *
+                        Eigen::MatrixXd::NullaryExpr(k, c, [&] { return U(rng); });
+    for (int j = 0; j < c; ++j) B.col(j) *= std::pow(10.0, 3.0 * U(rng));
+    const double tol = 1e-10 * B.colwise().norm().maxCoeff();
+    Eigen::MatrixXd Q1 = B, Q2 = B;
+    std::vector<int> p1(c), p2(c);
+    std::vector<double> t1(c), t2(c), work(2 * c);
+    const int r1 = hh::qrcp(Q1.data(), m, m, c, tol, p1.data(), t1.data());
+    const int r2 = hh::qrcp<4>(Q2.data(), m, m, c, tol, p2.data(), t2.data(), 0, 0.0, work.data());
+    ASSERT_EQ(r1, r2) << "trial " << trial << " " << m << " x " << c << " rank " << k;
+    ASSERT_LE(r2, k);
+    // Q R from the downdated QR, the reflections applied back to R (its first r2 rows).
+    Eigen::MatrixXd R = Eigen::MatrixXd::Zero(m, c);
+    for (int j = 0; j < c; ++j)
+      for (int i = 0; i <= std::min(j, r2 - 1); ++i) R(i, j) = Q2(i, j);
+    for (int j = r2 - 1; j >= 0; --j) hh::applyLeft(R.data() + j, m, m - j, c, Q2.data() + j * m + j + 1, t2[j]);
+    for (int j = 0; j < c; ++j) {
+      const double gap = (R.col(j) - B.col(p2[j])).norm() / B.colwise().norm().maxCoeff();
+      worstQr = std::max(worstQr, gap);
+      EXPECT_LT(gap, 1e-9) << "trial " << trial << " column " << j;
+    }
+  }
+  std::printf("kernels: worst reflection gap %.1e; downdated QR: worst |QR - AP| %.1e of the largest column\n",
+              worstReflection, worstQr);
+}
 
 // Native and the two cascade backends on thousands of random problems. When
 // the references agree with each other (tolerance 1e-6 relative), native

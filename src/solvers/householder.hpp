@@ -3,7 +3,7 @@
 // solver's small dense blocks (n of a few to a few tens), where Eigen's
 // block expressions cost more in dispatch than in arithmetic. Same
 // convention as Eigen: H = I − τ v vᵀ with v = (1, essential).
-// Internal to src/solvers.
+// Internal to src/solvers (and tests/test-native.cpp, which checks them).
 
 #include <Eigen/Core>
 #include <cmath>
