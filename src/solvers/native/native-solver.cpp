@@ -286,7 +286,10 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
     solveEquality(factored);
     factored = L_;
     d_ = xStar_ - x_;
-    double step = 1.0;
+    // The first row the step would violate; among rows it would violate at
+    // once (at their bound already), the one it leaves fastest per unit of
+    // its normal.
+    double step = 1.0, blockRate = 0.0;
     int block = -1;
     signed char blockAs = Off;
     for (int row = 0; row < M_; ++row) {
@@ -296,20 +299,16 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
       const double ad = rowValue(row, d_);
       if (ad == 0.0) continue;
       const double v = rowValue(row, x_);
-      if (ad < 0.0 && std::isfinite(lv.lower[i])) {
-        const double t = std::max(0.0, (lv.lower[i] - v) / ad);
-        if (t < step) {
-          step = t;
-          block = row;
-          blockAs = Lower;
-        }
-      } else if (ad > 0.0 && std::isfinite(lv.upper[i])) {
-        const double t = std::max(0.0, (lv.upper[i] - v) / ad);
-        if (t < step) {
-          step = t;
-          block = row;
-          blockAs = Upper;
-        }
+      const bool lower = ad < 0.0;
+      if (lower ? !std::isfinite(lv.lower[i]) : !std::isfinite(lv.upper[i])) continue;
+      const double t = std::max(0.0, ((lower ? lv.lower[i] : lv.upper[i]) - v) / ad);
+      if (t > step || (t == step && step > 0.0)) continue;
+      const double rate = t == 0.0 ? std::abs(ad) / std::max(scale_[row], 1e-300) : 0.0;
+      if (t < step || rate > blockRate) {
+        step = t;
+        block = row;
+        blockAs = lower ? Lower : Upper;
+        blockRate = rate;
       }
     }
     const double move = d_.norm(), negligible = 1e-12 * (1.0 + x_.norm());
