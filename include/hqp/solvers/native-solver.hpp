@@ -16,7 +16,8 @@
 // through them (each level's rows go down once, x comes back once).
 // The minimum-norm objective is the last
 // level. A primal step toward that solution stops at the first off row it
-// would violate (the row joins the working set); at the solution, a row
+// would violate (the row joins the working set; of rows it would violate
+// at once, the one it leaves fastest); at the solution, a row
 // leaves when its own slack has the wrong sign (it is over-satisfied) or
 // when a lower level's Lagrange multiplier on it (computed through the same
 // factorizations) says releasing it helps that level without hurting its
