@@ -729,8 +729,9 @@ TEST(NativeSolver, RowsJoiningAtAPyramidsApexGiveTheSameHierarchy) {
       worstX = std::max(worstX, gx);
       EXPECT_LT(gx, 1e-8) << "trial " << trial << " tick " << tick << " points " << points;
       EXPECT_LT(residualGap(h, a, b), 1e-8) << "trial " << trial << " tick " << tick;
-      if (sa == SolveStatus::Optimal && eiq->solve(h, c) == SolveStatus::Optimal)
+      if (sa == SolveStatus::Optimal && eiq->solve(h, c) == SolveStatus::Optimal) {
         EXPECT_LE(lexCompare(h, a, c, 1e-7), 0) << "trial " << trial << " tick " << tick;
+      }
       ++solves;
     }
   }

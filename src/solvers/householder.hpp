@@ -79,6 +79,12 @@ template <int W>
   using V = typename Doubles<W>::type;  // no function takes or returns one (their ABI differs by instruction set)
 #define HQP_LD(p) (*reinterpret_cast<const V*>(p))
 #define HQP_ST(p) (*reinterpret_cast<V*>(p))
+  auto sum = [](const V& v) __attribute__((always_inline)) {  // by reference: no vector in the call's ABI
+    if constexpr (W == 4)
+      return (v[0] + v[2]) + (v[1] + v[3]);
+    else
+      return v[0] + v[1];
+  };
   if (tau == 0.0) return;
   const int m = rows - 1;  // below the first entry, where ess applies
   int c = 0;
@@ -94,18 +100,7 @@ template <int W>
       c2 += e * HQP_LD(a2 + i);
       c3 += e * HQP_LD(a3 + i);
     }
-    double s0 = a0[-1], s1 = a1[-1], s2 = a2[-1], s3 = a3[-1];
-    if constexpr (W == 4) {
-      s0 += (c0[0] + c0[2]) + (c0[1] + c0[3]);
-      s1 += (c1[0] + c1[2]) + (c1[1] + c1[3]);
-      s2 += (c2[0] + c2[2]) + (c2[1] + c2[3]);
-      s3 += (c3[0] + c3[2]) + (c3[1] + c3[3]);
-    } else {
-      s0 += c0[0] + c0[1];
-      s1 += c1[0] + c1[1];
-      s2 += c2[0] + c2[1];
-      s3 += c3[0] + c3[1];
-    }
+    double s0 = a0[-1] + sum(c0), s1 = a1[-1] + sum(c1), s2 = a2[-1] + sum(c2), s3 = a3[-1] + sum(c3);
     for (; i < m; ++i) {
       const double e = ess[i];
       s0 += e * a0[i];
@@ -141,11 +136,7 @@ template <int W>
     V c0 = {};
     int i = 0;
     for (; i + W <= m; i += W) c0 += HQP_LD(ess + i) * HQP_LD(a + i);
-    double s = a[-1];
-    if constexpr (W == 4)
-      s += (c0[0] + c0[2]) + (c0[1] + c0[3]);
-    else
-      s += c0[0] + c0[1];
+    double s = a[-1] + sum(c0);
     for (; i < m; ++i) s += ess[i] * a[i];
     s *= tau;
     a[-1] -= s;

@@ -300,8 +300,9 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
       if (ad == 0.0) continue;
       const double v = rowValue(row, x_);
       const bool lower = ad < 0.0;
-      if (lower ? !std::isfinite(lv.lower[i]) : !std::isfinite(lv.upper[i])) continue;
-      const double t = std::max(0.0, ((lower ? lv.lower[i] : lv.upper[i]) - v) / ad);
+      const double bound = lower ? lv.lower[i] : lv.upper[i];
+      if (!std::isfinite(bound)) continue;
+      const double t = std::max(0.0, (bound - v) / ad);
       if (t > step || (t == step && step > 0.0)) continue;
       const double rate = t == 0.0 ? std::abs(ad) / std::max(scale_[row], 1e-300) : 0.0;
       if (t < step || rate > blockRate) {
