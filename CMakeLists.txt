@@ -24,6 +24,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(proxsuite REQUIRED)
 find_package(eiquadprog REQUIRED)
 include(cmake/qpOASES.cmake)
+include(cmake/mujoco.cmake)
 find_package(pinocchio REQUIRED)
 find_package(example-robot-data REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -116,11 +117,14 @@ target_link_libraries(hqp_formulations PUBLIC hqp_tasks hqp_transitions hqp_core
 
 hqp_add_library(sim src/sim/plant.cpp)
 target_link_libraries(hqp_sim PUBLIC hqp_robot)
+# MuJoCo as the plant (not installed: libmujoco comes from the Python environment).
+hqp_add_library(mujoco src/sim/mujoco-plant.cpp)
+target_link_libraries(hqp_mujoco PUBLIC hqp_sim PRIVATE hqp_mujoco_lib)
 
 # ---------------------------------------------------------------- scenarios (YAML) and the allocation counter
 find_package(yaml-cpp REQUIRED)
 hqp_add_library(scenario src/sim/scenario.cpp src/sim/scenario-load.cpp src/sim/scenario-requests.cpp)
-target_link_libraries(hqp_scenario PUBLIC hqp_formulations hqp_sim PRIVATE hqp_backends yaml-cpp nlohmann_json::nlohmann_json)
+target_link_libraries(hqp_scenario PUBLIC hqp_formulations hqp_sim PRIVATE hqp_mujoco hqp_backends yaml-cpp nlohmann_json::nlohmann_json)
 # Interposes malloc for the whole process: executables that measure only.
 add_library(hqp_alloc_counter STATIC src/diagnostics/alloc-counter.cpp)
 target_include_directories(hqp_alloc_counter PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -212,7 +216,7 @@ if(HQP_BUILD_PYTHON)
   find_package(nanobind CONFIG REQUIRED)
   nanobind_add_module(_hqp NB_STATIC python/src/hqp-module.cpp python/src/problem-module.cpp
   python/src/transitions-module.cpp python/src/avoidance-module.cpp)
-  target_link_libraries(_hqp PRIVATE hqp_formulations hqp_sim hqp_io hqp_backends hqp_transitions hqp_scenario)
+  target_link_libraries(_hqp PRIVATE hqp_formulations hqp_sim hqp_mujoco hqp_io hqp_backends hqp_transitions hqp_scenario)
   set_target_properties(_hqp PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/hqp)
   foreach(py __init__.py plot.py report.py bench.py)
     configure_file(python/hqp/${py} ${CMAKE_BINARY_DIR}/python/hqp/${py} COPYONLY)

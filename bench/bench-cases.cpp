@@ -233,7 +233,7 @@ Runner pandaRunner(const std::string& solver, bool swap, int ticks) {
     rig->id->insertStateDriven(t, 0, j++ == 0);
     rig->limits.push_back(t);
   }
-  rig->plant = std::make_unique<Plant>(robot, q0, Eigen::VectorXd::Zero(7));
+  rig->plant = std::make_unique<AbaPlant>(robot, q0, Eigen::VectorXd::Zero(7));
   Runner r;
   r.ticks = ticks;
   // The simulated robot moves between ticks (untimed): the tick is the controller's.

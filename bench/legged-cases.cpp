@@ -58,7 +58,7 @@ Runner humanoidRunner(const Humanoid& h, const std::string& solver, int ticks, b
   auto rig = std::make_shared<HumanoidRig>(HumanoidRig{RobotModel::load(h.robot), nullptr, nullptr, {}, nullptr, h.dt});
   const RobotModel& r = rig->robot;
   rig->plant =
-      std::make_unique<Plant>(r, r.defaultConfiguration(), Eigen::VectorXd::Zero(r.nv()), PlantSettings{rig->dt});
+      std::make_unique<AbaPlant>(r, r.defaultConfiguration(), Eigen::VectorXd::Zero(r.nv()), PlantSettings{rig->dt});
   RobotData d = r.createData();
   r.update(d, r.defaultConfiguration(), Eigen::VectorXd::Zero(r.nv()));
   IdSettings settings;

@@ -134,7 +134,7 @@ Runner tsidHumanoidRunner(const Humanoid& h, int ticks) {
   g.solver.reset(
       tsid::solvers::SolverHQPFactory::createNewSolver(tsid::solvers::SOLVER_HQP_EIQUADPROG_FAST, "eiquadprog-fast"));
   g.solver->resize(g.id->nVar(), g.id->nEq(), g.id->nIn());
-  g.plant = std::make_unique<Plant>(m, q0, v0, PlantSettings{g.dt});
+  g.plant = std::make_unique<AbaPlant>(m, q0, v0, PlantSettings{g.dt});
   for (const char* foot : h.feet) g.plant->hold(foot, true);
   g.tau = Eigen::VectorXd::Zero(m.nv());
 

@@ -106,7 +106,7 @@ Runner tsidPandaRunner(int ticks) {
   rig->solver.reset(
       tsid::solvers::SolverHQPFactory::createNewSolver(tsid::solvers::SOLVER_HQP_EIQUADPROG_FAST, "eiquadprog-fast"));
   rig->solver->resize(rig->id->nVar(), rig->id->nEq(), rig->id->nIn());
-  rig->plant = std::make_unique<Plant>(rig->model, q0, v0);
+  rig->plant = std::make_unique<AbaPlant>(rig->model, q0, v0);
   rig->tau = Eigen::VectorXd::Zero(7);
 
   Runner r;

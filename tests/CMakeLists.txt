@@ -43,6 +43,8 @@ hqp_test(test-contacts test-contacts.cpp)
 target_link_libraries(test-contacts PRIVATE hqp_formulations hqp_backends)
 hqp_test(test-contact-plant test-contact-plant.cpp)
 target_link_libraries(test-contact-plant PRIVATE hqp_formulations hqp_backends hqp_sim)
+hqp_test(test-mujoco-plant test-mujoco-plant.cpp)
+target_link_libraries(test-mujoco-plant PRIVATE hqp_mujoco hqp_mujoco_lib)
 
 if(HQP_ALLOCATION_TESTS)
   hqp_test(test-no-alloc test-no-alloc.cpp)

@@ -73,7 +73,7 @@ TEST(Plant, SemiImplicitStepAndSaturation) {
   const RobotModel& r = panda();
   PlantSettings s;
   s.dt = 1e-3;
-  Plant p(r, ready(), Eigen::VectorXd::Zero(7), s);
+  AbaPlant p(r, ready(), Eigen::VectorXd::Zero(7), s);
   RobotData d = r.createData();
   r.update(d, ready(), Eigen::VectorXd::Zero(7));
   ASSERT_TRUE(p.step(d.h));  // gravity compensation: it stays
@@ -82,7 +82,7 @@ TEST(Plant, SemiImplicitStepAndSaturation) {
   ASSERT_TRUE(p.step(big));
   EXPECT_LE((p.appliedTorque().array().abs() - r.effortLimit().array()).maxCoeff(), 0.0);
   EXPECT_FALSE(p.step(Eigen::VectorXd::Constant(7, std::nan(""))));
-  EXPECT_THROW(Plant(r, Eigen::VectorXd::Zero(3), Eigen::VectorXd::Zero(7)), std::invalid_argument);
+  EXPECT_THROW(AbaPlant(r, Eigen::VectorXd::Zero(3), Eigen::VectorXd::Zero(7)), std::invalid_argument);
 }
 
 namespace {
@@ -110,7 +110,7 @@ LimitRun jointLimitRun(bool abrupt, double seconds) {
                       : std::make_shared<JointLimitTask>("limit" + std::to_string(j + 1), r, names[j], s);
     id.insertStateDriven(lim, 0, j == 0);
   }
-  Plant plant(r, ready(), Eigen::VectorXd::Zero(7), PlantSettings{dt});
+  AbaPlant plant(r, ready(), Eigen::VectorXd::Zero(7), PlantSettings{dt});
   RobotData d = r.createData();
   r.update(d, ready(), Eigen::VectorXd::Zero(7));
   const FrameReference start = ee->currentAsReference(r, d);

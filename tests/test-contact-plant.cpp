@@ -31,7 +31,7 @@ std::vector<Legged> plantRobots() {
 // point allowed the whole weight (the caps do not bind), a centre-of-mass
 // task (level 1) at the centre of mass.
 struct OnPlant {
-  Plant plant;
+  AbaPlant plant;
   Standing s;
   RobotData d;
   std::shared_ptr<CenterOfMassTask> com;

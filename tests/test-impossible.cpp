@@ -41,7 +41,7 @@ TEST(Impossible, StartOutsideAJointLimitComesBack) {
   auto jl = std::make_shared<JointLimitTask>("limit1", r, "panda_joint1", JointLimitSettings{}, -10 * kDeg, 10 * kDeg);
   InverseDynamics id(r, {{posture(r, q0)}});
   id.insertStateDriven(jl, 0, true);
-  Plant plant(r, q0, Eigen::VectorXd::Zero(7));
+  AbaPlant plant(r, q0, Eigen::VectorXd::Zero(7));
   for (int k = 0; k < 4000; ++k) {
     ASSERT_EQ(id.step(plant.q(), plant.v(), k * 5e-4), SolveStatus::Optimal) << k;
     EXPECT_LE(id.torque().cwiseAbs().maxCoeff(), 87.0 + 1e-6);
@@ -65,7 +65,7 @@ TEST(Impossible, StartInsideAnObstacleBufferMovesAway) {
   ball->setPose(centre + Eigen::Vector3d(-1, 0, 0) * (collision->radius(g) + 0.05 + 0.02));  // 2 cm apart
   InverseDynamics id(r, {{posture(r, q0)}});
   id.insertStateDriven(std::make_shared<ObstacleTask>("avoid", r, collision, g, ball), 0, true);
-  Plant plant(r, q0, Eigen::VectorXd::Zero(7));
+  AbaPlant plant(r, q0, Eigen::VectorXd::Zero(7));
   double first = 0.0;
   for (int k = 0; k < 4000; ++k) {
     ASSERT_EQ(id.step(plant.q(), plant.v(), k * 5e-4), SolveStatus::Optimal) << k;

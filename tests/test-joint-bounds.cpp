@@ -129,7 +129,7 @@ Outcome simulate(int robotIndex, unsigned seed, bool beyond, bool boundsOn, doub
   }
   PlantSettings ps;
   ps.dt = dt;
-  Plant plant(r, q0, Eigen::VectorXd::Zero(r.nv()), ps);
+  AbaPlant plant(r, q0, Eigen::VectorXd::Zero(r.nv()), ps);
   const auto joints = bounded(r);
   std::vector<double> startExcess, worstBeyond, bestBeyond;
   for (const Bounded& b : joints) {

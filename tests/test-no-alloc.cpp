@@ -41,7 +41,7 @@ Counts countIdTicks(const std::string& solver, int ticks) {
   robot.update(sim, q, v);
   FrameReference ref = ee->currentAsReference(robot, sim);
   const double y0 = ref.position.y(), dt = 5e-4;
-  Plant plant(robot, q, v, PlantSettings{dt});
+  AbaPlant plant(robot, q, v, PlantSettings{dt});
   auto tick = [&](int k) {
     ref.position.y() = y0 - 0.1 * std::sin(k * dt);
     ee->setReference(ref);
@@ -194,7 +194,7 @@ TEST(NoAlloc, FloatingBaseTicks) {
     id.releaseContact(withContacts.contacts[0].name, 0.0, 0.1);  // a γ ramp running through the ticks
     InverseKinematics ik(robot, {{posture}});
     const double dt = 5e-4;
-    Plant plant(robot, robot.defaultConfiguration(), Eigen::VectorXd::Zero(robot.nv()), PlantSettings{dt});
+    AbaPlant plant(robot, robot.defaultConfiguration(), Eigen::VectorXd::Zero(robot.nv()), PlantSettings{dt});
     auto tick = [&](int k) {
       id.step(plant.q(), plant.v(), k * dt);
       ik.step(plant.q(), plant.v(), k * dt);
@@ -216,7 +216,7 @@ TEST(NoAlloc, FloatingBaseTicks) {
 // nothing; with them, Pinocchio's contact dynamics allocates once a step.
 TEST(NoAlloc, PlantWithHeldFeet) {
   const RobotModel robot = RobotModel::load("talos");
-  Plant plant(robot, robot.defaultConfiguration(), Eigen::VectorXd::Zero(robot.nv()));
+  AbaPlant plant(robot, robot.defaultConfiguration(), Eigen::VectorXd::Zero(robot.nv()));
   plant.hold("left_sole_link", true);
   plant.hold("right_sole_link", true);
   const Eigen::VectorXd tau = Eigen::VectorXd::Zero(robot.nv());
@@ -300,7 +300,7 @@ TEST(NoAlloc, InverseDynamicsTicksDuringTransitions) {
   id.insert(elbow, 0, true, 0.0, 0.4);
   id.reorder({{elbow}, {posture}, {ee}}, 0.0, 0.5);  // elbow keeps its rank: they run together
   const double dt = 5e-4;
-  Plant plant(robot, q, v, PlantSettings{dt});
+  AbaPlant plant(robot, q, v, PlantSettings{dt});
   diagnostics::startCountingAllocations();
   for (int k = 0; k <= 1010; ++k) {  // 0.505 s: both transitions run and end
     id.step(plant.q(), plant.v(), k * dt);

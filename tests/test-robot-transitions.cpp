@@ -45,7 +45,7 @@ double maxTorqueStep(Change change, double duration, double dt = 5e-4) {
   ee->setReference(ref);
   Eigen::VectorXd prev;
   double worst = 0.0;
-  Plant plant(r, q, v, PlantSettings{dt});
+  AbaPlant plant(r, q, v, PlantSettings{dt});
   for (double t = 0.0; t < 1.5; t += dt) {
     if (std::abs(t - 0.5) < dt / 2) {
       switch (change) {

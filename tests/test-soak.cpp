@@ -133,7 +133,7 @@ Soak soak(const std::string& solver, double seconds, unsigned seed, double dampi
   const std::vector<std::shared_ptr<Task>> pool = {ee, eePos, joints};
   PlantSettings ps;
   ps.dt = soakDt();
-  Plant plant(robot, q0, Eigen::VectorXd::Zero(7), ps);
+  AbaPlant plant(robot, q0, Eigen::VectorXd::Zero(7), ps);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   Soak out;

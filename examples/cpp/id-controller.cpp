@@ -31,7 +31,7 @@ int main() {
   target.position.z() -= 0.05;  // 5 cm down
   ee->setReference(target);
 
-  Plant sim(robot, q, v, PlantSettings{settings.period});  // ABA, semi-implicit Euler
+  AbaPlant sim(robot, q, v, PlantSettings{settings.period});  // ABA, semi-implicit Euler
   for (int k = 0; k < 2000; ++k) {
     const double t = k * settings.period;
     if (controller.step(sim.q(), sim.v(), t) != SolveStatus::Optimal) std::cerr << "tick " << k << ": not optimal\n";

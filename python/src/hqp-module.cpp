@@ -18,6 +18,7 @@
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/formulations/inverse-kinematics.hpp"
 #include "hqp/io/problem-file.hpp"
+#include "hqp/sim/mujoco-plant.hpp"
 #include "hqp/sim/plant.hpp"
 #include "hqp/solvers/make-solver.hpp"
 #include "hqp/tasks/center-of-mass-task.hpp"
@@ -283,11 +284,20 @@ NB_MODULE(_hqp, m) {
       .def_rw("seed", &PlantSettings::seed)
       .def_rw("holdKp", &PlantSettings::holdKp, "1/s^2, the held frames' stabilisation")
       .def_rw("holdKd", &PlantSettings::holdKd, "1/s");
+  nb::class_<MujocoSettings>(m, "MujocoSettings", "How MujocoPlant builds and steps MuJoCo's model.")
+      .def(nb::init<>())
+      .def_rw("substeps", &MujocoSettings::substeps, "MuJoCo steps per control step")
+      .def_rw("integrator", &MujocoSettings::integrator, "euler, rk4, implicit or implicitfast")
+      .def_rw("floor", &MujocoSettings::floor, "a plane at z = 0")
+      .def_rw("floorFriction", &MujocoSettings::floorFriction)
+      .def_rw("selfCollision", &MujocoSettings::selfCollision);
   nb::class_<Plant>(m, "Plant",
-                    "ABA forward dynamics, semi-implicit Euler at the control rate; with held frames, Pinocchio's "
-                    "contact dynamics.")
-      .def(nb::init<RobotModel, const Vec&, const Vec&, PlantSettings>(), "robot"_a, "q0"_a, "v0"_a,
-           "settings"_a = PlantSettings{})
+                    "A simulated robot stepped by the commanded torque; the state in Pinocchio's conventions. "
+                    "Plant(robot, q0, v0, settings) makes the ABA plant (AbaPlant); MujocoPlant simulates MuJoCo.")
+      .def(nb::new_([](RobotModel robot, const Vec& q0, const Vec& v0, PlantSettings settings) {
+             return std::unique_ptr<Plant>(new AbaPlant(std::move(robot), q0, v0, settings));
+           }),
+           "robot"_a, "q0"_a, "v0"_a, "settings"_a = PlantSettings{})
       .def(
           "step",
           [](Plant& p, const VecIn& tau) {
@@ -307,6 +317,17 @@ NB_MODULE(_hqp, m) {
       .def(
           "heldForce", [](const Plant& p, const std::string& f) { return Vec(p.heldForce(f)); }, "frame"_a,
           "The world's force (3, N; with the moment after it for a 6-D hold) on a held frame in the last step.");
+  nb::class_<AbaPlant, Plant>(m, "AbaPlant",
+                              "ABA forward dynamics, semi-implicit Euler at the control rate; with held frames, "
+                              "Pinocchio's contact dynamics.")
+      .def(nb::init<RobotModel, const Vec&, const Vec&, PlantSettings>(), "robot"_a, "q0"_a, "v0"_a,
+           "settings"_a = PlantSettings{});
+  nb::class_<MujocoPlant, Plant>(m, "MujocoPlant",
+                                 "MuJoCo's model of the robot's URDF (floor, motors at the effort limits, a free "
+                                 "joint for a floating base), stepped with the commanded torque.")
+      .def(nb::init<RobotModel, const Vec&, const Vec&, PlantSettings, MujocoSettings>(), "robot"_a, "q0"_a, "v0"_a,
+           "settings"_a = PlantSettings{}, "mujoco"_a = MujocoSettings{})
+      .def_static("version", &MujocoPlant::version, "MuJoCo's version.");
 
   // ------------------------------------------------------------ formulations
   nb::class_<JointBoundSettings>(m, "JointBoundSettings",

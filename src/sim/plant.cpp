@@ -5,29 +5,40 @@
 
 namespace hqp {
 
-Plant::Plant(RobotModel robot, const Eigen::VectorXd& q0, const Eigen::VectorXd& v0, PlantSettings settings)
-    : robot_(std::move(robot)), data_(robot_.createData()), s_(settings), rng_(settings.seed) {
+Plant::Plant(const char* who, RobotModel robot, const Eigen::VectorXd& q0, const Eigen::VectorXd& v0,
+             PlantSettings settings)
+    : robot_(std::move(robot)), s_(settings), rng_(settings.seed) {
+  const std::string w = who;
   if (q0.size() != robot_.nq() || v0.size() != robot_.nv())
-    throw std::invalid_argument("Plant: q0 has size " + std::to_string(q0.size()) + " (expected " +
+    throw std::invalid_argument(w + ": q0 has size " + std::to_string(q0.size()) + " (expected " +
                                 std::to_string(robot_.nq()) + "), v0 " + std::to_string(v0.size()) + " (expected " +
                                 std::to_string(robot_.nv()) + ")");
-  if (!q0.allFinite() || !v0.allFinite()) throw std::invalid_argument("Plant: initial state is not finite");
-  if (!(s_.dt > 0)) throw std::invalid_argument("Plant: dt must be > 0");
-  if (!(s_.torqueNoise >= 0)) throw std::invalid_argument("Plant: torqueNoise must be >= 0");
+  if (!q0.allFinite() || !v0.allFinite()) throw std::invalid_argument(w + ": initial state is not finite");
+  if (!(s_.dt > 0)) throw std::invalid_argument(w + ": dt must be > 0");
+  if (!(s_.torqueNoise >= 0)) throw std::invalid_argument(w + ": torqueNoise must be >= 0");
   q_ = q0;
   v_ = v0;
   a_.setZero(robot_.nv());
   tau_.setZero(robot_.nv());
-  qNext_.setZero(robot_.nq());
-  dq_.setZero(robot_.nv());
 }
 
-bool Plant::step(const Eigen::Ref<const Eigen::VectorXd>& tau) {
+bool Plant::takeTorque(const Eigen::Ref<const Eigen::VectorXd>& tau) {
   if (tau.size() != robot_.nv() || !tau.allFinite()) return false;
   tau_ = tau;
   if (s_.torqueNoise > 0)
     for (Eigen::Index i = 0; i < tau_.size(); ++i) tau_[i] += s_.torqueNoise * noise_(rng_);
   if (s_.saturateTorque) tau_ = tau_.cwiseMax(-robot_.effortLimit()).cwiseMin(robot_.effortLimit());
+  return true;
+}
+
+AbaPlant::AbaPlant(RobotModel robot, const Eigen::VectorXd& q0, const Eigen::VectorXd& v0, PlantSettings settings)
+    : Plant("Plant", std::move(robot), q0, v0, settings), data_(robot_.createData()) {
+  qNext_.setZero(robot_.nq());
+  dq_.setZero(robot_.nv());
+}
+
+bool AbaPlant::step(const Eigen::Ref<const Eigen::VectorXd>& tau) {
+  if (!takeTorque(tau)) return false;
   if (holds_.empty()) {
     robot_.forwardDynamics(data_, q_, v_, tau_, a_);
   } else {
@@ -55,13 +66,13 @@ bool Plant::step(const Eigen::Ref<const Eigen::VectorXd>& tau) {
   return true;
 }
 
-int Plant::holdIndex(const std::string& frame) const {
+int AbaPlant::holdIndex(const std::string& frame) const {
   for (std::size_t i = 0; i < holds_.size(); ++i)
     if (holds_[i].frame == frame) return static_cast<int>(i);
   return -1;
 }
 
-void Plant::sizeHolds() {
+void AbaPlant::sizeHolds() {
   int m = 0;
   for (Hold& h : holds_) {
     h.offset = m;
@@ -73,7 +84,7 @@ void Plant::sizeHolds() {
   lambda_.setZero(m);
 }
 
-void Plant::hold(const std::string& frame, bool sixD) {
+void AbaPlant::hold(const std::string& frame, bool sixD) {
   if (holdIndex(frame) >= 0) throw std::invalid_argument("Plant: frame '" + frame + "' is held already");
   const int id = robot_.frameId(frame);
   robot_.update(data_, q_, v_);
@@ -82,16 +93,16 @@ void Plant::hold(const std::string& frame, bool sixD) {
   sizeHolds();
 }
 
-void Plant::release(const std::string& frame) {
+void AbaPlant::release(const std::string& frame) {
   const int i = holdIndex(frame);
   if (i < 0) throw std::invalid_argument("Plant: frame '" + frame + "' is not held");
   holds_.erase(holds_.begin() + i);
   sizeHolds();
 }
 
-bool Plant::held(const std::string& frame) const { return holdIndex(frame) >= 0; }
+bool AbaPlant::held(const std::string& frame) const { return holdIndex(frame) >= 0; }
 
-Eigen::VectorXd Plant::heldForce(const std::string& frame) const {
+Eigen::VectorXd AbaPlant::heldForce(const std::string& frame) const {
   const int i = holdIndex(frame);
   if (i < 0) throw std::invalid_argument("Plant: frame '" + frame + "' is not held");
   return lambda_.segment(holds_[i].offset, holds_[i].rows);

@@ -287,7 +287,7 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
   const double rate = sc.rate, dt = sc.dt;
   InverseDynamics& id = *sc.controller;
   const TransitionStack& stack = id.transitions();
-  Plant plant(robot, sc.q0, Eigen::VectorXd::Zero(nv), PlantSettings{dt});
+  AbaPlant plant(robot, sc.q0, Eigen::VectorXd::Zero(nv), PlantSettings{dt});
   // The world holds every contact from the start, lets go of one once the
   // controller has shed its load (γ = 0) and holds it again, where it is,
   // when a placement gives it load (γ > 0): the plant has no ground.

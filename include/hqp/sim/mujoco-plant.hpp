@@ -1,0 +1,68 @@
+#pragma once
+// MuJoCo as the plant: MuJoCo's model of the controller's URDF (its URDF
+// import; collision meshes and primitives from the URDF's <collision>
+// elements, package:// paths resolved), joints the controller's model locked
+// fixed at the same value, a free joint on the root body of a floating-base
+// robot, a motor per actuated joint (gear 1, control range ± the URDF effort
+// limit when torques saturate), an optional floor. One control step is
+// `substeps` MuJoCo steps with the command held. The state is handed over in
+// Pinocchio's conventions: q with the base quaternion (x, y, z, w) and a
+// continuous joint as (cos θ, sin θ), v with the base's linear velocity in
+// its own frame (MuJoCo's free joint: world frame), joints matched by name.
+// Allocation-free per step after construction (mj_step on a compiled model).
+
+#include <memory>
+#include <string>
+
+#include "hqp/sim/plant.hpp"
+
+struct mjModel_;
+struct mjData_;
+
+namespace hqp {
+
+struct MujocoSettings {
+  int substeps = 1;                         ///< MuJoCo steps per control step (timestep dt / substeps)
+  std::string integrator = "implicitfast";  ///< euler, rk4, implicit or implicitfast
+  bool floor = true;                        ///< a plane at z = 0
+  double floorFriction = 1.0;               ///< sliding friction of the floor's contacts
+  bool selfCollision = false;               ///< contacts between the robot's own bodies
+};
+
+class MujocoPlant : public Plant {
+ public:
+  /// Throws std::invalid_argument for wrong sizes, a non-finite state, bad
+  /// settings, a URDF MuJoCo cannot load (its message), or a joint of the
+  /// controller's model that MuJoCo's has not.
+  MujocoPlant(RobotModel robot, const Eigen::VectorXd& q0, const Eigen::VectorXd& v0, PlantSettings settings = {},
+              MujocoSettings mujoco = {});
+  ~MujocoPlant() override;
+  bool step(const Eigen::Ref<const Eigen::VectorXd>& tau) override;
+  /// Throws std::invalid_argument: MuJoCo's contacts are its floor's, no frame is held.
+  void hold(const std::string& frame, bool sixD) override;
+  void release(const std::string& frame) override;
+  bool held(const std::string&) const override { return false; }
+  Eigen::VectorXd heldForce(const std::string& frame) const override;
+
+  const MujocoSettings& mujocoSettings() const { return m_; }
+  /// The compiled model and its data, for inspection (read them; changing
+  /// them under the plant is the caller's risk).
+  const mjModel_* model() const;
+  const mjData_* data() const;
+  /// Pinocchio's q, v (nq, nv) into MuJoCo's qpos, qvel and back.
+  void toMujoco(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v, double* qpos,
+                double* qvel) const;
+  void fromMujoco(const double* qpos, const double* qvel, Eigen::Ref<Eigen::VectorXd> q,
+                  Eigen::Ref<Eigen::VectorXd> v) const;
+  /// MuJoCo's body of a link of the URDF, or −1 (links merged into their parent have none).
+  int bodyId(const std::string& link) const;
+  /// MuJoCo's version string (mj_versionString()).
+  static std::string version();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  MujocoSettings m_;
+};
+
+}  // namespace hqp
