@@ -85,7 +85,7 @@ hqp_add_library(robot
   src/robot/robot-model.cpp
   src/robot/robot-data-dir.cpp
   src/robot/collision.cpp)
-target_link_libraries(hqp_robot PUBLIC hqp_core PRIVATE pinocchio::pinocchio)
+target_link_libraries(hqp_robot PUBLIC hqp_core hqp_transitions PRIVATE pinocchio::pinocchio)
 if(HQP_FUZZ)  # the Pinocchio TUs are robot model code, not what the fuzzers explore: build them plain and fast
   set_source_files_properties(src/robot/robot-model.cpp src/robot/collision.cpp PROPERTIES
     COMPILE_OPTIONS "-g0;-fno-sanitize=fuzzer-no-link;-fno-sanitize=address,undefined")

@@ -193,8 +193,10 @@ fuzz: $(FUZZ_DIR)/build.ninja
 
 # The reach demo, then the paper's four experiments (DESIGN.md §5), each with
 # and without transitions (the obstacle one also without its avoidance task),
-# their plots, and out/report.md beside the paper's figures.
+# their plots, and out/report.md beside the paper's figures; the paper's four
+# again with MuJoCo as the plant (out/<scenario>_mujoco...).
 DEMO_SCENARIOS := joint_limit singularity obstacle swap talos_lift_foot go2_lift_leg
+DEMO_MUJOCO    := joint_limit singularity obstacle swap
 demo: build
 	$(BUILD_DIR)/bin/hqp demo --out out/demo
 	@for s in $(DEMO_SCENARIOS); do \
@@ -207,6 +209,17 @@ demo: build
 	    extra=out/$${s}_no_avoidance; \
 	  fi; \
 	  $(PYTHON) -m hqp.plot out/$$s out/$${s}_no_transition $$extra || exit 1; \
+	done
+	@for s in $(DEMO_MUJOCO); do \
+	  echo "== scenario $$s on MuJoCo: with transitions, then without"; \
+	  $(BUILD_DIR)/bin/hqp run $$s --plant mujoco --out out/$${s}_mujoco --no-plots && \
+	  $(BUILD_DIR)/bin/hqp run $$s --plant mujoco --out out/$${s}_mujoco_no_transition --no-transition --no-plots || exit 1; \
+	  extra=""; \
+	  if [ $$s = obstacle ]; then \
+	    $(BUILD_DIR)/bin/hqp run $$s --plant mujoco --out out/$${s}_mujoco_no_avoidance --no-avoidance --no-plots || exit 1; \
+	    extra=out/$${s}_mujoco_no_avoidance; \
+	  fi; \
+	  $(PYTHON) -m hqp.plot out/$${s}_mujoco out/$${s}_mujoco_no_transition $$extra || exit 1; \
 	done
 	$(PYTHON) -m hqp.report out
 

@@ -235,6 +235,7 @@ int main(int argc, char** argv) {
   run->add_option("--duration", runOpt.duration, "simulate only this long (s; 0: the scenario's duration)");
   run->add_option("--solver", runOpt.solver,
                   "a solver instead of the scenario's: native | eiquadprog | proxqp | qpoases");
+  run->add_option("--plant", runOpt.plant, "a plant instead of the scenario's: aba | mujoco");
   run->add_option(
       "--dump-at", runOpt.dumpAt,
       "write the problems of the tick at this time (s) to OUT/problems/t=TIME/ for `hqp solve`; repeatable");

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 
 #include "hqp/sim/mujoco-plant.hpp"
 
@@ -184,17 +185,22 @@ std::filesystem::path writeUrdf(const std::string& file, const std::string& text
   return path;
 }
 
+// A floating box of mass m (kg) and edge lengths a x b x c (m), its inertia the solid box's.
+RobotModel floatingBox(const std::string& file, double m, double a, double b, double c) {
+  std::ostringstream os;
+  os << "<robot name=\"box\"><link name=\"box\"><inertial><mass value=\"" << m << "\"/><inertia ixx=\""
+     << m * (b * b + c * c) / 12 << "\" iyy=\"" << m * (a * a + c * c) / 12 << "\" izz=\"" << m * (a * a + b * b) / 12
+     << "\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial><collision><geometry><box size=\"" << a << ' ' << b << ' ' << c
+     << "\"/></geometry></collision></link></robot>";
+  UrdfOptions o;
+  o.floatingBase = true;
+  return RobotModel::fromUrdf(writeUrdf(file, os.str()).string(), o);
+}
+
 TEST(MujocoPlant, ADroppedBoxComesToRestOnTheFloor) {
   // A floating 0.4 x 0.3 x 0.2 m box of 2 kg, let go tilted and spinning
   // 0.5 m above the floor: it falls, lands on a face and stops there.
-  const auto path = writeUrdf("box.urdf", R"(<robot name="box">
-  <link name="box"><inertial><mass value="2"/>
-    <inertia ixx="0.0217" iyy="0.0333" izz="0.0417" ixy="0" ixz="0" iyz="0"/></inertial>
-    <collision><geometry><box size="0.4 0.3 0.2"/></geometry></collision></link>
-</robot>)");
-  UrdfOptions o;
-  o.floatingBase = true;
-  const RobotModel r = RobotModel::fromUrdf(path.string(), o);
+  const RobotModel r = floatingBox("box.urdf", 2.0, 0.4, 0.3, 0.2);
   ASSERT_EQ(r.nv(), 6);
   Eigen::VectorXd q(7), v(6);
   const Eigen::Quaterniond Q(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 0).normalized()));
@@ -219,6 +225,29 @@ TEST(MujocoPlant, ADroppedBoxComesToRestOnTheFloor) {
   const Eigen::Quaterniond R(plant.q()[6], plant.q()[3], plant.q()[4], plant.q()[5]);
   EXPECT_GT(std::abs((R * Eigen::Vector3d::UnitZ()).z()), 0.999);  // flat
   EXPECT_LT(plant.a().norm(), 1e-2);
+}
+
+TEST(MujocoPlant, AMovingObstaclePushesTheBoxAlong) {
+  // A sphere moving along x through where a box rests pushes it: the
+  // obstacle follows its motion and the box collides with it.
+  const RobotModel r = floatingBox("box2.urdf", 1.0, 0.2, 0.2, 0.2);
+  Eigen::VectorXd q(7);
+  q << 0, 0, 0.1, 0, 0, 0, 1;
+  auto ball = std::make_shared<Obstacle>(Obstacle::sphere("ball", 0.1));
+  ball->setPose(Eigen::Vector3d(-0.5, 0, 0.1));
+  ball->setMove(Eigen::Vector3d(0.6, 0, 0), 0.2, 1.0);  // ends at x = 0.1: its surface at 0.2
+  MujocoSettings ms;
+  ms.obstacles = {ball};
+  MujocoPlant plant(r, q, Eigen::VectorXd::Zero(6), PlantSettings{1e-3}, ms);
+  for (int k = 0; k < 2000; ++k) ASSERT_TRUE(plant.step(Eigen::VectorXd::Zero(6)));
+  EXPECT_GT(plant.q()[0], 0.25);         // pushed ahead of the ball's surface
+  EXPECT_NEAR(plant.q()[2], 0.1, 5e-3);  // still on the floor
+  const mjData* d = plant.data();
+  EXPECT_NEAR(d->mocap_pos[0], ball->position(plant.time() - 1e-3)[0], 1e-12);
+  // Without the obstacle it stays where it was.
+  MujocoPlant still(r, q, Eigen::VectorXd::Zero(6), PlantSettings{1e-3});
+  for (int k = 0; k < 2000; ++k) ASSERT_TRUE(still.step(Eigen::VectorXd::Zero(6)));
+  EXPECT_NEAR(still.q()[0], 0.0, 1e-6);
 }
 
 TEST(MujocoPlant, RefusesBadSettingsAndHolds) {

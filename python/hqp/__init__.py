@@ -33,7 +33,7 @@ def _to_text(value):
 
 
 def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False, duration=0.0, progress=False,
-                 plots=False, no_joint_bounds=False, dump_at=(), solver=None):
+                 plots=False, no_joint_bounds=False, dump_at=(), solver=None, plant=None):
     """Runs a scenario and returns (log, summary).
 
     scenario: a path to a scenario file (YAML, see the README), or a dict
@@ -43,7 +43,8 @@ def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False
     dq1.., tau1.., beta_<task>, err_<task>, ...) to a numpy array; summary is
     summary.json as a dict. plots=True also writes the PNGs (hqp.plot).
     no_joint_bounds turns the URDF's joint bounds off. solver: a solver name
-    instead of the scenario's. dump_at: times (s)
+    instead of the scenario's. plant: 'aba' or 'mujoco' instead of the
+    scenario's. dump_at: times (s)
     whose tick's problems are written to out_dir/problems/t=TIME/ (files
     for `hqp solve` and hqp.readProblemFile). A dict is checked as
     a file is (no temporary file is written). Raises hqp.ScenarioError (a
@@ -63,6 +64,7 @@ def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False
     opt.progress = progress
     opt.dumpAt = [float(t) for t in dump_at]
     opt.solver = solver or ""
+    opt.plant = plant or ""
     if isinstance(scenario, dict):
         _runScenarioText(_to_text(scenario), "<scenario dict>", opt)
     else:

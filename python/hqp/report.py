@@ -45,10 +45,12 @@ def plots(out, name):
     return sorted(f for f in os.listdir(d) if f.endswith(".png")) if os.path.isdir(d) else []
 
 
-def write_report(out):
+def paper_rows(out, suffix=""):
+    """The table rows and details of the paper's runs DIR/<scenario><suffix>..."""
     rows, details = [], []
     for name in SCENARIOS:
-        w, wo = load(os.path.join(out, name)), load(os.path.join(out, name + "_no_transition"))
+        run = name + suffix
+        w, wo = load(os.path.join(out, run)), load(os.path.join(out, run + "_no_transition"))
         if w is None:
             continue
         peak_q1 = w["peak_joint_deg"][0]
@@ -58,9 +60,14 @@ def write_report(out):
         dist = "–"
         if w.get("min_obstacle_distance_m") is not None:
             dist = f"{100 * w['min_obstacle_distance_m']:.1f} cm (d_ref {100 * w['obstacle_d_ref_m']:.0f} cm)"
-            na = load(os.path.join(out, name + "_no_avoidance"))
+            na = load(os.path.join(out, run + "_no_avoidance"))
             if na:
                 hit = "collision" if na["min_obstacle_distance_m"] < 0 else "no collision"
+                contact = na.get("mujoco_obstacle_contact")
+                if contact is not None:  # on the controller's model; MuJoCo's meshes say whether they touched
+                    hit = "on the controller's collision model; MuJoCo: " + (
+                        f"contact in {contact['ticks']} ticks, deepest {1000 * contact['max_penetration_m']:.1f} mm"
+                        if contact["ticks"] else "no contact")
                 dist += f"; without the task {100 * na['min_obstacle_distance_m']:.1f} cm ({hit})"
         step = f"{fmt(w['max_torque_step'])} vs {fmt(wo['max_torque_step']) if wo else '–'} N·m"
         step += f" ({ratio(w['max_torque_step'], wo['max_torque_step'] if wo else None)} smaller)"
@@ -69,14 +76,45 @@ def write_report(out):
         if sto:
             time += f" (without: {sto['median']:.1f} / {sto['p99']:.1f})"
         rows.append(f"| {name} | {peak} | {dist} | {step} | {fmt(w['max_abs_torque'], ' N·m')} | {time} |")
-        rows.append(f"| *paper* | *{PAPER[name]['peak']}* | *{PAPER[name]['distance']}* | *{PAPER[name]['step']}* | | |")
-        figs = " · ".join(f"[{p[:-4]}]({name}/{p})" for p in plots(out, name))
+        if not suffix:
+            rows.append(f"| *paper* | *{PAPER[name]['peak']}* | *{PAPER[name]['distance']}* | *{PAPER[name]['step']}* "
+                        "| | |")
+        figs = " · ".join(f"[{p[:-4]}]({run}/{p})" for p in plots(out, run))
         allocs = w.get("heap_allocations_per_tick")
         details.append(
-            f"- **{name}**: {w['ticks']} ticks at {w['rate_hz']:.0f} Hz, solver {w.get('solver', '?')}, "
-            f"problems solved per tick median {w['solves_per_tick']['median']:.0f} max {w['solves_per_tick']['max']:.0f}, "
-            f"heap allocations per tick {fmt(allocs)}, non-optimal ticks {w.get('non_optimal_ticks', '?')}. "
-            f"Plots: {figs}")
+            f"- **{run}**: {w['ticks']} ticks at {w['rate_hz']:.0f} Hz, solver {w.get('solver', '?')}, "
+            f"plant {w.get('plant', 'aba')}, problems solved per tick median {w['solves_per_tick']['median']:.0f} "
+            f"max {w['solves_per_tick']['max']:.0f}, heap allocations per tick {fmt(allocs)}, "
+            f"non-optimal ticks {w.get('non_optimal_ticks', '?')}. Plots: {figs}")
+    return rows, details
+
+
+def plant_comparison(out):
+    """ABA beside MuJoCo, scenario by scenario: what differs and by how much."""
+    rows = []
+    for name in SCENARIOS:
+        a, m = load(os.path.join(out, name)), load(os.path.join(out, name + "_mujoco"))
+        if a is None or m is None:
+            continue
+        err = lambda j: "; ".join(f"{k} {v:.2g}" for k, v in sorted(j["task_error_rms"].items()))
+        dist = lambda j: "–" if j.get("min_obstacle_distance_m") is None else f"{100 * j['min_obstacle_distance_m']:.1f} cm"
+        rows.append(f"| {name} | {a['peak_joint_deg'][0]:.2f}° / {m['peak_joint_deg'][0]:.2f}° | "
+                    f"{dist(a)} / {dist(m)} | {fmt(a['max_torque_step'])} / {fmt(m['max_torque_step'])} N·m | "
+                    f"{fmt(a['max_abs_torque'])} / {fmt(m['max_abs_torque'])} N·m | {err(a)} / {err(m)} |")
+    return rows
+
+
+TABLE_HEAD = [
+    "| scenario | peak \\|q1\\| (joint limit ±10°) | min obstacle distance | max torque step, with vs without "
+    "transition | max \\|τ\\| | solve time per tick, median / p99 |",
+    "|---|---|---|---|---|---|",
+]
+
+
+def write_report(out):
+    rows, details = paper_rows(out)
+    mj_rows, mj_details = paper_rows(out, "_mujoco")
+    comparison = plant_comparison(out)
     legged = []
     for name in LEGGED:
         w, wo = load(os.path.join(out, name)), load(os.path.join(out, name + "_no_transition"))
@@ -91,7 +129,7 @@ def write_report(out):
                       f"{both('max_contact_force_step_n', 'N')} | {margin:.2g} N | "
                       f"{fmt(w['task_error_rms'].get('com'), ' m', 2)} | {w['non_optimal_ticks']} | "
                       f"{st['median']:.1f} / {st['p99']:.1f} µs | {figs} |")
-    if not rows and not legged:
+    if not rows and not legged and not mj_rows:
         raise SystemExit(f"no runs found in {out}: run `make demo`")
     text = [
         "# hqp: the paper's four experiments on a simulated Panda",
@@ -102,9 +140,7 @@ def write_report(out):
         "transitions and again with the same changes made abruptly (`--no-transition`); the obstacle "
         "scenario also runs without its avoidance task (`--no-avoidance`). Paper figures in italics.",
         "",
-        "| scenario | peak \\|q1\\| (joint limit ±10°) | min obstacle distance | max torque step, with vs without transition "
-        "| max \\|τ\\| | solve time per tick, median / p99 |",
-        "|---|---|---|---|---|---|",
+        *TABLE_HEAD,
         *rows,
         "",
         f"Paper timing: {PAPER_TIME}. Ours: this machine ({platform.machine()}, {platform.system()}), "
@@ -117,6 +153,35 @@ def write_report(out):
         *details,
         "",
     ]
+    if mj_rows:
+        text += [
+            "## The same experiments on MuJoCo",
+            "",
+            f"MuJoCo ({(load(os.path.join(out, SCENARIOS[0] + '_mujoco')) or {}).get('mujoco_version', '?')}) as "
+            "the plant (`--plant mujoco`): its model of the same URDF (collision meshes, the URDF's joint damping, "
+            "joint limits as constraints, the obstacles as geoms the arm collides with), stepped at 2 kHz with "
+            "the commanded torques through motors at the effort limits. The controller is unchanged: it was "
+            "not written against this model.",
+            "",
+            *TABLE_HEAD,
+            *mj_rows,
+            "",
+            "ABA / MuJoCo, scenario by scenario (with transitions):",
+            "",
+            "| scenario | peak \\|q1\\| | min obstacle distance | max torque step | max \\|τ\\| | task error rms |",
+            "|---|---|---|---|---|---|",
+            *comparison,
+            "",
+            "Where they differ: MuJoCo applies the URDF's joint damping (0.003 N·m·s/rad), which the "
+            "controller's model (and the ABA plant) leaves out; on the light wrist joints that is a few "
+            "hundredths of a rad/s² at the speeds of these runs, and the end effector's error grows "
+            "accordingly. The obstacle distance is measured on the controller's collision model (spheres and "
+            "cylinders); MuJoCo's arm is its meshes, slimmer than those: MuJoCo's own contacts with the "
+            "obstacle are counted beside it.",
+            "",
+            *mj_details,
+            "",
+        ]
     if legged:
         text += [
             "## Beyond the paper: a foot lifted and put back",

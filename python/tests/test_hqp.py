@@ -601,16 +601,20 @@ def test_obstacle_distance_and_task_through_python():
         hqp.CollisionModel(robot, ["panda_link42"])
 
 
-def test_in_memory_scenario_runs_and_bad_ones_name_the_field(tmp_path):
-    scenario = {
-        "name": "tiny", "robot": "panda", "rate_hz": 1000, "duration": 0.2,
+def tiny_scenario(duration, **more):
+    """A Panda moving its hand 5 cm in y over the run, above its posture."""
+    return {
+        "name": "tiny", "robot": "panda", "rate_hz": 1000, "duration": duration,
         "initial_q_deg": [0, -45, 0, -135, 0, 90, 45],
         "tasks": [{"name": "ee", "type": "frame", "frame": "panda_hand_tcp",
-                   "motion": {"offset_m": [0, 0.05, 0], "start": 0.0, "duration": 0.2}},
+                   "motion": {"offset_m": [0, 0.05, 0], "start": 0.0, "duration": min(duration, 0.4)}},
                   {"name": "posture", "type": "joints"}],
-        "stack": [["ee"], ["posture"]],
-        "obstacles": [{"name": "ball", "shape": "sphere", "radius_m": 0.05, "position_m": [-0.6, 0, 0.55]}],
-    }
+        "stack": [["ee"], ["posture"]], **more}
+
+
+def test_in_memory_scenario_runs_and_bad_ones_name_the_field(tmp_path):
+    scenario = tiny_scenario(0.2, **{
+        "obstacles": [{"name": "ball", "shape": "sphere", "radius_m": 0.05, "position_m": [-0.6, 0, 0.55]}]})
     log, summary = hqp.run_scenario(scenario, out_dir=str(tmp_path / "ok"))
     assert summary["ticks"] == 200 and log["time"].shape == (200,)
     assert summary["min_obstacle_distance_m"] > 0.2 and summary["non_optimal_ticks"] == 0
@@ -634,6 +638,38 @@ def test_in_memory_scenario_runs_and_bad_ones_name_the_field(tmp_path):
     scenario["obstacles"][0]["shape"] = "cone"
     with pytest.raises(hqp.ScenarioError, match="obstacles\\[0\\].shape: unknown shape 'cone'"):
         hqp.run_scenario(scenario, out_dir=str(tmp_path / "bad"))
+
+
+def test_scenarios_run_on_mujoco_and_its_keys_are_checked(tmp_path):
+    scenario = tiny_scenario(0.5, plant="mujoco", mujoco={"substeps": 2, "integrator": "implicitfast", "floor": True})
+    log, summary = hqp.run_scenario(scenario, out_dir=str(tmp_path / "mj"))
+    assert summary["plant"] == "mujoco" and summary["mujoco_version"] == hqp.MujocoPlant.version()
+    assert summary["ticks"] == 500 and summary["non_optimal_ticks"] == 0
+    # The same run on the ABA plant: the end effector tracks on both, the joints end close.
+    on_aba = {k: v for k, v in scenario.items() if k != "mujoco"} | {"plant": "aba"}
+    aba_log, aba = hqp.run_scenario(on_aba, out_dir=str(tmp_path / "aba"))
+    assert aba["plant"] == "aba" and "mujoco_version" not in aba
+    assert summary["task_error_rms"]["ee"] < 2e-3 and aba["task_error_rms"]["ee"] < 2e-3
+    q_end = np.array([log[f"q{i}"][-1] for i in range(1, 8)])
+    q_aba = np.array([aba_log[f"q{i}"][-1] for i in range(1, 8)])
+    assert np.abs(q_end - q_aba).max() < 0.05
+    # The option overrides the file; bad values and misplaced keys name the field.
+    _, over = hqp.run_scenario(scenario, out_dir=str(tmp_path / "over"), plant="aba", duration=0.05)
+    assert over["plant"] == "aba"
+    with pytest.raises(hqp.ScenarioError, match="plant: 'bullet': expected aba or mujoco"):
+        hqp.run_scenario(dict(scenario, plant="bullet"), out_dir=str(tmp_path / "b1"))
+    with pytest.raises(hqp.ScenarioError, match="mujoco.substeps: must be a whole number"):
+        hqp.run_scenario(dict(scenario, mujoco={"substeps": 0.5}), out_dir=str(tmp_path / "b2"))
+    with pytest.raises(hqp.ScenarioError, match="mujoco.integrator: 'verlet'"):
+        hqp.run_scenario(dict(scenario, mujoco={"integrator": "verlet"}), out_dir=str(tmp_path / "b3"))
+    with pytest.raises(hqp.ScenarioError, match="mujoco.floor_friction: must be finite and > 0"):
+        hqp.run_scenario(dict(scenario, mujoco={"floor_friction": 0}), out_dir=str(tmp_path / "b4"))
+    with pytest.raises(hqp.ScenarioError, match="did you mean 'substeps'"):
+        hqp.run_scenario(dict(scenario, mujoco={"substep": 2}), out_dir=str(tmp_path / "b5"))
+    with pytest.raises(hqp.ScenarioError, match="applies to `plant: mujoco` only"):
+        hqp.run_scenario(dict(scenario, plant="aba"), out_dir=str(tmp_path / "b6"))
+    with pytest.raises(ValueError, match="--plant ode: expected aba or mujoco"):
+        hqp.run_scenario(scenario, out_dir=str(tmp_path / "b7"), plant="ode")
 
 
 def test_type_stubs_are_generated_with_the_module():

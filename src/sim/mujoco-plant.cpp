@@ -145,6 +145,8 @@ struct MujocoPlant::Impl {
   std::vector<Joint> joints;
   std::vector<int> actuatorDof;  // per actuator: its index in v
   std::vector<std::string> dropped;
+  std::vector<int> mocap;          // per obstacle: its mocap index
+  std::vector<char> obstacleGeom;  // per geom: whether it is an obstacle's
   // The state before a step, restored when it diverges.
   std::vector<double> qpos0, qvel0, act0, warm0;
   double time0 = 0.0;
@@ -257,6 +259,35 @@ MujocoPlant::MujocoPlant(RobotModel robot, const Eigen::VectorXd& q0, const Eige
     floor->contype = 1;
     floor->conaffinity = 2;
   }
+  for (const auto& o : m_.obstacles) {
+    if (!o) fail("an obstacle is null");
+    mjsBody* b = mjs_addBody(world, nullptr);
+    mjs_setName(b->element, ("obstacle_" + o->name()).c_str());
+    b->mocap = 1;
+    mjsGeom* g = mjs_addGeom(b, nullptr);
+    mjs_setName(g->element, o->name().c_str());
+    switch (o->shape()) {
+      case ObstacleShape::Sphere:
+        g->type = mjGEOM_SPHERE;
+        g->size[0] = o->radius();
+        break;
+      case ObstacleShape::Capsule:
+        g->type = mjGEOM_CAPSULE;
+        g->size[0] = o->radius();
+        g->size[1] = 0.5 * o->length();
+        break;
+      case ObstacleShape::Box:
+        g->type = mjGEOM_BOX;
+        for (int k = 0; k < 3; ++k) g->size[k] = 0.5 * o->size()[k];
+        break;
+    }
+    g->contype = 1;
+    g->conaffinity = 2;
+    g->rgba[0] = 0.8f;
+    g->rgba[1] = 0.3f;
+    g->rgba[2] = 0.2f;
+    g->rgba[3] = 1.0f;
+  }
   // Motors on the actuated joints, in the order of v.
   for (const JointInfo& j : pinJoints) {
     if (j.nv != 1) continue;
@@ -301,18 +332,55 @@ MujocoPlant::MujocoPlant(RobotModel robot, const Eigen::VectorXd& q0, const Eige
   if (I.m->nv != robot_.nv())
     fail("MuJoCo's model has " + std::to_string(I.m->nv) + " degrees of freedom, the robot's " +
          std::to_string(robot_.nv()));
+  for (const auto& o : m_.obstacles) {
+    const int b = mj_name2id(I.m, mjOBJ_BODY, ("obstacle_" + o->name()).c_str());
+    if (b < 0 || I.m->body_mocapid[b] < 0) fail("obstacle '" + o->name() + "' is not a mocap body (a name twice?)");
+    I.mocap.push_back(I.m->body_mocapid[b]);
+  }
+  I.obstacleGeom.assign(I.m->ngeom, 0);
+  for (const auto& o : m_.obstacles)
+    I.obstacleGeom[I.m->body_geomadr[mj_name2id(I.m, mjOBJ_BODY, ("obstacle_" + o->name()).c_str())]] = 1;
   I.qpos0.resize(I.m->nq);
   I.qvel0.resize(I.m->nv);
   I.act0.resize(I.m->na);
   I.warm0.resize(I.m->nv);
   toMujoco(q_, v_, I.d->qpos, I.d->qvel);
+  placeObstacles(0.0);
   mj_forward(I.m, I.d);
+}
+
+void MujocoPlant::placeObstacles(double t) {
+  Impl& I = *impl_;
+  for (std::size_t i = 0; i < I.mocap.size(); ++i) {
+    const Obstacle& o = *m_.obstacles[i];
+    const Eigen::Vector3d p = o.position(t);
+    const Eigen::Quaterniond Q(o.rotation());
+    double* pos = I.d->mocap_pos + 3 * I.mocap[i];
+    double* quat = I.d->mocap_quat + 4 * I.mocap[i];
+    for (int k = 0; k < 3; ++k) pos[k] = p[k];
+    quat[0] = Q.w();
+    quat[1] = Q.x();
+    quat[2] = Q.y();
+    quat[3] = Q.z();
+  }
 }
 
 MujocoPlant::~MujocoPlant() = default;
 
 const mjModel_* MujocoPlant::model() const { return impl_->m; }
 const mjData_* MujocoPlant::data() const { return impl_->d; }
+
+double MujocoPlant::obstacleContact() const {
+  const Impl& I = *impl_;
+  double deepest = -1.0;
+  for (int i = 0; i < I.d->ncon; ++i) {
+    const mjContact& c = I.d->contact[i];
+    if (I.obstacleGeom[c.geom[0]] || I.obstacleGeom[c.geom[1]]) deepest = std::max(deepest, std::max(0.0, -c.dist));
+  }
+  return deepest;
+}
+
+const std::vector<std::string>& MujocoPlant::droppedMeshes() const { return impl_->dropped; }
 
 int MujocoPlant::bodyId(const std::string& link) const { return mj_name2id(impl_->m, mjOBJ_BODY, link.c_str()); }
 
@@ -379,7 +447,10 @@ bool MujocoPlant::step(const Eigen::Ref<const Eigen::VectorXd>& tau) {
   std::copy(d->qacc_warmstart, d->qacc_warmstart + m->nv, I.warm0.begin());
   I.time0 = d->time;
   for (std::size_t i = 0; i < I.actuatorDof.size(); ++i) d->ctrl[i] = tau_[I.actuatorDof[i]];
-  for (int k = 0; k < m_.substeps; ++k) mj_step(m, d);
+  for (int k = 0; k < m_.substeps; ++k) {
+    placeObstacles(t_ + k * m->opt.timestep);
+    mj_step(m, d);
+  }
   bool finite = true;
   for (int i = 0; i < m->nq && finite; ++i) finite = std::isfinite(d->qpos[i]);
   for (int i = 0; i < m->nv && finite; ++i) finite = std::isfinite(d->qvel[i]) && std::isfinite(d->qacc[i]);

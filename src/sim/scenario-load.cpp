@@ -447,9 +447,26 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
   }
   if (!root.IsMap()) throw ScenarioError(path + ": expected a mapping at the top level");
   doc.only(root, "",
-           {"name", "robot", "rate_hz", "duration", "initial_q_deg", "solver", "damping", "soft_hold", "formulation",
-            "tasks", "stack", "joint_limits", "joint_bounds", "obstacles", "obstacle_avoidance", "contacts",
-            "force_regularization", "transitions"});
+           {"name",
+            "robot",
+            "rate_hz",
+            "duration",
+            "initial_q_deg",
+            "solver",
+            "damping",
+            "soft_hold",
+            "formulation",
+            "tasks",
+            "stack",
+            "joint_limits",
+            "joint_bounds",
+            "obstacles",
+            "obstacle_avoidance",
+            "contacts",
+            "force_regularization",
+            "transitions",
+            "plant",
+            "mujoco"});
 
   const std::string scenarioName = doc.get<std::string>(root, "name", std::filesystem::path(path).stem().string(), "");
   const std::string robotName = doc.as<std::string>(doc.req(root, "robot", ""), "robot");
@@ -523,6 +540,32 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
   } catch (const std::invalid_argument& e) {
     if (!opt.solver.empty()) throw ScenarioError(path + ": --solver " + opt.solver + ": " + e.what());
     doc.fail(root["solver"], "solver", e.what());
+  }
+  sc.plant = opt.plant.empty() ? doc.get<std::string>(root, "plant", "aba", "") : opt.plant;
+  if (sc.plant != "aba" && sc.plant != "mujoco") {
+    if (!opt.plant.empty()) throw ScenarioError(path + ": --plant " + opt.plant + ": expected aba or mujoco");
+    doc.fail(root["plant"], "plant", "'" + sc.plant + "': expected aba or mujoco");
+  }
+  if (const YAML::Node mj = root["mujoco"]) {
+    doc.only(mj, "mujoco", {"substeps", "integrator", "floor", "floor_friction", "self_collision"});
+    MujocoSettings& ms = sc.mujoco;
+    const double substeps = doc.num(mj, "substeps", ms.substeps, "mujoco");
+    if (!(substeps >= 1 && substeps <= 1000) || substeps != std::floor(substeps))
+      doc.fail(mj["substeps"], "mujoco.substeps", "must be a whole number in [1, 1000]");
+    ms.substeps = static_cast<int>(substeps);
+    ms.integrator = doc.get<std::string>(mj, "integrator", ms.integrator, "mujoco");
+    if (ms.integrator != "euler" && ms.integrator != "rk4" && ms.integrator != "implicit" &&
+        ms.integrator != "implicitfast")
+      doc.fail(mj["integrator"], "mujoco.integrator",
+               "'" + ms.integrator + "': expected euler, rk4, implicit or implicitfast");
+    ms.floor = doc.get<bool>(mj, "floor", ms.floor, "mujoco");
+    ms.floorFriction = doc.num(mj, "floor_friction", ms.floorFriction, "mujoco");
+    if (!(ms.floorFriction > 0) || !std::isfinite(ms.floorFriction))
+      doc.fail(mj["floor_friction"], "mujoco.floor_friction", "must be finite and > 0");
+    ms.selfCollision = doc.get<bool>(mj, "self_collision", ms.selfCollision, "mujoco");
+    // The file's own plant (an option may choose another for this run).
+    if (doc.get<std::string>(root, "plant", "aba", "") != "mujoco")
+      doc.fail(mj, "mujoco", "applies to `plant: mujoco` only");
   }
   const std::string formulation = doc.get<std::string>(root, "formulation", "inverse_dynamics", "");
   if (formulation != "inverse_dynamics")

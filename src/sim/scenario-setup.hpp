@@ -13,6 +13,7 @@
 
 #include "hqp/formulations/inverse-dynamics.hpp"
 #include "hqp/robot/collision.hpp"
+#include "hqp/sim/mujoco-plant.hpp"
 #include "hqp/sim/scenario.hpp"
 #include "hqp/tasks/center-of-mass-task.hpp"
 #include "hqp/tasks/frame-task.hpp"
@@ -114,7 +115,9 @@ struct Scenario {
   std::vector<JointInfo> joints;
   double rate = 0.0, dt = 0.0, duration = 0.0;
   Eigen::VectorXd angles0, q0;  // the start: joint coordinates (RobotModel::anglesOf, rad) and q
-  IdSettings settings;          // settings.contacts: where the world pushes (held by the plant from the start)
+  IdSettings settings;          // settings.contacts: where the world pushes (held by the ABA plant from the start)
+  std::string plant = "aba";    // "aba" or "mujoco"
+  MujocoSettings mujoco;        // plant "mujoco": its settings (obstacles added by the runner)
   std::unique_ptr<InverseDynamics> controller;
   std::vector<TaskEntry> tasks;            // as the file lists them
   std::vector<std::shared_ptr<Task>> top;  // the avoidance tasks' level (joint limits, obstacles)

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "hqp/diagnostics/percentile.hpp"
+#include "hqp/sim/mujoco-plant.hpp"
 #include "hqp/sim/plant.hpp"
 #include "scenario-setup.hpp"
 
@@ -58,6 +59,8 @@ struct Totals {
   double maxForceStep = 0.0;
   double placementOffset = 0.0;  // m: how far a placed contact was from where it was lifted
   int placements = 0;
+  long obstacleContactTicks = 0;     // MuJoCo: ticks with a contact between the robot and an obstacle
+  double obstaclePenetration = 0.0;  // m: their deepest penetration
 };
 
 // Every frame task starts at the pose of q0, a centre-of-mass task at q0's
@@ -206,6 +209,13 @@ void writeSummary(const Scenario& sc, const RunOptions& opt, const Totals& tot) 
   js["ticks"] = sum.ticks;
   js["transition"] = !opt.noTransition;
   js["solver"] = sc.solver;
+  js["plant"] = sc.plant;
+  if (sc.plant == "mujoco") {
+    js["mujoco_version"] = MujocoPlant::version();
+    if (!sc.obstacles.list.empty())
+      js["mujoco_obstacle_contact"] = {{"ticks", tot.obstacleContactTicks},
+                                       {"max_penetration_m", tot.obstaclePenetration}};
+  }
   js["max_torque_step"] = sum.maxTorqueStep;
   js["max_abs_torque"] = sum.maxAbsTorque;
   js["peak_joint_deg"] = std::vector<double>(tot.peak.data(), tot.peak.data() + tot.peak.size());
@@ -287,12 +297,30 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
   const double rate = sc.rate, dt = sc.dt;
   InverseDynamics& id = *sc.controller;
   const TransitionStack& stack = id.transitions();
-  AbaPlant plant(robot, sc.q0, Eigen::VectorXd::Zero(nv), PlantSettings{dt});
-  // The world holds every contact from the start, lets go of one once the
-  // controller has shed its load (γ = 0) and holds it again, where it is,
-  // when a placement gives it load (γ > 0): the plant has no ground.
+  // The ABA plant has no ground: the world holds every contact from the
+  // start, lets go of one once the controller has shed its load (γ = 0) and
+  // holds it again, where it is, when a placement gives it load (γ > 0).
+  // MuJoCo's robot stands on its floor and meets the obstacles.
+  std::unique_ptr<Plant> plantOwner;
+  const bool holds = sc.plant == "aba";
+  if (holds) {
+    plantOwner = std::make_unique<AbaPlant>(robot, sc.q0, Eigen::VectorXd::Zero(nv), PlantSettings{dt});
+  } else {
+    MujocoSettings ms = sc.mujoco;
+    ms.obstacles.assign(sc.obstacles.list.begin(), sc.obstacles.list.end());
+    try {
+      plantOwner = std::make_unique<MujocoPlant>(robot, sc.q0, Eigen::VectorXd::Zero(nv), PlantSettings{dt}, ms);
+    } catch (const std::invalid_argument& e) {
+      throw RunError(path + ": plant mujoco: " + e.what());
+    }
+    for (const std::string& f : static_cast<const MujocoPlant&>(*plantOwner).droppedMeshes())
+      std::fprintf(stderr, "%s: MuJoCo cannot read the collision mesh '%s': left out of its model\n", path.c_str(),
+                   f.c_str());
+  }
+  Plant& plant = *plantOwner;
   const std::vector<ContactSettings>& contacts = sc.settings.contacts;
-  for (const ContactSettings& c : contacts) plant.hold(c.frame, c.surface);
+  if (holds)
+    for (const ContactSettings& c : contacts) plant.hold(c.frame, c.surface);
   std::vector<Eigen::Vector3d> releasedAt(contacts.size(), Eigen::Vector3d::Zero());
   Eigen::MatrixXd Jcom(3, nv);
   setStartPoses(sc);
@@ -420,7 +448,7 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
       csv << ',' << dist;
     }
     csv << ',' << us << ',' << stack.hqpSolves() << ',' << toString(st) << '\n';
-    for (std::size_t c = 0; c < contacts.size(); ++c) {  // the world lets go, or takes hold again
+    for (std::size_t c = 0; c < contacts.size() && holds; ++c) {  // the world lets go, or takes hold again
       const bool loaded = id.contacts().activation(static_cast<int>(c)) > 0.0;
       const Eigen::Vector3d at = robot.framePose(id.data(), id.contacts().frame(static_cast<int>(c))).translation;
       if (plant.held(contacts[c].frame) && !loaded) {
@@ -433,6 +461,13 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
       }
     }
     if (!plant.step(tau)) throw RunError(path + ": the simulation diverged at t = " + std::to_string(t) + " s");
+    if (!holds && !sc.obstacles.list.empty()) {
+      const double pen = static_cast<const MujocoPlant&>(plant).obstacleContact();
+      if (pen >= 0.0) {
+        ++tot.obstacleContactTicks;
+        tot.obstaclePenetration = std::max(tot.obstaclePenetration, pen);
+      }
+    }
     if (opt.progress && k % static_cast<long>(rate) == 0)
       std::printf("  %s t = %5.2f s  max|tau| %7.2f N m  solve %6.1f us\n", sc.name.c_str(), t,
                   tau.cwiseAbs().maxCoeff(), us);

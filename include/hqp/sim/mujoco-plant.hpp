@@ -5,7 +5,8 @@
 // fixed at the same value, a free joint on the root body of a floating-base
 // robot, a motor per actuated joint (gear 1, control range ± the URDF effort
 // limit when torques saturate), an optional floor. One control step is
-// `substeps` MuJoCo steps with the command held. The state is handed over in
+// `substeps` MuJoCo steps with the command held, the obstacles moved to
+// where they are at the start of each. The state is handed over in
 // Pinocchio's conventions: q with the base quaternion (x, y, z, w) and a
 // continuous joint as (cos θ, sin θ), v with the base's linear velocity in
 // its own frame (MuJoCo's free joint: world frame), joints matched by name.
@@ -13,7 +14,9 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "hqp/robot/collision.hpp"
 #include "hqp/sim/plant.hpp"
 
 struct mjModel_;
@@ -27,6 +30,9 @@ struct MujocoSettings {
   bool floor = true;                        ///< a plane at z = 0
   double floorFriction = 1.0;               ///< sliding friction of the floor's contacts
   bool selfCollision = false;               ///< contacts between the robot's own bodies
+  /// Obstacles as MuJoCo geoms the robot collides with, each on a mocap
+  /// body that follows its motion (Obstacle::position(t), its rotation).
+  std::vector<std::shared_ptr<const Obstacle>> obstacles;
 };
 
 class MujocoPlant : public Plant {
@@ -58,8 +64,15 @@ class MujocoPlant : public Plant {
   int bodyId(const std::string& link) const;
   /// MuJoCo's version string (mj_versionString()).
   static std::string version();
+  /// The deepest penetration (m, >= 0) of a contact between the robot and
+  /// an obstacle in the last step (after its last substep), or −1 without any.
+  double obstacleContact() const;
+  /// Collision meshes of the URDF MuJoCo cannot read (not STL, OBJ or MSH),
+  /// left out of its model: those links collide with nothing.
+  const std::vector<std::string>& droppedMeshes() const;
 
  private:
+  void placeObstacles(double t);
   struct Impl;
   std::unique_ptr<Impl> impl_;
   MujocoSettings m_;

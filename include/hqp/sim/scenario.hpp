@@ -45,6 +45,8 @@ struct RunOptions {
   bool noJointBounds = false;
   /// A solver name instead of the file's `solver` (empty: the file's).
   std::string solver;
+  /// A plant instead of the file's `plant`: "aba" or "mujoco" (empty: the file's).
+  std::string plant;
   bool progress = true;   ///< a line on stdout every simulated second
   double duration = 0.0;  ///< > 0: simulate only this long (s), e.g. short test runs
   /// Simulated times (s) whose tick's problems are written, as hqp-problem/1
