@@ -218,7 +218,7 @@ if(HQP_BUILD_PYTHON)
   python/src/transitions-module.cpp python/src/avoidance-module.cpp)
   target_link_libraries(_hqp PRIVATE hqp_formulations hqp_sim hqp_mujoco hqp_io hqp_backends hqp_transitions hqp_scenario)
   set_target_properties(_hqp PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/hqp)
-  foreach(py __init__.py plot.py report.py bench.py)
+  foreach(py __init__.py plot.py report.py bench.py video.py)
     configure_file(python/hqp/${py} ${CMAKE_BINARY_DIR}/python/hqp/${py} COPYONLY)
   endforeach()
   # Type stubs for editors and type checkers, generated from the module's signatures and docstrings.

@@ -8,7 +8,8 @@ VENV       := .venv
 PYTHON     := $(VENV)/bin/python
 PIP_STAMP  := $(VENV)/.requirements-installed
 APT_PKGS   := libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev \
-              nlohmann-json3-dev libcli11-dev ccache cmake ninja-build
+              nlohmann-json3-dev libcli11-dev ccache cmake ninja-build \
+              libegl1 libegl-mesa0 libgl1-mesa-dri
 CMAKE      := cmake
 # ccache: paths relative to the checkout, so a fresh clone (CI) reuses the cache.
 export CCACHE_BASEDIR   := $(CURDIR)
@@ -194,14 +195,15 @@ fuzz: $(FUZZ_DIR)/build.ninja
 # The reach demo, then the paper's four experiments (DESIGN.md §5), each with
 # and without transitions (the obstacle one also without its avoidance task),
 # their plots, and out/report.md beside the paper's figures; the paper's four
-# again with MuJoCo as the plant (out/<scenario>_mujoco...).
+# again with MuJoCo as the plant (out/<scenario>_mujoco...). The runs with
+# transitions are also rendered to a video (hqp.video) and a still.
 DEMO_SCENARIOS := joint_limit singularity obstacle swap talos_lift_foot go2_lift_leg
 DEMO_MUJOCO    := joint_limit singularity obstacle swap
 demo: build
 	$(BUILD_DIR)/bin/hqp demo --out out/demo
 	@for s in $(DEMO_SCENARIOS); do \
 	  echo "== scenario $$s: with transitions, then without"; \
-	  $(BUILD_DIR)/bin/hqp run $$s --out out/$$s --no-plots && \
+	  $(BUILD_DIR)/bin/hqp run $$s --out out/$$s && \
 	  $(BUILD_DIR)/bin/hqp run $$s --out out/$${s}_no_transition --no-transition --no-plots || exit 1; \
 	  extra=""; \
 	  if [ $$s = obstacle ]; then \
@@ -212,7 +214,7 @@ demo: build
 	done
 	@for s in $(DEMO_MUJOCO); do \
 	  echo "== scenario $$s on MuJoCo: with transitions, then without"; \
-	  $(BUILD_DIR)/bin/hqp run $$s --plant mujoco --out out/$${s}_mujoco --no-plots && \
+	  $(BUILD_DIR)/bin/hqp run $$s --plant mujoco --out out/$${s}_mujoco && \
 	  $(BUILD_DIR)/bin/hqp run $$s --plant mujoco --out out/$${s}_mujoco_no_transition --no-transition --no-plots || exit 1; \
 	  extra=""; \
 	  if [ $$s = obstacle ]; then \

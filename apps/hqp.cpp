@@ -120,8 +120,12 @@ std::string findScenario(const std::string& arg) {
   return arg;  // the runner reports that it cannot open it
 }
 
-int runRun(const std::string& scenario, hqp::RunOptions opt, bool plots) {
+// The frames a video is rendered from, per simulated second.
+constexpr double kVideoFps = 25.0;
+
+int runRun(const std::string& scenario, hqp::RunOptions opt, bool plots, bool video) {
   const std::string& out = opt.outDir;
+  if (video) opt.videoFps = kVideoFps;
 #ifdef HQP_COUNT_ALLOCATIONS
   CountingProbe probe;
   opt.allocations = &probe;
@@ -161,6 +165,10 @@ int runRun(const std::string& scenario, hqp::RunOptions opt, bool plots) {
     const std::string cmd = std::string("\"") + HQP_PYTHON + "\" -c 'import hqp.plot' 2>/dev/null && \"" + HQP_PYTHON +
                             "\" -m hqp.plot \"" + out + "\"";
     if (std::system(cmd.c_str()) != 0) std::printf("plots skipped: the hqp Python package is not importable\n");
+  }
+  if (video && std::filesystem::exists(out + "/frames.csv")) {  // rendered offscreen by MuJoCo's renderer (hqp.video)
+    const std::string cmd = std::string("\"") + HQP_PYTHON + "\" -m hqp.video \"" + out + "\"";
+    if (std::system(cmd.c_str()) != 0) std::printf("video skipped: hqp.video failed (see above)\n");
   }
   return 0;
 }
@@ -231,7 +239,9 @@ int main(int argc, char** argv) {
   run->add_flag("--no-transition", runOpt.noTransition, "the same changes, abruptly");
   run->add_flag("--no-avoidance", runOpt.noAvoidance, "obstacles only watched: no avoidance task");
   run->add_flag("--no-joint-bounds", runOpt.noJointBounds, "the URDF's joint position and velocity bounds off");
-  run->add_flag("--no-plots", noPlots, "skip the PNG plots");
+  run->add_flag("--no-plots", noPlots, "skip the PNG plots and the video");
+  bool noVideo = false;
+  run->add_flag("--no-video", noVideo, "skip the video (DIR/video.mp4, or video.webp without ffmpeg)");
   run->add_option("--duration", runOpt.duration, "simulate only this long (s; 0: the scenario's duration)");
   run->add_option("--solver", runOpt.solver,
                   "a solver instead of the scenario's: native | eiquadprog | proxqp | qpoases");
@@ -262,9 +272,9 @@ int main(int argc, char** argv) {
     if (*solve) return runSolve(file, solverName, maxIterations, timeBudget, damping, violationSlack, softHold, asJson);
     if (*demo) {
       demoOpt.duration = demoTicks / 2000.0;  // reach.yaml runs at 2 kHz
-      return runRun("reach", demoOpt, !demoNoPlots);
+      return runRun("reach", demoOpt, !demoNoPlots, !demoNoPlots);
     }
-    if (*run) return runRun(scenario, runOpt, !noPlots);
+    if (*run) return runRun(scenario, runOpt, !noPlots, !noPlots && !noVideo);
     if (*bench) {
       const auto results = hqp::bench::runAll(benchQuick, benchFilter, benchAlone);
       std::printf("%s\n", benchJson ? hqp::bench::json(results).c_str() : hqp::bench::table(results).c_str());

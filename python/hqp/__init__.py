@@ -33,7 +33,7 @@ def _to_text(value):
 
 
 def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False, duration=0.0, progress=False,
-                 plots=False, no_joint_bounds=False, dump_at=(), solver=None, plant=None):
+                 plots=False, no_joint_bounds=False, dump_at=(), solver=None, plant=None, video=False):
     """Runs a scenario and returns (log, summary).
 
     scenario: a path to a scenario file (YAML, see the README), or a dict
@@ -44,7 +44,8 @@ def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False
     summary.json as a dict. plots=True also writes the PNGs (hqp.plot).
     no_joint_bounds turns the URDF's joint bounds off. solver: a solver name
     instead of the scenario's. plant: 'aba' or 'mujoco' instead of the
-    scenario's. dump_at: times (s)
+    scenario's. video=True renders the run offscreen with MuJoCo (hqp.video:
+    out_dir/video.mp4, or video.webp without ffmpeg, and still.png). dump_at: times (s)
     whose tick's problems are written to out_dir/problems/t=TIME/ (files
     for `hqp solve` and hqp.readProblemFile). A dict is checked as
     a file is (no temporary file is written). Raises hqp.ScenarioError (a
@@ -65,6 +66,7 @@ def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False
     opt.dumpAt = [float(t) for t in dump_at]
     opt.solver = solver or ""
     opt.plant = plant or ""
+    opt.videoFps = 25.0 if video else 0.0
     if isinstance(scenario, dict):
         _runScenarioText(_to_text(scenario), "<scenario dict>", opt)
     else:
@@ -73,4 +75,8 @@ def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False
 
     if plots:
         _plot.plot_run(out_dir)
+    if video and _os.path.exists(_os.path.join(out_dir, "frames.csv")):
+        from . import video as _video
+
+        _video.render(out_dir, progress=progress)
     return _plot.load(out_dir)

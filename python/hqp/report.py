@@ -45,6 +45,18 @@ def plots(out, name):
     return sorted(f for f in os.listdir(d) if f.endswith(".png")) if os.path.isdir(d) else []
 
 
+def video_links(out, run, still=True):
+    """' · video' and the still (embedded) of a run rendered by hqp.video, or ''."""
+    d = os.path.join(out, run)
+    clip = next((f for f in ("video.mp4", "video.webp") if os.path.exists(os.path.join(d, f))), None)
+    if clip is None:
+        return ""
+    text = f" · [video]({run}/{clip})"
+    if still and os.path.exists(os.path.join(d, "still.png")):
+        text += f"\n\n  ![{run}]({run}/still.png)"
+    return text
+
+
 def paper_rows(out, suffix=""):
     """The table rows and details of the paper's runs DIR/<scenario><suffix>..."""
     rows, details = [], []
@@ -79,7 +91,8 @@ def paper_rows(out, suffix=""):
         if not suffix:
             rows.append(f"| *paper* | *{PAPER[name]['peak']}* | *{PAPER[name]['distance']}* | *{PAPER[name]['step']}* "
                         "| | |")
-        figs = " · ".join(f"[{p[:-4]}]({run}/{p})" for p in plots(out, run))
+        figs = " · ".join(f"[{p[:-4]}]({run}/{p})" for p in plots(out, run) if p != "still.png")
+        figs += video_links(out, run)
         allocs = w.get("heap_allocations_per_tick")
         details.append(
             f"- **{run}**: {w['ticks']} ticks at {w['rate_hz']:.0f} Hz, solver {w.get('solver', '?')}, "
@@ -124,11 +137,13 @@ def write_report(out):
                                   f"({ratio(w[key], wo[key] if wo else None)} smaller)")
         margin = min(c["min_cone_margin_n"] for c in w["contacts"])
         st = w["solve_time_us"]
-        figs = " · ".join(f"[{p[:-4]}]({name}/{p})" for p in plots(out, name))
+        figs = " · ".join(f"[{p[:-4]}]({name}/{p})" for p in plots(out, name) if p != "still.png")
+        figs += video_links(out, name, still=False)
         legged.append(f"| {name} | {w['robot']} | {both('max_torque_step', 'N·m')} | "
                       f"{both('max_contact_force_step_n', 'N')} | {margin:.2g} N | "
                       f"{fmt(w['task_error_rms'].get('com'), ' m', 2)} | {w['non_optimal_ticks']} | "
                       f"{st['median']:.1f} / {st['p99']:.1f} µs | {figs} |")
+    legged_stills = [f"![{n}]({n}/still.png)" for n in LEGGED if os.path.exists(os.path.join(out, n, "still.png"))]
     if not rows and not legged and not mj_rows:
         raise SystemExit(f"no runs found in {out}: run `make demo`")
     text = [
@@ -196,6 +211,8 @@ def write_report(out):
             "margin | centre of mass error (rms) | non-optimal ticks | solve median / p99 | plots |",
             "|---|---|---|---|---|---|---|---|---|",
             *legged,
+            "",
+            " ".join(legged_stills),
             "",
         ]
     path = os.path.join(out, "report.md")

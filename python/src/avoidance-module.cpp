@@ -153,6 +153,8 @@ void bindAvoidance(nb::module_& m) {
       .def_rw("noJointBounds", &RunOptions::noJointBounds)
       .def_rw("solver", &RunOptions::solver, "a solver name instead of the file's (empty: the file's)")
       .def_rw("plant", &RunOptions::plant, "'aba' or 'mujoco' instead of the file's plant (empty: the file's)")
+      .def_rw("videoFps", &RunOptions::videoFps,
+              "> 0: frames per simulated second for a video (outDir/mujoco.xml, outDir/frames.csv; hqp.video)")
       .def_rw("progress", &RunOptions::progress)
       .def_rw("duration", &RunOptions::duration, "> 0: simulate only this long (s)")
       .def_rw("dumpAt", &RunOptions::dumpAt, "times (s) whose tick's problems go to outDir/problems/t=TIME/");

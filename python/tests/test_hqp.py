@@ -672,6 +672,41 @@ def test_scenarios_run_on_mujoco_and_its_keys_are_checked(tmp_path):
         hqp.run_scenario(scenario, out_dir=str(tmp_path / "b7"), plant="ode")
 
 
+def test_a_run_renders_with_the_robot_in_the_picture(tmp_path):
+    from hqp import video
+
+    for plant in ("aba", "mujoco"):
+        out = tmp_path / plant
+        _, summary = hqp.run_scenario(tiny_scenario(0.2, plant=plant), out_dir=str(out), video=True)
+        assert (out / "mujoco.xml").exists() and (out / "still.png").exists()
+        clip = next(p for p in (out / "video.mp4", out / "video.webp") if p.exists())
+        assert clip.stat().st_size > 1000
+        frames = video._read_csv(str(out / "frames.csv"))
+        assert len(frames["time"]) == 5  # 25 per simulated second over 0.2 s
+        # Pixel statistics against the same camera on the empty scene (floor, sky, no robot).
+        with_robot = video.FrameRenderer(str(out), 160, 120)
+        empty = video.FrameRenderer(str(out), 160, 120, show_robot=False)
+        try:
+            a, b = with_robot.frame(2).astype(float), empty.frame(2).astype(float)
+        finally:
+            with_robot.close()
+            empty.close()
+        changed = np.abs(a - b).max(axis=2) > 30
+        assert 0.03 < changed.mean() < 0.6  # the robot covers part of the picture
+        rows, cols = np.nonzero(changed)
+        assert abs(rows.mean() - 60) < 40 and abs(cols.mean() - 80) < 50  # around the middle, where the camera looks
+        # The robot moves: the first and last frames differ where it is.
+        r = video.FrameRenderer(str(out), 160, 120)
+        try:
+            assert np.abs(r.frame(0).astype(float) - r.frame(4).astype(float)).max() > 30
+        finally:
+            r.close()
+    if clip.suffix == ".webp":
+        from PIL import Image
+
+        assert Image.open(clip).n_frames == 5
+
+
 def test_type_stubs_are_generated_with_the_module():
     stub = os.path.join(os.path.dirname(hqp.__file__), "_hqp.pyi")
     text = open(stub).read()

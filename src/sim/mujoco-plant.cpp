@@ -147,6 +147,7 @@ struct MujocoPlant::Impl {
   std::vector<std::string> dropped;
   std::vector<int> mocap;          // per obstacle: its mocap index
   std::vector<char> obstacleGeom;  // per geom: whether it is an obstacle's
+  std::string xml;                 // the compiled spec as MJCF
   // The state before a step, restored when it diverges.
   std::vector<double> qpos0, qvel0, act0, warm0;
   double time0 = 0.0;
@@ -308,6 +309,16 @@ MujocoPlant::MujocoPlant(RobotModel robot, const Eigen::VectorXd& q0, const Eige
   }
   I.m = mj_compile(spec, nullptr);
   if (!I.m) fail("MuJoCo cannot compile '" + robot_.urdfPath() + "': " + mjs_getError(spec));
+  {
+    std::vector<char> buf(1 << 16);
+    int need = mj_saveXMLString(spec, buf.data(), static_cast<int>(buf.size()), err, sizeof err);
+    if (need > 0) {
+      buf.resize(static_cast<std::size_t>(need) + 1);
+      need = mj_saveXMLString(spec, buf.data(), static_cast<int>(buf.size()), err, sizeof err);
+    }
+    if (need != 0) fail(std::string("MuJoCo cannot write its model as MJCF: ") + err);
+    I.xml = buf.data();
+  }
   I.m->opt.timestep = s_.dt / m_.substeps;
   I.m->opt.integrator = integrator;
   I.d = mj_makeData(I.m);
@@ -379,6 +390,11 @@ double MujocoPlant::obstacleContact() const {
   }
   return deepest;
 }
+
+int MujocoPlant::mujocoNq() const { return impl_->m->nq; }
+int MujocoPlant::mujocoNv() const { return impl_->m->nv; }
+
+const std::string& MujocoPlant::modelXml() const { return impl_->xml; }
 
 const std::vector<std::string>& MujocoPlant::droppedMeshes() const { return impl_->dropped; }
 

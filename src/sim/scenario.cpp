@@ -289,6 +289,63 @@ void writeSummary(const Scenario& sc, const RunOptions& opt, const Totals& tot) 
       << js.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
 }
 
+// What a video of the run is rendered from (RunOptions::videoFps): MuJoCo's
+// model (the plant's, or one built to show the ABA plant's state) in
+// mujoco.xml, and per frame the time, qpos and the obstacles' poses in
+// frames.csv. Without a model MuJoCo can build, no frames (a warning).
+class VideoFrames {
+ public:
+  VideoFrames(const Scenario& sc, const Plant& plant, const RunOptions& opt, double dt, const std::string& path)
+      : obstacles_(sc.obstacles.list) {
+    if (!(opt.videoFps > 0)) return;
+    viewer_ = dynamic_cast<const MujocoPlant*>(&plant);
+    if (!viewer_) {
+      MujocoSettings ms;
+      ms.obstacles.assign(obstacles_.begin(), obstacles_.end());
+      try {
+        own_ = std::make_unique<MujocoPlant>(sc.robot, plant.q(), plant.v(), PlantSettings{dt}, ms);
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "%s: no video: %s\n", path.c_str(), e.what());
+        return;
+      }
+      viewer_ = own_.get();
+    }
+    std::ofstream(opt.outDir + "/mujoco.xml") << viewer_->modelXml();
+    out_.open(opt.outDir + "/frames.csv");
+    if (!out_) throw ScenarioError(opt.outDir + "/frames.csv: cannot write");
+    every_ = std::max(1L, std::lround(1.0 / (opt.videoFps * dt)));
+    qpos_.resize(viewer_->mujocoNq());
+    qvel_.resize(viewer_->mujocoNv());
+    out_ << "time";
+    for (std::size_t i = 0; i < qpos_.size(); ++i) out_ << ",qpos" << i;
+    for (const auto& o : obstacles_)
+      for (const char* c : {"x", "y", "z", "qw", "qx", "qy", "qz"}) out_ << ',' << o->name() << '_' << c;
+    out_ << '\n';
+    out_.precision(9);
+  }
+  void frame(long k, double t, const Plant& plant) {
+    if (!viewer_ || k % every_ != 0) return;
+    viewer_->toMujoco(plant.q(), plant.v(), qpos_.data(), qvel_.data());
+    out_ << t;
+    for (double v : qpos_) out_ << ',' << v;
+    for (const auto& o : obstacles_) {
+      const Eigen::Vector3d p = o->position(t);
+      const Eigen::Quaterniond Q(o->rotation());
+      out_ << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << Q.w() << ',' << Q.x() << ',' << Q.y() << ','
+           << Q.z();
+    }
+    out_ << '\n';
+  }
+
+ private:
+  std::vector<std::shared_ptr<Obstacle>> obstacles_;
+  std::unique_ptr<MujocoPlant> own_;
+  const MujocoPlant* viewer_ = nullptr;
+  std::ofstream out_;
+  long every_ = 1;
+  std::vector<double> qpos_, qvel_;
+};
+
 // The ticks: requests made at their time, the controller stepped, the plant
 // moved; log.csv row by row, summary.json at the end.
 RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
@@ -349,8 +406,10 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
     return queue == 0 ? stack.queuedRequests() : id.queuedContactChanges(contacts[queue - 1].name);
   };
   double minDistance = std::numeric_limits<double>::infinity();
+  VideoFrames video(sc, plant, opt, dt, path);
   for (long k = 0; k < ticks; ++k) {
     const double t = k * dt;
+    video.frame(k, t, plant);
     setReferences(sc, t);
     while (next < sc.requests.size() && sc.requests[next].tick == k) {
       const Request& r = sc.requests[next++];

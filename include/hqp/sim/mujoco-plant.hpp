@@ -55,11 +55,17 @@ class MujocoPlant : public Plant {
   /// them under the plant is the caller's risk).
   const mjModel_* model() const;
   const mjData_* data() const;
+  /// The sizes of MuJoCo's qpos and qvel.
+  int mujocoNq() const;
+  int mujocoNv() const;
   /// Pinocchio's q, v (nq, nv) into MuJoCo's qpos, qvel and back.
   void toMujoco(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v, double* qpos,
                 double* qvel) const;
   void fromMujoco(const double* qpos, const double* qvel, Eigen::Ref<Eigen::VectorXd> q,
                   Eigen::Ref<Eigen::VectorXd> v) const;
+  /// The model as MJCF (mj_saveXMLString; mesh paths absolute): what a
+  /// viewer or renderer loads to show this plant's state (qpos, mocap).
+  const std::string& modelXml() const;
   /// MuJoCo's body of a link of the URDF, or −1 (links merged into their parent have none).
   int bodyId(const std::string& link) const;
   /// MuJoCo's version string (mj_versionString()).

@@ -47,6 +47,11 @@ struct RunOptions {
   std::string solver;
   /// A plant instead of the file's `plant`: "aba" or "mujoco" (empty: the file's).
   std::string plant;
+  /// > 0: what a video of the run is rendered from (python -m hqp.video),
+  /// at this many frames per simulated second: MuJoCo's model of the robot
+  /// and the obstacles (outDir/mujoco.xml; the plant's own on MuJoCo) and
+  /// its qpos and the obstacles' poses (outDir/frames.csv).
+  double videoFps = 0.0;
   bool progress = true;   ///< a line on stdout every simulated second
   double duration = 0.0;  ///< > 0: simulate only this long (s), e.g. short test runs
   /// Simulated times (s) whose tick's problems are written, as hqp-problem/1
