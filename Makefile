@@ -195,10 +195,10 @@ fuzz: $(FUZZ_DIR)/build.ninja
 # The reach demo, then the paper's four experiments (DESIGN.md §5), each with
 # and without transitions (the obstacle one also without its avoidance task),
 # their plots, and out/report.md beside the paper's figures; the paper's four
-# again with MuJoCo as the plant (out/<scenario>_mujoco...). The runs with
+# and the legged ones again with MuJoCo as the plant (out/<scenario>_mujoco...). The runs with
 # transitions are also rendered to a video (hqp.video) and a still.
 DEMO_SCENARIOS := joint_limit singularity obstacle swap talos_lift_foot go2_lift_leg
-DEMO_MUJOCO    := joint_limit singularity obstacle swap
+DEMO_MUJOCO    := joint_limit singularity obstacle swap talos_lift_foot go2_lift_leg
 demo: build
 	$(BUILD_DIR)/bin/hqp demo --out out/demo
 	@for s in $(DEMO_SCENARIOS); do \

@@ -12,10 +12,10 @@ contacts:
   - {name: RL, frame: RL_foot, friction: 0.7}
   - {name: RR, frame: RR_foot, friction: 0.7}
 tasks:
-  - {name: FL_hold, type: frame, frame: FL_foot, mode: position, kp: 0, kd: 0}   # held still
-  - {name: FR_hold, type: frame, frame: FR_foot, mode: position, kp: 0, kd: 0}
-  - {name: RL_hold, type: frame, frame: RL_foot, mode: position, kp: 0, kd: 0}
-  - {name: RR_hold, type: frame, frame: RR_foot, mode: position, kp: 0, kd: 0}
+  - {name: FL_hold, type: frame, frame: FL_foot, mode: position, kp: 0, kd: 40}  # held still: no slip
+  - {name: FR_hold, type: frame, frame: FR_foot, mode: position, kp: 0, kd: 40}
+  - {name: RL_hold, type: frame, frame: RL_foot, mode: position, kp: 0, kd: 40}
+  - {name: RR_hold, type: frame, frame: RR_foot, mode: position, kp: 0, kd: 40}
   - {name: com, type: com, kp: 100, kd: 20,
      motion: [{offset_m: [0, 0.05, 0], start: 0.5, duration: 1.0}, {offset_m: [0, 0, 0], start: 1.5, duration: 1.0}]}
   - {name: base, type: frame, frame: root_joint, mode: orientation, kp: 100, kd: 20}

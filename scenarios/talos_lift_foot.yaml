@@ -11,8 +11,8 @@ contacts:
   - {name: left_sole, frame: left_sole_link, type: surface, half_length_m: 0.08, half_width_m: 0.04, friction: 0.7}
   - {name: right_sole, frame: right_sole_link, type: surface, half_length_m: 0.08, half_width_m: 0.04, friction: 0.7}
 tasks:
-  - {name: left_foot, type: frame, frame: left_sole_link, mode: full, kp: 0, kd: 0}    # held still
-  - {name: right_foot, type: frame, frame: right_sole_link, mode: full, kp: 0, kd: 0}
+  - {name: left_foot, type: frame, frame: left_sole_link, mode: full, kp: 0, kd: 40}   # held still: no slip
+  - {name: right_foot, type: frame, frame: right_sole_link, mode: full, kp: 0, kd: 40}
   - {name: com, type: com, kp: 100, kd: 20,
      motion: [{offset_m: [0, 0.05, 0], start: 0.5, duration: 1.0}, {offset_m: [0, 0, 0], start: 1.5, duration: 1.0}]}
   - {name: base, type: frame, frame: root_joint, mode: orientation, kp: 100, kd: 20}

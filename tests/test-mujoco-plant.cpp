@@ -225,6 +225,11 @@ TEST(MujocoPlant, ADroppedBoxComesToRestOnTheFloor) {
   const Eigen::Quaterniond R(plant.q()[6], plant.q()[3], plant.q()[4], plant.q()[5]);
   EXPECT_GT(std::abs((R * Eigen::Vector3d::UnitZ()).z()), 0.999);  // flat
   EXPECT_LT(plant.a().norm(), 1e-2);
+  // The floor carries its weight.
+  const Eigen::Vector3d F = plant.floorForce("box");
+  EXPECT_NEAR(F.z(), 2.0 * 9.81, 1e-3 * 2.0 * 9.81);
+  EXPECT_LT(F.head<2>().norm(), 1e-3);
+  EXPECT_THROW(plant.floorForce("nowhere"), std::invalid_argument);
 }
 
 TEST(MujocoPlant, AMovingObstaclePushesTheBoxAlong) {

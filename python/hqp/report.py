@@ -143,6 +143,25 @@ def write_report(out):
                       f"{both('max_contact_force_step_n', 'N')} | {margin:.2g} N | "
                       f"{fmt(w['task_error_rms'].get('com'), ' m', 2)} | {w['non_optimal_ticks']} | "
                       f"{st['median']:.1f} / {st['p99']:.1f} µs | {figs} |")
+    legged_mj = []
+    for name in LEGGED:
+        w, wo = load(os.path.join(out, name + "_mujoco")), load(os.path.join(out, name + "_mujoco_no_transition"))
+        if w is None:
+            continue
+        both = lambda key, unit: (f"{fmt(w[key])} vs {fmt(wo[key]) if wo else '–'} {unit} "
+                                  f"({ratio(w[key], wo[key] if wo else None)} smaller)")
+        mj = [c.get("mujoco", {}) for c in w["contacts"]]
+        margins = [c["min_cone_margin_n"] for c in mj if c.get("min_cone_margin_n") is not None]
+        slip = max(c.get("max_slip_mps", 0.0) for c in mj)
+        peak = max(c.get("peak_normal_force_n", 0.0) for c in mj)
+        z = w.get("base_height_m") or {}
+        st = w["solve_time_us"]
+        legged_mj.append(f"| {name} | {w['robot']} | {fmt(z.get('min'), ' m', 3)} – {fmt(z.get('max'), ' m', 3)} | "
+                         f"{fmt(w['task_error_rms'].get('com'), ' m', 2)} | "
+                         f"{fmt(min(margins) if margins else None, ' N', 2)} | {fmt(peak, ' N', 3)} | "
+                         f"{fmt(1000 * slip, ' mm/s', 2)} | {both('max_torque_step', 'N·m')} | "
+                         f"{w['non_optimal_ticks']} | {st['median']:.1f} / {st['p99']:.1f} µs |"
+                         f"{video_links(out, name + '_mujoco', still=False)} |")
     legged_stills = [f"![{n}]({n}/still.png)" for n in LEGGED if os.path.exists(os.path.join(out, n, "still.png"))]
     if not rows and not legged and not mj_rows:
         raise SystemExit(f"no runs found in {out}: run `make demo`")
@@ -213,6 +232,26 @@ def write_report(out):
             *legged,
             "",
             " ".join(legged_stills),
+            "",
+        ]
+    if legged_mj:
+        text += [
+            "### The legged runs on MuJoCo",
+            "",
+            "The same requests with MuJoCo as the plant: nothing holds the feet, they stand on its floor "
+            "(friction 1, soft contacts) and leave it and meet it again by contact; the forces below are "
+            "MuJoCo's (the floor on each foot), their margin against the controller's friction cone "
+            "(μ f_n − |f_t| while a foot carries load), and the slip is the foot frame's horizontal speed then.",
+            "",
+            "| scenario | robot | base height | centre of mass error (rms) | worst friction margin | largest "
+            "normal force | largest slip | max torque step, with vs without | non-optimal ticks | solve median / "
+            "p99 | video |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
+            *legged_mj,
+            "",
+            "A torque-step ratio near 1 says the largest step of the run does not come from the transitions: "
+            "on MuJoCo's soft contacts it can come from ticks where the controller's working set changes "
+            "many times (they are the slow p99 ticks too).",
             "",
         ]
     path = os.path.join(out, "report.md")

@@ -148,6 +148,7 @@ struct MujocoPlant::Impl {
   std::vector<int> mocap;          // per obstacle: its mocap index
   std::vector<char> obstacleGeom;  // per geom: whether it is an obstacle's
   std::string xml;                 // the compiled spec as MJCF
+  int floorGeom = -1;
   // The state before a step, restored when it diverges.
   std::vector<double> qpos0, qvel0, act0, warm0;
   double time0 = 0.0;
@@ -348,6 +349,7 @@ MujocoPlant::MujocoPlant(RobotModel robot, const Eigen::VectorXd& q0, const Eige
     if (b < 0 || I.m->body_mocapid[b] < 0) fail("obstacle '" + o->name() + "' is not a mocap body (a name twice?)");
     I.mocap.push_back(I.m->body_mocapid[b]);
   }
+  I.floorGeom = m_.floor ? mj_name2id(I.m, mjOBJ_GEOM, "floor") : -1;
   I.obstacleGeom.assign(I.m->ngeom, 0);
   for (const auto& o : m_.obstacles)
     I.obstacleGeom[I.m->body_geomadr[mj_name2id(I.m, mjOBJ_BODY, ("obstacle_" + o->name()).c_str())]] = 1;
@@ -380,6 +382,33 @@ MujocoPlant::~MujocoPlant() = default;
 
 const mjModel_* MujocoPlant::model() const { return impl_->m; }
 const mjData_* MujocoPlant::data() const { return impl_->d; }
+
+Eigen::Vector3d MujocoPlant::floorForce(const std::string& link) const {
+  const int b = bodyId(link);
+  if (b < 0) fail("no body '" + link + "' in MuJoCo's model (a link merged into its parent?)");
+  return floorForce(b);
+}
+
+Eigen::Vector3d MujocoPlant::floorForce(int body) const {
+  const Impl& I = *impl_;
+  const mjModel* m = I.m;
+  Eigen::Vector3d F = Eigen::Vector3d::Zero();
+  if (body < 0 || body >= m->nbody) return F;
+  const int weld = m->body_weldid[body], floor = I.floorGeom;
+  if (floor < 0) return F;
+  for (int i = 0; i < I.d->ncon; ++i) {
+    const mjContact& c = I.d->contact[i];
+    const int g0 = c.geom[0], g1 = c.geom[1];
+    int sign = 0;  // the force on geom[1] is +frameᵀ f (the normal points from geom[0] to geom[1])
+    if (g0 == floor && g1 >= 0 && m->body_weldid[m->geom_bodyid[g1]] == weld) sign = 1;
+    if (g1 == floor && g0 >= 0 && m->body_weldid[m->geom_bodyid[g0]] == weld) sign = -1;
+    if (sign == 0) continue;
+    mjtNum f[6];
+    mj_contactForce(m, I.d, i, f);
+    for (int k = 0; k < 3; ++k) F[k] += sign * (c.frame[k] * f[0] + c.frame[3 + k] * f[1] + c.frame[6 + k] * f[2]);
+  }
+  return F;
+}
 
 double MujocoPlant::obstacleContact() const {
   const Impl& I = *impl_;

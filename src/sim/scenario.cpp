@@ -59,6 +59,11 @@ struct Totals {
   double maxForceStep = 0.0;
   double placementOffset = 0.0;  // m: how far a placed contact was from where it was lifted
   int placements = 0;
+  // MuJoCo with contacts: per contact, the floor's force on its foot (largest
+  // normal force, smallest friction margin at the contact's μ while it
+  // carries load) and the largest horizontal speed of its frame then (slip).
+  std::vector<double> mjPeakNormal, mjConeMargin, mjSlip;
+  double baseLow = std::numeric_limits<double>::infinity(), baseHigh = -baseLow;  // a floating base's height (m)
   long obstacleContactTicks = 0;     // MuJoCo: ticks with a contact between the robot and an obstacle
   double obstaclePenetration = 0.0;  // m: their deepest penetration
 };
@@ -175,6 +180,9 @@ void writeHeader(std::ostream& csv, const Scenario& sc) {
   if (sc.robot.floatingBase()) csv << ",base_x,base_y,base_z,base_roll,base_pitch,base_yaw";
   for (const ContactSettings& c : sc.settings.contacts)
     csv << ",gamma_" << c.name << ",fx_" << c.name << ",fy_" << c.name << ",fz_" << c.name;
+  if (sc.plant == "mujoco")  // the floor's force on each foot in MuJoCo, and the foot's horizontal speed
+    for (const ContactSettings& c : sc.settings.contacts)
+      csv << ",mjfx_" << c.name << ",mjfy_" << c.name << ",mjfz_" << c.name << ",slip_" << c.name;
   for (int i = 0; i < stack.taskCount(); ++i) csv << ",beta_" << stack.taskName(i);
   for (const auto& t : sc.tasks) csv << ",err_" << t.name;
   for (const auto& t : sc.tasks)
@@ -250,11 +258,12 @@ void writeSummary(const Scenario& sc, const RunOptions& opt, const Totals& tot) 
     js["collision"] = sum.minObstacleDistance < 0.0;
   }
   js["floating_base"] = sc.robot.floatingBase();
+  if (sc.robot.floatingBase()) js["base_height_m"] = {{"min", tot.baseLow}, {"max", tot.baseHigh}};
   if (!sc.settings.contacts.empty()) {
     // Forces are the controller's (world axes); the plant holds the contacts that are on.
     nlohmann::json cs = nlohmann::json::array();
     const Contacts& c = sc.controller->contacts();
-    for (int i = 0; i < c.count(); ++i)
+    for (int i = 0; i < c.count(); ++i) {
       cs.push_back({{"name", c.settings(i).name},
                     {"frame", c.settings(i).frame},
                     {"surface", c.settings(i).surface},
@@ -263,6 +272,12 @@ void writeSummary(const Scenario& sc, const RunOptions& opt, const Totals& tot) 
                     {"min_cone_margin_n", tot.coneMargin[i]},
                     {"peak_normal_force_n", tot.peakNormal[i]},
                     {"activation_at_end", c.activation(i)}});
+      if (sc.plant == "mujoco")  // what MuJoCo's floor did: its force on the foot, the foot's slip while loaded
+        cs.back()["mujoco"] = {
+            {"peak_normal_force_n", tot.mjPeakNormal[i]},
+            {"min_cone_margin_n", std::isfinite(tot.mjConeMargin[i]) ? nlohmann::json(tot.mjConeMargin[i]) : nullptr},
+            {"max_slip_mps", tot.mjSlip[i]}};
+    }
     js["contacts"] = cs;
     js["max_contact_force_step_n"] = tot.maxForceStep;
     js["contact_placements"] = tot.placements;
@@ -398,6 +413,19 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
   tot.peak = Eigen::VectorXd::Zero(joints);
   tot.coneMargin.assign(contacts.size(), std::numeric_limits<double>::infinity());
   tot.peakNormal.assign(contacts.size(), 0.0);
+  tot.mjPeakNormal.assign(contacts.size(), 0.0);
+  tot.mjConeMargin.assign(contacts.size(), std::numeric_limits<double>::infinity());
+  tot.mjSlip.assign(contacts.size(), 0.0);
+  // MuJoCo: each contact's foot body; a foot carries load above 5 % of its share of the weight.
+  std::vector<int> mjFoot(contacts.size(), -1);
+  const double loadedForce = 0.05 * robot.mass() * 9.81 / std::max<std::size_t>(1, contacts.size());
+  if (!holds)
+    for (std::size_t c = 0; c < contacts.size(); ++c) {
+      mjFoot[c] = static_cast<const MujocoPlant&>(plant).bodyId(contacts[c].frame);
+      if (mjFoot[c] < 0)
+        throw RunError(path + ": contact '" + contacts[c].name + "': frame '" + contacts[c].frame +
+                       "' is no body of MuJoCo's model");
+    }
   Eigen::VectorXd prevTau = Eigen::VectorXd::Zero(nv), angles = sc.angles0.tail(joints), raw(nv), prevF;
   // When each waiting request was queued, per queue (the stack's, then each
   // contact's changes): a queue's requests start in order.
@@ -462,6 +490,8 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
     for (int j = 0; j < joints; ++j) csv << ',' << plant.v()[off + j];
     for (int j = 0; j < joints; ++j) csv << ',' << tau[off + j];
     if (robot.floatingBase()) {
+      tot.baseLow = std::min(tot.baseLow, plant.q()[2]);
+      tot.baseHigh = std::max(tot.baseHigh, plant.q()[2]);
       const Eigen::Vector3d rpy = baseRpy(plant.q());
       csv << ',' << plant.q()[0] << ',' << plant.q()[1] << ',' << plant.q()[2] << ',' << rpy[0] << ',' << rpy[1] << ','
           << rpy[2];
@@ -485,6 +515,19 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
         csv << ',' << cs.activation(c) << ',' << total[0] << ',' << total[1] << ',' << total[2];
       }
       prevF = f;
+      if (!holds) {
+        const MujocoPlant& mp = static_cast<const MujocoPlant&>(plant);
+        for (int c = 0; c < cs.count(); ++c) {
+          const Eigen::Vector3d F = mp.floorForce(mjFoot[c]);
+          const double slip = robot.frameVelocity(id.data(), cs.frame(c)).head<2>().norm();
+          if (F.z() > loadedForce) {
+            tot.mjConeMargin[c] = std::min(tot.mjConeMargin[c], cs.settings(c).friction * F.z() - F.head<2>().norm());
+            tot.mjSlip[c] = std::max(tot.mjSlip[c], slip);
+          }
+          tot.mjPeakNormal[c] = std::max(tot.mjPeakNormal[c], F.z());
+          csv << ',' << F[0] << ',' << F[1] << ',' << F[2] << ',' << slip;
+        }
+      }
     }
     for (int i = 0; i < stack.taskCount(); ++i) csv << ',' << stack.beta(i);
     for (std::size_t i = 0; i < sc.tasks.size(); ++i) {

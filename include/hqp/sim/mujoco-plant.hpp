@@ -70,6 +70,13 @@ class MujocoPlant : public Plant {
   int bodyId(const std::string& link) const;
   /// MuJoCo's version string (mj_versionString()).
   static std::string version();
+  /// The floor's force on the rigid body a link of the URDF is part of
+  /// (MuJoCo's weld group: the link and what is fixed to it), in the last
+  /// step, world axes (N): the sum over its contacts with the floor.
+  /// Throws std::invalid_argument for a link MuJoCo's model has no body of.
+  Eigen::Vector3d floorForce(const std::string& link) const;
+  /// The same by body id (bodyId(link)), allocation-free.
+  Eigen::Vector3d floorForce(int body) const;
   /// The deepest penetration (m, >= 0) of a contact between the robot and
   /// an obstacle in the last step (after its last substep), or −1 without any.
   double obstacleContact() const;
