@@ -2,9 +2,11 @@
 with Mesa's software OpenGL by default; MUJOCO_GL=osmesa works too) from
 what `hqp run` writes beside log.csv: DIR/mujoco.xml (MuJoCo's model of
 the robot, the floor and the obstacles) and DIR/frames.csv (per frame the
-time, MuJoCo's qpos and the obstacles' poses). The targets of the tasks
-that track a position (log.csv's xd_/yd_/zd_ columns: frame tasks, the
-centre of mass) are drawn as small green spheres.
+time, MuJoCo's qpos, the obstacles' poses, each contact's position and
+the controller's force there). The targets of the tasks that track a
+position (log.csv's xd_/yd_/zd_ columns: frame tasks, the centre of mass)
+are drawn as small green spheres, the contact forces as orange arrows
+(half a metre for the robot's weight).
 
 Writes DIR/video.mp4 through ffmpeg where it is on PATH, else an animated
 WebP (DIR/video.webp, Pillow), and DIR/still.png, the frame halfway.
@@ -98,19 +100,29 @@ class FrameRenderer:
                 o = name[len("obstacle_"):]
                 pose = np.stack([self.frames[f"{o}_{c}"] for c in ("x", "y", "z", "qw", "qx", "qy", "qz")], axis=1)
                 self.mocap.append((self.model.body_mocapid[b], pose))
+        # The controller's contact forces, drawn as arrows from each contact (half a metre for the robot's weight).
+        names = [k[len("contact_"):-len("_px")] for k in self.frames if k.startswith("contact_") and k.endswith("_px")]
+        self.contacts = [(np.stack([self.frames[f"contact_{c}_p{a}"] for a in "xyz"], axis=1),
+                          np.stack([self.frames[f"contact_{c}_f{a}"] for a in "xyz"], axis=1)) for c in names]
+        weight = 9.81 * float(sum(self.model.body_mass[b] for b in range(1, self.model.nbody)
+                                  if self.model.body_mocapid[b] < 0))
+        self.force_scale = 0.5 / max(weight, 1e-9)
         log_path = os.path.join(run_dir, "log.csv")
         self.targets = targets(_read_csv(log_path), self.times) if os.path.exists(log_path) else {}
         self.renderer = mujoco.Renderer(self.model, height, width)
-        # The camera: MuJoCo's free camera on the robot's extent at the start, from the front-left, a little above.
+        # The camera: on the box the robot's bodies sweep over the run (a sample of frames), from the
+        # front-left, a little above.
         self.camera = mujoco.MjvCamera()
         mujoco.mjv_defaultFreeCamera(self.model, self.camera)
-        self.set_state(0)
-        mujoco.mj_forward(self.model, self.data)
         robot = [b for b in range(1, self.model.nbody) if self.model.body_mocapid[b] < 0]
-        pts = self.data.xpos[robot] if robot else np.zeros((1, 3))
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+        for i in np.unique(np.linspace(0, len(self.times) - 1, 24).astype(int)):
+            self.set_state(i)
+            mujoco.mj_kinematics(self.model, self.data)
+            pts = self.data.xpos[robot] if robot else np.zeros((1, 3))
+            lo, hi = np.minimum(lo, pts.min(axis=0)), np.maximum(hi, pts.max(axis=0))
         self.camera.lookat[:] = 0.5 * (lo + hi)
-        self.camera.distance = max(1.0, 1.7 * float(np.linalg.norm(hi - lo)))
+        self.camera.distance = max(1.0, 1.6 * float(np.linalg.norm(hi - lo)))
         self.camera.azimuth, self.camera.elevation = 135.0, -20.0
 
     def __len__(self):
@@ -134,6 +146,14 @@ class FrameRenderer:
                 break
             mj.mjv_initGeom(scene.geoms[scene.ngeom], mj.mjtGeom.mjGEOM_SPHERE, np.array([0.015, 0, 0]), pts[i],
                             np.eye(3).flatten(), np.array([0.1, 0.8, 0.2, 0.8], dtype=np.float32))
+            scene.ngeom += 1
+        for p, f in self.contacts:
+            if scene.ngeom >= scene.maxgeom or np.linalg.norm(f[i]) < 1e-6:
+                continue
+            g = scene.geoms[scene.ngeom]
+            mj.mjv_initGeom(g, mj.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.eye(3).flatten(),
+                            np.array([0.95, 0.6, 0.1, 0.9], dtype=np.float32))
+            mj.mjv_connector(g, mj.mjtGeom.mjGEOM_ARROW, 0.012, p[i], p[i] + self.force_scale * f[i])
             scene.ngeom += 1
         return self.renderer.render().copy()
 

@@ -705,6 +705,18 @@ def test_a_run_renders_with_the_robot_in_the_picture(tmp_path):
         from PIL import Image
 
         assert Image.open(clip).n_frames == 5
+    # A legged run: the controller's contact forces are drawn as arrows at the feet.
+    legged = tmp_path / "go2"
+    hqp.run_scenario(os.path.join(ROOT, "scenarios", "go2_lift_leg.yaml"), out_dir=str(legged), duration=0.12,
+                     video=True)
+    r = video.FrameRenderer(str(legged), 160, 120)
+    try:
+        assert len(r.contacts) == 4 and all(np.linalg.norm(f[1]) > 10 for _, f in r.contacts)  # N, each foot loaded
+        with_arrows = r.frame(1).astype(float)
+        r.contacts = []
+        assert (np.abs(with_arrows - r.frame(1).astype(float)).max(axis=2) > 30).sum() > 20
+    finally:
+        r.close()
 
 
 def test_type_stubs_are_generated_with_the_module():

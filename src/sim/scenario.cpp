@@ -335,10 +335,13 @@ class VideoFrames {
     for (std::size_t i = 0; i < qpos_.size(); ++i) out_ << ",qpos" << i;
     for (const auto& o : obstacles_)
       for (const char* c : {"x", "y", "z", "qw", "qx", "qy", "qz"}) out_ << ',' << o->name() << '_' << c;
+    for (const ContactSettings& c : sc.settings.contacts)  // where each contact is and the controller's force there
+      for (const char* v : {"px", "py", "pz", "fx", "fy", "fz"}) out_ << ",contact_" << c.name << '_' << v;
     out_ << '\n';
     out_.precision(9);
   }
-  void frame(long k, double t, const Plant& plant) {
+  // The state of tick k (before the plant steps), the controller's contact forces of that tick.
+  void frame(long k, double t, const Plant& plant, const InverseDynamics& id) {
     if (!viewer_ || k % every_ != 0) return;
     viewer_->toMujoco(plant.q(), plant.v(), qpos_.data(), qvel_.data());
     out_ << t;
@@ -348,6 +351,12 @@ class VideoFrames {
       const Eigen::Quaterniond Q(o->rotation());
       out_ << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << Q.w() << ',' << Q.x() << ',' << Q.y() << ','
            << Q.z();
+    }
+    const Contacts& cs = id.contacts();
+    for (int c = 0; c < cs.count(); ++c) {
+      const Eigen::Vector3d p = id.robot().framePose(id.data(), cs.frame(c)).translation;
+      const Eigen::Vector3d f = cs.force(c, id.contactForces());
+      out_ << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << f.x() << ',' << f.y() << ',' << f.z();
     }
     out_ << '\n';
   }
@@ -437,7 +446,6 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
   VideoFrames video(sc, plant, opt, dt, path);
   for (long k = 0; k < ticks; ++k) {
     const double t = k * dt;
-    video.frame(k, t, plant);
     setReferences(sc, t);
     while (next < sc.requests.size() && sc.requests[next].tick == k) {
       const Request& r = sc.requests[next++];
@@ -550,6 +558,7 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
       csv << ',' << dist;
     }
     csv << ',' << us << ',' << stack.hqpSolves() << ',' << toString(st) << '\n';
+    video.frame(k, t, plant, id);
     for (std::size_t c = 0; c < contacts.size() && holds; ++c) {  // the world lets go, or takes hold again
       const bool loaded = id.contacts().activation(static_cast<int>(c)) > 0.0;
       const Eigen::Vector3d at = robot.framePose(id.data(), id.contacts().frame(static_cast<int>(c))).translation;
