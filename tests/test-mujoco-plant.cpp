@@ -91,6 +91,12 @@ TEST(MujocoPlant, ModelMatchesPinocchioAtRandomStates) {
       r.update(rd, q, v);
       const Eigen::MatrixXd Mp = T.transpose() * M * T;
       EXPECT_LT((Mp - rd.M).norm(), 1e-9 * rd.M.norm()) << "state " << s;
+      // Bias forces: with v_mj = T v, h = Tᵀ (b_mj + M_mj Ṫ v), Ṫ v = (R (ω × v_lin), 0) on a floating base.
+      Eigen::VectorXd Tdv = Eigen::VectorXd::Zero(r.nv());
+      if (r.floatingBase())
+        Tdv.head<3>() = T.topLeftCorner<3, 3>() * Eigen::Vector3d(v.segment<3>(3)).cross(Eigen::Vector3d(v.head<3>()));
+      const Eigen::VectorXd hMj = T.transpose() * (Eigen::Map<const Eigen::VectorXd>(d->qfrc_bias, m->nv) + M * Tdv);
+      EXPECT_LT((hMj - rd.h).norm(), 1e-9 * (1 + rd.h.norm())) << "state " << s;
       // Accelerations under random actuated torques, no constraint active
       // (inside the limits, no floor): MuJoCo's qacc converted = ABA's.
       Eigen::VectorXd tau = Eigen::VectorXd::Zero(r.nv());
