@@ -273,6 +273,18 @@ TEST(MujocoPlant, RefusesBadSettingsAndHolds) {
   bad = {};
   bad.floorFriction = -1;
   EXPECT_THROW(MujocoPlant(r, q, v, {}, bad), std::invalid_argument);
+  bad = {};
+  bad.cone = "round";
+  EXPECT_THROW(MujocoPlant(r, q, v, {}, bad), std::invalid_argument);
+  bad = {};
+  bad.contactTimeConstant = 1e-4;  // below two timesteps of 0.5 ms
+  EXPECT_THROW(MujocoPlant(r, q, v, {}, bad), std::invalid_argument);
+  bad = {};
+  bad.cone = "elliptic";
+  bad.contactTimeConstant = 0.01;
+  MujocoPlant elliptic(r, q, v, {}, bad);
+  EXPECT_EQ(elliptic.model()->opt.cone, mjCONE_ELLIPTIC);
+  EXPECT_EQ(elliptic.model()->geom_solref[0], 0.01);
   EXPECT_THROW(MujocoPlant(r, Eigen::VectorXd::Zero(3), v), std::invalid_argument);
   MujocoPlant plant(r, q, v);
   EXPECT_THROW(plant.hold("panda_link7", true), std::invalid_argument);

@@ -290,7 +290,10 @@ NB_MODULE(_hqp, m) {
       .def_rw("integrator", &MujocoSettings::integrator, "euler, rk4, implicit or implicitfast")
       .def_rw("floor", &MujocoSettings::floor, "a plane at z = 0")
       .def_rw("floorFriction", &MujocoSettings::floorFriction)
-      .def_rw("selfCollision", &MujocoSettings::selfCollision);
+      .def_rw("selfCollision", &MujocoSettings::selfCollision)
+      .def_rw("cone", &MujocoSettings::cone, "pyramidal or elliptic")
+      .def_rw("contactTimeConstant", &MujocoSettings::contactTimeConstant,
+              "s, every contact's softness (at least two MuJoCo timesteps)");
   nb::class_<Plant>(m, "Plant",
                     "A simulated robot stepped by the commanded torque; the state in Pinocchio's conventions. "
                     "Plant(robot, q0, v0, settings) makes the ABA plant (AbaPlant); MujocoPlant simulates MuJoCo.")

@@ -664,6 +664,10 @@ def test_scenarios_run_on_mujoco_and_its_keys_are_checked(tmp_path):
         hqp.run_scenario(dict(scenario, mujoco={"integrator": "verlet"}), out_dir=str(tmp_path / "b3"))
     with pytest.raises(hqp.ScenarioError, match="mujoco.floor_friction: must be finite and > 0"):
         hqp.run_scenario(dict(scenario, mujoco={"floor_friction": 0}), out_dir=str(tmp_path / "b4"))
+    with pytest.raises(hqp.ScenarioError, match="mujoco.cone: 'round'"):
+        hqp.run_scenario(dict(scenario, mujoco={"cone": "round"}), out_dir=str(tmp_path / "b8"))
+    with pytest.raises(hqp.ScenarioError, match="mujoco.contact_time_constant: must be finite and at least two"):
+        hqp.run_scenario(dict(scenario, mujoco={"contact_time_constant": 1e-4}), out_dir=str(tmp_path / "b9"))
     with pytest.raises(hqp.ScenarioError, match="did you mean 'substeps'"):
         hqp.run_scenario(dict(scenario, mujoco={"substep": 2}), out_dir=str(tmp_path / "b5"))
     with pytest.raises(hqp.ScenarioError, match="applies to `plant: mujoco` only"):

@@ -172,6 +172,11 @@ MujocoPlant::MujocoPlant(RobotModel robot, const Eigen::VectorXd& q0, const Eige
   for (int i = 0; i < 4; ++i)
     if (m_.integrator == names[i]) integrator = codes[i];
   if (integrator < 0) fail("unknown integrator '" + m_.integrator + "' (known: euler, rk4, implicit, implicitfast)");
+  if (m_.cone != "pyramidal" && m_.cone != "elliptic")
+    fail("unknown cone '" + m_.cone + "' (known: pyramidal, elliptic)");
+  if (!(m_.contactTimeConstant >= 2 * s_.dt / m_.substeps) || !std::isfinite(m_.contactTimeConstant))
+    fail("contactTimeConstant must be finite and at least two MuJoCo timesteps (" +
+         std::to_string(2 * s_.dt / m_.substeps) + " s), got " + std::to_string(m_.contactTimeConstant));
 
   Impl& I = *impl_;
   const std::string xml = prepareUrdf(robot_.urdfPath(), I.dropped);
@@ -322,6 +327,11 @@ MujocoPlant::MujocoPlant(RobotModel robot, const Eigen::VectorXd& q0, const Eige
   }
   I.m->opt.timestep = s_.dt / m_.substeps;
   I.m->opt.integrator = integrator;
+  I.m->opt.cone = m_.cone == "elliptic" ? mjCONE_ELLIPTIC : mjCONE_PYRAMIDAL;
+  for (int g = 0; g < I.m->ngeom; ++g) {
+    I.m->geom_solref[mjNREF * g] = m_.contactTimeConstant;
+    I.m->geom_solref[mjNREF * g + 1] = 1.0;
+  }
   I.d = mj_makeData(I.m);
   if (!I.d) fail("MuJoCo cannot allocate its data");
 

@@ -547,7 +547,8 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
     doc.fail(root["plant"], "plant", "'" + sc.plant + "': expected aba or mujoco");
   }
   if (const YAML::Node mj = root["mujoco"]) {
-    doc.only(mj, "mujoco", {"substeps", "integrator", "floor", "floor_friction", "self_collision"});
+    doc.only(mj, "mujoco",
+             {"substeps", "integrator", "floor", "floor_friction", "self_collision", "cone", "contact_time_constant"});
     MujocoSettings& ms = sc.mujoco;
     const double substeps = doc.num(mj, "substeps", ms.substeps, "mujoco");
     if (!(substeps >= 1 && substeps <= 1000) || substeps != std::floor(substeps))
@@ -563,6 +564,13 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
     if (!(ms.floorFriction > 0) || !std::isfinite(ms.floorFriction))
       doc.fail(mj["floor_friction"], "mujoco.floor_friction", "must be finite and > 0");
     ms.selfCollision = doc.get<bool>(mj, "self_collision", ms.selfCollision, "mujoco");
+    ms.cone = doc.get<std::string>(mj, "cone", ms.cone, "mujoco");
+    if (ms.cone != "pyramidal" && ms.cone != "elliptic")
+      doc.fail(mj["cone"], "mujoco.cone", "'" + ms.cone + "': expected pyramidal or elliptic");
+    ms.contactTimeConstant = doc.num(mj, "contact_time_constant", ms.contactTimeConstant, "mujoco");
+    if (!(ms.contactTimeConstant >= 2 * dt / ms.substeps) || !std::isfinite(ms.contactTimeConstant))
+      doc.fail(mj["contact_time_constant"], "mujoco.contact_time_constant",
+               "must be finite and at least two MuJoCo timesteps (" + std::to_string(2 * dt / ms.substeps) + " s)");
     // The file's own plant (an option may choose another for this run).
     if (doc.get<std::string>(root, "plant", "aba", "") != "mujoco")
       doc.fail(mj, "mujoco", "applies to `plant: mujoco` only");

@@ -30,6 +30,10 @@ struct MujocoSettings {
   bool floor = true;                        ///< a plane at z = 0
   double floorFriction = 1.0;               ///< sliding friction of the floor's contacts
   bool selfCollision = false;               ///< contacts between the robot's own bodies
+  std::string cone = "pyramidal";           ///< MuJoCo's friction cone: pyramidal or elliptic
+  /// s: the time constant of every contact (solref[0] of every geom, damping ratio 1): how soft
+  /// they are; MuJoCo wants at least two of its timesteps.
+  double contactTimeConstant = 0.02;
   /// Obstacles as MuJoCo geoms the robot collides with, each on a mocap
   /// body that follows its motion (Obstacle::position(t), its rotation).
   std::vector<std::shared_ptr<const Obstacle>> obstacles;
