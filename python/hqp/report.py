@@ -250,8 +250,8 @@ def write_report(out):
             *legged_mj,
             "",
             "A torque-step ratio near 1 says the largest step of the run does not come from the transitions: "
-            "on MuJoCo's soft contacts it can come from ticks where the controller's working set changes "
-            "many times (they are the slow p99 ticks too).",
+            "on MuJoCo's soft contacts it can come from a sole chattering on the floor (MuJoCo's force on it "
+            "swinging from tick to tick while the controller asks for little; docs/legged.md).",
             "",
         ]
     path = os.path.join(out, "report.md")
