@@ -238,6 +238,36 @@ TEST(MujocoPlant, ADroppedBoxComesToRestOnTheFloor) {
   EXPECT_THROW(plant.floorForce("nowhere"), std::invalid_argument);
 }
 
+TEST(MujocoPlant, ASoleIsTheOnlyGeometryOfItsFootOnTheFloor) {
+  // The box with a 0.1 x 0.05 m sole in its frame's x-y plane (its centre):
+  // it comes to rest on the sole's four corners, its frame at the floor,
+  // its own box no longer touching it.
+  const RobotModel r = floatingBox("box3.urdf", 2.0, 0.4, 0.3, 0.2);
+  Eigen::VectorXd q(7);
+  q << 0, 0, 0.02, 0, 0, 0, 1;
+  MujocoSettings ms;
+  ms.soles = {{"box", 0.1, 0.05}};
+  MujocoPlant plant(r, q, Eigen::VectorXd::Zero(6), PlantSettings{1e-3}, ms);
+  for (int k = 0; k < 2000; ++k) ASSERT_TRUE(plant.step(Eigen::VectorXd::Zero(6)));
+  EXPECT_NEAR(plant.q()[2], 0.0, 3e-3);
+  EXPECT_NEAR(plant.floorForce("box").z(), 2.0 * 9.81, 2e-2);
+  const mjModel* m = plant.model();
+  const mjData* d = plant.data();
+  const int sole = mj_name2id(m, mjOBJ_GEOM, "sole_box");
+  ASSERT_GE(sole, 0);
+  int corners = 0;
+  for (int i = 0; i < d->ncon; ++i) {
+    EXPECT_TRUE(d->contact[i].geom[0] == sole || d->contact[i].geom[1] == sole);
+    ++corners;
+  }
+  EXPECT_EQ(corners, 4);
+  MujocoSettings bad;
+  bad.soles = {{"nowhere", 0.1, 0.05}};
+  EXPECT_THROW(MujocoPlant(r, q, Eigen::VectorXd::Zero(6), {}, bad), std::invalid_argument);
+  bad.soles = {{"box", 0.0, 0.05}};
+  EXPECT_THROW(MujocoPlant(r, q, Eigen::VectorXd::Zero(6), {}, bad), std::invalid_argument);
+}
+
 TEST(MujocoPlant, AMovingObstaclePushesTheBoxAlong) {
   // A sphere moving along x through where a box rests pushes it: the
   // obstacle follows its motion and the box collides with it.

@@ -148,8 +148,10 @@ def write_report(out):
         w, wo = load(os.path.join(out, name + "_mujoco")), load(os.path.join(out, name + "_mujoco_no_transition"))
         if w is None:
             continue
-        both = lambda key, unit: (f"{fmt(w[key])} vs {fmt(wo[key]) if wo else '–'} {unit} "
-                                  f"({ratio(w[key], wo[key] if wo else None)} smaller)")
+        settled = lambda j: (j or {}).get("max_torque_step_settled", {}).get("n_m")
+        steps = (f"{fmt(settled(w))} vs {fmt(settled(wo))} N·m ({ratio(settled(w), settled(wo))} smaller; "
+                 f"from {w.get('max_torque_step_settled', {}).get('after_s', 0):g} s on; all ticks: "
+                 f"{fmt(w['max_torque_step'])} vs {fmt(wo['max_torque_step']) if wo else '–'})")
         mj = [c.get("mujoco", {}) for c in w["contacts"]]
         margins = [c["min_cone_margin_n"] for c in mj if c.get("min_cone_margin_n") is not None]
         slip = max(c.get("max_slip_mps", 0.0) for c in mj)
@@ -159,7 +161,7 @@ def write_report(out):
         legged_mj.append(f"| {name} | {w['robot']} | {fmt(z.get('min'), ' m', 3)} – {fmt(z.get('max'), ' m', 3)} | "
                          f"{fmt(w['task_error_rms'].get('com'), ' m', 2)} | "
                          f"{fmt(min(margins) if margins else None, ' N', 2)} | {fmt(peak, ' N', 3)} | "
-                         f"{fmt(1000 * slip, ' mm/s', 2)} | {both('max_torque_step', 'N·m')} | "
+                         f"{fmt(1000 * slip, ' mm/s', 2)} | {steps} | "
                          f"{w['non_optimal_ticks']} | {st['median']:.1f} / {st['p99']:.1f} µs |"
                          f"{video_links(out, name + '_mujoco', still=False)} |")
     legged_stills = [f"![{n}]({n}/still.png)" for n in LEGGED if os.path.exists(os.path.join(out, n, "still.png"))]
@@ -249,9 +251,9 @@ def write_report(out):
             "|---|---|---|---|---|---|---|---|---|---|---|",
             *legged_mj,
             "",
-            "A torque-step ratio near 1 says the largest step of the run does not come from the transitions: "
-            "on MuJoCo's soft contacts it can come from a sole chattering on the floor (MuJoCo's force on it "
-            "swinging from tick to tick while the controller asks for little; docs/legged.md).",
+            "Surface contacts stand on MuJoCo's floor on boxes of their sole's size (`mujoco: {soles: true}`, "
+            "the default: box on plane gives the four corners the controller's model has). The torque steps "
+            "are counted from the time given on: before it the robot settles into MuJoCo's soft floor.",
             "",
         ]
     path = os.path.join(out, "report.md")

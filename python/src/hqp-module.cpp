@@ -284,6 +284,17 @@ NB_MODULE(_hqp, m) {
       .def_rw("seed", &PlantSettings::seed)
       .def_rw("holdKp", &PlantSettings::holdKp, "1/s^2, the held frames' stabilisation")
       .def_rw("holdKd", &PlantSettings::holdKd, "1/s");
+  nb::class_<MujocoSole>(m, "MujocoSole", "A sole: a contact's rectangle in a link's x-y plane (MujocoSettings.soles).")
+      .def(nb::init<>())
+      .def(
+          "__init__",
+          [](MujocoSole* s, std::string link, double halfLength, double halfWidth) {
+            new (s) MujocoSole{std::move(link), halfLength, halfWidth};
+          },
+          "link"_a, "half_length"_a, "half_width"_a)
+      .def_rw("link", &MujocoSole::link)
+      .def_rw("halfLength", &MujocoSole::halfLength, "m, along the link's x")
+      .def_rw("halfWidth", &MujocoSole::halfWidth, "m, along the link's y");
   nb::class_<MujocoSettings>(m, "MujocoSettings", "How MujocoPlant builds and steps MuJoCo's model.")
       .def(nb::init<>())
       .def_rw("substeps", &MujocoSettings::substeps, "MuJoCo steps per control step")
@@ -293,7 +304,8 @@ NB_MODULE(_hqp, m) {
       .def_rw("selfCollision", &MujocoSettings::selfCollision)
       .def_rw("cone", &MujocoSettings::cone, "pyramidal or elliptic")
       .def_rw("contactTimeConstant", &MujocoSettings::contactTimeConstant,
-              "s, every contact's softness (at least two MuJoCo timesteps)");
+              "s, every contact's softness (at least two MuJoCo timesteps)")
+      .def_rw("soles", &MujocoSettings::soles, "soles as boxes that alone meet the floor for their foot");
   nb::class_<Plant>(m, "Plant",
                     "A simulated robot stepped by the commanded torque; the state in Pinocchio's conventions. "
                     "Plant(robot, q0, v0, settings) makes the ABA plant (AbaPlant); MujocoPlant simulates MuJoCo.")

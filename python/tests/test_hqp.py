@@ -668,6 +668,8 @@ def test_scenarios_run_on_mujoco_and_its_keys_are_checked(tmp_path):
         hqp.run_scenario(dict(scenario, mujoco={"cone": "round"}), out_dir=str(tmp_path / "b8"))
     with pytest.raises(hqp.ScenarioError, match="mujoco.contact_time_constant: must be finite and at least two"):
         hqp.run_scenario(dict(scenario, mujoco={"contact_time_constant": 1e-4}), out_dir=str(tmp_path / "b9"))
+    with pytest.raises(hqp.ScenarioError, match="mujoco.soles"):
+        hqp.run_scenario(dict(scenario, mujoco={"soles": [1]}), out_dir=str(tmp_path / "b10"))
     with pytest.raises(hqp.ScenarioError, match="did you mean 'substeps'"):
         hqp.run_scenario(dict(scenario, mujoco={"substep": 2}), out_dir=str(tmp_path / "b5"))
     with pytest.raises(hqp.ScenarioError, match="applies to `plant: mujoco` only"):

@@ -266,6 +266,22 @@ MujocoPlant::MujocoPlant(RobotModel robot, const Eigen::VectorXd& q0, const Eige
     floor->contype = 1;
     floor->conaffinity = 2;
   }
+  for (const MujocoSole& sole : m_.soles) {
+    if (!(sole.halfLength > 0) || !(sole.halfWidth > 0) || !std::isfinite(sole.halfLength) ||
+        !std::isfinite(sole.halfWidth))
+      fail("sole of '" + sole.link + "': half length and width must be finite and > 0");
+    mjsBody* b = mjs_findBody(spec, sole.link.c_str());
+    if (!b) fail("sole of '" + sole.link + "': no such link in MuJoCo's model of the URDF");
+    mjsGeom* g = mjs_addGeom(b, nullptr);
+    mjs_setName(g->element, ("sole_" + sole.link).c_str());
+    g->type = mjGEOM_BOX;
+    const double half = 0.005;  // m: half the box's thickness, inside the foot
+    g->size[0] = sole.halfLength;
+    g->size[1] = sole.halfWidth;
+    g->size[2] = half;
+    g->pos[0] = g->pos[1] = 0.0;
+    g->pos[2] = half;
+  }
   for (const auto& o : m_.obstacles) {
     if (!o) fail("an obstacle is null");
     mjsBody* b = mjs_addBody(world, nullptr);
@@ -360,6 +376,13 @@ MujocoPlant::MujocoPlant(RobotModel robot, const Eigen::VectorXd& q0, const Eige
     I.mocap.push_back(I.m->body_mocapid[b]);
   }
   I.floorGeom = m_.floor ? mj_name2id(I.m, mjOBJ_GEOM, "floor") : -1;
+  for (const MujocoSole& sole : m_.soles) {  // the sole alone meets the floor for its foot
+    const int box = mj_name2id(I.m, mjOBJ_GEOM, ("sole_" + sole.link).c_str());
+    const int weld = I.m->body_weldid[I.m->geom_bodyid[box]];
+    for (int g = 0; g < I.m->ngeom; ++g)
+      if (g != box && I.m->body_weldid[I.m->geom_bodyid[g]] == weld)
+        I.m->geom_contype[g] = I.m->geom_conaffinity[g] = 0;
+  }
   I.obstacleGeom.assign(I.m->ngeom, 0);
   for (const auto& o : m_.obstacles)
     I.obstacleGeom[I.m->body_geomadr[mj_name2id(I.m, mjOBJ_BODY, ("obstacle_" + o->name()).c_str())]] = 1;

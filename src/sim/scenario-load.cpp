@@ -548,7 +548,8 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
   }
   if (const YAML::Node mj = root["mujoco"]) {
     doc.only(mj, "mujoco",
-             {"substeps", "integrator", "floor", "floor_friction", "self_collision", "cone", "contact_time_constant"});
+             {"substeps", "integrator", "floor", "floor_friction", "self_collision", "cone", "contact_time_constant",
+              "soles"});
     MujocoSettings& ms = sc.mujoco;
     const double substeps = doc.num(mj, "substeps", ms.substeps, "mujoco");
     if (!(substeps >= 1 && substeps <= 1000) || substeps != std::floor(substeps))
@@ -564,6 +565,7 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
     if (!(ms.floorFriction > 0) || !std::isfinite(ms.floorFriction))
       doc.fail(mj["floor_friction"], "mujoco.floor_friction", "must be finite and > 0");
     ms.selfCollision = doc.get<bool>(mj, "self_collision", ms.selfCollision, "mujoco");
+    sc.mujocoSoles = doc.get<bool>(mj, "soles", sc.mujocoSoles, "mujoco");
     ms.cone = doc.get<std::string>(mj, "cone", ms.cone, "mujoco");
     if (ms.cone != "pyramidal" && ms.cone != "elliptic")
       doc.fail(mj["cone"], "mujoco.cone", "'" + ms.cone + "': expected pyramidal or elliptic");

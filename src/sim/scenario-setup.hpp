@@ -118,6 +118,7 @@ struct Scenario {
   IdSettings settings;          // settings.contacts: where the world pushes (held by the ABA plant from the start)
   std::string plant = "aba";    // "aba" or "mujoco"
   MujocoSettings mujoco;        // plant "mujoco": its settings (obstacles added by the runner)
+  bool mujocoSoles = true;      // plant "mujoco": surface contacts' soles as boxes (MujocoSettings::soles)
   std::unique_ptr<InverseDynamics> controller;
   std::vector<TaskEntry> tasks;            // as the file lists them
   std::vector<std::shared_ptr<Task>> top;  // the avoidance tasks' level (joint limits, obstacles)

@@ -43,6 +43,10 @@ std::string readScenario(const std::string& path) {
 }
 
 // What the ticks add up, for the summary.
+// s: how long a floating base on MuJoCo takes to settle into its soft floor
+// (the first ticks' torque steps are that, not the controller's changes).
+constexpr double kSettle = 0.1;
+
 struct Totals {
   RunSummary sum;
   Eigen::VectorXd peak;               // deg, the largest |angle| per joint
@@ -64,8 +68,9 @@ struct Totals {
   // carries load) and the largest horizontal speed of its frame then (slip).
   std::vector<double> mjPeakNormal, mjConeMargin, mjSlip;
   double baseLow = std::numeric_limits<double>::infinity(), baseHigh = -baseLow;  // a floating base's height (m)
-  long obstacleContactTicks = 0;     // MuJoCo: ticks with a contact between the robot and an obstacle
-  double obstaclePenetration = 0.0;  // m: their deepest penetration
+  double maxTorqueStepSettled = 0.0;  // N m: the largest torque step from kSettle on
+  long obstacleContactTicks = 0;      // MuJoCo: ticks with a contact between the robot and an obstacle
+  double obstaclePenetration = 0.0;   // m: their deepest penetration
 };
 
 // Every frame task starts at the pose of q0, a centre-of-mass task at q0's
@@ -220,6 +225,8 @@ void writeSummary(const Scenario& sc, const RunOptions& opt, const Totals& tot) 
   js["plant"] = sc.plant;
   if (sc.plant == "mujoco") {
     js["mujoco_version"] = MujocoPlant::version();
+    if (sc.robot.floatingBase())
+      js["max_torque_step_settled"] = {{"after_s", kSettle}, {"n_m", tot.maxTorqueStepSettled}};
     if (!sc.obstacles.list.empty())
       js["mujoco_obstacle_contact"] = {{"ticks", tot.obstacleContactTicks},
                                        {"max_penetration_m", tot.obstaclePenetration}};
@@ -389,6 +396,9 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
   } else {
     MujocoSettings ms = sc.mujoco;
     ms.obstacles.assign(sc.obstacles.list.begin(), sc.obstacles.list.end());
+    if (sc.mujocoSoles)
+      for (const ContactSettings& c : sc.settings.contacts)
+        if (c.surface) ms.soles.push_back({c.frame, c.halfLength, c.halfWidth});
     try {
       plantOwner = std::make_unique<MujocoPlant>(robot, sc.q0, Eigen::VectorXd::Zero(nv), PlantSettings{dt}, ms);
     } catch (const std::invalid_argument& e) {
@@ -485,7 +495,11 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
     tot.solves.push_back(stack.hqpSolves());  // problems solved: the same count for every solver
     if (st != SolveStatus::Optimal) ++sum.nonOptimalTicks;
     const Eigen::VectorXd& tau = id.torque();
-    if (k > 0) sum.maxTorqueStep = std::max(sum.maxTorqueStep, (tau - prevTau).cwiseAbs().maxCoeff());
+    if (k > 0) {
+      const double step = (tau - prevTau).cwiseAbs().maxCoeff();
+      sum.maxTorqueStep = std::max(sum.maxTorqueStep, step);
+      if (t >= kSettle) tot.maxTorqueStepSettled = std::max(tot.maxTorqueStepSettled, step);
+    }
     prevTau = tau;
     sum.maxAbsTorque = std::max(sum.maxAbsTorque, tau.cwiseAbs().maxCoeff());
     robot.anglesOf(plant.q(), raw);  // continuous joints: unwrapped from the start angle, no 360° jumps

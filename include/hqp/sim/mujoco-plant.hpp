@@ -24,6 +24,13 @@ struct mjData_;
 
 namespace hqp {
 
+/// A sole: the rectangle a surface contact stands on, centred on a link's
+/// frame in its x-y plane (half lengths along x and y, m).
+struct MujocoSole {
+  std::string link;
+  double halfLength = 0.0, halfWidth = 0.0;
+};
+
 struct MujocoSettings {
   int substeps = 1;                         ///< MuJoCo steps per control step (timestep dt / substeps)
   std::string integrator = "implicitfast";  ///< euler, rk4, implicit or implicitfast
@@ -37,6 +44,12 @@ struct MujocoSettings {
   /// Obstacles as MuJoCo geoms the robot collides with, each on a mocap
   /// body that follows its motion (Obstacle::position(t), its rotation).
   std::vector<std::shared_ptr<const Obstacle>> obstacles;
+  /// Soles as thin boxes (their bottom face in the frame's x-y plane) that
+  /// alone meet the floor for their foot: the other geoms of the foot's
+  /// rigid body (its weld group) do not touch the floor. Box on plane gives
+  /// MuJoCo the rectangle's four corners, where a mesh gives a few vertices
+  /// that change from step to step.
+  std::vector<MujocoSole> soles;
 };
 
 class MujocoPlant : public Plant {
