@@ -137,6 +137,8 @@ def plot_run(run_dir, other=None, no_avoidance=None):
         fig, (a1, a2, a3) = plt.subplots(3, 1, sharex=True, figsize=(9, 7))
         for c in contacts:
             line, = a1.plot(t, log[f"fz_{c}"], label=c)
+            if f"mjfz_{c}" in log:  # on MuJoCo: what its floor pushed, beside what the controller asked
+                a1.plot(t, log[f"mjfz_{c}"], ":", color=line.get_color(), label=f"{c}, MuJoCo's floor")
             if olog is not None and f"fz_{c}" in olog:
                 a1.plot(olog["time"], olog[f"fz_{c}"], "--", color=line.get_color(), alpha=0.7,
                         label=f"{c} without transition")
