@@ -163,7 +163,7 @@ def write_report(out):
                          f"{fmt(min(margins) if margins else None, ' N', 2)} | {fmt(peak, ' N', 3)} | "
                          f"{fmt(1000 * slip, ' mm/s', 2)} | {steps} | "
                          f"{w['non_optimal_ticks']} | {st['median']:.1f} / {st['p99']:.1f} µs |"
-                         f"{video_links(out, name + '_mujoco', still=False)} |")
+                         f"{video_links(out, name + '_mujoco', still=False).lstrip(' ·')} |")
     legged_stills = [f"![{n}]({n}/still.png)" for n in LEGGED if os.path.exists(os.path.join(out, n, "still.png"))]
     if not rows and not legged and not mj_rows:
         raise SystemExit(f"no runs found in {out}: run `make demo`")
