@@ -523,9 +523,11 @@ def test_problem_files_round_trip(tmp_path):
     assert np.linalg.norm(a.x - b.x) < 1e-5
 
 
-@pytest.mark.parametrize("example", ["solve_problem.py", "ik_swap.py", "swap_scenario.py", "quadruped_lift.py"])
+@pytest.mark.parametrize("example", ["solve_problem.py", "ik_swap.py", "swap_scenario.py", "quadruped_lift.py",
+                                     "mujoco_go2.py"])
 def test_examples_run(example, tmp_path):
-    env = dict(os.environ, MPLBACKEND="Agg", HQP_EXAMPLE_OUT=str(tmp_path), HQP_EXAMPLE_DURATION="6.5")
+    duration = "2.0" if example == "mujoco_go2.py" else "6.5"  # a MuJoCo run and its video: the shift only
+    env = dict(os.environ, MPLBACKEND="Agg", HQP_EXAMPLE_OUT=str(tmp_path), HQP_EXAMPLE_DURATION=duration)
     out = subprocess.run([sys.executable, os.path.join(ROOT, "examples", "python", example)], env=env,
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
@@ -536,6 +538,11 @@ def test_examples_run(example, tmp_path):
         steps = [float(line.split("max torque step ")[1].split()[0]) for line in out.stdout.splitlines()
                  if "max torque step" in line]
         assert len(steps) == 2 and steps[0] * 10 < steps[1], out.stdout
+    if example == "mujoco_go2.py":
+        assert os.path.getsize(tmp_path / "mujoco_go2.png") > 10000
+        assert any((tmp_path / "mujoco" / f).exists() for f in ("video.mp4", "video.webp"))
+        lines = [line for line in out.stdout.splitlines() if "non-optimal ticks 0" in line]
+        assert len(lines) == 2 and "MuJoCo's peak normal force" in lines[1], out.stdout
     if example == "quadruped_lift.py":
         assert os.path.getsize(tmp_path / "quadruped_lift.png") > 10000
         worst = float(out.stdout.split("worst CoM error ")[1].split()[0])
