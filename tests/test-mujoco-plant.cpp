@@ -44,23 +44,30 @@ void randomState(const RobotModel& r, std::mt19937& rng, Eigen::VectorXd& q, Eig
   v = Eigen::VectorXd::NullaryExpr(r.nv(), [&] { return u(rng); });
 }
 
-// T with v_mujoco = T v_pinocchio: the base's linear velocity to world axes.
-Eigen::MatrixXd velocityMap(const RobotModel& r, const Eigen::VectorXd& q) {
-  Eigen::MatrixXd T = Eigen::MatrixXd::Identity(r.nv(), r.nv());
-  if (r.floatingBase()) T.topLeftCorner<3, 3>() = Eigen::Quaterniond(q[6], q[3], q[4], q[5]).toRotationMatrix();
+// T with v_mujoco = T v_pinocchio at q: the plant's conversion of each unit
+// velocity (the joints matched by name, MuJoCo's order may differ; the
+// base's linear velocity to world axes). Checked on its own by the
+// accelerations below and by the placements (qpos).
+Eigen::MatrixXd velocityMap(const MujocoPlant& plant, const RobotModel& r, const Eigen::VectorXd& q) {
+  Eigen::MatrixXd T(r.nv(), r.nv());
+  std::vector<double> qpos(plant.mujocoNq()), qvel(plant.mujocoNv());
+  for (int k = 0; k < r.nv(); ++k) {
+    plant.toMujoco(q, Eigen::VectorXd::Unit(r.nv(), k), qpos.data(), qvel.data());
+    T.col(k) = Eigen::Map<const Eigen::VectorXd>(qvel.data(), r.nv());
+  }
   return T;
 }
 
 // Robots MuJoCo's URDF import reads (ANYmal's URDF has an inertia MuJoCo
-// rejects, the Kinova's collision meshes are COLLADA).
+// rejects); the Kinova's continuous joints (its COLLADA collision meshes left out).
 const std::vector<std::string>& robots() {
-  static const std::vector<std::string> names{"panda", "ur5", "talos", "g1", "go2", "solo12"};
+  static const std::vector<std::string> names{"panda", "ur5", "kinova", "talos", "g1", "go2", "solo12"};
   return names;
 }
 
 TEST(MujocoPlant, ModelMatchesPinocchioAtRandomStates) {
   std::mt19937 rng(11);
-  for (int trial = 0; trial < 12; ++trial) {
+  for (int trial = 0; trial < 14; ++trial) {
     const std::string name = robots()[std::uniform_int_distribution<int>(0, robots().size() - 1)(rng)];
     SCOPED_TRACE(name);
     const RobotModel r = RobotModel::load(name);
@@ -87,11 +94,12 @@ TEST(MujocoPlant, ModelMatchesPinocchioAtRandomStates) {
       mj_fullM(m, d, Mmj.data());
       const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> M(Mmj.data(),
                                                                                                        m->nv, m->nv);
-      const Eigen::MatrixXd T = velocityMap(r, q);
+      const Eigen::MatrixXd T = velocityMap(plant, r, q);
       r.update(rd, q, v);
       const Eigen::MatrixXd Mp = T.transpose() * M * T;
       EXPECT_LT((Mp - rd.M).norm(), 1e-9 * rd.M.norm()) << "state " << s;
-      // Bias forces: with v_mj = T v, h = Tᵀ (b_mj + M_mj Ṫ v), Ṫ v = (R (ω × v_lin), 0) on a floating base.
+      // Bias forces: with v_mj = T v, h = Tᵀ (b_mj + M_mj Ṫ v), Ṫ v = (R (ω × v_lin), 0) on a floating base
+      // (MuJoCo's free joint comes first: its dofs are 0..5).
       Eigen::VectorXd Tdv = Eigen::VectorXd::Zero(r.nv());
       if (r.floatingBase())
         Tdv.head<3>() = T.topLeftCorner<3, 3>() * Eigen::Vector3d(v.segment<3>(3)).cross(Eigen::Vector3d(v.head<3>()));
@@ -119,16 +127,19 @@ TEST(MujocoPlant, ModelMatchesPinocchioAtRandomStates) {
       if (r.floatingBase()) {  // v̇_lin = Rᵀ p̈ − ω × (Rᵀ ṗ): fromMujoco gave Rᵀ p̈
         aPin.head<3>() -= Eigen::Vector3d(v.segment<3>(3)).cross(Eigen::Vector3d(v.head<3>()));
       }
-      // MuJoCo's passive forces (URDF damping) act at v: add them to τ for ABA.
-      Eigen::VectorXd passive = Eigen::VectorXd::Zero(r.nv());
+      // MuJoCo's passive forces (the URDF's damping) and its friction loss (a
+      // constraint, the URDF's friction) act on the joints: add them to τ for ABA.
+      Eigen::VectorXd extra = Eigen::VectorXd::Zero(r.nv());
       {
-        Eigen::VectorXd qz(r.nq()), f(r.nv());
-        plant.fromMujoco(d->qpos, d->qfrc_passive, qz, f);  // joint entries: generalized forces
+        std::vector<double> f(m->nv);
+        for (int i = 0; i < m->nv; ++i) f[i] = d->qfrc_passive[i] + d->qfrc_constraint[i];
+        Eigen::VectorXd qz(r.nq()), fp(r.nv());
+        plant.fromMujoco(d->qpos, f.data(), qz, fp);  // joint entries: generalized forces
         for (const JointInfo& j : r.joints())
-          if (j.nv == 1) passive[j.idxV] = f[j.idxV];
+          if (j.nv == 1) extra[j.idxV] = fp[j.idxV];
       }
       Eigen::VectorXd aAba(r.nv());
-      r.forwardDynamics(rd, q, v, tau + passive, aAba);
+      r.forwardDynamics(rd, q, v, tau + extra, aAba);
       EXPECT_LT((aPin - aAba).norm(), 1e-7 * (1 + aAba.norm())) << "state " << s;
       // Placements of the links MuJoCo keeps as bodies.
       int compared = 0;
