@@ -342,7 +342,36 @@ NB_MODULE(_hqp, m) {
                                  "joint for a floating base), stepped with the commanded torque.")
       .def(nb::init<RobotModel, const Vec&, const Vec&, PlantSettings, MujocoSettings>(), "robot"_a, "q0"_a, "v0"_a,
            "settings"_a = PlantSettings{}, "mujoco"_a = MujocoSettings{})
-      .def_static("version", &MujocoPlant::version, "MuJoCo's version.");
+      .def_static("version", &MujocoPlant::version, "MuJoCo's version.")
+      .def("modelXml", &MujocoPlant::modelXml,
+           "The model as MJCF (mesh paths absolute): mujoco.MjModel.from_xml_string(...) shows this plant's state.")
+      .def(
+          "toMujoco",
+          [](const MujocoPlant& p, const VecIn& q, const VecIn& v) {
+            checkVec("q", q, p.robot().nq());
+            checkVec("v", v, p.robot().nv());
+            Eigen::VectorXd qpos(p.mujocoNq()), qvel(p.mujocoNv());
+            p.toMujoco(q, v, qpos.data(), qvel.data());
+            return nb::make_tuple(Vec(qpos), Vec(qvel));
+          },
+          "q"_a, "v"_a, "(qpos, qvel): Pinocchio's q (nq), v (nv) in MuJoCo's conventions and joint order.")
+      .def(
+          "fromMujoco",
+          [](const MujocoPlant& p, const VecIn& qpos, const VecIn& qvel) {
+            checkVec("qpos", qpos, p.mujocoNq());
+            checkVec("qvel", qvel, p.mujocoNv());
+            Eigen::VectorXd q(p.robot().nq()), v(p.robot().nv());
+            p.fromMujoco(qpos.data(), qvel.data(), q, v);
+            return nb::make_tuple(Vec(q), Vec(v));
+          },
+          "qpos"_a, "qvel"_a, "(q, v): MuJoCo's qpos, qvel in Pinocchio's conventions.")
+      .def(
+          "floorForce", [](const MujocoPlant& p, const std::string& link) { return Vec(p.floorForce(link)); }, "link"_a,
+          "The floor's force (3, N, world axes) on the rigid body the URDF link is part of, in the last step.")
+      .def("obstacleContact", &MujocoPlant::obstacleContact,
+           "The deepest penetration (m) of a contact between the robot and an obstacle in the last step; -1: none.")
+      .def("droppedMeshes", &MujocoPlant::droppedMeshes,
+           "Collision meshes of the URDF MuJoCo cannot read (left out of its model).");
 
   // ------------------------------------------------------------ formulations
   nb::class_<JointBoundSettings>(m, "JointBoundSettings",

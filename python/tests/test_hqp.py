@@ -685,6 +685,29 @@ def test_scenarios_run_on_mujoco_and_its_keys_are_checked(tmp_path):
         hqp.run_scenario(scenario, out_dir=str(tmp_path / "b7"), plant="ode")
 
 
+def test_the_mujoco_plant_from_python():
+    import mujoco
+
+    robot = hqp.RobotModel.load("go2")
+    q0 = robot.defaultConfiguration()
+    plant = hqp.MujocoPlant(robot, q0, np.zeros(robot.nv))
+    model = mujoco.MjModel.from_xml_string(plant.modelXml())
+    assert model.nv == robot.nv and model.nq == robot.nq and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor") >= 0
+    v = np.random.default_rng(3).uniform(-1, 1, robot.nv)
+    qpos, qvel = plant.toMujoco(q0, v)
+    q1, v1 = plant.fromMujoco(qpos, qvel)
+    assert np.allclose(q1, q0) and np.allclose(v1, v)
+    assert np.allclose(qpos[3:7], [q0[6], q0[3], q0[4], q0[5]])  # MuJoCo's quaternion is (w, x, y, z)
+    for _ in range(300):
+        assert plant.step(np.zeros(robot.nv))
+    feet = sum(plant.floorForce(f)[2] for f in ("FL_foot", "FR_foot", "RL_foot", "RR_foot"))
+    assert feet > 0 and plant.obstacleContact() == -1.0 and plant.droppedMeshes() == []
+    with pytest.raises(ValueError, match="qpos"):
+        plant.fromMujoco(np.zeros(3), qvel)
+    with pytest.raises(ValueError, match="nowhere"):
+        plant.floorForce("nowhere")
+
+
 def test_a_run_renders_with_the_robot_in_the_picture(tmp_path):
     from hqp import video
 
