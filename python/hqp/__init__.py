@@ -76,7 +76,11 @@ def run_scenario(scenario, out_dir=None, no_transition=False, no_avoidance=False
     if plots:
         _plot.plot_run(out_dir)
     if video and _os.path.exists(_os.path.join(out_dir, "frames.csv")):
-        from . import video as _video
+        # In a process of its own: MuJoCo picks its OpenGL backend once per
+        # process (hqp.video wants EGL offscreen, this one may want a window).
+        import subprocess as _subprocess
+        import sys as _sys
 
-        _video.render(out_dir, progress=progress)
+        _subprocess.run([_sys.executable, "-m", "hqp.video", out_dir], check=True,
+                        stdout=None if progress else _subprocess.DEVNULL)
     return _plot.load(out_dir)

@@ -22,6 +22,8 @@ import sys
 
 import numpy as np
 
+# MuJoCo picks its OpenGL backend when it is first imported: import this
+# module first (or set MUJOCO_GL yourself) to render offscreen in-process.
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 

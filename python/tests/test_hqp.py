@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import hqp
+from hqp import video  # before mujoco is imported anywhere: it sets MuJoCo's OpenGL backend (EGL, offscreen)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
@@ -709,8 +710,6 @@ def test_the_mujoco_plant_from_python():
 
 
 def test_a_run_renders_with_the_robot_in_the_picture(tmp_path):
-    from hqp import video
-
     for plant in ("aba", "mujoco"):
         out = tmp_path / plant
         _, summary = hqp.run_scenario(tiny_scenario(0.2, plant=plant), out_dir=str(out), video=True)
