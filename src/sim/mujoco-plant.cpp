@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -128,6 +129,13 @@ std::string prepareUrdf(const std::string& path, std::vector<std::string>& dropp
   return s;
 }
 
+struct Integrator {
+  const char* name;
+  int code;
+};
+constexpr Integrator kIntegrators[] = {
+    {"euler", mjINT_EULER}, {"rk4", mjINT_RK4}, {"implicit", mjINT_IMPLICIT}, {"implicitfast", mjINT_IMPLICITFAST}};
+
 Eigen::Quaterniond quatOf(const double* wxyz) { return Eigen::Quaterniond(wxyz[0], wxyz[1], wxyz[2], wxyz[3]); }
 
 }  // namespace
@@ -158,25 +166,31 @@ struct MujocoPlant::Impl {
   }
 };
 
+MujocoSettingsDefect mujocoSettingsDefect(const MujocoSettings& s, double dt) {
+  if (s.substeps < 1) return {"substeps", "must be >= 1, got " + std::to_string(s.substeps)};
+  if (std::none_of(std::begin(kIntegrators), std::end(kIntegrators),
+                   [&](const Integrator& i) { return s.integrator == i.name; }))
+    return {"integrator", "'" + s.integrator + "': expected euler, rk4, implicit or implicitfast"};
+  if (!(s.floorFriction > 0) || !std::isfinite(s.floorFriction))
+    return {"floor_friction", "must be finite and > 0, got " + std::to_string(s.floorFriction)};
+  if (s.cone != "pyramidal" && s.cone != "elliptic")
+    return {"cone", "'" + s.cone + "': expected pyramidal or elliptic"};
+  const double least = 2 * dt / s.substeps;
+  if (!(s.contactTimeConstant >= least) || !std::isfinite(s.contactTimeConstant))
+    return {"contact_time_constant", "must be finite and at least two MuJoCo timesteps (" + std::to_string(least) +
+                                         " s), got " + std::to_string(s.contactTimeConstant)};
+  return {};
+}
+
 std::string MujocoPlant::version() { return mj_versionString(); }
 
 MujocoPlant::MujocoPlant(RobotModel robot, const Eigen::VectorXd& q0, const Eigen::VectorXd& v0, PlantSettings settings,
                          MujocoSettings mujoco)
     : Plant("MujocoPlant", std::move(robot), q0, v0, settings), impl_(std::make_unique<Impl>()), m_(std::move(mujoco)) {
-  if (m_.substeps < 1) fail("substeps must be >= 1, got " + std::to_string(m_.substeps));
-  if (!(m_.floorFriction > 0) || !std::isfinite(m_.floorFriction))
-    fail("floorFriction must be > 0 and finite, got " + std::to_string(m_.floorFriction));
-  int integrator = -1;
-  const char* names[] = {"euler", "rk4", "implicit", "implicitfast"};
-  const int codes[] = {mjINT_EULER, mjINT_RK4, mjINT_IMPLICIT, mjINT_IMPLICITFAST};
-  for (int i = 0; i < 4; ++i)
-    if (m_.integrator == names[i]) integrator = codes[i];
-  if (integrator < 0) fail("unknown integrator '" + m_.integrator + "' (known: euler, rk4, implicit, implicitfast)");
-  if (m_.cone != "pyramidal" && m_.cone != "elliptic")
-    fail("unknown cone '" + m_.cone + "' (known: pyramidal, elliptic)");
-  if (!(m_.contactTimeConstant >= 2 * s_.dt / m_.substeps) || !std::isfinite(m_.contactTimeConstant))
-    fail("contactTimeConstant must be finite and at least two MuJoCo timesteps (" +
-         std::to_string(2 * s_.dt / m_.substeps) + " s), got " + std::to_string(m_.contactTimeConstant));
+  if (const MujocoSettingsDefect d = mujocoSettingsDefect(m_, s_.dt); !d.key.empty()) fail(d.key + ": " + d.what);
+  int integrator = 0;
+  for (std::size_t i = 0; i < std::size(kIntegrators); ++i)
+    if (m_.integrator == kIntegrators[i].name) integrator = kIntegrators[i].code;
 
   Impl& I = *impl_;
   const std::string xml = prepareUrdf(robot_.urdfPath(), I.dropped);

@@ -556,23 +556,14 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
       doc.fail(mj["substeps"], "mujoco.substeps", "must be a whole number in [1, 1000]");
     ms.substeps = static_cast<int>(substeps);
     ms.integrator = doc.get<std::string>(mj, "integrator", ms.integrator, "mujoco");
-    if (ms.integrator != "euler" && ms.integrator != "rk4" && ms.integrator != "implicit" &&
-        ms.integrator != "implicitfast")
-      doc.fail(mj["integrator"], "mujoco.integrator",
-               "'" + ms.integrator + "': expected euler, rk4, implicit or implicitfast");
     ms.floor = doc.get<bool>(mj, "floor", ms.floor, "mujoco");
     ms.floorFriction = doc.num(mj, "floor_friction", ms.floorFriction, "mujoco");
-    if (!(ms.floorFriction > 0) || !std::isfinite(ms.floorFriction))
-      doc.fail(mj["floor_friction"], "mujoco.floor_friction", "must be finite and > 0");
     ms.selfCollision = doc.get<bool>(mj, "self_collision", ms.selfCollision, "mujoco");
     sc.mujocoSoles = doc.get<bool>(mj, "soles", sc.mujocoSoles, "mujoco");
     ms.cone = doc.get<std::string>(mj, "cone", ms.cone, "mujoco");
-    if (ms.cone != "pyramidal" && ms.cone != "elliptic")
-      doc.fail(mj["cone"], "mujoco.cone", "'" + ms.cone + "': expected pyramidal or elliptic");
     ms.contactTimeConstant = doc.num(mj, "contact_time_constant", ms.contactTimeConstant, "mujoco");
-    if (!(ms.contactTimeConstant >= 2 * dt / ms.substeps) || !std::isfinite(ms.contactTimeConstant))
-      doc.fail(mj["contact_time_constant"], "mujoco.contact_time_constant",
-               "must be finite and at least two MuJoCo timesteps (" + std::to_string(2 * dt / ms.substeps) + " s)");
+    if (const MujocoSettingsDefect d = mujocoSettingsDefect(ms, dt); !d.key.empty())
+      doc.fail(mj[d.key], "mujoco." + d.key, d.what);
     // The file's own plant (an option may choose another for this run).
     if (doc.get<std::string>(root, "plant", "aba", "") != "mujoco")
       doc.fail(mj, "mujoco", "applies to `plant: mujoco` only");

@@ -42,11 +42,11 @@ std::string readScenario(const std::string& path) {
   return all.str();
 }
 
-// What the ticks add up, for the summary.
 // s: how long a floating base on MuJoCo takes to settle into its soft floor
 // (the first ticks' torque steps are that, not the controller's changes).
 constexpr double kSettle = 0.1;
 
+// What the ticks add up, for the summary.
 struct Totals {
   RunSummary sum;
   Eigen::VectorXd peak;               // deg, the largest |angle| per joint
@@ -317,10 +317,12 @@ void writeSummary(const Scenario& sc, const RunOptions& opt, const Totals& tot) 
 // frames.csv. Without a model MuJoCo can build, no frames (a warning).
 class VideoFrames {
  public:
-  VideoFrames(const Scenario& sc, const Plant& plant, const RunOptions& opt, double dt, const std::string& path)
+  // mujoco: the plant when it is MuJoCo's, else null.
+  VideoFrames(const Scenario& sc, const Plant& plant, const MujocoPlant* mujoco, const RunOptions& opt, double dt,
+              const std::string& path)
       : obstacles_(sc.obstacles.list) {
     if (!(opt.videoFps > 0)) return;
-    viewer_ = dynamic_cast<const MujocoPlant*>(&plant);
+    viewer_ = mujoco;
     if (!viewer_) {
       MujocoSettings ms;
       ms.obstacles.assign(obstacles_.begin(), obstacles_.end());
@@ -390,8 +392,8 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
   // holds it again, where it is, when a placement gives it load (γ > 0).
   // MuJoCo's robot stands on its floor and meets the obstacles.
   std::unique_ptr<Plant> plantOwner;
-  const bool holds = sc.plant == "aba";
-  if (holds) {
+  const MujocoPlant* mujoco = nullptr;  // the plant, on MuJoCo
+  if (sc.plant == "aba") {
     plantOwner = std::make_unique<AbaPlant>(robot, sc.q0, Eigen::VectorXd::Zero(nv), PlantSettings{dt});
   } else {
     MujocoSettings ms = sc.mujoco;
@@ -400,15 +402,18 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
       for (const ContactSettings& c : sc.settings.contacts)
         if (c.surface) ms.soles.push_back({c.frame, c.halfLength, c.halfWidth});
     try {
-      plantOwner = std::make_unique<MujocoPlant>(robot, sc.q0, Eigen::VectorXd::Zero(nv), PlantSettings{dt}, ms);
+      auto p = std::make_unique<MujocoPlant>(robot, sc.q0, Eigen::VectorXd::Zero(nv), PlantSettings{dt}, ms);
+      mujoco = p.get();
+      plantOwner = std::move(p);
     } catch (const std::invalid_argument& e) {
       throw RunError(path + ": plant mujoco: " + e.what());
     }
-    for (const std::string& f : static_cast<const MujocoPlant&>(*plantOwner).droppedMeshes())
+    for (const std::string& f : mujoco->droppedMeshes())
       std::fprintf(stderr, "%s: MuJoCo cannot read the collision mesh '%s': left out of its model\n", path.c_str(),
                    f.c_str());
   }
   Plant& plant = *plantOwner;
+  const bool holds = !mujoco;
   const std::vector<ContactSettings>& contacts = sc.settings.contacts;
   if (holds)
     for (const ContactSettings& c : contacts) plant.hold(c.frame, c.surface);
@@ -438,9 +443,9 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
   // MuJoCo: each contact's foot body; a foot carries load above 5 % of its share of the weight.
   std::vector<int> mjFoot(contacts.size(), -1);
   const double loadedForce = 0.05 * robot.mass() * 9.81 / std::max<std::size_t>(1, contacts.size());
-  if (!holds)
+  if (mujoco)
     for (std::size_t c = 0; c < contacts.size(); ++c) {
-      mjFoot[c] = static_cast<const MujocoPlant&>(plant).bodyId(contacts[c].frame);
+      mjFoot[c] = mujoco->bodyId(contacts[c].frame);
       if (mjFoot[c] < 0)
         throw RunError(path + ": contact '" + contacts[c].name + "': frame '" + contacts[c].frame +
                        "' is no body of MuJoCo's model");
@@ -453,7 +458,7 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
     return queue == 0 ? stack.queuedRequests() : id.queuedContactChanges(contacts[queue - 1].name);
   };
   double minDistance = std::numeric_limits<double>::infinity();
-  VideoFrames video(sc, plant, opt, dt, path);
+  VideoFrames video(sc, plant, mujoco, opt, dt, path);
   for (long k = 0; k < ticks; ++k) {
     const double t = k * dt;
     setReferences(sc, t);
@@ -537,10 +542,9 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
         csv << ',' << cs.activation(c) << ',' << total[0] << ',' << total[1] << ',' << total[2];
       }
       prevF = f;
-      if (!holds) {
-        const MujocoPlant& mp = static_cast<const MujocoPlant&>(plant);
+      if (mujoco) {
         for (int c = 0; c < cs.count(); ++c) {
-          const Eigen::Vector3d F = mp.floorForce(mjFoot[c]);
+          const Eigen::Vector3d F = mujoco->floorForce(mjFoot[c]);
           const double slip = robot.frameVelocity(id.data(), cs.frame(c)).head<2>().norm();
           if (F.z() > loadedForce) {
             tot.mjConeMargin[c] = std::min(tot.mjConeMargin[c], cs.settings(c).friction * F.z() - F.head<2>().norm());
@@ -586,8 +590,8 @@ RunSummary run(Scenario& sc, const std::string& path, const RunOptions& opt) {
       }
     }
     if (!plant.step(tau)) throw RunError(path + ": the simulation diverged at t = " + std::to_string(t) + " s");
-    if (!holds && !sc.obstacles.list.empty()) {
-      const double pen = static_cast<const MujocoPlant&>(plant).obstacleContact();
+    if (mujoco && !sc.obstacles.list.empty()) {
+      const double pen = mujoco->obstacleContact();
       if (pen >= 0.0) {
         ++tot.obstacleContactTicks;
         tot.obstaclePenetration = std::max(tot.obstaclePenetration, pen);

@@ -52,6 +52,14 @@ struct MujocoSettings {
   std::vector<MujocoSole> soles;
 };
 
+/// What is wrong with `s` at a control period dt (s): the setting's scenario
+/// key (substeps, integrator, floor_friction, cone, contact_time_constant)
+/// and why; an empty key when nothing is.
+struct MujocoSettingsDefect {
+  std::string key, what;
+};
+MujocoSettingsDefect mujocoSettingsDefect(const MujocoSettings& s, double dt);
+
 class MujocoPlant : public Plant {
  public:
   /// Throws std::invalid_argument for wrong sizes, a non-finite state, bad
