@@ -23,6 +23,19 @@ using test::scaleOf;
 // Fewer problems under sanitizers (HQP_FAST_TESTS set by make test-sanitize).
 int count(int full) { return std::getenv("HQP_FAST_TESTS") ? std::max(1, full / 10) : full; }
 
+// Random problems of every kind, every other one larger (up to n variables,
+// `levels` levels, `rows` rows a level).
+test::RandomProblemSettings everyKind(int p, int n, int levels, int rows) {
+  test::RandomProblemSettings s;
+  s.infeasibleHard = 0.05;
+  if (p % 2) {
+    s.maxN = n;
+    s.maxLevels = levels;
+    s.maxRows = rows;
+  }
+  return s;
+}
+
 // A box [−1, 1]ⁿ (hard), `tasks` levels of 1..maxRows random rows (their
 // rows also in A0, to drift from) and a posture I x (bounds left to the caller).
 Hierarchy boxTasksPosture(std::mt19937& rng, int n, int tasks, int maxRows, std::vector<Eigen::MatrixXd>& A0) {
@@ -225,13 +238,7 @@ TEST(NativeSolver, BothWaysToTheNullSpaceGiveTheSameHierarchy) {
   basis.nullSpace = NullSpace::Basis;
   reflections.nullSpace = NullSpace::Reflections;
   for (int p = 0; p < count(600); ++p) {
-    test::RandomProblemSettings s;
-    s.infeasibleHard = 0.05;
-    if (p % 2) {  // larger: up to 40 variables, 8 levels, 12 rows a level
-      s.maxN = 40;
-      s.maxLevels = 8;
-      s.maxRows = 12;
-    }
+    const test::RandomProblemSettings s = everyKind(p, 40, 8, 12);
     const Hierarchy h = test::randomProblem(rng, s);
     NativeSolver a(basis), b(reflections), byDefault;
     HierarchySolution sa, sb, sc;
@@ -246,6 +253,72 @@ TEST(NativeSolver, BothWaysToTheNullSpaceGiveTheSameHierarchy) {
     ++compared;
   }
   std::printf("null space: %d problems, worst x gap %.2e between the two ways\n", compared, worstX);
+}
+
+// Rows on part of the variables (a controller's joint tasks beside its
+// contact forces, unit rows, zero columns): the reflections skip the
+// entries and the rows they cannot reach. The same hierarchy as the
+// explicit basis to rounding, and as good as the cascade.
+TEST(NativeSolver, RowsOnPartOfTheVariablesGiveTheSameHierarchy) {
+  std::mt19937 rng(20261225);
+  NativeSettings basis;
+  basis.nullSpace = NullSpace::Basis;
+  auto eiq = makeSolver("eiquadprog"), qpo = makeSolver("qpoases");
+  int compared = 0, cascade = 0, borderline = 0, differing = 0;
+  double worstX = 0.0;
+  for (int p = 0; p < count(600); ++p) {
+    const test::RandomProblemSettings s = everyKind(p, 40, 8, 12);
+    Hierarchy h = test::randomProblem(rng, s);
+    const int split = std::uniform_int_distribution<int>(1, std::max(1, h.n - 1))(rng);
+    const int zeroColumn = h.n > 2 && rng() % 2 ? static_cast<int>(rng() % h.n) : -1;
+    for (Level& l : h.levels)
+      for (int i = 0; i < l.rows(); ++i) {
+        const unsigned kind = rng() % 5;
+        if (kind == 0) l.A.row(i).tail(h.n - split).setZero();  // the first variables only
+        if (kind == 1) l.A.row(i).head(split).setZero();        // the last ones
+        if (kind == 2) {                                        // a unit row
+          const int c = static_cast<int>(rng() % h.n);
+          l.A.row(i).setZero();
+          l.A(i, c) = 1.0;
+        }
+        if (zeroColumn >= 0) l.A(i, zeroColumn) = 0.0;
+        if (l.A.row(i).isZero()) l.A(i, (zeroColumn + 1) % h.n) = 1.0;
+      }
+    NativeSolver a(basis), b;
+    HierarchySolution sa, sb, se, sq;
+    const SolveStatus ta = a.solve(h, sa), tb = b.solve(h, sb);
+    ASSERT_EQ(ta, tb) << "problem " << p;
+    ASSERT_TRUE(sb.x.allFinite()) << "problem " << p;
+    const double gx = (sa.x - sb.x).norm() / (1.0 + sa.x.norm());
+    // Rank decisions on these degenerate rows may part the two ways on a rare
+    // problem (the basis then the worse one); the default is held to the cascade.
+    const bool differ = gx > 1e-8 || residualGap(h, sa, sb) > 1e-8;
+    if (differ)
+      ++differing;
+    else
+      worstX = std::max(worstX, gx);
+    if (zeroColumn >= 0)
+      EXPECT_LT(std::abs(sb.x[zeroColumn]), 1e-9 * (1.0 + sb.x.norm()))
+          << "problem " << p << ": least norm, a free variable";
+    ++compared;
+    const SolveStatus te = eiq->solve(h, se), tq = qpo->solve(h, sq);
+    if (te != tq || residualGap(h, se, sq) > 1e-6 || (te != SolveStatus::Optimal && te != SolveStatus::HardInfeasible))
+      continue;
+    EXPECT_EQ(tb, te) << "problem " << p;
+    if (lexCompare(h, sb, se, 1e-7) > 0) {
+      ++borderline;
+      EXPECT_LE(lexCompare(h, sb, se, 1e-4), 0)
+          << "problem " << p << ": a level's residual is worse than the cascade's";
+    }
+    ++cascade;
+  }
+  std::printf(
+      "rows on part of the variables: %d problems, worst x gap %.2e to the basis (%d apart beyond 1e-8); %d "
+      "against the cascade, %d worse by 1e-7..1e-4\n",
+      compared, worstX, differing, cascade, borderline);
+  EXPECT_LE(differing, compared / 200 + 1);
+  EXPECT_GT(cascade, compared * 6 / 10);
+  EXPECT_LE(borderline, cascade / 200 + 1);
 }
 
 // Two `make stress` problems with rows of very different norms in one
@@ -650,13 +723,7 @@ TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
     }
   }
   for (int p = 0; p < count(1000); ++p) {
-    test::RandomProblemSettings s;
-    s.infeasibleHard = 0.05;
-    if (p % 2) {
-      s.maxN = 30;
-      s.maxLevels = 7;
-      s.maxRows = 10;
-    }
+    const test::RandomProblemSettings s = everyKind(p, 30, 7, 10);
     const Hierarchy h = test::randomProblem(rng, s);
     NativeSolver byDep(byDependence), fullTest(full);
     HierarchySolution a, b;

@@ -73,9 +73,9 @@ struct Doubles<4> {
   typedef double type __attribute__((vector_size(32), aligned(8)));
 };
 
-template <int W>
-[[gnu::always_inline]] inline void applyLeftWide(double* A, int lda, int rows, int cols, const double* ess,
-                                                 double tau) {
+/// column(c) gives column c's first entry, c < cols.
+template <int W, class Column>
+[[gnu::always_inline]] inline void applyLeftWideTo(Column column, int rows, int cols, const double* ess, double tau) {
   using V = typename Doubles<W>::type;  // no function takes or returns one (their ABI differs by instruction set)
 #define HQP_LD(p) (*reinterpret_cast<const V*>(p))
 #define HQP_ST(p) (*reinterpret_cast<V*>(p))
@@ -89,8 +89,7 @@ template <int W>
   const int m = rows - 1;  // below the first entry, where ess applies
   int c = 0;
   for (; c + 4 <= cols; c += 4) {
-    double* a0 = A + static_cast<long>(c) * lda + 1;
-    double *a1 = a0 + lda, *a2 = a1 + lda, *a3 = a2 + lda;
+    double *a0 = column(c) + 1, *a1 = column(c + 1) + 1, *a2 = column(c + 2) + 1, *a3 = column(c + 3) + 1;
     V c0 = {}, c1 = {}, c2 = {}, c3 = {};
     int i = 0;
     for (; i + W <= m; i += W) {
@@ -132,7 +131,7 @@ template <int W>
     }
   }
   for (; c < cols; ++c) {
-    double* a = A + static_cast<long>(c) * lda + 1;
+    double* a = column(c) + 1;
     V c0 = {};
     int i = 0;
     for (; i + W <= m; i += W) c0 += HQP_LD(ess + i) * HQP_LD(a + i);
@@ -145,6 +144,21 @@ template <int W>
   }
 #undef HQP_LD
 #undef HQP_ST
+}
+
+template <int W>
+[[gnu::always_inline]] inline void applyLeftWide(double* A, int lda, int rows, int cols, const double* ess,
+                                                 double tau) {
+  applyLeftWideTo<W>(
+      [=](int c) __attribute__((always_inline)) { return A + static_cast<long>(c) * lda; }, rows, cols, ess, tau);
+}
+
+/// applyLeftWide on the columns idx[0..count) of A.
+template <int W>
+[[gnu::always_inline]] inline void applyLeftWideAt(double* A, int lda, int rows, const int* idx, int count,
+                                                   const double* ess, double tau) {
+  applyLeftWideTo<W>(
+      [=](int c) __attribute__((always_inline)) { return A + static_cast<long>(idx[c]) * lda; }, rows, count, ess, tau);
 }
 
 /// W (rows x cols, leading dimension ldw) := W H; ess has cols − 1 entries,

@@ -73,31 +73,55 @@ struct Reflections {
   const double* T;
   int ldT, n;
   const double* tau;
-  const int *off, *rdim, *rank, *nAct;
+  const int *off, *rdim, *span, *rank, *nAct;
 };
 
+// Level j's reflections reach entries [n − r_j, n − r_j + span_j) of a
+// column; a column whose first nonzero entry (lo) is past them passes
+// unchanged (a row on other variables than the level's rows).
 template <int W>
-[[gnu::always_inline]] inline void reflectDown(const Reflections& R, int k, double* A, int lda, int cols) {
+[[gnu::always_inline]] inline void reflectDown(const Reflections& R, int k, double* A, int lda, int cols, int* lo,
+                                               int* idx) {
+  for (int c = 0; c < cols; ++c) {
+    const double* a = A + static_cast<long>(c) * lda;
+    int l = 0;
+    while (l < R.n && a[l] == 0.0) ++l;
+    lo[c] = l;
+  }
   for (int j = 0; j < k; ++j) {
-    const int r = R.rdim[j], rho = R.rank[j];
+    const int r = R.rdim[j], rho = R.rank[j], span = R.span[j];
     if (R.nAct[j] == 0 || r == 0 || rho == 0) continue;
+    const int begin = R.n - r, end = begin + span;
+    int m = 0;
+    for (int c = 0; c < cols; ++c)
+      if (lo[c] < end) {
+        idx[m++] = c;
+        lo[c] = std::min(lo[c], begin);
+      }
+    if (m == 0) continue;
     const double* Mt = R.T + static_cast<long>(R.off[j]) * R.ldT;
-    double* seg = A + (R.n - r);
-    for (int i = 0; i < rho; ++i)
-      householder::applyLeftWide<W>(seg + i, lda, r - i, cols, Mt + static_cast<long>(i) * R.ldT + i + 1,
-                                    R.tau[R.off[j] + i]);
+    double* seg = A + begin;
+    for (int i = 0; i < rho; ++i) {
+      const double* ess = Mt + static_cast<long>(i) * R.ldT + i + 1;
+      if (m == cols)
+        householder::applyLeftWide<W>(seg + i, lda, span - i, cols, ess, R.tau[R.off[j] + i]);
+      else
+        householder::applyLeftWideAt<W>(seg + i, lda, span - i, idx, m, ess, R.tau[R.off[j] + i]);
+    }
   }
 }
 
-void reflectDownBase(const Reflections& R, int k, double* A, int lda, int cols) { reflectDown<2>(R, k, A, lda, cols); }
+void reflectDownBase(const Reflections& R, int k, double* A, int lda, int cols, int* lo, int* idx) {
+  reflectDown<2>(R, k, A, lda, cols, lo, idx);
+}
 // A level's QR (householder::qrcp) on the wide kernels.
 int qrcpBase(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep, double tolKeep,
              double* work) {
   return householder::qrcp<2>(A, lda, rows, cols, tol, perm, tau, keep, tolKeep, work);
 }
 #if HQP_DISPATCH_V3
-HQP_TARGET_V3 void reflectDownV3(const Reflections& R, int k, double* A, int lda, int cols) {
-  reflectDown<4>(R, k, A, lda, cols);
+HQP_TARGET_V3 void reflectDownV3(const Reflections& R, int k, double* A, int lda, int cols, int* lo, int* idx) {
+  reflectDown<4>(R, k, A, lda, cols, lo, idx);
 }
 HQP_TARGET_V3 int qrcpV3(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep,
                          double tolKeep, double* work) {
@@ -120,11 +144,14 @@ int levelQr(double* A, int lda, int rows, int cols, double tol, int* perm, doubl
 
 void NativeSolver::Impl::projectDown(int k, double* A, int lda, int cols) const {
   const Reflections R{
-      T_.data(), static_cast<int>(T_.rows()), n_, tau_.data(), off_.data(), rdim_.data(), rank_.data(), nAct_.data()};
+      T_.data(),   static_cast<int>(T_.rows()), n_, tau_.data(), off_.data(), rdim_.data(), span_.data(), rank_.data(),
+      nAct_.data()};
+  int* lo = colLo_.data();
+  int* idx = colIdx_.data();
 #if HQP_DISPATCH_V3
-  if (kHaveV3) return reflectDownV3(R, k, A, lda, cols);
+  if (kHaveV3) return reflectDownV3(R, k, A, lda, cols, lo, idx);
 #endif
-  reflectDownBase(R, k, A, lda, cols);
+  reflectDownBase(R, k, A, lda, cols, lo, idx);
 }
 
 HQP_MULTIVERSION void NativeSolver::Impl::liftUp(int k, double* v) const {
@@ -136,7 +163,7 @@ HQP_MULTIVERSION void NativeSolver::Impl::liftUp(int k, double* v) const {
     const double* Mt = T_.data() + static_cast<long>(off_[j]) * ldT;
     double* seg = v + (n_ - r);
     for (int i = rho - 1; i >= 0; --i)
-      hh::applyLeft(seg + i, n_, r - i, 1, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
+      hh::applyLeft(seg + i, n_, span_[j] - i, 1, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
   }
 }
 
@@ -169,7 +196,7 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
         std::copy(h_.data(), h_.data() + r, xStar_.data() + (n_ - r));
         lifted = k;
       }
-      rank_[k] = r;
+      rank_[k] = span_[k] = r;
       zOf_[k + 1] = k + 1;
       r = 0;
       continue;
@@ -195,13 +222,21 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
           std::copy(col + (n_ - r), col + n_, col);
         }
       }
+      int span = 0;  // the rows' last nonzero coordinate, + 1
+      for (int j = 0; j < a && span < r; ++j) {
+        const double* col = Mt + static_cast<long>(j) * ldT;
+        int e = r;
+        while (e > span && col[e - 1] == 0.0) --e;
+        span = e;
+      }
+      span_[k] = span;
       // Rank with hysteresis: the rank of the last solve stays while its pivots
       // are above rankTolerance / rankHysteresis; more needs rankTolerance.
       const double tol = s_.rankTolerance * maxNorm;
       levelNorm_[k] = maxNorm;
       lsStale_[k] = 0;
       updated_[k] = 0;
-      rank_[k] = levelQr(Mt, ldT, r, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
+      rank_[k] = levelQr(Mt, ldT, span, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
                          tol / std::max(1.0, s_.rankHysteresis), qrWork_.data());
     }
     const int rho = rank_[k];

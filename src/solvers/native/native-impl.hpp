@@ -168,9 +168,16 @@ class NativeSolver::Impl {
   int maxIterations() const { return s_.maxIterations > 0 ? s_.maxIterations : 50 + 4 * (M_ + n_); }
   std::vector<int> act_, nAct_;  // working rows of each level (stacked row ids), counts
   std::vector<int> perm_, rank_, lastRank_, rdim_, zOf_, zStart_;  // zOf_[k]: 0 when no level above k took freedom
-  Eigen::MatrixXd T_;                                              // n x M: per level, (A_act Z)ᵀ and its QR in place
-  Eigen::VectorXd tau_;                                            // M Householder coefficients
-  Eigen::VectorXd lift_;                                           // n: projectDown / liftUp of one vector
+  // span_[k]: the leading entries of level k's block (of rdim_[k]) its
+  // working rows' coordinates reach; beyond them the rows, and so its
+  // reflections, are exactly zero (rows on a subset of the variables, e.g. a
+  // controller's joint tasks beside its contact forces), so the reflections
+  // apply over span_[k] entries only.
+  std::vector<int> span_;
+  mutable std::vector<int> colLo_, colIdx_;  // projectDown's workspace (a level's rows at most)
+  Eigen::MatrixXd T_;                        // n x M: per level, (A_act Z)ᵀ and its QR in place
+  Eigen::VectorXd tau_;                      // M Householder coefficients
+  Eigen::VectorXd lift_;                     // n: projectDown / liftUp of one vector
   // Without explicitZ_: n x M, per working row of level k (column off_[k] +
   // its index in act_), its coordinates on the blocks above, entries
   // [0, n − rdim_[k]) (the rows projected down, before their own QR).

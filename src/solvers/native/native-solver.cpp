@@ -57,6 +57,9 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   perm_.assign(M_, 0);
   rank_.assign(L_, 0);
   rdim_.assign(L_ + 1, 0);
+  span_.assign(L_, 0);
+  colLo_.assign(std::max(M_, 1), 0);
+  colIdx_.assign(std::max(M_, 1), 0);
   zOf_.assign(L_ + 1, 0);
   T_.setZero(std::max(n_, 1), std::max(M_, 1));
   tau_.setZero(std::max(M_, 1));
@@ -266,6 +269,7 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
     tau_ = rowsFrom->tau_;
     std::copy(rowsFrom->perm_.begin(), rowsFrom->perm_.end(), perm_.begin());
     std::copy(rowsFrom->rank_.begin(), rowsFrom->rank_.end(), rank_.begin());
+    std::copy(rowsFrom->span_.begin(), rowsFrom->span_.end(), span_.begin());
     std::copy(rowsFrom->levelNorm_.begin(), rowsFrom->levelNorm_.end(), levelNorm_.begin());
     std::copy(rowsFrom->lsStale_.begin(), rowsFrom->lsStale_.end(), lsStale_.begin());
     std::copy(rowsFrom->updated_.begin(), rowsFrom->updated_.end(), updated_.begin());
