@@ -252,6 +252,60 @@ TEST(Contacts, ActivationShedsTheLoadContinuouslyAndExactly) {
   }
 }
 
+// The base rows solved for forces (IdSettings::eliminateForces, from the
+// second step) or kept as equalities: the same motion, torques and forces
+// on every robot and contact model, random states, any number of contacts
+// on (a quadruped on one to four feet: ρ = 3, 5, 6); the base dynamics hold
+// to rounding and the forces stay in their cones.
+TEST(Contacts, EliminatingForcesGivesTheSameControl) {
+  std::mt19937 rng(20261225);
+  int compared = 0;
+  double worst = 0.0;
+  for (int trial = 0; trial < 10; ++trial) {
+    const Legged& l = legged()[rng() % legged().size()];
+    const RobotModel& r = robotNamed(l.robot);
+    const Eigen::VectorXd q0 = r.defaultConfiguration();
+    IdSettings on, off;
+    off.eliminateForces = false;
+    Standing a = standing(l, q0, on), b = standing(l, q0, off);
+    const int feet = static_cast<int>(l.feet.size());
+    const int keep = l.surface ? feet : 1 + static_cast<int>(rng() % feet);  // contacts left on
+    for (int i = keep; i < feet; ++i) {
+      a.id->contacts().setActivation(i, 0.0);
+      b.id->contacts().setActivation(i, 0.0);
+    }
+    std::normal_distribution<double> noise(0.0, 1.0);
+    for (int k = 0; k < 4; ++k) {
+      Eigen::VectorXd dq(r.nv()), v(r.nv()), q(r.nq());
+      for (int i = 0; i < r.nv(); ++i) {
+        dq[i] = 0.02 * noise(rng);
+        v[i] = 0.1 * noise(rng);
+      }
+      r.integrate(q0, dq, q);
+      const SolveStatus sa = a.id->step(q, v, 1e-3 * k), sb = b.id->step(q, v, 1e-3 * k);
+      ASSERT_EQ(sa, SolveStatus::Optimal) << l.label() << " step " << k;
+      ASSERT_EQ(sb, SolveStatus::Optimal) << l.label() << " step " << k;
+      const double scale = 1.0 + b.id->torque().norm() + b.id->contactForces().norm();
+      const double gap =
+          ((a.id->acceleration() - b.id->acceleration()).norm() + (a.id->torque() - b.id->torque()).norm() +
+           (a.id->contactForces() - b.id->contactForces()).norm()) /
+          scale;
+      worst = std::max(worst, gap);
+      EXPECT_LT(gap, 1e-6) << l.label() << " with " << keep << " contacts on, step " << k;
+      RobotData d = r.createData();
+      r.update(d, q, v);
+      Eigen::MatrixXd Jc(a.id->contacts().variables(), r.nv());
+      a.id->contacts().jacobian(r, d, Jc);
+      const Eigen::VectorXd residual =
+          d.M * a.id->acceleration() + d.h - a.id->torque() - Jc.transpose() * a.id->contactForces();
+      EXPECT_LT(residual.norm(), 1e-8 * (1.0 + d.h.norm())) << l.label() << " step " << k;
+      expectInCones(*a.id, 1e-6, l.robot);
+      ++compared;
+    }
+  }
+  std::printf("forces eliminated or not: %d steps compared, worst gap %.1e\n", compared, worst);
+}
+
 // A base pushed sideways harder than friction allows: the tangential forces
 // stop at the cone, the demand is met only as far as friction lets it.
 TEST(Contacts, FrictionSaturatesAtTheCone) {

@@ -431,7 +431,9 @@ NB_MODULE(_hqp, m) {
       .def_rw("period", &IdSettings::period)
       .def_rw("contacts", &IdSettings::contacts, "a list of ContactSettings (assign the whole list)")
       .def_rw("forceRegularization", &IdSettings::forceRegularization,
-              "with contacts, a level below every task minimising |f|^2");
+              "with contacts, a level below every task minimising |f|^2")
+      .def_rw("eliminateForces", &IdSettings::eliminateForces,
+              "floating base with contacts: the base rows solved for forces (faster), else hard equalities");
   nb::enum_<ContactPhase>(m, "ContactPhase", "Where a contact change (liftContact, placeContact) is.")
       .value("Idle", ContactPhase::Idle)
       .value("Shifting", ContactPhase::Shifting)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace hqp {
@@ -69,6 +70,21 @@ InverseDynamics::InverseDynamics(const RobotModel& robot, const std::vector<Stac
     hard.upper.segment(r0, nv) = settings_.accelerationLimit;
   }
   const int nf = contacts_.variables();
+  if (settings_.eliminateForces && baseRowsOf(robot_) == 6 && nf > 0) {
+    elim_.on = true;
+    elim_.dep.assign(6, 0);
+    elim_.active.assign(contacts_.count(), 0);
+    elim_.visited.assign(contacts_.count(), 0);
+    elim_.B = Eigen::MatrixXd::Zero(6, nf);
+    elim_.pick = Eigen::ColPivHouseholderQR<Eigen::MatrixXd>(6, nf);
+    elim_.Bd.resize(6, 6);
+    elim_.qr = decltype(elim_.qr)(6, 6);
+    elim_.G = Eigen::MatrixXd::Zero(6, nv + nf);
+    elim_.D = Eigen::MatrixXd::Zero(6, nv + nf);
+    const int most = std::max(stack_.hardRows().rows(), nf);
+    elim_.C = Eigen::MatrixXd::Zero(most, 6);
+    elim_.touched.assign(most, 0);
+  }
   if (nf > 0 && settings_.forceRegularization) {
     stack_.setBottomRows(nf, "contact_forces");
     Level& bottom = stack_.bottomRows();
@@ -129,11 +145,18 @@ SolveStatus InverseDynamics::step(const Eigen::Ref<const Eigen::VectorXd>& q,
       contacts_.setActivation(i, std::clamp(ramps_[i]->at(t), 0.0, 1.0));
       if (ramps_[i]->finished(t)) ramps_[i].reset();
     }
+  // A cold start (the first step, or after one that was not optimal) keeps
+  // the base rows: from rest the eliminated problem's active set takes
+  // several times the iterations, a warm one as few.
+  elim_.now = elim_.on && stepped_ && lastOptimal_;
   const SolveStatus s = assembleAndSolve(q, v, t);
   stepped_ = true;
+  lastOptimal_ = s == SolveStatus::Optimal;
   const int nv = robot_.nv();
   qdd_ = stack_.x().head(nv);
   forces_ = stack_.x().tail(contacts_.variables());
+  if (elim_.now)
+    for (int j = 0; j < elim_.rank; ++j) forces_[elim_.dep[j]] = elim_.D.row(j).dot(stack_.x()) + elim_.d[j];
   tau_.noalias() = data_.M * qdd_;
   tau_ += data_.h;
   tau_.noalias() -= Jc_.transpose() * forces_;
@@ -149,8 +172,18 @@ void InverseDynamics::fillHard(Level& hard) {
     // M q̈ − J_cᵀ f: the rows of the dynamics with the contact forces.
     hard.A.block(0, nv, base, nf) = -Jc_.leftCols(base).transpose();
     hard.A.block(base, nv, joints, nf) = -Jc_.rightCols(joints).transpose();
-    contacts_.fillCones(hard, hard.rows() - contacts_.coneRows(), nv);
-    if (settings_.forceRegularization && contacts_.hasWrench()) contacts_.fillRegularization(stack_.bottomRows(), nv);
+    const int cones = contacts_.coneRows();
+    if (elim_.on) hard.A.bottomRows(cones).setZero();  // the last step's rewriting
+    contacts_.fillCones(hard, hard.rows() - cones, nv);
+    if (settings_.forceRegularization && (elim_.on || contacts_.hasWrench())) {
+      Level& bottom = stack_.bottomRows();
+      if (elim_.on) {
+        bottom.A.setZero();
+        bottom.lower.setZero();
+        bottom.upper.setZero();
+      }
+      contacts_.fillRegularization(bottom, nv);
+    }
   }
   if (base > 0) {
     hard.A.block(0, 0, base, nv) = data_.M.topRows(base);
@@ -161,6 +194,129 @@ void InverseDynamics::fillHard(Level& hard) {
     hard.A.block(base, 0, joints, nv) = data_.M.bottomRows(joints);
     hard.lower.segment(base, joints) = -robot_.effortLimit().tail(joints) - data_.h.tail(joints);
     hard.upper.segment(base, joints) = robot_.effortLimit().tail(joints) - data_.h.tail(joints);
+  }
+  if (elim_.now) eliminateForces(hard);
+}
+
+void InverseDynamics::eliminateForces(Level& hard) {
+  Elimination& e = elim_;
+  const int nv = robot_.nv();
+  // The base rows are M_b q̈ − B f = −h_b: B is minus their force columns.
+  auto factorDep = [&] {
+    e.Bd.resize(6, e.rank);
+    for (int j = 0; j < e.rank; ++j) e.Bd.col(j) = -hard.A.col(nv + e.dep[j]).head<6>();
+    e.qr.compute(e.Bd);
+    const auto R = e.qr.matrixQR().diagonal().cwiseAbs();
+    return e.rank == 0 || R.minCoeff() > 1e-6 * R.maxCoeff();
+  };
+  bool repick = e.rank < 0;
+  for (int i = 0; i < contacts_.count(); ++i) {
+    const char on = contacts_.activation(i) > 0.0;
+    repick |= on != e.active[i];
+    e.active[i] = on;
+  }
+  if (repick || !factorDep()) {
+    for (int i = 0; i < contacts_.count(); ++i) {
+      const int c = contacts_.offset(i), m = contacts_.variablesOf(i);
+      e.B.middleCols(c, m) = -contacts_.activation(i) * hard.A.block(0, nv + c, 6, m);
+    }
+    e.pick.compute(e.B);
+    e.rank = static_cast<int>(e.pick.rank());
+    // Few contact points, few rows to rewrite: the variables of the most
+    // active contacts' points in order, each taken where it adds a direction
+    // of at least a tenth of its norm; the QR's pivots if that falls short.
+    int picked = 0;
+    Eigen::Matrix<double, 6, 6> basis;
+    for (int pass = 0; pass < contacts_.count() && picked < e.rank; ++pass) {
+      int best = -1;  // the contact not yet visited of the largest γ
+      for (int i = 0; i < contacts_.count(); ++i)
+        if (e.active[i] && !e.visited[i] && (best < 0 || contacts_.activation(i) > contacts_.activation(best)))
+          best = i;
+      if (best < 0) break;
+      e.visited[best] = 1;
+      for (int v = contacts_.offset(best); v < contacts_.offset(best) + contacts_.variablesOf(best) && picked < e.rank;
+           ++v) {
+        Eigen::Matrix<double, 6, 1> b = e.B.col(v), w = b;
+        for (int k = 0; k < picked; ++k) w -= basis.col(k).dot(w) * basis.col(k);
+        if (!(w.norm() > 0.1 * b.norm())) continue;
+        basis.col(picked) = w.normalized();
+        e.dep[picked++] = v;
+      }
+    }
+    std::fill(e.visited.begin(), e.visited.end(), 0);
+    if (picked < e.rank)
+      for (int j = 0; j < e.rank; ++j) e.dep[j] = e.pick.colsPermutation().indices()[j];
+    factorDep();
+  }
+  if (e.rank == 0) return;
+  e.Q = e.qr.householderQ();
+  e.G.noalias() = e.Q.transpose().lazyProduct(hard.A.topRows<6>());
+  e.g.noalias() = e.Q.transpose().lazyProduct(hard.lower.head<6>());
+  // Rows < ρ: R11 f_d = G' x − g, G' the rows without f_d's columns.
+  const auto& QR = e.qr.matrixQR();
+  for (int j = 0; j < e.rank; ++j) e.G.col(nv + e.dep[j]).setZero();
+  auto solveR11 = [&](const double* b, double* y) {  // R11 y = b, back substitution
+    for (int i = e.rank - 1; i >= 0; --i) {
+      double v = b[i];
+      for (int j = i + 1; j < e.rank; ++j) v -= QR(i, j) * y[j];
+      y[i] = v / QR(i, i);
+    }
+  };
+  for (int c = 0; c < e.G.cols(); ++c) solveR11(e.G.col(c).data(), e.D.col(c).data());
+  e.D.bottomRows(6 - e.rank).setZero();
+  const Eigen::Matrix<double, 6, 1> minusG = -e.g;
+  solveR11(minusG.data(), e.d.data());
+  // Rows >= ρ: no force of a contact on moves them (their force part on
+  // those columns is rounding); the forces of contacts off stay.
+  for (int i = 0; i < contacts_.count(); ++i)
+    if (e.active[i]) e.G.block(e.rank, nv + contacts_.offset(i), 6 - e.rank, contacts_.variablesOf(i)).setZero();
+  for (int i = 0; i < 6; ++i) {
+    if (i < e.rank) {
+      hard.A.row(i).setZero();
+      hard.lower[i] = -std::numeric_limits<double>::infinity();
+      hard.upper[i] = std::numeric_limits<double>::infinity();
+    } else {
+      hard.A.row(i) = e.G.row(i);
+      hard.lower[i] = hard.upper[i] = e.g[i];
+    }
+  }
+  substituteForces(hard, 6);
+  if (settings_.forceRegularization) substituteForces(stack_.bottomRows(), 0);
+}
+
+void InverseDynamics::substituteForces(Level& level, int firstRow) {
+  Elimination& e = elim_;
+  const int nv = robot_.nv(), rho = e.rank;
+  // A row a x with f_d coefficients c: (a' + c D) x + c d, a' without them.
+  // Only the rows on f_d change: a contact's cones and the torques of the
+  // joints it moves.
+  int t = 0;
+  for (int r = firstRow; r < level.rows(); ++r) {
+    bool touched = false;
+    for (int j = 0; j < rho; ++j) touched |= level.A(r, nv + e.dep[j]) != 0.0;
+    if (!touched) continue;
+    double shift = 0.0;
+    for (int j = 0; j < rho; ++j) {
+      double& a = level.A(r, nv + e.dep[j]);
+      e.C(t, j) = a;
+      shift += a * e.d[j];
+      a = 0.0;
+    }
+    level.lower[r] -= shift;  // ±∞ stays
+    level.upper[r] -= shift;
+    e.touched[t++] = r;
+  }
+  // Plain loops (Eigen's products cost more in dispatch at these sizes): D's
+  // columns are six contiguous entries (0 past ρ), a row's six coefficients stay.
+  const long lda = level.A.outerStride();
+  const int n = static_cast<int>(level.A.cols());
+  for (int i = 0; i < t; ++i) {
+    double c[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    for (int j = 0; j < rho; ++j) c[j] = e.C(i, j);
+    double* a = level.A.data() + e.touched[i];
+    const double* D = e.D.data();
+    for (int col = 0; col < n; ++col, D += 6)
+      a[col * lda] += ((c[0] * D[0] + c[1] * D[1]) + (c[2] * D[2] + c[3] * D[3])) + (c[4] * D[4] + c[5] * D[5]);
   }
 }
 

@@ -464,6 +464,7 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
             "obstacle_avoidance",
             "contacts",
             "force_regularization",
+            "eliminate_forces",
             "transitions",
             "plant",
             "mujoco"});
@@ -598,6 +599,9 @@ Scenario load(const std::string& path, const std::string& text, const RunOptions
   ids.forceRegularization = doc.get<bool>(root, "force_regularization", ids.forceRegularization, "");
   if (root["force_regularization"] && !floating)
     doc.fail(root["force_regularization"], "force_regularization", "applies to contacts: a floating base only");
+  ids.eliminateForces = doc.get<bool>(root, "eliminate_forces", ids.eliminateForces, "");
+  if (root["eliminate_forces"] && !floating)
+    doc.fail(root["eliminate_forces"], "eliminate_forces", "applies to contacts: a floating base only");
   sc.controller = std::make_unique<InverseDynamics>(robot, levels, factory, ids);
   InverseDynamics& id = *sc.controller;
   for (const auto& [part, level] : singularParts) id.insertStateDriven(part, level, false);

@@ -14,12 +14,33 @@
 // actuated joints; without contacts that is the robot in free fall.
 // Keeping a contact point still (J_c q̈ + J̇_c q̇ = 0) is a task of the stack
 // (a FrameTask on the contact frame, at the top).
+//
+// With IdSettings::eliminateForces (the default) the base rows are not
+// constraints of the problem but solved for forces: with B = J_c's base
+// columns, transposed (6 x variables), ρ = rank of B over the contacts
+// with γ > 0, and f_d ρ force variables of the points of the contacts
+// with the largest γ (docs/legged.md), kept until the contacts on change
+// or their block grows ill-conditioned, M_b q̈ + h_b = B f gives
+// f_d = D x + d. The problem keeps x = (q̈, f) with f_d's columns 0 in
+// every row (the solver returns f_d = 0 there; contactForces() holds
+// D x + d), the rows on f_d (torque limits, cones, force regularisation)
+// rewritten on the other variables, the base rows 0..ρ−1 free (0 x in
+// (−∞, ∞)) and rows ρ..5 the base dynamics' combinations no force can
+// change (equalities on q̈; none with ρ = 6). The hierarchy's optimal set
+// is the same; the joint tasks' rows stay clear of the force columns,
+// which the native solver's reflections then skip. Where the levels leave
+// freedom at the bottom, the least-norm choice is taken over x with
+// f_d = 0 instead of over (q̈, f), and a conflict of the hard level
+// (hardConflict()) names the rows the base dynamics make conflict, not the
+// base rows. A cold start (the first step, or after one that was not
+// optimal) keeps the six equalities (docs/legged.md).
 
 #include "hqp/formulations/contacts.hpp"
 #include "hqp/formulations/formulation.hpp"
 #include "hqp/tasks/center-of-mass-task.hpp"
 #include "hqp/transitions/activation.hpp"
 
+#include <Eigen/QR>
 #include <optional>
 
 namespace hqp {
@@ -34,6 +55,12 @@ struct IdSettings {
   /// the tasks leave free (internal forces between contacts) are the
   /// smallest, not whatever the least-norm step over (q̈, f) picks.
   bool forceRegularization = true;
+  /// With a floating base and contacts: the base's six rows are solved for
+  /// as many contact-force variables as they determine (the base dynamics
+  /// hold by construction; those variables' columns are 0 in the problem and
+  /// every row on them is rewritten, see InverseDynamics). False: the six
+  /// rows stay hard equalities on (q̈, f).
+  bool eliminateForces = true;
 };
 
 /// How liftContact() and placeContact() take a contact off or put it on.
@@ -134,10 +161,29 @@ class InverseDynamics final : public Formulation {
   InverseDynamics(const RobotModel& robot, const std::vector<StackLevel>& levels, TransitionStack::SolverFactory solver,
                   IdSettings settings, Contacts contacts);
   void fillHard(Level& hard) override;
+  void eliminateForces(Level& hard);
+  void substituteForces(Level& level, int firstRow);  // rows on f_d rewritten with f_d = D x + d
   IdSettings settings_;
   Contacts contacts_;
   Eigen::MatrixXd Jc_;  // contact points' Jacobians (variables x nv)
   Eigen::VectorXd tau_, qdd_, forces_;
+  struct Elimination {          // IdSettings::eliminateForces: f_d = D x + d
+    bool on = false;            // IdSettings::eliminateForces, with a floating base and contacts
+    bool now = false;           // in this step (not on a cold start)
+    int rank = -1;              // ρ; −1: not picked yet
+    std::vector<int> dep;       // f_d: indices into f, ρ of them
+    std::vector<char> active;   // per contact: γ > 0 at the pick
+    std::vector<char> visited;  // the pick's contacts taken so far
+    Eigen::MatrixXd B;          // 6 x variables: B weighted by γ, for the pick
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> pick;
+    Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6> Bd;  // B's f_d columns
+    Eigen::HouseholderQR<Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>> qr;
+    Eigen::Matrix<double, 6, 6> Q;
+    Eigen::MatrixXd G, D;  // 6 x n: Qᵀ times the base rows; D (rows past ρ 0)
+    Eigen::Matrix<double, 6, 1> g, d;
+    Eigen::MatrixXd C;         // substituteForces: the touched rows' f_d coefficients
+    std::vector<int> touched;  // and those rows
+  } elim_;
   std::vector<std::optional<TimedActivation>> ramps_;  // per contact: γ moving with time
   struct Change {                                      // per contact: a liftContact / placeContact running
     ContactPhase phase = ContactPhase::Idle;
@@ -160,6 +206,7 @@ class InverseDynamics final : public Formulation {
   std::vector<std::string> droppedChanges_;
   bool tookUpContactRequest_ = false;
   bool stepped_ = false;
+  bool lastOptimal_ = false;                        // the last step's status was Optimal
   int contactIndex(const std::string& name) const;  // throws for an unknown contact
   void rampContact(const std::string& contact, double t, double duration, Profile p, double to);
   // Throw for what can never be valid (checkRequest) and what is not valid now (checkStart).
