@@ -148,7 +148,7 @@ SolveStatus InverseDynamics::step(const Eigen::Ref<const Eigen::VectorXd>& q,
   // A cold start (the first step, or after one that was not optimal) keeps
   // the base rows: from rest the eliminated problem's active set takes
   // several times the iterations, a warm one as few.
-  elim_.now = elim_.on && stepped_ && lastOptimal_;
+  elim_.now = elim_.on && lastOptimal_;
   const SolveStatus s = assembleAndSolve(q, v, t);
   stepped_ = true;
   lastOptimal_ = s == SolveStatus::Optimal;
@@ -293,15 +293,10 @@ void InverseDynamics::substituteForces(Level& level, int firstRow) {
   int t = 0;
   for (int r = firstRow; r < level.rows(); ++r) {
     bool touched = false;
-    for (int j = 0; j < rho; ++j) touched |= level.A(r, nv + e.dep[j]) != 0.0;
+    for (int j = 0; j < rho; ++j) touched |= (e.C(t, j) = level.A(r, nv + e.dep[j])) != 0.0;
     if (!touched) continue;
-    double shift = 0.0;
-    for (int j = 0; j < rho; ++j) {
-      double& a = level.A(r, nv + e.dep[j]);
-      e.C(t, j) = a;
-      shift += a * e.d[j];
-      a = 0.0;
-    }
+    const double shift = e.C.row(t).head(rho).dot(e.d.head(rho));
+    for (int j = 0; j < rho; ++j) level.A(r, nv + e.dep[j]) = 0.0;
     level.lower[r] -= shift;  // ±∞ stays
     level.upper[r] -= shift;
     e.touched[t++] = r;
