@@ -1,5 +1,7 @@
 #include "hqp/formulations/inverse-dynamics.hpp"
 
+#include "../multiversion.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -80,10 +82,12 @@ InverseDynamics::InverseDynamics(const RobotModel& robot, const std::vector<Stac
     elim_.Bd.resize(6, 6);
     elim_.qr = decltype(elim_.qr)(6, 6);
     elim_.G = Eigen::MatrixXd::Zero(6, nv + nf);
-    elim_.D = Eigen::MatrixXd::Zero(6, nv + nf);
+    elim_.D.setZero(6, nv + nf);
     const int most = std::max(stack_.hardRows().rows(), nf);
     elim_.C = Eigen::MatrixXd::Zero(most, 6);
+    elim_.u = Eigen::VectorXd::Zero(nv + nf);
     elim_.touched.assign(most, 0);
+    elim_.mark.assign(most, 0);
   }
   if (nf > 0 && settings_.forceRegularization) {
     stack_.setBottomRows(nf, "contact_forces");
@@ -250,26 +254,28 @@ void InverseDynamics::eliminateForces(Level& hard) {
   }
   if (e.rank == 0) return;
   e.Q = e.qr.householderQ();
-  e.G.noalias() = e.Q.transpose().lazyProduct(hard.A.topRows<6>());
-  e.g.noalias() = e.Q.transpose().lazyProduct(hard.lower.head<6>());
-  // Rows < ρ: R11 f_d = G' x − g, G' the rows without f_d's columns.
+  const Eigen::Matrix<double, 6, 6> Qt = e.Q.transpose();
+  // Rows < ρ: R11 f_d = G' x − g, G' the rows without f_d's columns:
+  // D = W A_b with W = R11⁻¹ Q1ᵀ (6 x 6, rows past ρ 0), f_d's columns 0.
   const auto& QR = e.qr.matrixQR();
-  for (int j = 0; j < e.rank; ++j) e.G.col(nv + e.dep[j]).setZero();
-  auto solveR11 = [&](const double* b, double* y) {  // R11 y = b, back substitution
-    for (int i = e.rank - 1; i >= 0; --i) {
-      double v = b[i];
-      for (int j = i + 1; j < e.rank; ++j) v -= QR(i, j) * y[j];
-      y[i] = v / QR(i, i);
-    }
-  };
-  for (int c = 0; c < e.G.cols(); ++c) solveR11(e.G.col(c).data(), e.D.col(c).data());
-  e.D.bottomRows(6 - e.rank).setZero();
-  const Eigen::Matrix<double, 6, 1> minusG = -e.g;
-  solveR11(minusG.data(), e.d.data());
-  // Rows >= ρ: no force of a contact on moves them (their force part on
-  // those columns is rounding); the forces of contacts off stay.
-  for (int i = 0; i < contacts_.count(); ++i)
-    if (e.active[i]) e.G.block(e.rank, nv + contacts_.offset(i), 6 - e.rank, contacts_.variablesOf(i)).setZero();
+  Eigen::Matrix<double, 6, 6> W = Eigen::Matrix<double, 6, 6>::Zero();
+  for (int i = e.rank - 1; i >= 0; --i) {  // back substitution, row by row
+    W.row(i) = Qt.row(i);
+    for (int j = i + 1; j < e.rank; ++j) W.row(i) -= QR(i, j) * W.row(j);
+    W.row(i) /= QR(i, i);
+  }
+  for (int c = 0; c < e.D.cols(); ++c) e.D.col(c) = W * hard.A.col(c).head<6>();  // fixed 6 x 6: unrolled
+  for (int j = 0; j < e.rank; ++j) e.D.col(nv + e.dep[j]).setZero();
+  e.d = -(W * hard.lower.head<6>());
+  // Rows >= ρ: Qᵀ's rows past ρ times the base rows; no force of a contact
+  // on moves them (their force part on those columns is rounding), the
+  // forces of contacts off stay.
+  if (e.rank < 6) {
+    for (int c = 0; c < e.G.cols(); ++c) e.G.col(c) = Qt * hard.A.col(c).head<6>();
+    e.g = Qt * hard.lower.head<6>();
+    for (int i = 0; i < contacts_.count(); ++i)
+      if (e.active[i]) e.G.block(e.rank, nv + contacts_.offset(i), 6 - e.rank, contacts_.variablesOf(i)).setZero();
+  }
   for (int i = 0; i < 6; ++i) {
     if (i < e.rank) {
       hard.A.row(i).setZero();
@@ -284,35 +290,57 @@ void InverseDynamics::eliminateForces(Level& hard) {
   if (settings_.forceRegularization) substituteForces(stack_.bottomRows(), 0);
 }
 
+namespace {
+// Rows rows[0..t) of A (column-major, lda; n columns) += C D: C (t x rho,
+// column-major, ldC), D (rho x n, row-major). Per row the combination of
+// D's rows (contiguous, vectorised), then added along the row; plain loops,
+// where Eigen's products cost more in dispatch at these sizes. u: n entries.
+HQP_MULTIVERSION void addCombinations(double* A, long lda, int n, const int* rows, int t, const double* C, long ldC,
+                                      int rho, const double* D, double* __restrict u) {
+  for (int i = 0; i < t; ++i) {
+    const double c0 = C[i];
+    for (int col = 0; col < n; ++col) u[col] = c0 * D[col];
+    for (int j = 1; j < rho; ++j) {
+      const double cj = C[i + j * ldC];
+      const double* __restrict Dj = D + static_cast<long>(j) * n;
+      for (int col = 0; col < n; ++col) u[col] += cj * Dj[col];
+    }
+    double* a = A + rows[i];
+    for (int col = 0; col < n; ++col) a[col * lda] += u[col];
+  }
+}
+}  // namespace
+
 void InverseDynamics::substituteForces(Level& level, int firstRow) {
   Elimination& e = elim_;
   const int nv = robot_.nv(), rho = e.rank;
   // A row a x with f_d coefficients c: (a' + c D) x + c d, a' without them.
   // Only the rows on f_d change: a contact's cones and the torques of the
   // joints it moves.
+  const int m = level.rows() - firstRow;
+  std::fill(e.mark.begin(), e.mark.begin() + m, 0);
+  for (int j = 0; j < rho; ++j) {  // the rows on f_d: f_d's columns are contiguous
+    const double* col = level.A.col(nv + e.dep[j]).data() + firstRow;
+    for (int r = 0; r < m; ++r) e.mark[r] |= col[r] != 0.0;
+  }
   int t = 0;
-  for (int r = firstRow; r < level.rows(); ++r) {
-    bool touched = false;
-    for (int j = 0; j < rho; ++j) touched |= (e.C(t, j) = level.A(r, nv + e.dep[j])) != 0.0;
-    if (!touched) continue;
-    const double shift = e.C.row(t).head(rho).dot(e.d.head(rho));
-    for (int j = 0; j < rho; ++j) level.A(r, nv + e.dep[j]) = 0.0;
+  for (int r = 0; r < m; ++r)
+    if (e.mark[r]) e.touched[t++] = firstRow + r;
+  for (int j = 0; j < rho; ++j) {
+    double* col = level.A.col(nv + e.dep[j]).data();
+    for (int i = 0; i < t; ++i) {
+      e.C(i, j) = col[e.touched[i]];
+      col[e.touched[i]] = 0.0;
+    }
+  }
+  for (int i = 0; i < t; ++i) {
+    const int r = e.touched[i];
+    const double shift = e.C.row(i).head(rho).dot(e.d.head(rho));
     level.lower[r] -= shift;  // ±∞ stays
     level.upper[r] -= shift;
-    e.touched[t++] = r;
   }
-  // Plain loops (Eigen's products cost more in dispatch at these sizes): D's
-  // columns are six contiguous entries (0 past ρ), a row's six coefficients stay.
-  const long lda = level.A.outerStride();
-  const int n = static_cast<int>(level.A.cols());
-  for (int i = 0; i < t; ++i) {
-    double c[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-    for (int j = 0; j < rho; ++j) c[j] = e.C(i, j);
-    double* a = level.A.data() + e.touched[i];
-    const double* D = e.D.data();
-    for (int col = 0; col < n; ++col, D += 6)
-      a[col * lda] += ((c[0] * D[0] + c[1] * D[1]) + (c[2] * D[2] + c[3] * D[3])) + (c[4] * D[4] + c[5] * D[5]);
-  }
+  addCombinations(level.A.data(), level.A.outerStride(), static_cast<int>(level.A.cols()), e.touched.data(), t,
+                  e.C.data(), e.C.rows(), rho, e.D.data(), e.u.data());
 }
 
 }  // namespace hqp

@@ -179,10 +179,13 @@ class InverseDynamics final : public Formulation {
     Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6> Bd;  // B's f_d columns
     Eigen::HouseholderQR<Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>> qr;
     Eigen::Matrix<double, 6, 6> Q;
-    Eigen::MatrixXd G, D;  // 6 x n: Qᵀ times the base rows; D (rows past ρ 0)
+    Eigen::MatrixXd G;                                            // 6 x n: Qᵀ times the base rows (ρ < 6)
+    Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor> D;  // 6 x n (rows past ρ 0)
     Eigen::Matrix<double, 6, 1> g, d;
     Eigen::MatrixXd C;         // substituteForces: the touched rows' f_d coefficients
+    Eigen::VectorXd u;         // and one row's c D
     std::vector<int> touched;  // and those rows
+    std::vector<char> mark;    // per row: on f_d
   } elim_;
   std::vector<std::optional<TimedActivation>> ramps_;  // per contact: γ moving with time
   struct Change {                                      // per contact: a liftContact / placeContact running
