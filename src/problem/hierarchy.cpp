@@ -1,5 +1,7 @@
 #include "hqp/problem/hierarchy.hpp"
 
+#include "../multiversion.hpp"
+
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -30,6 +32,17 @@ namespace {
   os << "level " << k << " ('" << l.name << "'): " << what;
   throw std::invalid_argument(os.str());
 }
+
+// v * 0 is 0 for a finite v and NaN otherwise; eight sums keep it cheap
+// (vectorised: two vectors of four with AVX2).
+HQP_MULTIVERSION bool allFinite(const double* a, long size) {
+  double s[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  long k = 0;
+  for (; k + 8 <= size; k += 8)
+    for (int j = 0; j < 8; ++j) s[j] += a[k + j] * 0.0;
+  for (; k < size; ++k) s[0] += a[k] * 0.0;
+  return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7])) == 0.0;
+}
 }  // namespace
 
 std::string rowsDefect(const Level& l, int n, int rows) {
@@ -44,21 +57,9 @@ std::string rowsDefect(const Level& l, int n, int rows) {
   if (l.lower.size() != l.A.rows() || l.upper.size() != l.A.rows())
     return say("A has ", l.A.rows(), " rows but lower has ", l.lower.size(), " and upper has ", l.upper.size(),
                " entries");
-  // The common case in one plain pass (a controller checks every tick):
-  // v * 0 is 0 for a finite v and NaN otherwise; four sums keep it cheap.
+  // The common case in one plain pass (a controller checks every tick).
   {
-    const double* a = l.A.data();
-    const long size = static_cast<long>(l.A.size());
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-    long k = 0;
-    for (; k + 4 <= size; k += 4) {
-      s0 += a[k] * 0.0;
-      s1 += a[k + 1] * 0.0;
-      s2 += a[k + 2] * 0.0;
-      s3 += a[k + 3] * 0.0;
-    }
-    for (; k < size; ++k) s0 += a[k] * 0.0;
-    bool ok = s0 + s1 + s2 + s3 == 0.0;
+    bool ok = allFinite(l.A.data(), static_cast<long>(l.A.size()));
     for (Eigen::Index i = 0; ok && i < l.A.rows(); ++i) {
       const double lo = l.lower[i], up = l.upper[i];
       ok = lo <= up && lo < kInf && up > -kInf;  // false for a NaN too
