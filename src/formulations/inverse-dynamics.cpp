@@ -253,8 +253,7 @@ void InverseDynamics::eliminateForces(Level& hard) {
     factorDep();
   }
   if (e.rank == 0) return;
-  e.Q = e.qr.householderQ();
-  const Eigen::Matrix<double, 6, 6> Qt = e.Q.transpose();
+  const Eigen::Matrix<double, 6, 6> Q = e.qr.householderQ(), Qt = Q.transpose();
   // Rows < ρ: R11 f_d = G' x − g, G' the rows without f_d's columns:
   // D = W A_b with W = R11⁻¹ Q1ᵀ (6 x 6, rows past ρ 0), f_d's columns 0.
   const auto& QR = e.qr.matrixQR();
@@ -270,9 +269,10 @@ void InverseDynamics::eliminateForces(Level& hard) {
   // Rows >= ρ: Qᵀ's rows past ρ times the base rows; no force of a contact
   // on moves them (their force part on those columns is rounding), the
   // forces of contacts off stay.
+  Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
   if (e.rank < 6) {
     for (int c = 0; c < e.G.cols(); ++c) e.G.col(c) = Qt * hard.A.col(c).head<6>();
-    e.g = Qt * hard.lower.head<6>();
+    g = Qt * hard.lower.head<6>();
     for (int i = 0; i < contacts_.count(); ++i)
       if (e.active[i]) e.G.block(e.rank, nv + contacts_.offset(i), 6 - e.rank, contacts_.variablesOf(i)).setZero();
   }
@@ -283,7 +283,7 @@ void InverseDynamics::eliminateForces(Level& hard) {
       hard.upper[i] = std::numeric_limits<double>::infinity();
     } else {
       hard.A.row(i) = e.G.row(i);
-      hard.lower[i] = hard.upper[i] = e.g[i];
+      hard.lower[i] = hard.upper[i] = g[i];
     }
   }
   substituteForces(hard, 6);

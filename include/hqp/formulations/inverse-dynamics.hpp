@@ -172,16 +172,15 @@ class InverseDynamics final : public Formulation {
     bool now = false;           // in this step (not on a cold start)
     int rank = -1;              // ρ; −1: not picked yet
     std::vector<int> dep;       // f_d: indices into f, ρ of them
-    std::vector<char> active;   // per contact: γ > 0 at the pick
+    std::vector<char> active;   // per contact: γ > 0 in the last step (a change repicks)
     std::vector<char> visited;  // the pick's contacts taken so far
     Eigen::MatrixXd B;          // 6 x variables: B weighted by γ, for the pick
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> pick;
     Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6> Bd;  // B's f_d columns
     Eigen::HouseholderQR<Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>> qr;
-    Eigen::Matrix<double, 6, 6> Q;
     Eigen::MatrixXd G;                                            // 6 x n: Qᵀ times the base rows (ρ < 6)
     Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor> D;  // 6 x n (rows past ρ 0)
-    Eigen::Matrix<double, 6, 1> g, d;
+    Eigen::Matrix<double, 6, 1> d;
     Eigen::MatrixXd C;         // substituteForces: the touched rows' f_d coefficients
     Eigen::VectorXd u;         // and one row's c D
     std::vector<int> touched;  // and those rows
