@@ -54,6 +54,19 @@ Hierarchy boxTasksPosture(std::mt19937& rng, int n, int tasks, int maxRows, std:
   return h;
 }
 
+// Levels 1 .. A0.size() (boxTasksPosture's tasks) at time t: their rows
+// A0[k] (1 + 0.05 sin(3t + k)), targets 0.4 sin(2t + k) (the first one
+// one-sided, a lower bound, where asked).
+void driftTasks(Hierarchy& h, const std::vector<Eigen::MatrixXd>& A0, double t, bool firstOneSided = false) {
+  for (std::size_t k = 0; k < A0.size(); ++k) {
+    Level& l = h.levels[1 + k];
+    const double phase = static_cast<double>(k);
+    l.A = A0[k] * (1.0 + 0.05 * std::sin(3.0 * t + phase));
+    l.lower.setConstant(0.4 * std::sin(2.0 * t + phase));
+    l.upper = k == 0 && firstOneSided ? Eigen::VectorXd::Constant(l.rows(), kInf) : l.lower;
+  }
+}
+
 }  // namespace
 
 // The kernels the solver runs on, against their plain forms: a reflection
@@ -697,12 +710,7 @@ TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
     NativeSolver byDep(byDependence), fullTest(full);
     for (int tick = 0; tick < 50; ++tick) {
       const double t = 0.02 * tick;
-      for (int k = 0; k < tasks; ++k) {
-        Level& l = h.levels[1 + k];
-        l.A = A0[k] * (1.0 + 0.05 * std::sin(3.0 * t + k));
-        l.lower.setConstant(0.4 * std::sin(2.0 * t + k));
-        l.upper = k == 0 && trial % 2 ? Eigen::VectorXd::Constant(l.rows(), kInf) : l.lower;
-      }
+      driftTasks(h, A0, t, trial % 2 == 1);
       posture.lower = (target.array() + 0.5 * std::sin(t)).matrix();
       posture.upper = posture.lower;
       h.levels.back().lower.setConstant(std::cos(t));
@@ -735,6 +743,103 @@ TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
   }
   std::printf("cone test by dependence: %d drifting solves, iterations %ld (in full %ld); worst x gap %.2e\n", solves,
               iterationsByDependence, iterationsFull, worstX);
+}
+
+// Bounds on single variables (rows α e_j, α of either sign, 0.3 ≤ |α| ≤ 3)
+// that lower rows on the same variables press against: a posture on part of
+// the variables (β e_j, some in the bounds' own level, some below), a soft
+// one-sided level on single variables that the bounds make infeasible (its
+// rows held at a slack), dense tasks between and below. A tight bound that a
+// kept row on its variable holds is released for no level below that row
+// (no direction keeping the row moves it); the levels down to the row's own
+// still release it where that helps. Warm along a drift that takes the
+// posture targets in and out of the bounds: as good as eiquadprog's cascade
+// and the same hierarchy as a cold solve, n and the structure drawn at random.
+TEST(NativeSolver, BoundsHeldByRowsOnTheirVariableGiveTheCascadesHierarchy) {
+  std::mt19937 rng(20261228);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  auto eiq = makeSolver("eiquadprog");
+  auto scaleRow = [&] { return (rng() % 2 ? 1.0 : -1.0) * std::pow(10.0, 0.5 * U(rng)); };
+  int solves = 0, compared = 0, tightBounds = 0;
+  for (int trial = 0; trial < count(40); ++trial) {
+    const int n = 4 + static_cast<int>(rng() % 25);
+    std::vector<int> bounded, postured, pushed;
+    for (int j = 0; j < n; ++j) {
+      if (rng() % 3) bounded.push_back(j);
+      if (rng() % 2) postured.push_back(j);
+      if (rng() % 5 == 0) pushed.push_back(j);
+    }
+    if (bounded.empty()) bounded.push_back(0);
+    if (postured.empty()) postured.push_back(bounded[0]);
+    Hierarchy h(n);
+    const bool hardBounds = trial % 2 == 0;
+    const int b = static_cast<int>(bounded.size());
+    // The bounds' level, with the first posture rows in it (soft bounds only).
+    const int inBounds = hardBounds ? 0 : static_cast<int>(rng() % (postured.size() + 1));
+    Level& box = h.addLevel("bounds", b + inBounds, hardBounds);
+    Eigen::VectorXd alpha(b + inBounds), beta(postured.size());
+    for (int i = 0; i < b; ++i) {
+      alpha[i] = scaleRow();
+      box.A(i, bounded[i]) = alpha[i];
+      const double lo = -1.0 + 0.2 * U(rng), up = 1.0 + 0.2 * U(rng);
+      box.lower[i] = alpha[i] > 0 ? alpha[i] * lo : alpha[i] * up;
+      box.upper[i] = alpha[i] > 0 ? alpha[i] * up : alpha[i] * lo;
+    }
+    for (int i = 0; i < inBounds; ++i) box.A(b + i, postured[i]) = alpha[b + i] = scaleRow();
+    std::vector<Eigen::MatrixXd> A0;
+    const int tasks = static_cast<int>(rng() % 3);
+    for (int k = 0; k < tasks; ++k) {
+      Level& l = h.addLevel("task" + std::to_string(k), 1 + static_cast<int>(rng() % std::max(1, n / 3)));
+      l.A = Eigen::MatrixXd::NullaryExpr(l.rows(), n, [&] { return U(rng); });
+      A0.push_back(l.A);
+    }
+    if (!pushed.empty()) {
+      Level& soft = h.addLevel("pushed", static_cast<int>(pushed.size()));
+      for (std::size_t i = 0; i < pushed.size(); ++i) soft.A(i, pushed[i]) = 1.0;
+      soft.lower.setConstant(1.5);  // beyond every upper bound: held at a slack where bounded
+      soft.upper.setConstant(kInf);
+    }
+    const int below = static_cast<int>(postured.size()) - inBounds;
+    if (below > 0) {
+      Level& posture = h.addLevel("posture", below);
+      for (int i = 0; i < below; ++i) posture.A(i, postured[inBounds + i]) = beta[inBounds + i] = scaleRow();
+    }
+    for (int i = 0; i < inBounds; ++i) beta[i] = alpha[b + i];
+    Level& last = h.addLevel("last", 1 + static_cast<int>(rng() % 3));
+    last.A = Eigen::MatrixXd::NullaryExpr(last.rows(), n, [&] { return U(rng); });
+    const Eigen::VectorXd target = Eigen::VectorXd::NullaryExpr(postured.size(), [&] { return 1.5 * U(rng); });
+    NativeSolver warm, cold;
+    for (int tick = 0; tick < 50; ++tick) {
+      const double t = 0.03 * tick;
+      driftTasks(h, A0, t);
+      for (std::size_t i = 0; i < postured.size(); ++i) {
+        const double v = beta[i] * (target[i] + 0.8 * std::sin(t + static_cast<double>(i)));
+        Level& l = static_cast<int>(i) < inBounds ? h.levels[0] : h.levels[h.levels.size() - 2];
+        const int row = static_cast<int>(i) < inBounds ? b + static_cast<int>(i) : static_cast<int>(i) - inBounds;
+        l.lower[row] = l.upper[row] = v;
+      }
+      h.levels.back().lower.setConstant(std::cos(t));
+      h.levels.back().upper = h.levels.back().lower;
+      HierarchySolution a, c, e;
+      ASSERT_EQ(warm.solve(h, a), SolveStatus::Optimal) << "trial " << trial << " tick " << tick;
+      cold.reset();
+      ASSERT_EQ(cold.solve(h, c), SolveStatus::Optimal) << "trial " << trial << " tick " << tick;
+      EXPECT_LT(residualGap(h, a, c), 1e-8) << "trial " << trial << " tick " << tick << " n=" << n;
+      EXPECT_LT((a.x - c.x).norm(), 1e-7 * (1.0 + c.x.norm())) << "trial " << trial << " tick " << tick;
+      if (eiq->solve(h, e) == SolveStatus::Optimal) {
+        EXPECT_LE(lexCompare(h, a, e, 1e-7), 0) << "trial " << trial << " tick " << tick << " n=" << n;
+        ++compared;
+      }
+      const Eigen::VectorXd ax = h.levels[0].A.topRows(b) * a.x;
+      for (int i = 0; i < b; ++i)
+        tightBounds +=
+            std::min(ax[i] - h.levels[0].lower[i], h.levels[0].upper[i] - ax[i]) < 1e-9 * (1.0 + std::abs(alpha[i]));
+      ++solves;
+    }
+  }
+  std::printf("bounds held by rows on their variable: %d solves (%d against eiquadprog), %d tight bounds\n", solves,
+              compared, tightBounds);
+  EXPECT_GT(tightBounds, solves);  // the bounds are pressed: more than one tight a solve
 }
 
 // Friction pyramids that a force regularisation drives to their apex (five

@@ -114,6 +114,9 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   factorsFinal_ = false;
   for (Eigen::VectorXd* v : {&x_, &xStar_, &d_, &g_, &h_}) v->setZero(n_);
   for (Eigen::VectorXd* v : {&target_, &w_, &mu_, &c_, &scale_}) v->setZero(M_);
+  single_.assign(M_, -1);
+  keptOn_.assign(std::max(n_, 1), L_);
+  singleVars_.assign(std::max(n_, 1), 0);
   work_.setZero(std::max(n_, M_) + 1);
   setupDamped();
   warm_ = false;

@@ -73,6 +73,41 @@ void NativeSolver::Impl::noteRelease(int row) {
   recent_[row] = 1;
 }
 
+int NativeSolver::Impl::singleRow(int row) const {
+  const double* a = Ar_.data() + static_cast<long>(row) * n_;
+  int at = -1;
+  for (int c = 0; c < n_; ++c)
+    if (a[c] != 0.0) {
+      if (at >= 0) return -1;
+      at = c;
+    }
+  return at;
+}
+
+void NativeSolver::Impl::findHeldRows() {
+  int vars = 0;
+  for (int k = 0; k < L_; ++k)
+    for (int j = 0; j < nAct_[k]; ++j) {
+      const int row = act_[off_[k] + j];
+      if (!tightInequality(row)) continue;
+      const int c = single_[row] = singleRow(row);
+      if (c < 0 || std::find(singleVars_.begin(), singleVars_.begin() + vars, c) != singleVars_.begin() + vars)
+        continue;
+      singleVars_[vars++] = c;
+      keptOn_[c] = L_;
+    }
+  for (int k = 0; k < L_ && vars > 0; ++k)
+    for (int j = 0; j < nAct_[k]; ++j) {
+      const int row = act_[off_[k] + j];
+      if (tightInequality(row)) continue;
+      const double* a = Ar_.data() + static_cast<long>(row) * n_;
+      for (int v = 0; v < vars; ++v) {
+        const int c = singleVars_[v];
+        if (keptOn_[c] == L_ && a[c] != 0.0 && singleRow(row) == c) keptOn_[c] = k;
+      }
+    }
+}
+
 bool NativeSolver::Impl::release(const Hierarchy& h) {
   for (int k = 0; k < L_; ++k)
     for (int j = 0; j < nAct_[k]; ++j) {
@@ -81,6 +116,7 @@ bool NativeSolver::Impl::release(const Hierarchy& h) {
     }
   roundoff_ = 1e-14 * x_.norm();
   auto tight = [&](int row) { return std::abs(w_[row]) <= tightTol(row); };
+  findHeldRows();
   // verified_: the leading levels this check found optimal (a level where a
   // kept row would have left, doubt_, is not counted).
   doubt_ = L_;
@@ -135,7 +171,7 @@ bool NativeSolver::Impl::release(const Hierarchy& h) {
     for (int j = 0; j < k && !candidates; ++j)
       for (int i = 0; i < nAct_[j] && !candidates; ++i) {
         const int row = act_[off_[j] + i];
-        candidates = status_[row] != Equal && !keep_[row] && tight(row);
+        candidates = status_[row] != Equal && !keep_[row] && tight(row) && !heldByParallel(row, k);
       }
     if (!candidates) continue;
     // The gradient of level k's objective (or of ½‖x‖² after the last level);
@@ -174,7 +210,8 @@ bool NativeSolver::Impl::release(const Hierarchy& h) {
     for (int j = 0; j < k; ++j)
       for (int i = 0; i < nAct_[j]; ++i) {
         const int row = act_[off_[j] + i];
-        if (status_[row] == Equal || !tight(row)) continue;  // equalities and saturated rows stay
+        // Equalities and saturated rows stay; a row held by a parallel one gives it its multiplier.
+        if (status_[row] == Equal || !tight(row) || heldByParallel(row, k)) continue;
         // Its part of the gradient, μ ‖a‖: a row of norm 1e9 with μ = 1e-11 weighs as much as a unit row with 0.01.
         const double wrong = (status_[row] == Lower ? -mu_[row] : mu_[row]) * scale_[row];
         if (wrong > tol && keep_[row]) doubt_ = std::min(doubt_, k);
