@@ -73,77 +73,64 @@ struct Doubles<4> {
   typedef double type __attribute__((vector_size(32), aligned(8)));
 };
 
-/// column(c) gives column c's first entry, c < cols.
-template <int W, class Column>
-[[gnu::always_inline]] inline void applyLeftWideTo(Column column, int rows, int cols, const double* ess, double tau) {
+/// One reflection on G columns side by side (G sums in flight), column(c + g)
+/// the first entry of each; every column gets the same sums in the same order.
+template <int W, int G, class Column>
+[[gnu::always_inline]] inline void applyLeftColumns(Column column, int c, int m, const double* ess, double tau) {
   using V = typename Doubles<W>::type;  // no function takes or returns one (their ABI differs by instruction set)
 #define HQP_LD(p) (*reinterpret_cast<const V*>(p))
 #define HQP_ST(p) (*reinterpret_cast<V*>(p))
-  auto sum = [](const V& v) __attribute__((always_inline)) {  // by reference: no vector in the call's ABI
-    if constexpr (W == 4)
-      return (v[0] + v[2]) + (v[1] + v[3]);
-    else
-      return v[0] + v[1];
-  };
-  if (tau == 0.0) return;
-  const int m = rows - 1;  // below the first entry, where ess applies
-  int c = 0;
-  for (; c + 4 <= cols; c += 4) {
-    double *a0 = column(c) + 1, *a1 = column(c + 1) + 1, *a2 = column(c + 2) + 1, *a3 = column(c + 3) + 1;
-    V c0 = {}, c1 = {}, c2 = {}, c3 = {};
-    int i = 0;
-    for (; i + W <= m; i += W) {
-      const V e = HQP_LD(ess + i);
-      c0 += e * HQP_LD(a0 + i);
-      c1 += e * HQP_LD(a1 + i);
-      c2 += e * HQP_LD(a2 + i);
-      c3 += e * HQP_LD(a3 + i);
-    }
-    double s0 = a0[-1] + sum(c0), s1 = a1[-1] + sum(c1), s2 = a2[-1] + sum(c2), s3 = a3[-1] + sum(c3);
-    for (; i < m; ++i) {
-      const double e = ess[i];
-      s0 += e * a0[i];
-      s1 += e * a1[i];
-      s2 += e * a2[i];
-      s3 += e * a3[i];
-    }
-    s0 *= tau;
-    s1 *= tau;
-    s2 *= tau;
-    s3 *= tau;
-    a0[-1] -= s0;
-    a1[-1] -= s1;
-    a2[-1] -= s2;
-    a3[-1] -= s3;
-    for (i = 0; i + W <= m; i += W) {
-      const V e = HQP_LD(ess + i);
-      HQP_ST(a0 + i) = HQP_LD(a0 + i) - s0 * e;
-      HQP_ST(a1 + i) = HQP_LD(a1 + i) - s1 * e;
-      HQP_ST(a2 + i) = HQP_LD(a2 + i) - s2 * e;
-      HQP_ST(a3 + i) = HQP_LD(a3 + i) - s3 * e;
-    }
-    for (; i < m; ++i) {
-      const double e = ess[i];
-      a0[i] -= s0 * e;
-      a1[i] -= s1 * e;
-      a2[i] -= s2 * e;
-      a3[i] -= s3 * e;
-    }
+  double* a[G];
+  V acc[G];
+  for (int g = 0; g < G; ++g) {
+    a[g] = column(c + g) + 1;
+    acc[g] = V{};
   }
-  for (; c < cols; ++c) {
-    double* a = column(c) + 1;
-    V c0 = {};
-    int i = 0;
-    for (; i + W <= m; i += W) c0 += HQP_LD(ess + i) * HQP_LD(a + i);
-    double s = a[-1] + sum(c0);
-    for (; i < m; ++i) s += ess[i] * a[i];
-    s *= tau;
-    a[-1] -= s;
-    for (i = 0; i + W <= m; i += W) HQP_ST(a + i) = HQP_LD(a + i) - s * HQP_LD(ess + i);
-    for (; i < m; ++i) a[i] -= s * ess[i];
+  int i = 0;
+  for (; i + W <= m; i += W) {
+    const V e = HQP_LD(ess + i);
+    for (int g = 0; g < G; ++g) acc[g] += e * HQP_LD(a[g] + i);
+  }
+  double s[G];
+  for (int g = 0; g < G; ++g) {
+    if constexpr (W == 4)
+      s[g] = a[g][-1] + ((acc[g][0] + acc[g][2]) + (acc[g][1] + acc[g][3]));
+    else
+      s[g] = a[g][-1] + (acc[g][0] + acc[g][1]);
+  }
+  for (; i < m; ++i) {
+    const double e = ess[i];
+    for (int g = 0; g < G; ++g) s[g] += e * a[g][i];
+  }
+  for (int g = 0; g < G; ++g) {
+    s[g] *= tau;
+    a[g][-1] -= s[g];
+  }
+  for (i = 0; i + W <= m; i += W) {
+    const V e = HQP_LD(ess + i);
+    for (int g = 0; g < G; ++g) HQP_ST(a[g] + i) = HQP_LD(a[g] + i) - s[g] * e;
+  }
+  for (; i < m; ++i) {
+    const double e = ess[i];
+    for (int g = 0; g < G; ++g) a[g][i] -= s[g] * e;
   }
 #undef HQP_LD
 #undef HQP_ST
+}
+
+/// column(c) gives column c's first entry, c < cols: four columns at a
+/// time, then two, then one.
+template <int W, class Column>
+[[gnu::always_inline]] inline void applyLeftWideTo(Column column, int rows, int cols, const double* ess, double tau) {
+  if (tau == 0.0) return;
+  const int m = rows - 1;  // below the first entry, where ess applies
+  int c = 0;
+  for (; c + 4 <= cols; c += 4) applyLeftColumns<W, 4>(column, c, m, ess, tau);
+  if (c + 2 <= cols) {
+    applyLeftColumns<W, 2>(column, c, m, ess, tau);
+    c += 2;
+  }
+  if (c < cols) applyLeftColumns<W, 1>(column, c, m, ess, tau);
 }
 
 template <int W>

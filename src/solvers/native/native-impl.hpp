@@ -188,7 +188,7 @@ class NativeSolver::Impl {
   std::vector<int> single_, keptOn_, singleVars_;
   int singleRow(int row) const;     // the variable of Ar_'s row's only nonzero, or -1
   void findHeldRows();              // single_ of the tight rows, keptOn_ of their variables
-  Eigen::VectorXd ax_;              // M: A x at the end
+  Eigen::VectorXd ax_;              // M: A x at the start (Off rows: the first ratio test) and at the end
   OrthogonalBasis basisB_;          // determines(): the rank of a level
   Eigen::MatrixXd coneE_, coneW_;   // the cone test: tight rows in P's coordinates (dim x tight), a QR workspace
   Eigen::MatrixXd coneBt_, coneV_;  // the cone test: B's rows as columns (and their QR), P's basis

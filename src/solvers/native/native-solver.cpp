@@ -243,13 +243,16 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
   determined_ = L_;
   for (int k = 0; k < L_ && determined_ == L_; ++k)
     if (determines(h, k)) determined_ = k;
-  // Off rows violated at the start join the working set.
+  // Off rows violated at the start join the working set; the others' A x
+  // (ax_) serves the first ratio test, x being the same there.
   for (int row = 0; row < M_; ++row) {
     if (status_[row] != Off) continue;
     const Level& lv = h.levels[levelOf_[row]];
     const int i = local_[row];
-    status_[row] = violatedSide(lv.lower[i], lv.upper[i], rowValue(row, x_));
+    ax_[row] = rowValue(row, x_);
+    status_[row] = violatedSide(lv.lower[i], lv.upper[i], ax_[row]);
   }
+  bool xAsAtStart = true;
   const int maxIt = maxIterations();
   std::fill(keep_.begin(), keep_.end(), 0);
   std::fill(recent_.begin(), recent_.end(), 0);
@@ -305,7 +308,7 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
       const int i = local_[row];
       const double ad = rowValue(row, d_);
       if (ad == 0.0) continue;
-      const double v = rowValue(row, x_);
+      const double v = xAsAtStart ? ax_[row] : rowValue(row, x_);
       const bool lower = ad < 0.0;
       const double bound = lower ? lv.lower[i] : lv.upper[i];
       if (!std::isfinite(bound)) continue;
@@ -319,6 +322,7 @@ SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolutio
         blockRate = rate;
       }
     }
+    xAsAtStart = false;  // x moves below, in either branch
     const double move = d_.norm(), negligible = 1e-12 * (1.0 + x_.norm());
     const bool tiny = step <= 1e-6 || step * move <= negligible;
     // x stays (the working set changed where a dependent row takes over): no
