@@ -205,7 +205,8 @@ SolveStatus NativeSolver::Impl::solveSameRows(const Hierarchy& h, const Hierarch
   return solveStrict(h, out, fits ? d : nullptr);
 }
 
-SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolution& out, const Impl* rowsFrom) {
+HQP_MULTIVERSION SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h, HierarchySolution& out,
+                                                             const Impl* rowsFrom) {
   using Clock = std::chrono::steady_clock;
   const Clock::time_point start = s_.timeBudget > 0.0 ? Clock::now() : Clock::time_point{};
   reusedFactors_ = false;

@@ -108,7 +108,7 @@ void NativeSolver::Impl::findHeldRows() {
     }
 }
 
-bool NativeSolver::Impl::release(const Hierarchy& h) {
+HQP_MULTIVERSION bool NativeSolver::Impl::release(const Hierarchy& h) {
   for (int k = 0; k < L_; ++k)
     for (int j = 0; j < nAct_[k]; ++j) {
       const int row = act_[off_[k] + j];
