@@ -132,15 +132,30 @@ const bool kHaveV3 = [] {
   return __builtin_cpu_supports("x86-64-v3") != 0;
 }();
 #endif
-// work: 2 cols entries (the norms downdated).
-int levelQr(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep, double tolKeep,
-            double* work) {
+void reflectBase(double* A, int lda, int rows, int cols, const double* ess, double tau) {
+  householder::applyLeftWide<2>(A, lda, rows, cols, ess, tau);
+}
+#if HQP_DISPATCH_V3
+HQP_TARGET_V3 void reflectV3(double* A, int lda, int rows, int cols, const double* ess, double tau) {
+  householder::applyLeftWide<4>(A, lda, rows, cols, ess, tau);
+}
+#endif
+}  // namespace
+
+int NativeSolver::Impl::wideQr(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep,
+                               double tolKeep, double* work) {
 #if HQP_DISPATCH_V3
   if (kHaveV3) return qrcpV3(A, lda, rows, cols, tol, perm, tau, keep, tolKeep, work);
 #endif
   return qrcpBase(A, lda, rows, cols, tol, perm, tau, keep, tolKeep, work);
 }
-}  // namespace
+
+void NativeSolver::Impl::wideReflect(double* A, int lda, int rows, int cols, const double* ess, double tau) {
+#if HQP_DISPATCH_V3
+  if (kHaveV3) return reflectV3(A, lda, rows, cols, ess, tau);
+#endif
+  reflectBase(A, lda, rows, cols, ess, tau);
+}
 
 void NativeSolver::Impl::projectDown(int k, double* A, int lda, int cols) const {
   const Reflections R{
@@ -236,8 +251,8 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
       levelNorm_[k] = maxNorm;
       lsStale_[k] = 0;
       updated_[k] = 0;
-      rank_[k] = levelQr(Mt, ldT, span, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
-                         tol / std::max(1.0, s_.rankHysteresis), qrWork_.data());
+      rank_[k] = wideQr(Mt, ldT, span, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
+                        tol / std::max(1.0, s_.rankHysteresis), qrWork_.data());
     }
     const int rho = rank_[k];
     if (rho == 0) continue;

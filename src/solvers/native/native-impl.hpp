@@ -73,6 +73,12 @@ class NativeSolver::Impl {
   void toNullSpace(int k, const double* v, double* y);
   void addFromNullSpace(int k, const double* y, Eigen::VectorXd& x);
   void projectDown(int k, double* A, int lda, int cols) const;
+  // householder::qrcp and householder::applyLeft on the wide kernels, four
+  // doubles wide where the CPU has x86-64-v3 (work: 2 cols entries, the
+  // norms downdated; null: recomputed).
+  static int wideQr(double* A, int lda, int rows, int cols, double tol, int* perm, double* tau, int keep = 0,
+                    double tolKeep = 0.0, double* work = nullptr);
+  static void wideReflect(double* A, int lda, int rows, int cols, const double* ess, double tau);
   void liftUp(int k, double* v) const;
   const double* basis(int k) const;  // Z_{k-1}: n x rdim_[k], column-major
   // Z_[k+1] from level k's factorization (rank rho of r columns of freedom).

@@ -361,7 +361,7 @@ HQP_MULTIVERSION int NativeSolver::Impl::coneByDependence(int k, const Eigen::Ve
   // P (−R11⁻¹ R12 e_j; e_j), as rows of depNull_ (d x m).
   const int ld = static_cast<int>(depQr_.rows());
   const int rho =
-      fixed == 0 ? 0 : householder::qrcp(depQr_.data(), ld, rowsAbove, m, 1e-9 * most, depPerm_.data(), depTau_.data());
+      fixed == 0 ? 0 : wideQr(depQr_.data(), ld, rowsAbove, m, 1e-9 * most, depPerm_.data(), depTau_.data());
   const int d = m - rho;
   if (d == 0) {  // no tight row can move: x stays where W holds it
     coneFixed_ = rdim_[k] == 0;
@@ -431,16 +431,16 @@ HQP_MULTIVERSION void NativeSolver::Impl::coneExtend(int k) {
       const int row = act_[off_[j] + i];
       if (tightInequality(row)) continue;
       const double* a = Ar_.data() + static_cast<long>(row) * n_;
-      double* col = Bt + static_cast<long>(rho + nb) * ld;
-      std::copy(a, a + n_, col);
-      for (int r = 0; r < rho; ++r)
-        hh::applyLeft(col + r, ld, n_ - r, 1, Bt + static_cast<long>(r) * ld + r + 1, coneTauB_[r]);
+      std::copy(a, a + n_, Bt + static_cast<long>(rho + nb) * ld);
       coneBig_ = std::max(coneBig_, scale_[row]);
       ++nb;
     }
     if (nb == 0) continue;
-    coneRho_ += hh::qrcp(Bt + static_cast<long>(rho) * ld + rho, ld, n_ - rho, nb, s_.rankTolerance * coneBig_,
-                         conePerm_.data(), coneTauB_.data() + rho);
+    double* cols = Bt + static_cast<long>(rho) * ld;
+    for (int r = 0; r < rho; ++r)
+      wideReflect(cols + r, ld, n_ - r, nb, Bt + static_cast<long>(r) * ld + r + 1, coneTauB_[r]);
+    coneRho_ +=
+        wideQr(cols + rho, ld, n_ - rho, nb, s_.rankTolerance * coneBig_, conePerm_.data(), coneTauB_.data() + rho);
   }
 }
 
@@ -462,8 +462,7 @@ HQP_MULTIVERSION bool NativeSolver::Impl::coneTest(int k, const Eigen::VectorXd&
   V.setZero();
   for (int c = 0; c < dim; ++c) V(rho + c, c) = 1.0;
   for (int j = rho - 1; j >= 0; --j)  // Q = H_0 ⋯ H_{rho−1}: the last reflection first
-    householder::applyLeft(V.data() + j, ldV, n_ - j, dim, coneBt_.data() + static_cast<long>(j) * ldB + j + 1,
-                           coneTauB_[j]);
+    wideReflect(V.data() + j, ldV, n_ - j, dim, coneBt_.data() + static_cast<long>(j) * ldB + j + 1, coneTauB_[j]);
   // q = Vᵀg; G: the tight rows (unit, signed inward) in P's coordinates.
   const double gnorm = grad.norm(), tol = s_.multiplierTolerance * (1.0 + gnorm);
   coneQ_.head(dim).noalias() = V.transpose() * grad;
@@ -516,8 +515,7 @@ HQP_MULTIVERSION bool NativeSolver::Impl::inCone(int dim, int mt, const double* 
           ++p;
         }
       const int ldW = static_cast<int>(coneW_.rows());
-      const int rk =
-          householder::qrcp(coneW_.data(), ldW, dim, p, 1e-12 * (1.0 + gnorm), conePerm_.data(), coneTau_.data());
+      const int rk = wideQr(coneW_.data(), ldW, dim, p, 1e-12 * (1.0 + gnorm), conePerm_.data(), coneTau_.data());
       auto b = coneB_.head(dim);
       b = q;
       for (int j = 0; j < rk; ++j)
