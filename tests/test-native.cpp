@@ -746,13 +746,14 @@ TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
 }
 
 // Bounds on single variables (rows α e_j, α of either sign, 0.3 ≤ |α| ≤ 3)
-// that lower rows on the same variables press against: a posture on part of
+// and rows on two or three, that lower rows on their variables press
+// against: a posture on part of
 // the variables (β e_j, some in the bounds' own level, some below), a soft
 // one-sided level on single variables that the bounds make infeasible (its
-// rows held at a slack), dense tasks between and below. A tight bound that a
-// kept row on its variable holds is released for no level below that row
-// (no direction keeping the row moves it); the levels down to the row's own
-// still release it where that helps. Warm along a drift that takes the
+// rows held at a slack), dense tasks between and below. A tight bound whose
+// variables kept rows hold each is released for no level below those rows
+// (no direction keeping them moves it); the levels down to theirs still
+// release it where that helps. Warm along a drift that takes the
 // posture targets in and out of the bounds: as good as eiquadprog's cascade
 // and the same hierarchy as a cold solve, n and the structure drawn at random.
 TEST(NativeSolver, BoundsHeldByRowsOnTheirVariableGiveTheCascadesHierarchy) {
@@ -774,9 +775,21 @@ TEST(NativeSolver, BoundsHeldByRowsOnTheirVariableGiveTheCascadesHierarchy) {
     Hierarchy h(n);
     const bool hardBounds = trial % 2 == 0;
     const int b = static_cast<int>(bounded.size());
-    // The bounds' level, with the first posture rows in it (soft bounds only).
+    // The bounds' level, with the first posture rows in it (soft bounds
+    // only), then rows on two or three variables.
     const int inBounds = hardBounds ? 0 : static_cast<int>(rng() % (postured.size() + 1));
-    Level& box = h.addLevel("bounds", b + inBounds, hardBounds);
+    const int combined = static_cast<int>(rng() % (n / 4 + 1));
+    Level& box = h.addLevel("bounds", b + inBounds + combined, hardBounds);
+    for (int i = b + inBounds; i < b + inBounds + combined; ++i) {
+      double reach = 0.0;
+      for (int v = 0; v < 2 + static_cast<int>(rng() % 2); ++v) {
+        const double a = scaleRow();
+        box.A(i, static_cast<int>(rng() % n)) += a;
+        reach += std::abs(a);
+      }
+      box.lower[i] = rng() % 2 ? -kInf : -0.8 * reach;
+      box.upper[i] = 0.8 * reach;
+    }
     Eigen::VectorXd alpha(b + inBounds), beta(postured.size());
     for (int i = 0; i < b; ++i) {
       alpha[i] = scaleRow();

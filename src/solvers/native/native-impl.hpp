@@ -90,12 +90,13 @@ class NativeSolver::Impl {
   // (coordinates: they are there already).
   void multipliers(int k, const Eigen::VectorXd& g, bool coordinates = false);
   bool release(const Hierarchy& h);  // drops one row if the optimum needs it
-  // A tight row of levels < k on one variable that a working row of levels
-  // < k on the same variable keeps (an equality, or a row held at a slack):
-  // no direction that keeps that row moves it, so its release helps no
-  // level from k on, and its multiplier moves to the keeping row (which
-  // takes either sign). Tight rows only, after findHeldRows().
-  bool heldByParallel(int row, int k) const { return single_[row] >= 0 && keptOn_[single_[row]] < k; }
+  // A tight row of levels < k whose variables are each kept alone by a
+  // working row of levels < k (an equality, or a row held at a slack; a
+  // posture, a force regularisation): no direction that keeps those rows
+  // moves it, so its release helps no level from k on, and its multiplier
+  // moves to the keeping rows (which take either sign). Tight rows only,
+  // after findHeldRows().
+  bool heldByKeptRows(int row, int k) const { return heldFrom_[row] <= k; }
   // Exact optimality test for level k when the rows above are dependent.
   bool coneTest(int k, const Eigen::VectorXd& grad);
   // Whether q (coneQ_, dim) is a nonnegative combination of E's mt columns
@@ -188,12 +189,14 @@ class NativeSolver::Impl {
   std::vector<char> lsStale_;       // per level: factorLeastSquares() to redo (rows changed, basis not)
   std::vector<char> updated_;       // per level: its columns updated since its QR (not what a QR would give bitwise)
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ar_;  // M x n: every level's rows, contiguous
-  // release(): per tight row, the variable of its only nonzero or -1; per
-  // such variable, the first level with a kept working row on it alone, or
-  // L_; those variables.
-  std::vector<int> single_, keptOn_, singleVars_;
+  // release(): per tight row, the first level from which kept rows hold it
+  // (heldByKeptRows; L_ + 1: none); per variable of those rows, the first
+  // level with a kept working row on it alone, or L_; those variables.
+  static constexpr int kHeldSupport = 8;  // tight rows on more variables are not looked at
+  std::vector<int> heldFrom_, keptOn_, heldVars_;
+  std::vector<int> heldSupport_;    // per row, kHeldSupport entries: a tight row's variables
   int singleRow(int row) const;     // the variable of Ar_'s row's only nonzero, or -1
-  void findHeldRows();              // single_ of the tight rows, keptOn_ of their variables
+  void findHeldRows();              // heldFrom_ of the tight rows
   Eigen::VectorXd ax_;              // M: A x at the start (Off rows: the first ratio test) and at the end
   OrthogonalBasis basisB_;          // determines(): the rank of a level
   Eigen::MatrixXd coneE_, coneW_;   // the cone test: tight rows in P's coordinates (dim x tight), a QR workspace

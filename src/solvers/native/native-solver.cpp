@@ -114,9 +114,10 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   factorsFinal_ = false;
   for (Eigen::VectorXd* v : {&x_, &xStar_, &d_, &g_, &h_}) v->setZero(n_);
   for (Eigen::VectorXd* v : {&target_, &w_, &mu_, &c_, &scale_}) v->setZero(M_);
-  single_.assign(M_, -1);
+  heldFrom_.assign(M_, 0);
   keptOn_.assign(std::max(n_, 1), L_);
-  singleVars_.assign(std::max(n_, 1), 0);
+  heldVars_.assign(std::max(n_, 1), 0);
+  heldSupport_.assign(static_cast<std::size_t>(std::max(M_, 1)) * kHeldSupport, 0);
   work_.setZero(std::max(n_, M_) + 1);
   setupDamped();
   warm_ = false;

@@ -85,26 +85,51 @@ int NativeSolver::Impl::singleRow(int row) const {
 }
 
 void NativeSolver::Impl::findHeldRows() {
+  // The variables of the tight rows on at most kHeldSupport of them (denser
+  // rows are left to the multipliers), then the first level keeping each
+  // alone, then each such row's first level held.
   int vars = 0;
   for (int k = 0; k < L_; ++k)
     for (int j = 0; j < nAct_[k]; ++j) {
       const int row = act_[off_[k] + j];
       if (!tightInequality(row)) continue;
-      const int c = single_[row] = singleRow(row);
-      if (c < 0 || std::find(singleVars_.begin(), singleVars_.begin() + vars, c) != singleVars_.begin() + vars)
-        continue;
-      singleVars_[vars++] = c;
-      keptOn_[c] = L_;
+      heldFrom_[row] = L_ + 1;
+      const double* a = Ar_.data() + static_cast<long>(row) * n_;
+      int* on = heldSupport_.data() + static_cast<long>(row) * kHeldSupport;
+      int count = 0;
+      for (int c = 0; c < n_ && count <= kHeldSupport; ++c)
+        if (a[c] != 0.0) {
+          if (count < kHeldSupport) on[count] = c;
+          ++count;
+        }
+      if (count == 0 || count > kHeldSupport) continue;
+      heldFrom_[row] = -count;  // its support, to look at below
+      for (int i = 0; i < count; ++i) {
+        const int c = on[i];
+        if (std::find(heldVars_.begin(), heldVars_.begin() + vars, c) != heldVars_.begin() + vars) continue;
+        heldVars_[vars++] = c;
+        keptOn_[c] = L_;
+      }
     }
-  for (int k = 0; k < L_ && vars > 0; ++k)
+  if (vars == 0) return;
+  for (int k = 0; k < L_; ++k)
     for (int j = 0; j < nAct_[k]; ++j) {
       const int row = act_[off_[k] + j];
       if (tightInequality(row)) continue;
       const double* a = Ar_.data() + static_cast<long>(row) * n_;
       for (int v = 0; v < vars; ++v) {
-        const int c = singleVars_[v];
+        const int c = heldVars_[v];
         if (keptOn_[c] == L_ && a[c] != 0.0 && singleRow(row) == c) keptOn_[c] = k;
       }
+    }
+  for (int k = 0; k < L_; ++k)
+    for (int j = 0; j < nAct_[k]; ++j) {
+      const int row = act_[off_[k] + j];
+      if (!tightInequality(row) || heldFrom_[row] >= 0) continue;
+      const int* on = heldSupport_.data() + static_cast<long>(row) * kHeldSupport;
+      int from = 0;
+      for (int i = 0; i < -heldFrom_[row]; ++i) from = std::max(from, keptOn_[on[i]] + 1);
+      heldFrom_[row] = from;
     }
 }
 
@@ -171,7 +196,7 @@ HQP_MULTIVERSION bool NativeSolver::Impl::release(const Hierarchy& h) {
     for (int j = 0; j < k && !candidates; ++j)
       for (int i = 0; i < nAct_[j] && !candidates; ++i) {
         const int row = act_[off_[j] + i];
-        candidates = status_[row] != Equal && !keep_[row] && tight(row) && !heldByParallel(row, k);
+        candidates = status_[row] != Equal && !keep_[row] && tight(row) && !heldByKeptRows(row, k);
       }
     if (!candidates) continue;
     // The gradient of level k's objective (or of ½‖x‖² after the last level);
@@ -210,8 +235,8 @@ HQP_MULTIVERSION bool NativeSolver::Impl::release(const Hierarchy& h) {
     for (int j = 0; j < k; ++j)
       for (int i = 0; i < nAct_[j]; ++i) {
         const int row = act_[off_[j] + i];
-        // Equalities and saturated rows stay; a row held by a parallel one gives it its multiplier.
-        if (status_[row] == Equal || !tight(row) || heldByParallel(row, k)) continue;
+        // Equalities and saturated rows stay; a row held by kept rows gives them its multiplier.
+        if (status_[row] == Equal || !tight(row) || heldByKeptRows(row, k)) continue;
         // Its part of the gradient, μ ‖a‖: a row of norm 1e9 with μ = 1e-11 weighs as much as a unit row with 0.01.
         const double wrong = (status_[row] == Lower ? -mu_[row] : mu_[row]) * scale_[row];
         if (wrong > tol && keep_[row]) doubt_ = std::min(doubt_, k);
