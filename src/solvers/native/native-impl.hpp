@@ -191,7 +191,8 @@ class NativeSolver::Impl {
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ar_;  // M x n: every level's rows, contiguous
   // release(): per tight row, the first level from which kept rows hold it
   // (heldByKeptRows; L_ + 1: none); per variable of those rows, the first
-  // level with a kept working row on it alone, or L_; those variables.
+  // level with a kept working row on it alone, or L_ (L_ + 1: no such row's);
+  // those variables.
   static constexpr int kHeldSupport = 8;  // tight rows on more variables are not looked at
   std::vector<int> heldFrom_, keptOn_, heldVars_;
   std::vector<int> heldSupport_;    // per row, kHeldSupport entries: a tight row's variables

@@ -89,10 +89,13 @@ void NativeSolver::Impl::findHeldRows() {
   // rows are left to the multipliers), then the first level keeping each
   // alone, then each such row's first level held.
   int vars = 0;
+  bool cleared = false;  // keptOn_: L_ + 1 (no tight row's variable) until a tight row is seen
   for (int k = 0; k < L_; ++k)
     for (int j = 0; j < nAct_[k]; ++j) {
       const int row = act_[off_[k] + j];
       if (!tightInequality(row)) continue;
+      if (!cleared) std::fill(keptOn_.begin(), keptOn_.end(), L_ + 1);
+      cleared = true;
       heldFrom_[row] = L_ + 1;
       const double* a = Ar_.data() + static_cast<long>(row) * n_;
       int* on = heldSupport_.data() + static_cast<long>(row) * kHeldSupport;
@@ -106,20 +109,28 @@ void NativeSolver::Impl::findHeldRows() {
       heldFrom_[row] = -count;  // its support, to look at below
       for (int i = 0; i < count; ++i) {
         const int c = on[i];
-        if (std::find(heldVars_.begin(), heldVars_.begin() + vars, c) != heldVars_.begin() + vars) continue;
+        if (keptOn_[c] == L_) continue;  // listed already
         heldVars_[vars++] = c;
         keptOn_[c] = L_;
       }
     }
   if (vars == 0) return;
-  for (int k = 0; k < L_; ++k)
+  int open = vars;  // variables still without a keeping row
+  for (int k = 0; k < L_ && open > 0; ++k)
     for (int j = 0; j < nAct_[k]; ++j) {
       const int row = act_[off_[k] + j];
       if (tightInequality(row)) continue;
+      // A row on one variable has no other nonzero: the first listed
+      // variable it is nonzero on is the only one to look at.
       const double* a = Ar_.data() + static_cast<long>(row) * n_;
       for (int v = 0; v < vars; ++v) {
         const int c = heldVars_[v];
-        if (keptOn_[c] == L_ && a[c] != 0.0 && singleRow(row) == c) keptOn_[c] = k;
+        if (a[c] == 0.0) continue;
+        if (keptOn_[c] == L_ && singleRow(row) == c) {
+          keptOn_[c] = k;
+          --open;
+        }
+        break;
       }
     }
   for (int k = 0; k < L_; ++k)
