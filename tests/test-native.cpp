@@ -54,6 +54,24 @@ Hierarchy boxTasksPosture(std::mt19937& rng, int n, int tasks, int maxRows, std:
   return h;
 }
 
+// Where eiquadprog's and qpOASES's cascades agree on problem p (the same
+// status, optimal or hard-infeasible, residuals within 1e-6): the native
+// status s is theirs and no level of x is worse than eiquadprog's beyond
+// 1e-4 (beyond 1e-7 it counts as borderline). Returns whether they agreed.
+bool checkAgainstCascades(const Hierarchy& h, const HierarchySolution& x, SolveStatus s, HierarchicalSolver& eiq,
+                          HierarchicalSolver& qpo, int p, int& borderline) {
+  HierarchySolution e, q;
+  const SolveStatus se = eiq.solve(h, e), sq = qpo.solve(h, q);
+  if (se != sq || residualGap(h, e, q) > 1e-6 || (se != SolveStatus::Optimal && se != SolveStatus::HardInfeasible))
+    return false;
+  EXPECT_EQ(s, se) << "problem " << p;
+  if (lexCompare(h, x, e, 1e-7) > 0) {
+    ++borderline;
+    EXPECT_LE(lexCompare(h, x, e, 1e-4), 0) << "problem " << p << ": a level's residual is worse than the cascade's";
+  }
+  return true;
+}
+
 // Levels 1 .. A0.size() (boxTasksPosture's tasks) at time t: their rows
 // A0[k] (1 + 0.05 sin(3t + k)), targets 0.4 sin(2t + k) (the first one
 // one-sided, a lower bound, where asked).
@@ -218,19 +236,12 @@ TEST(NativeSolver, ColdStartsAtZeroBoundsAgreeWithTheCascade) {
         if (!std::isfinite(l.lower[i]) && std::isfinite(l.upper[i])) l.upper[i] = 0.0;
       }
     ASSERT_NO_THROW(h.validate());
-    HierarchySolution a, b, c;
+    HierarchySolution a;
     native.reset();
     const SolveStatus sn = native.solve(h, a);
     ASSERT_TRUE(a.x.allFinite()) << "problem " << p;
     EXPECT_NE(sn, SolveStatus::IterationLimit) << "problem " << p;
-    const SolveStatus se = eiq->solve(h, b), sq = qpo->solve(h, c);
-    if (se != sq || residualGap(h, b, c) > 1e-6 || (se != SolveStatus::Optimal && se != SolveStatus::HardInfeasible))
-      continue;
-    EXPECT_EQ(sn, se) << "problem " << p;
-    if (lexCompare(h, a, b, 1e-7) > 0) {
-      ++borderline;
-      EXPECT_LE(lexCompare(h, a, b, 1e-4), 0) << "problem " << p << ": a level's residual is worse than the cascade's";
-    }
+    if (!checkAgainstCascades(h, a, sn, *eiq, *qpo, p, borderline)) continue;
     ++compared;
   }
   std::printf("cold starts at zero bounds: %d compared, %d worse by 1e-7..1e-4\n", compared, borderline);
@@ -298,7 +309,7 @@ TEST(NativeSolver, RowsOnPartOfTheVariablesGiveTheSameHierarchy) {
         if (l.A.row(i).isZero()) l.A(i, (zeroColumn + 1) % h.n) = 1.0;
       }
     NativeSolver a(basis), b;
-    HierarchySolution sa, sb, se, sq;
+    HierarchySolution sa, sb;
     const SolveStatus ta = a.solve(h, sa), tb = b.solve(h, sb);
     ASSERT_EQ(ta, tb) << "problem " << p;
     ASSERT_TRUE(sb.x.allFinite()) << "problem " << p;
@@ -314,15 +325,7 @@ TEST(NativeSolver, RowsOnPartOfTheVariablesGiveTheSameHierarchy) {
       EXPECT_LT(std::abs(sb.x[zeroColumn]), 1e-9 * (1.0 + sb.x.norm()))
           << "problem " << p << ": least norm, a free variable";
     ++compared;
-    const SolveStatus te = eiq->solve(h, se), tq = qpo->solve(h, sq);
-    if (te != tq || residualGap(h, se, sq) > 1e-6 || (te != SolveStatus::Optimal && te != SolveStatus::HardInfeasible))
-      continue;
-    EXPECT_EQ(tb, te) << "problem " << p;
-    if (lexCompare(h, sb, se, 1e-7) > 0) {
-      ++borderline;
-      EXPECT_LE(lexCompare(h, sb, se, 1e-4), 0)
-          << "problem " << p << ": a level's residual is worse than the cascade's";
-    }
+    if (!checkAgainstCascades(h, sb, tb, *eiq, *qpo, p, borderline)) continue;
     ++cascade;
   }
   std::printf(
