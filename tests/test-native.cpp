@@ -684,23 +684,24 @@ TEST(NativeSolver, AmbiguousMultipliersCostNoIterations) {
   expectNoSpuriousReleases(20, 8, count(400));  // many
 }
 
-// The cone test settled from the tight rows' dependence wherever it can be
-// (ConeTest::ByDependence) and in full give the same hierarchy. Problems where it matters: a box at the
-// hard level that rows below push against, rows below parallel to those
-// bounds (a posture on every variable: each bound row it presses is
-// dependent on a posture row), tasks in between and a last level below the
-// posture; drifting, warm-started, n and the levels drawn at random; and the
-// random problems of every kind, cold. Same statuses, x and residuals to
-// rounding, and as good as eiquadprog's cascade.
-TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
+// The cone test settled without P wherever it can be, from the working
+// rows' dependencies (ConeTest::ByMultipliers) or from the tight rows'
+// dependence (ConeTest::ByDependence), and in full give the same hierarchy.
+// Problems where it matters: a box at the hard level that rows below push
+// against, rows below parallel to those bounds (a posture on every variable:
+// each bound row it presses is dependent on a posture row), tasks in between
+// and a last level below the posture; drifting, warm-started, n and the
+// levels drawn at random; and the random problems of every kind, cold. Same
+// statuses, x and residuals to rounding, and as good as eiquadprog's cascade.
+void expectTheFullConeTestsHierarchy(ConeTest shortcut, const char* name) {
   std::mt19937 rng(20261225);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
-  NativeSettings full, byDependence;
+  NativeSettings full, fast;
   full.coneTest = ConeTest::Full;
-  byDependence.coneTest = ConeTest::ByDependence;
+  fast.coneTest = shortcut;
   auto eiq = makeSolver("eiquadprog");
   double worstX = 0.0;
-  long iterationsByDependence = 0, iterationsFull = 0;
+  long iterationsFast = 0, iterationsFull = 0;
   int solves = 0;
   for (int trial = 0; trial < count(40); ++trial) {
     const int n = 4 + static_cast<int>(rng() % 27), tasks = 1 + static_cast<int>(rng() % 3);
@@ -710,7 +711,7 @@ TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
     Level& last = h.addLevel("last", 1 + static_cast<int>(rng() % 3));
     last.A = Eigen::MatrixXd::NullaryExpr(last.rows(), n, [&] { return U(rng); });
     Level& posture = h.levels[h.levels.size() - 2];
-    NativeSolver byDep(byDependence), fullTest(full);
+    NativeSolver fastTest(fast), fullTest(full);
     for (int tick = 0; tick < 50; ++tick) {
       const double t = 0.02 * tick;
       driftTasks(h, A0, t, trial % 2 == 1);
@@ -719,16 +720,16 @@ TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
       h.levels.back().lower.setConstant(std::cos(t));
       h.levels.back().upper = h.levels.back().lower;
       HierarchySolution a, b, c;
-      const SolveStatus sa = byDep.solve(h, a), sb = fullTest.solve(h, b);
-      ASSERT_EQ(sa, sb) << "trial " << trial << " tick " << tick;
+      const SolveStatus sa = fastTest.solve(h, a), sb = fullTest.solve(h, b);
+      ASSERT_EQ(sa, sb) << name << " trial " << trial << " tick " << tick;
       ASSERT_EQ(sa, SolveStatus::Optimal);
       const double gx = (a.x - b.x).norm() / (1.0 + b.x.norm());
       worstX = std::max(worstX, gx);
-      EXPECT_LT(gx, 1e-8) << "trial " << trial << " tick " << tick << " n=" << n;
-      EXPECT_LT(residualGap(h, a, b), 1e-8) << "trial " << trial << " tick " << tick;
+      EXPECT_LT(gx, 1e-8) << name << " trial " << trial << " tick " << tick << " n=" << n;
+      EXPECT_LT(residualGap(h, a, b), 1e-8) << name << " trial " << trial << " tick " << tick;
       if (eiq->solve(h, c) == SolveStatus::Optimal)
-        EXPECT_LE(lexCompare(h, a, c, 1e-7), 0) << "trial " << trial << " tick " << tick;
-      iterationsByDependence += byDep.lastIterations();
+        EXPECT_LE(lexCompare(h, a, c, 1e-7), 0) << name << " trial " << trial << " tick " << tick;
+      iterationsFast += fastTest.lastIterations();
       iterationsFull += fullTest.lastIterations();
       ++solves;
     }
@@ -736,16 +737,24 @@ TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
   for (int p = 0; p < count(1000); ++p) {
     const test::RandomProblemSettings s = everyKind(p, 30, 7, 10);
     const Hierarchy h = test::randomProblem(rng, s);
-    NativeSolver byDep(byDependence), fullTest(full);
+    NativeSolver fastTest(fast), fullTest(full);
     HierarchySolution a, b;
-    ASSERT_EQ(byDep.solve(h, a), fullTest.solve(h, b)) << "problem " << p;
+    ASSERT_EQ(fastTest.solve(h, a), fullTest.solve(h, b)) << name << " problem " << p;
     const double gx = (a.x - b.x).norm() / (1.0 + b.x.norm());
     worstX = std::max(worstX, gx);
-    EXPECT_LT(gx, 1e-8) << "problem " << p << " n=" << h.n;
-    EXPECT_LT(residualGap(h, a, b), 1e-8) << "problem " << p;
+    EXPECT_LT(gx, 1e-8) << name << " problem " << p << " n=" << h.n;
+    EXPECT_LT(residualGap(h, a, b), 1e-8) << name << " problem " << p;
   }
-  std::printf("cone test by dependence: %d drifting solves, iterations %ld (in full %ld); worst x gap %.2e\n", solves,
-              iterationsByDependence, iterationsFull, worstX);
+  std::printf("cone test %s: %d drifting solves, iterations %ld (in full %ld); worst x gap %.2e\n", name, solves,
+              iterationsFast, iterationsFull, worstX);
+}
+
+TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
+  expectTheFullConeTestsHierarchy(ConeTest::ByDependence, "by dependence");
+}
+
+TEST(NativeSolver, ConeTestByMultipliersGivesTheFullTestsHierarchy) {
+  expectTheFullConeTestsHierarchy(ConeTest::ByMultipliers, "by multipliers");
 }
 
 // Bounds on single variables (rows α e_j, α of either sign, 0.3 ≤ |α| ≤ 3)

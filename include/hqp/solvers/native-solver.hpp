@@ -32,8 +32,15 @@
 // combination of the tight rows there, which a small nonnegative least-squares
 // problem settles. Optimal: no release. Not: a release by the basic
 // multipliers, the step deciding as before (a release on the basic sign alone
-// would often be blocked again at once). With a few tight rows the test is
-// settled without P where that is cheaper (NativeSettings::coneTest): the
+// would often be blocked again at once). Mostly it is settled without P
+// (NativeSettings::coneTest): every multiplier that balances the gradient is
+// the basic one plus a combination of the working rows' dependencies (a row
+// without a pivot at its level, less the rows above and its level's pivots
+// that make it: the factorizations give it, like a multiplier), so level k is
+// optimal iff some such combination gives every tight row the right sign, a
+// small nonnegative least squares over the tight rows' share of those
+// dependencies. Where that is not clear, with a few tight rows, it is
+// settled without P where that is cheaper: the
 // working rows' hierarchy, through the factorizations it has, is solved for
 // "tight row t +1, every other row as it is"; its residuals say which
 // combinations of tight rows can move (those they cancel in), and a small
@@ -108,9 +115,13 @@ enum class NullSpace {
 /// How the strict native solver settles the cone test, where the
 /// multipliers above a level are not unique (NativeSettings::coneTest).
 enum class ConeTest {
-  Auto,          ///< by the tight rows' dependence where a rough count of flops finds it cheaper, else in full
-  ByDependence,  ///< by the tight rows' dependence wherever that is clear (a few tight rows), else in full
-  Full,          ///< always in full: a basis of P and a nonnegative least squares in it
+  /// by the working rows' dependencies where that is clear, else by the
+  /// tight rows' dependence where a rough count of flops finds it cheaper,
+  /// else in full
+  Auto,
+  ByMultipliers,  ///< by the working rows' dependencies wherever that is clear, else in full
+  ByDependence,   ///< by the tight rows' dependence wherever that is clear (a few tight rows), else in full
+  Full,           ///< always in full: a basis of P and a nonnegative least squares in it
 };
 
 struct NativeSettings {

@@ -104,6 +104,12 @@ class NativeSolver::Impl {
   // squares (Lawson and Hanson); leaves q − E μ in coneR_. gnorm: the scale of its rank decisions.
   bool inCone(int dim, int mt, const double* E, int ldE, double tol, double gnorm);
   void coneExtend(int k);  // the cone test's basis of P up to level k
+  // The cone test decided from the working rows' dependencies, the freedom
+  // of the multipliers (the basic ones in mu_, from multipliers(k, grad)):
+  // 1 optimal, 0 not (the basic multipliers' worst row is released), -1
+  // unclear (a dependency the rank decisions leave in doubt).
+  int coneByMultipliers(int k, const Eigen::VectorXd& grad);
+  void addDependencies(int j);  // coneByMultipliers: level j's tight rows and dependent rows
   // The cone test decided from the tight rows' dependence on the other
   // working rows above level k, where that is clear: 1 optimal, 0 not (with
   // worst a row to release whose release frees a descent), -1 unclear.
@@ -217,7 +223,21 @@ class NativeSolver::Impl {
   Eigen::VectorXd depTarget_, depStep_, depGain_, depTau_;
   Eigen::MatrixXd depSteps_, depRes_, depQr_;  // steps (n x tight); R (rows above x tight) and its QR
   Eigen::MatrixXd depNull_, depE_;             // N (tight x d), E (d x tight)
-  bool coneFixed_ = false;                     // the last cone test found P = {0}: x fixed by the rows above
+  // coneByMultipliers, grown level by level over one release() pass: levels
+  // [0, mulK_) are in, with their mulM_ tight rows (mulTight_; mulPos_[row]
+  // its place there) and mulD_ dependencies, one per working row without a
+  // pivot at its level: ν = e_row − μ, μ the basic multipliers of that row's
+  // own vector on the rows above it and its level's pivots, so Wᵀν = 0.
+  // mulN_ (tight x dependencies): ν's tight entries times the rows' norms;
+  // mulNorm_: each ν's norm, its entries times the rows' norms. mulFailed_:
+  // more than n dependencies, or a dependent row out of coordinates.
+  int mulK_ = 0, mulM_ = 0, mulD_ = 0;
+  bool mulFailed_ = false;
+  std::vector<int> mulTight_, mulPos_, mulPerm_;
+  Eigen::MatrixXd mulN_, mulQr_, mulBasis_;  // M x n each: N, its QR, the null space of its transpose
+  Eigen::MatrixXd mulRows_;                  // n x M: the dependent rows of a level that x is fixed above
+  Eigen::VectorXd mulNorm_, mulU_, mulY_, mulTau_;
+  bool coneFixed_ = false;        // the last cone test found P = {0}: x fixed by the rows above
   int coneK_ = -1, coneRho_ = 0;  // B's QR (coneBt_, coneTauB_) covers levels < coneK_ (-1: none yet), rank coneRho_
   double coneBig_ = 0.0;          // the largest norm of its rows
   std::vector<signed char> fullRank_;   // per level: -1 unknown, else whether its rows have rank n

@@ -82,6 +82,12 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   coneIdx_.assign(std::max(M_, 1), 0);
   conePerm_.assign(std::max(M_, 1), 0);
   conePassive_.assign(std::max(M_, 1), 0);
+  mulTight_.assign(std::max(M_, 1), 0);
+  mulPos_.assign(std::max(M_, 1), 0);
+  mulPerm_.assign(std::max(n_, 1), 0);
+  for (Eigen::MatrixXd* m : {&mulN_, &mulQr_, &mulBasis_}) m->setZero(std::max(M_, 1), std::max(n_, 1));
+  for (Eigen::VectorXd* v : {&mulNorm_, &mulU_, &mulY_, &mulTau_}) v->setZero(std::max(n_, 1));
+  mulRows_.setZero(std::max(n_, 1), std::max(M_, 1));
   depRows_.assign(kDependenceRows, 0);
   depPerm_.assign(kDependenceRows, 0);
   depTau_.setZero(kDependenceRows);

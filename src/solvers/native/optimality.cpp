@@ -161,8 +161,10 @@ HQP_MULTIVERSION bool NativeSolver::Impl::release(const Hierarchy& h) {
   // above some level (equalities and rows held at a slack, which releasing
   // tight rows leaves as they are): no release helps any level below it.
   bool fixedAbove = false;
-  coneK_ = -1;  // the cone test's basis starts over (at its first use)
-  depK_ = 0;    // and so do coneByDependence's steps
+  coneK_ = -1;                // the cone test's basis starts over (at its first use)
+  depK_ = 0;                  // and so do coneByDependence's steps
+  mulK_ = mulM_ = mulD_ = 0;  // and coneByMultipliers' dependencies
+  mulFailed_ = false;
   depM_ = 0;
   depRowsAbove_ = 0;
   depBig_ = 0.0;
@@ -266,7 +268,11 @@ HQP_MULTIVERSION bool NativeSolver::Impl::release(const Hierarchy& h) {
       }
       if (rows > rank) {
         int freeing = worst;
-        const int decided = s_.coneTest != ConeTest::Full ? coneByDependence(k, grad, freeing) : -1;
+        const ConeTest how = s_.coneTest;
+        int decided = -1;
+        if (how == ConeTest::Auto || how == ConeTest::ByMultipliers) decided = coneByMultipliers(k, grad);
+        if (decided < 0 && (how == ConeTest::Auto || how == ConeTest::ByDependence))
+          decided = coneByDependence(k, grad, freeing);
         if (decided == 1 || (decided < 0 && coneTest(k, grad))) {  // level k is optimal: no release helps it
           fixedAbove = coneFixed_;
           continue;
@@ -280,6 +286,135 @@ HQP_MULTIVERSION bool NativeSolver::Impl::release(const Hierarchy& h) {
   }
   verified_ = std::min(L_, doubt_);
   return false;
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::addDependencies(int j) {
+  // Level j's tight rows join the list (nothing on the dependencies so far:
+  // those are of rows above level j), then one dependency per working row of
+  // level j without a pivot: its vector's basic multipliers, as
+  // multipliers() finds them, on its level's pivots (its coordinates there
+  // are its column of R) and then, through the rest of its coordinates, on
+  // the levels above.
+  namespace hh = householder;
+  for (int i = 0; i < nAct_[j]; ++i) {
+    const int row = act_[off_[j] + i];
+    if (!tightInequality(row)) continue;
+    mulPos_[row] = mulM_;
+    mulTight_[mulM_] = row;
+    for (int c = 0; c < mulD_; ++c) mulN_(mulM_, c) = 0.0;
+    ++mulM_;
+  }
+  const int a = nAct_[j], rho = rank_[j];
+  if (a == rho) return;
+  if (explicitZ_ || mulD_ + (a - rho) > n_) {
+    mulFailed_ = true;
+    return;
+  }
+  const int ldT = static_cast<int>(T_.rows());
+  double* u = mulU_.data();
+  double* y = mulY_.data();
+  for (int p = rho; p < a; ++p) {
+    const int row = act_[off_[j] + perm_[off_[j] + p]];
+    double* col = mulN_.col(mulD_).data();
+    std::fill(col, col + mulM_, 0.0);
+    double norm2 = 0.0;
+    // The entry of row r of the dependency, ν_r, times its norm.
+    auto put = [&](int r, double nu) {
+      const double v = nu * scale_[r];
+      norm2 += v * v;
+      const int at = mulPos_[r];
+      if (at >= 0 && at < mulM_ && mulTight_[at] == r) col[at] = v;
+    };
+    put(row, 1.0);
+    // Pivots of level jj take (R μ = the block of u) off u's blocks above.
+    auto level = [&](int jj, const double* block) {
+      const int rr = rank_[jj], up = n_ - rdim_[jj];
+      const double* Mt = T_.data() + static_cast<long>(off_[jj]) * ldT;
+      hh::solveUpper(Mt, ldT, rr, block, y);
+      for (int i = 0; i < rr; ++i) {
+        const int q = off_[jj] + perm_[off_[jj] + i];
+        put(act_[q], -y[i]);
+        const double* w = Up_.data() + static_cast<long>(q) * n_;
+        for (int l = 0; l < up; ++l) u[l] -= y[i] * w[l];
+      }
+    };
+    if (rdim_[j] == 0) {  // x fixed above level j: its rows, not in coordinates, go down together
+      if (p == rho) {
+        for (int i = rho; i < a; ++i) {
+          const double* ar = Ar_.data() + static_cast<long>(act_[off_[j] + perm_[off_[j] + i]]) * n_;
+          std::copy(ar, ar + n_, mulRows_.col(i - rho).data());
+        }
+        projectDown(j, mulRows_.data(), static_cast<int>(mulRows_.rows()), a - rho);
+      }
+      std::copy(mulRows_.col(p - rho).data(), mulRows_.col(p - rho).data() + n_, u);
+    } else {
+      const double* w = Up_.data() + static_cast<long>(off_[j] + perm_[off_[j] + p]) * n_;
+      std::copy(w, w + (n_ - rdim_[j]), u);
+      if (rho > 0) level(j, T_.data() + static_cast<long>(off_[j] + p) * ldT);
+    }
+    for (int jj = j - 1; jj >= 0; --jj)
+      if (nAct_[jj] > 0 && rank_[jj] > 0) level(jj, u + (n_ - rdim_[jj]));
+    mulNorm_[mulD_] = std::sqrt(norm2);
+    ++mulD_;
+  }
+}
+
+HQP_MULTIVERSION int NativeSolver::Impl::coneByMultipliers(int k, const Eigen::VectorXd& grad) {
+  // Every μ with Wᵀμ = grad (W: the working rows of levels < k, which at
+  // the full step grad lies in the row space of) is the basic one plus Nc,
+  // N the dependencies (Wᵀ N = 0). Level k is optimal iff some c gives every
+  // tight row t the right sign, s_t (μ + N c)_t >= 0 (s_t = +1 at a lower
+  // bound, −1 at an upper one). By Farkas, iff no motion δ of the tight rows
+  // alone (the other working rows kept: W p = (0, δ), i.e. N_Tᵀ δ = 0, N_T
+  // the tight rows' share of N) moves them inward (s_t δ_t >= 0) with slope
+  // μ_Tᵀ δ < 0: with B a basis of null(N_Tᵀ), optimal iff Bᵀμ_T is a
+  // nonnegative combination of the rows s_t B(t, :), a nonnegative least
+  // squares. Entries per unit distance along each row's normal (times its
+  // norm), as the multipliers' test weighs a row. −1 where a dependency's
+  // share on the tight rows is neither clearly zero nor clearly not.
+  for (; mulK_ < k && !mulFailed_; ++mulK_) addDependencies(mulK_);
+  if (mulFailed_ || mulM_ == 0) return -1;
+  const int m = mulM_, d = mulD_, ld = static_cast<int>(mulQr_.rows());
+  for (int c = 0; c < d; ++c) {
+    const double inv = 1.0 / std::max(mulNorm_[c], 1e-300);
+    for (int t = 0; t < m; ++t) mulQr_(t, c) = inv * mulN_(t, c);
+  }
+  const int rho = d == 0 ? 0 : wideQr(mulQr_.data(), ld, m, d, 1e-9, mulPerm_.data(), mulTau_.data());
+  if (rho > 0 && !(std::abs(mulQr_(rho - 1, rho - 1)) >= 1e-6)) return -1;
+  const int dim = m - rho;  // the tight rows' motions that keep the other working rows
+  if (dim > n_) return -1;
+  if (dim == 0) {  // no tight row can move: x stays where W holds it
+    coneFixed_ = rdim_[k] == 0;
+    return 1;
+  }
+  // B = Q's last dim columns, Q = H_0 ⋯ H_{rho−1} (the last reflection first).
+  const int ldB = static_cast<int>(mulBasis_.rows());
+  double* B = mulBasis_.data();
+  for (int c = 0; c < dim; ++c) {
+    double* b = B + static_cast<long>(c) * ldB;
+    std::fill(b, b + m, 0.0);
+    b[rho + c] = 1.0;
+  }
+  for (int j = rho - 1; j >= 0; --j)
+    wideReflect(B + j, ldB, m - j, dim, mulQr_.data() + static_cast<long>(j) * ld + j + 1, mulTau_[j]);
+  const int ldE = static_cast<int>(coneE_.rows());
+  for (int c = 0; c < dim; ++c) coneQ_[c] = 0.0;
+  for (int t = 0; t < m; ++t) {
+    const int row = mulTight_[t];
+    const double gamma = mu_[row] * scale_[row], sgn = status_[row] == Lower ? 1.0 : -1.0;
+    for (int c = 0; c < dim; ++c) {
+      const double b = B[t + static_cast<long>(c) * ldB];
+      coneQ_[c] += b * gamma;
+      coneE_(c, t) = sgn * b;
+    }
+  }
+  const double gnorm = grad.norm(), tol = s_.multiplierTolerance * (1.0 + gnorm);
+  if (inCone(dim, m, coneE_.data(), ldE, tol, gnorm)) {
+    coneFixed_ = false;
+    return 1;
+  }
+  // Not optimal: a release by the basic multipliers, as after the full test.
+  return 0;
 }
 
 HQP_MULTIVERSION int NativeSolver::Impl::coneByDependence(int k, const Eigen::VectorXd& grad, int& worst) {
