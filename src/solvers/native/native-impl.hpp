@@ -102,7 +102,8 @@ class NativeSolver::Impl {
   // Whether q (coneQ_, dim) is a nonnegative combination of E's mt columns
   // (dim x mt, leading dimension ldE) within tol: a nonnegative least
   // squares (Lawson and Hanson); leaves q − E μ in coneR_. gnorm: the scale of its rank decisions.
-  bool inCone(int dim, int mt, const double* E, int ldE, double tol, double gnorm);
+  // guess (mt, or null): a μ whose positive entries start the passive set.
+  bool inCone(int dim, int mt, const double* E, int ldE, double tol, double gnorm, const double* guess = nullptr);
   void coneExtend(int k);  // the cone test's basis of P up to level k
   // The cone test decided from the working rows' dependencies, the freedom
   // of the multipliers (the basic ones in mu_, from multipliers(k, grad)):
@@ -237,6 +238,8 @@ class NativeSolver::Impl {
   Eigen::MatrixXd mulN_, mulQr_, mulBasis_;  // M x n each: N, its QR, the null space of its transpose
   Eigen::MatrixXd mulRows_;                  // n x M: the dependent rows of a level that x is fixed above
   Eigen::VectorXd mulNorm_, mulU_, mulY_, mulTau_;
+  Eigen::VectorXd mulGuess_;      // M: the NNLS's first guess
+  std::vector<char> mulPassive_;  // (L + 1) x M: per level, the rows passive at the end of its last NNLS
   bool coneFixed_ = false;        // the last cone test found P = {0}: x fixed by the rows above
   int coneK_ = -1, coneRho_ = 0;  // B's QR (coneBt_, coneTauB_) covers levels < coneK_ (-1: none yet), rank coneRho_
   double coneBig_ = 0.0;          // the largest norm of its rows

@@ -88,6 +88,8 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   for (Eigen::MatrixXd* m : {&mulN_, &mulQr_, &mulBasis_}) m->setZero(std::max(M_, 1), std::max(n_, 1));
   for (Eigen::VectorXd* v : {&mulNorm_, &mulU_, &mulY_, &mulTau_}) v->setZero(std::max(n_, 1));
   mulRows_.setZero(std::max(n_, 1), std::max(M_, 1));
+  mulGuess_.setZero(std::max(M_, 1));
+  mulPassive_.assign(static_cast<std::size_t>(L_ + 1) * std::max(M_, 1), 0);
   depRows_.assign(kDependenceRows, 0);
   depPerm_.assign(kDependenceRows, 0);
   depTau_.setZero(kDependenceRows);

@@ -407,9 +407,19 @@ HQP_MULTIVERSION int NativeSolver::Impl::coneByMultipliers(int k, const Eigen::V
       coneQ_[c] += b * gamma;
       coneE_(c, t) = sgn * b;
     }
+    mulGuess_[t] = sgn * gamma;  // q = Σ_t (s_t γ_t) E(:, t)
   }
+  // The NNLS starts from the rows that ended passive in this level's last
+  // test (from tick to tick mostly its answer), else from the right signs.
+  char* last = mulPassive_.data() + static_cast<long>(k) * M_;
+  bool seen = false;
+  for (int t = 0; t < m && !seen; ++t) seen = last[mulTight_[t]] != 0;
+  if (seen)
+    for (int t = 0; t < m; ++t) mulGuess_[t] = last[mulTight_[t]];
   const double gnorm = grad.norm(), tol = s_.multiplierTolerance * (1.0 + gnorm);
-  if (inCone(dim, m, coneE_.data(), ldE, tol, gnorm)) {
+  const bool optimal = inCone(dim, m, coneE_.data(), ldE, tol, gnorm, mulGuess_.data());
+  for (int t = 0; t < m; ++t) last[mulTight_[t]] = conePassive_[t];
+  if (optimal) {
     coneFixed_ = false;
     return 1;
   }
@@ -653,16 +663,61 @@ HQP_MULTIVERSION bool NativeSolver::Impl::coneTest(int k, const Eigen::VectorXd&
   return inCone(dim, mt, coneE_.data(), static_cast<int>(coneE_.rows()), tol, gnorm);
 }
 
-HQP_MULTIVERSION bool NativeSolver::Impl::inCone(int dim, int mt, const double* Ep, int ldE, double tol, double gnorm) {
+HQP_MULTIVERSION bool NativeSolver::Impl::inCone(int dim, int mt, const double* Ep, int ldE, double tol, double gnorm,
+                                                 const double* guess) {
   // Nonnegative least squares (Lawson and Hanson): min ‖E μ − q‖, μ >= 0.
   const Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>> E(Ep, dim, mt, Eigen::OuterStride<>(ldE));
   auto q = coneQ_.head(dim);
   auto r = coneR_.head(dim);
+  // z: the least-squares solution on the passive columns (basic, by a pivoted QR); returns how many.
+  auto leastSquares = [&] {
+    int p = 0;
+    for (int i = 0; i < mt; ++i)
+      if (conePassive_[i]) {
+        coneIdx_[p] = i;
+        coneW_.col(p).head(dim) = E.col(i);
+        ++p;
+      }
+    const int ldW = static_cast<int>(coneW_.rows());
+    const int rk = wideQr(coneW_.data(), ldW, dim, p, 1e-12 * (1.0 + gnorm), conePerm_.data(), coneTau_.data());
+    auto b = coneB_.head(dim);
+    b = q;
+    for (int j = 0; j < rk; ++j)
+      householder::applyLeft(b.data() + j, dim, dim - j, 1, coneW_.data() + static_cast<long>(j) * ldW + j + 1,
+                             coneTau_[j]);
+    for (int j = 0; j < p; ++j) coneZ_[coneIdx_[j]] = 0.0;
+    for (int j = rk - 1; j >= 0; --j) {
+      double v = b[j];
+      for (int l = j + 1; l < rk; ++l) v -= coneW_(j, l) * coneZ_[coneIdx_[conePerm_[l]]];
+      coneZ_[coneIdx_[conePerm_[j]]] = v / coneW_(j, j);
+    }
+    return p;
+  };
+  auto residual = [&] {
+    r = q;
+    for (int i = 0; i < mt; ++i)
+      if (coneMu_[i] != 0.0) r.noalias() -= coneMu_[i] * E.col(i);
+  };
+  int passive = 0;
   for (int i = 0; i < mt; ++i) {
     coneMu_[i] = 0.0;
-    conePassive_[i] = 0;
+    conePassive_[i] = guess && guess[i] > 0.0;
+    passive += conePassive_[i];
   }
-  r = q;
+  // A guess's positive entries as the passive set, where their least squares is positive there.
+  if (passive > 0) {
+    const int p = leastSquares();
+    bool positive = true;
+    for (int j = 0; j < p && positive; ++j) positive = coneZ_[coneIdx_[j]] > 0.0;
+    for (int j = 0; j < p; ++j) {
+      const int i = coneIdx_[j];
+      if (positive)
+        coneMu_[i] = coneZ_[i];
+      else
+        conePassive_[i] = 0;
+    }
+  }
+  residual();
   for (int outer = 0; outer < 3 * mt + 3; ++outer) {
     int enter = -1;
     double most = tol;
@@ -677,27 +732,7 @@ HQP_MULTIVERSION bool NativeSolver::Impl::inCone(int dim, int mt, const double* 
     if (enter < 0) break;
     conePassive_[enter] = 1;
     for (int inner = 0; inner < mt + 1; ++inner) {
-      // z: the least-squares solution on the passive columns (basic, by a pivoted QR).
-      int p = 0;
-      for (int i = 0; i < mt; ++i)
-        if (conePassive_[i]) {
-          coneIdx_[p] = i;
-          coneW_.col(p).head(dim) = E.col(i);
-          ++p;
-        }
-      const int ldW = static_cast<int>(coneW_.rows());
-      const int rk = wideQr(coneW_.data(), ldW, dim, p, 1e-12 * (1.0 + gnorm), conePerm_.data(), coneTau_.data());
-      auto b = coneB_.head(dim);
-      b = q;
-      for (int j = 0; j < rk; ++j)
-        householder::applyLeft(b.data() + j, dim, dim - j, 1, coneW_.data() + static_cast<long>(j) * ldW + j + 1,
-                               coneTau_[j]);
-      for (int j = 0; j < p; ++j) coneZ_[coneIdx_[j]] = 0.0;
-      for (int j = rk - 1; j >= 0; --j) {
-        double v = b[j];
-        for (int l = j + 1; l < rk; ++l) v -= coneW_(j, l) * coneZ_[coneIdx_[conePerm_[l]]];
-        coneZ_[coneIdx_[conePerm_[j]]] = v / coneW_(j, j);
-      }
+      const int p = leastSquares();
       double alpha = 1.0;
       for (int j = 0; j < p; ++j) {
         const int i = coneIdx_[j];
@@ -713,9 +748,7 @@ HQP_MULTIVERSION bool NativeSolver::Impl::inCone(int dim, int mt, const double* 
       }
       if (alpha >= 1.0) break;
     }
-    r = q;
-    for (int i = 0; i < mt; ++i)
-      if (coneMu_[i] != 0.0) r.noalias() -= coneMu_[i] * E.col(i);
+    residual();
   }
   return r.norm() <= tol;
 }
