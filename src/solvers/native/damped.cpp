@@ -111,11 +111,13 @@ HQP_MULTIVERSION int NativeSolver::Impl::dampedNullSpace() {
   // Bt = Zᵀ C_Wᵀ = Q R (Householder, in place); a W row whose column is
   // (numerically) in the span of the ones before it is implied by them and
   // leaves W. Y = Z Q: its columns from nW_ on span the null space of C_W in Z.
+  // Rows [0, wDone_) of W are factored already and Y_ holds Z H_0 ⋯ H_{yDone_−1}
+  // (the same products, in the same order, as from scratch).
   const int nz = n_ - nF_;
   const double* Z = U_.data() + static_cast<long>(nF_) * n_;
   const int ldB = static_cast<int>(Bt_.rows());
-  int j = 0;
-  for (int w = 0; w < nW_; ++w) {
+  int j = wDone_;
+  for (int w = wDone_; w < nW_; ++w) {
     const int row = wList_[w];
     const double* a = Ar_.data() + static_cast<long>(row) * n_;
     double* col = Bt_.data() + static_cast<long>(j) * ldB;
@@ -129,11 +131,12 @@ HQP_MULTIVERSION int NativeSolver::Impl::dampedNullSpace() {
     tauW_[j] = hh::make(col + j, nz - j);
     wList_[j++] = row;
   }
-  nW_ = j;
-  if (nz > 0) Y_.leftCols(nz) = U_.middleCols(nF_, nz);
-  for (int c = 0; c < j; ++c)
+  nW_ = wDone_ = j;
+  if (yDone_ == 0 && nz > 0) Y_.leftCols(nz) = U_.middleCols(nF_, nz);
+  for (int c = yDone_; c < j; ++c)
     hh::applyRight(Y_.data() + static_cast<long>(c) * n_, n_, n_, nz - c,
                    Bt_.data() + static_cast<long>(c) * ldB + c + 1, tauW_[c], work_.data());
+  yDone_ = j;
   return nz - j;
 }
 
@@ -549,6 +552,7 @@ SolveStatus NativeSolver::Impl::solveDamped(const Hierarchy& h, HierarchySolutio
       }
     }
     dampedUpdateOwn(h, k);
+    wDone_ = yDone_ = 0;  // Z is new (the levels above froze directions), and Y_ was a workspace
     for (;;) {
       if (!any) break;
       const int q = dampedNullSpace();
@@ -596,6 +600,8 @@ SolveStatus NativeSolver::Impl::solveDamped(const Hierarchy& h, HierarchySolutio
         status_[wList_[c]] = Off;
         for (int j = c + 1; j < nW_; ++j) wList_[j - 1] = wList_[j];
         --nW_;
+        wDone_ = std::min(wDone_, c);  // the rows before it keep their columns
+        if (yDone_ > c) yDone_ = 0;    // Y_ is formed again from Z
       }
       if (++it >= maxIt) {
         status = SolveStatus::IterationLimit;

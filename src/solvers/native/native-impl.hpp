@@ -261,6 +261,7 @@ class NativeSolver::Impl {
   // Damped mode's state.
   Eigen::MatrixXd U_;                // n x n orthogonal: columns [0, nF_) span the frozen rows, the rest Z
   int nF_ = 0, nW_ = 0;              // frozen directions; constraint rows in the working set
+  int wDone_ = 0, yDone_ = 0;        // dampedNullSpace(): W's rows factored, and Y_'s reflections, so far
   std::vector<signed char> role_;    // per row: Role
   std::vector<char> wasFrozen_;      // per row: added a frozen direction in the last solve (rank hysteresis)
   std::vector<int> frozen_, wList_;  // per level: frozen directions added (its rank); W's rows
