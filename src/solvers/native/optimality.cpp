@@ -87,10 +87,13 @@ int NativeSolver::Impl::singleRow(int row) const {
 void NativeSolver::Impl::findHeldRows() {
   // The variables of the tight rows on at most kHeldSupport of them (denser
   // rows are left to the multipliers), then the first level keeping each
-  // alone, then each such row's first level held.
+  // alone, then each such row's first level held. release() checks levels
+  // up to determined_ only: the rows of the levels above it are all it asks
+  // about, and only their rows can keep one of them for a level it checks.
+  const int checked = std::min(L_, determined_);
   int vars = 0;
   bool cleared = false;  // keptOn_: L_ + 1 (no tight row's variable) until a tight row is seen
-  for (int k = 0; k < L_; ++k)
+  for (int k = 0; k < checked; ++k)
     for (int j = 0; j < nAct_[k]; ++j) {
       const int row = act_[off_[k] + j];
       if (!tightInequality(row)) continue;
@@ -116,7 +119,7 @@ void NativeSolver::Impl::findHeldRows() {
     }
   if (vars == 0) return;
   int open = vars;  // variables still without a keeping row
-  for (int k = 0; k < L_ && open > 0; ++k)
+  for (int k = 0; k < checked && open > 0; ++k)
     for (int j = 0; j < nAct_[k]; ++j) {
       const int row = act_[off_[k] + j];
       if (tightInequality(row)) continue;
@@ -133,7 +136,7 @@ void NativeSolver::Impl::findHeldRows() {
         break;
       }
     }
-  for (int k = 0; k < L_; ++k)
+  for (int k = 0; k < checked; ++k)
     for (int j = 0; j < nAct_[k]; ++j) {
       const int row = act_[off_[k] + j];
       if (!tightInequality(row) || heldFrom_[row] >= 0) continue;
