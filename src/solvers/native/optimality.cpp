@@ -375,6 +375,13 @@ HQP_MULTIVERSION int NativeSolver::Impl::coneByMultipliers(int k, const Eigen::V
   // squares. Entries per unit distance along each row's normal (times its
   // norm), as the multipliers' test weighs a row. −1 where a dependency's
   // share on the tight rows is neither clearly zero nor clearly not.
+  if (mulFailed_) return -1;
+  int dependencies = 0;  // rows less rank above level k: more than n go to the other tests at once
+  for (int j = 0; j < k; ++j) dependencies += nAct_[j] - rank_[j];
+  if (dependencies > n_) {
+    mulFailed_ = true;
+    return -1;
+  }
   for (; mulK_ < k && !mulFailed_; ++mulK_) addDependencies(mulK_);
   if (mulFailed_ || mulM_ == 0) return -1;
   const int m = mulM_, d = mulD_, ld = static_cast<int>(mulQr_.rows());
