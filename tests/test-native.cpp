@@ -692,7 +692,8 @@ TEST(NativeSolver, AmbiguousMultipliersCostNoIterations) {
 // each bound row it presses is dependent on a posture row), tasks in between
 // and a last level below the posture; drifting, warm-started, n and the
 // levels drawn at random; and the random problems of every kind, cold. Same
-// statuses, x and residuals to rounding, and as good as eiquadprog's cascade.
+// statuses, x and residuals to rounding, as good as eiquadprog's cascade, and
+// within a tenth of the full test's working-set changes.
 void expectTheFullConeTestsHierarchy(ConeTest shortcut, const char* name) {
   std::mt19937 rng(20261225);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
@@ -701,7 +702,7 @@ void expectTheFullConeTestsHierarchy(ConeTest shortcut, const char* name) {
   fast.coneTest = shortcut;
   auto eiq = makeSolver("eiquadprog");
   double worstX = 0.0;
-  long iterationsFast = 0, iterationsFull = 0;
+  long iterationsFast = 0, iterationsFull = 0, coldFast = 0, coldFull = 0;
   int solves = 0;
   for (int trial = 0; trial < count(40); ++trial) {
     const int n = 4 + static_cast<int>(rng() % 27), tasks = 1 + static_cast<int>(rng() % 3);
@@ -740,13 +741,19 @@ void expectTheFullConeTestsHierarchy(ConeTest shortcut, const char* name) {
     NativeSolver fastTest(fast), fullTest(full);
     HierarchySolution a, b;
     ASSERT_EQ(fastTest.solve(h, a), fullTest.solve(h, b)) << name << " problem " << p;
+    coldFast += fastTest.lastIterations();
+    coldFull += fullTest.lastIterations();
     const double gx = (a.x - b.x).norm() / (1.0 + b.x.norm());
     worstX = std::max(worstX, gx);
     EXPECT_LT(gx, 1e-8) << name << " problem " << p << " n=" << h.n;
     EXPECT_LT(residualGap(h, a, b), 1e-8) << name << " problem " << p;
   }
-  std::printf("cone test %s: %d drifting solves, iterations %ld (in full %ld); worst x gap %.2e\n", name, solves,
-              iterationsFast, iterationsFull, worstX);
+  std::printf("cone test %s: %d drifting solves, iterations %ld (in full %ld); cold %ld (%ld); worst x gap %.2e\n",
+              name, solves, iterationsFast, iterationsFull, coldFast, coldFull, worstX);
+  // A test that says "not optimal" where the full test says optimal costs
+  // releases that block again (the hierarchy is the same after them).
+  EXPECT_LE(iterationsFast, iterationsFull + iterationsFull / 10 + 10) << name;
+  EXPECT_LE(coldFast, coldFull + coldFull / 10 + 10) << name;
 }
 
 TEST(NativeSolver, ConeTestByDependenceGivesTheFullTestsHierarchy) {
