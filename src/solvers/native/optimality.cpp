@@ -309,7 +309,7 @@ HQP_MULTIVERSION void NativeSolver::Impl::addDependencies(int j) {
   }
   const int a = nAct_[j], rho = rank_[j];
   if (a == rho) return;
-  if (explicitZ_ || mulD_ + (a - rho) > n_) {
+  if (explicitZ_) {  // no coordinates to take the rows' dependencies from
     mulFailed_ = true;
     return;
   }
