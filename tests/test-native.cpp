@@ -1125,6 +1125,45 @@ TEST(NativeDamping, ARowImpliedInTheFreedomLeftDoesNotBlock) {
 // The damped mode's reuse of a shared prefix (a transition's problems): a
 // problem whose first levels equal those of the problem another solver just
 // solved gives, from that solver's state, what a full solve gives.
+// The last level's directions are only counted (no level below holds them):
+// its rank and x are those of the same problem with a level of free rows
+// below, where it holds its directions as every other level does.
+TEST(NativeDamping, TheLastLevelsRankIsTheDirectionsItWouldHold) {
+  std::mt19937 rng(9191);
+  int compared = 0, soft = 0;
+  for (double lambda : {0.05, 0.3}) {
+    NativeSettings damped;
+    damped.damping = lambda;
+    NativeSolver plain(damped), below(damped);
+    for (int p = 0; p < count(600); ++p) {
+      test::RandomProblemSettings s;
+      s.infeasibleHard = 0.05;
+      Hierarchy h = test::randomProblem(rng, s);
+      if (p % 3 == 0) {  // a last level with weak directions: some held softly above it, some exactly
+        Level& l = h.levels.back();
+        for (int i = 0; i < l.rows(); ++i) l.A.row(i) *= std::pow(10.0, -2.0 * (i % 3));
+      }
+      Hierarchy h2 = h;
+      Level& free = h2.addLevel("free", 2);
+      free.A.setOnes();
+      free.lower.setConstant(-std::numeric_limits<double>::infinity());
+      free.upper.setConstant(std::numeric_limits<double>::infinity());
+      HierarchySolution a, b;
+      const SolveStatus sa = plain.solve(h, a), sb = below.solve(h2, b);
+      ASSERT_EQ(sa, sb) << "problem " << p;
+      if (sa != SolveStatus::Optimal) continue;
+      const int last = static_cast<int>(h.levels.size()) - 1;
+      EXPECT_EQ(a.levels[last].rank, b.levels[last].rank) << "problem " << p << " lambda " << lambda;
+      EXPECT_LT((a.x - b.x).norm(), 1e-9 * (1.0 + b.x.norm())) << "problem " << p;
+      soft += a.levels[last].rank < std::min(h.levels[last].rows(), h.n);
+      ++compared;
+    }
+  }
+  std::printf("damped last level: %d problems compared, %d with directions left unheld\n", compared, soft);
+  EXPECT_GT(compared, count(600));
+  EXPECT_GT(soft, compared / 20);
+}
+
 TEST(NativeDamping, ReusingASharedPrefixGivesTheFullSolve) {
   std::mt19937 rng(4242);
   NativeSettings damped;

@@ -43,7 +43,9 @@
 // also the least-norm point of what all levels leave: no final stage.
 //
 // A level's rank is the number of directions it fixes exactly (with
-// NativeSettings::rankHysteresis on that decision where κ = 0). Iterations are counted
+// NativeSettings::rankHysteresis on that decision where κ = 0); the last
+// level's are only counted (singular values, no directions: no level below
+// holds them). Iterations are counted
 // over all levels against maxIterations, with the time budget checked after
 // each; an early exit keeps the levels finished (status Optimal) and the
 // point reached, feasible for them. solveReusing starts a problem whose first
@@ -332,6 +334,8 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedFreeze(const Hierarchy& h, int k
   const Level& lv = h.levels[k];
   const double hyst = std::max(1.0, s_.rankHysteresis);
   const bool soft = s_.softHold > 0.0 && !(k == 0 && h.hasHardLevel());
+  // No level below the last one: its directions are only counted (its rank).
+  const bool last = k + 1 == L_ && soft;
   int equalities = 0;
   for (int i = 0; i < rows_[k]; ++i) {
     const int row = off_[k] + i;
@@ -348,7 +352,7 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedFreeze(const Hierarchy& h, int k
       continue;
     }
     role_[row] = RoleFrozen;
-    if (soft) {
+    if (soft || last) {
       wasFrozen_[row] = 0;
       eqRows_[equalities++] = row;
       continue;
@@ -363,7 +367,43 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedFreeze(const Hierarchy& h, int k
     wasFrozen_[row] = independent;
     if (independent) freezeCoordinates(k);
   }
-  if (equalities > 0) dampedHoldSoftly(k, equalities);
+  if (equalities == 0) return;
+  if (last)
+    frozen_[k] += dampedStrongDirections(equalities);
+  else
+    dampedHoldSoftly(k, equalities);
+}
+
+HQP_MULTIVERSION int NativeSolver::Impl::dampedStrongDirections(int equalities) {
+  // The singular values of E Z (one-sided Jacobi on its smaller side, no
+  // singular vectors): how many directions dampedHoldSoftly would hold exactly.
+  const int nz = n_ - nF_;
+  if (nz == 0) return 0;
+  const bool rowsSide = equalities > nz;  // Jacobi on B = E Z's nz columns, else on (E Z)ᵀ's
+  const int len = rowsSide ? equalities : nz, cols = rowsSide ? nz : equalities;
+  double* B = G_.data();  // len x cols, leading dimension len (workspace)
+  double big = 0.0;
+  for (int j = 0; j < equalities; ++j) {
+    const int row = eqRows_[j];
+    big = std::max(big, scale_[row]);
+    zCoordinates(Ar_.data() + static_cast<long>(row) * n_);
+    for (int c = 0; c < nz; ++c) B[rowsSide ? j + static_cast<long>(c) * len : c + static_cast<long>(j) * len] = h_[c];
+  }
+  jacobi::orthogonaliseColumns(B, len, len, cols);
+  int count = 0;
+  for (int j = 0; j < cols; ++j) {
+    const double* b = B + static_cast<long>(j) * len;
+    const double sigma = std::sqrt(hh::dot(b, b, len));
+    if (sigma > s_.rankTolerance * big && dampedWeight(sigma) == HUGE_VAL) ++count;
+  }
+  return count;
+}
+
+double NativeSolver::Impl::dampedWeight(double sigma) const {
+  const double lambda = s_.damping, r = sigma / (s_.softHold * lambda);
+  if (r >= 1.0) return HUGE_VAL;
+  const double omega = (sigma / lambda) * (sigma / lambda) / (1.0 - r * r);
+  return omega >= kHardWeight ? HUGE_VAL : omega;
 }
 
 HQP_MULTIVERSION void NativeSolver::Impl::dampedHoldSoftly(int k, int equalities) {
@@ -404,16 +444,14 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedHoldSoftly(int k, int equalities
   } else {
     jacobi::orthogonaliseColumns(F, n_, n_, equalities);
   }
-  const double lambda = s_.damping, strong = s_.softHold * lambda;
   int nStrong = 0;
   for (int j = 0; j < count; ++j) {
     double* f = F + static_cast<long>(j) * n_;
     const double sigma = std::sqrt(hh::dot(f, f, n_));
     if (!(sigma > s_.rankTolerance * big)) continue;  // no direction
     for (int i = 0; i < n_; ++i) f[i] /= sigma;
-    const double r = sigma / strong;
-    const double omega = r < 1.0 ? (sigma / lambda) * (sigma / lambda) / (1.0 - r * r) : 0.0;
-    if (r >= 1.0 || omega >= kHardWeight) {  // held exactly: moved to the front for the reflections
+    const double omega = dampedWeight(sigma);
+    if (omega == HUGE_VAL) {  // held exactly: moved to the front for the reflections
       if (j != nStrong) {
         double* g = F + static_cast<long>(nStrong) * n_;
         for (int i = 0; i < n_; ++i) std::swap(f[i], g[i]);

@@ -145,8 +145,11 @@ class NativeSolver::Impl {
   int dampedRelease(const Hierarchy& h, int k, double lambda);  // W position of a wrong-sign multiplier, or -1
   void dampedFreeze(const Hierarchy& h, int k);                 // level k done: fix or bound its rows
   void dampedHoldSoftly(int k, int equalities);                 // its equality rows (eqRows_) by direction
-  void zCoordinates(const double* a);                           // h_ = Zᵀ a (nz entries)
-  void freezeCoordinates(int k);                                // the direction Z h_ joins the frozen span (level k)
+  int dampedStrongDirections(int equalities);  // the last level: how many directions those rows hold exactly
+  // The weight ω of a singular direction σ held softly; HUGE_VAL: held exactly.
+  double dampedWeight(double sigma) const;
+  void zCoordinates(const double* a);  // h_ = Zᵀ a (nz entries)
+  void freezeCoordinates(int k);       // the direction Z h_ joins the frozen span (level k)
   void fromZ(const double* coords, double scale, double* out) const;  // out = scale Z coords
   double dampedTarget(const Level& lv, int row) const;
   bool impliedInFreedom(int row, int q) const;  // the row's part in the freedom W leaves is below the rank tolerance
