@@ -47,6 +47,7 @@ hqp_add_library(core
   src/solvers/cascade-solver.cpp
   src/solvers/native/native-solver.cpp src/solvers/native/equality.cpp src/solvers/native/optimality.cpp
   src/solvers/native/damped.cpp
+  src/solvers/native/damped-identity.cpp
   src/solvers/orthogonal-basis.cpp
   src/solvers/status.cpp)
 target_include_directories(hqp_core PUBLIC

@@ -1071,6 +1071,55 @@ TEST(NativeDamping, AgreesWithTheDampedCascade) {
   }
 }
 
+// A level I x = t (a posture over every variable) takes its steps in closed
+// form, the soft holds of the levels above through their own small least
+// squares: random problems with such a level put at a random place, some
+// with weak directions above it (held softly), against the damped cascade.
+TEST(NativeDamping, AnIdentityLevelAgreesWithTheDampedCascade) {
+  std::mt19937 rng(31337);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  int compared = 0;
+  for (double lambda : {0.05, 0.3}) {
+    SolverSettings ss;
+    ss.setDamping(lambda);
+    ss.cascade.fixTolerance = 1e-9;
+    auto native = makeSolver("native", ss), eiq = makeSolver("eiquadprog", ss), qpo = makeSolver("qpoases", ss);
+    for (int p = 0; p < count(600); ++p) {
+      test::RandomProblemSettings s;
+      s.maxLogScale = 1.0;
+      const Hierarchy h0 = test::randomProblem(rng, s);
+      const int L = static_cast<int>(h0.levels.size()), first = h0.hasHardLevel() ? 1 : 0;
+      const int at = first + static_cast<int>(rng() % static_cast<unsigned>(L - first + 1));
+      const bool weak = p % 2 == 0;
+      Hierarchy h(h0.n);
+      for (int k = 0; k <= L; ++k) {
+        if (k == at) {
+          Level& id = h.addLevel("posture", h0.n);
+          id.A.setIdentity();
+          for (int i = 0; i < h0.n; ++i) id.lower[i] = id.upper[i] = 0.5 * U(rng);
+        }
+        if (k == L) break;
+        const Level& from = h0.levels[k];
+        Level& to = h.addLevel(from.name, from.rows(), from.hard);
+        to.A = from.A;
+        to.lower = from.lower;
+        to.upper = from.upper;
+        if (weak && !from.hard && k < at && to.A.cols() > 0) to.A.col(0) *= 1e-2;  // directions held softly
+      }
+      HierarchySolution a, b, c;
+      const SolveStatus sn = native->solve(h, a), se = eiq->solve(h, b), sq = qpo->solve(h, c);
+      if (se != sq || (se != SolveStatus::Optimal && se != SolveStatus::HardInfeasible) ||
+          (b.x - c.x).norm() > 1e-6 * (1.0 + b.x.norm()))
+        continue;
+      ++compared;
+      EXPECT_EQ(sn, se) << "problem " << p;
+      EXPECT_LT((a.x - b.x).norm(), 1e-7 * (1.0 + b.x.norm())) << "problem " << p << " lambda " << lambda;
+    }
+  }
+  std::printf("damped identity level: %d problems compared with the damped cascade\n", compared);
+  EXPECT_GT(compared, count(600));
+}
+
 // A constraint row whose part in the freedom a damped level has left is
 // below the rank tolerance (implied by the rows fixed above, but for
 // rounding) neither joins the working set nor blocks a step:

@@ -589,12 +589,20 @@ SolveStatus NativeSolver::Impl::solveDamped(const Hierarchy& h, HierarchySolutio
           break;
       }
     }
+    dampedIdentity_ = rows_[k] == n_;  // rows I x = t, every one an equality
+    for (int i = 0; i < rows_[k] && dampedIdentity_; ++i) {
+      const int row = off_[k] + i;
+      dampedIdentity_ = status_[row] == Equal && singleRow(row) == i && Ar_(row, i) == 1.0;
+    }
     dampedUpdateOwn(h, k);
     wDone_ = yDone_ = 0;  // Z is new (the levels above froze directions), and Y_ was a workspace
     for (;;) {
       if (!any) break;
       const int q = dampedNullSpace();
-      dampedStep(h, k, lambda, q);
+      if (dampedIdentity_ && q > 0 && nSoft_ < q)
+        dampedStepIdentity(lv, lambda, q);
+      else
+        dampedStep(h, k, lambda, q);
       const double pn = p_.norm();
       double step = 1.0;
       int block = -1;

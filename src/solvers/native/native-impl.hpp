@@ -140,6 +140,7 @@ class NativeSolver::Impl {
   void loadRows(const Hierarchy& h);                                 // setup() if the shape is new; the rows into Ar_
   int dampedNullSpace();                                             // QR of W in Z -> Y_; returns the freedom left
   void dampedStep(const Hierarchy& h, int k, double lambda, int q);  // -> p_
+  void dampedStepIdentity(const Level& lv, double lambda, int q);    // the same, level rows I x = t
   void dampedStepFewRows(const Level& lv, int k, double lambda, int q);  // the same, fewer rows than freedom
   bool dampedUpdateOwn(const Hierarchy& h, int k);              // level k's inequality rows in/out of its least squares
   int dampedRelease(const Hierarchy& h, int k, double lambda);  // W position of a wrong-sign multiplier, or -1
@@ -271,8 +272,9 @@ class NativeSolver::Impl {
   Eigen::VectorXd cLo_, cUp_;        // per row: a constraint row's bounds
   Eigen::MatrixXd Bt_, Y_, G_;       // Zᵀ C_Wᵀ and its QR; Z Q; the level's stacked least squares and its QR
   Eigen::VectorXd tauW_, rhs_, e_, p_, tauG_, u_;
-  Eigen::MatrixXd Sm_;   // 2n x n: the few-rows step's small least squares
-  Eigen::MatrixXd ckX_;  // n x L: x after each level of the last damped solve
+  bool dampedIdentity_ = false;  // the level being solved is I x = t
+  Eigen::MatrixXd Sm_;           // 2n x n: the few-rows step's small least squares
+  Eigen::MatrixXd ckX_;          // n x L: x after each level of the last damped solve
   // Softly held directions (NativeSettings::softHold): unit d (columns of
   // softD_), the value held c, the square root of the weight; softEnd_[k]:
   // how many the levels up to k hold. eqRows_/softF_: a level's equality

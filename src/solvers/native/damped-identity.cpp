@@ -1,0 +1,64 @@
+// The native solver's damped mode (damped.cpp) on a level of rows I x = t
+// (a posture over every variable): its step in closed form. Apart from
+// damped.cpp so that the kernels there keep their inlining.
+#include <cmath>
+
+#include "../householder.hpp"
+#include "native-impl.hpp"
+
+namespace hqp {
+
+namespace hh = householder;
+
+HQP_MULTIVERSION void NativeSolver::Impl::dampedStepIdentity(const Level& lv, double lambda, int q) {
+  // Level k's rows are I x = t, every one an equality. Y's columns being
+  // orthonormal, ‖Y e − (t − x)‖² + λ²‖e + Yᵀx‖² = μ²‖e − e₀‖² + const with
+  // μ² = 1 + λ², e₀ = Yᵀ(t − x − λ² x) / μ²; the s soft holds above (rows
+  // S e ≈ b) add e = e₀ + Sᵀ z, (S Sᵀ + μ² I) z = b − S e₀, by the QR of
+  // [Sᵀ; μ I] (q + s x s): O(n q + (q + s) s²) instead of the stacked O((n + q) q²).
+  p_.setZero();
+  const double* Y = Y_.data() + static_cast<long>(nW_) * n_;
+  const double mu2 = 1.0 + lambda * lambda, mu = std::sqrt(mu2);
+  for (int i = 0; i < n_; ++i) g_[i] = lv.lower[i] - x_[i] - lambda * lambda * x_[i];
+  double* e = e_.data();
+  for (int c = 0; c < q; ++c) e[c] = hh::dot(Y + static_cast<long>(c) * n_, g_.data(), n_) / mu2;
+  const int ns = nSoft_;
+  if (ns > 0) {
+    const int ldG = static_cast<int>(G_.rows());
+    double* K = G_.data();  // (q + s) x s: column j = (S's row j, μ e_j)
+    double* z = rhs_.data();
+    for (int j = 0; j < ns; ++j) {
+      const double* d = softD_.data() + static_cast<long>(j) * n_;
+      const double w = softW_[j];
+      double* col = K + static_cast<long>(j) * ldG;
+      for (int c = 0; c < q; ++c) col[c] = w * hh::dot(d, Y + static_cast<long>(c) * n_, n_);
+      for (int i = 0; i < ns; ++i) col[q + i] = i == j ? mu : 0.0;
+      z[j] = w * (softC_[j] - hh::dot(d, x_.data(), n_)) - hh::dot(col, e, q);
+    }
+    for (int j = 0; j < ns; ++j) {
+      double* col = K + static_cast<long>(j) * ldG;
+      const double tau = hh::make(col + j, q + ns - j);
+      if (j + 1 < ns) hh::applyLeft(col + ldG + j, ldG, q + ns - j, ns - j - 1, col + j + 1, tau);
+    }
+    // Kᵀ K = S Sᵀ + μ² I = Rᵀ R: z = R⁻¹ R⁻ᵀ (b − S e₀).
+    for (int j = 0; j < ns; ++j) {
+      double v = z[j];
+      for (int i = 0; i < j; ++i) v -= K[i + static_cast<long>(j) * ldG] * z[i];
+      z[j] = v / K[j + static_cast<long>(j) * ldG];
+    }
+    hh::solveUpper(K, ldG, ns, z, z);
+    // e += Sᵀ z, S's rows formed again (K holds R now).
+    for (int j = 0; j < ns; ++j) {
+      const double* d = softD_.data() + static_cast<long>(j) * n_;
+      const double wz = softW_[j] * z[j];
+      for (int c = 0; c < q; ++c) e[c] += wz * hh::dot(d, Y + static_cast<long>(c) * n_, n_);
+    }
+  }
+  for (int c = 0; c < q; ++c) {
+    const double ec = e[c];
+    const double* y = Y + static_cast<long>(c) * n_;
+    for (int i = 0; i < n_; ++i) p_[i] += ec * y[i];
+  }
+}
+
+}  // namespace hqp
