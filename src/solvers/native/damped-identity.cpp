@@ -11,7 +11,7 @@ namespace hqp {
 namespace hh = householder;
 
 HQP_MULTIVERSION void NativeSolver::Impl::dampedStepIdentity(const Level& lv, double lambda, int q) {
-  // Level k's rows are I x = t, every one an equality. Y's columns being
+  // The level's rows are I x = t, every one an equality. Y's columns being
   // orthonormal, ‖Y e − (t − x)‖² + λ²‖e + Yᵀx‖² = μ²‖e − e₀‖² + const with
   // μ² = 1 + λ², e₀ = Yᵀ(t − x − λ² x) / μ²; the s soft holds above (rows
   // S e ≈ b) add e = e₀ + Sᵀ z, (S Sᵀ + μ² I) z = b − S e₀, by the QR of

@@ -352,7 +352,7 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedFreeze(const Hierarchy& h, int k
       continue;
     }
     role_[row] = RoleFrozen;
-    if (soft || last) {
+    if (soft) {
       wasFrozen_[row] = 0;
       eqRows_[equalities++] = row;
       continue;
