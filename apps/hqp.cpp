@@ -255,8 +255,9 @@ int main(int argc, char** argv) {
   std::string benchFilter;
   bench->add_flag("--json", benchJson, "print the results as JSON");
   bench->add_flag("--quick", benchQuick, "100 ticks per case instead of 2000 (a smoke test)");
-  bench->add_option("--filter", benchFilter,
-                    "only cases whose 'case/solver' contains this (a trailing '$': ends with it)");
+  bench->add_option(
+      "--filter", benchFilter,
+      "only cases whose 'case/solver' contains this (a trailing '$': ends with it; alternatives separated by '|')");
   bench->add_flag("--alone", benchAlone,
                   "each solver's ticks by themselves, one solver after another (default: a case's solvers tick by "
                   "tick in a shuffled order, sharing the caches)");

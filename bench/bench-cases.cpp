@@ -377,6 +377,9 @@ std::vector<Case> allCases(bool quick) {
 
 bool matchesFilter(const std::string& name, const std::string& filter) {
   if (filter.empty()) return true;
+  const std::size_t bar = filter.find('|');
+  if (bar != std::string::npos)
+    return matchesFilter(name, filter.substr(0, bar)) || matchesFilter(name, filter.substr(bar + 1));
   if (filter.back() != '$') return name.find(filter) != std::string::npos;
   const std::string tail = filter.substr(0, filter.size() - 1);
   return name.size() >= tail.size() && name.compare(name.size() - tail.size(), tail.size(), tail) == 0;

@@ -114,7 +114,8 @@ struct Result {
 };
 
 /// Whether "case/solver" is selected by a filter: a substring, or with a
-/// trailing '$' a suffix ("talos-id/standing/native$" is not native-damped).
+/// trailing '$' a suffix ("talos-id/standing/native$" is not native-damped);
+/// alternatives separated by '|' ("n7/L3/daqp|n7/L3/native-unit").
 bool matchesFilter(const std::string& name, const std::string& filter);
 
 /// Times every case with every solver (filter: as matchesFilter), printing

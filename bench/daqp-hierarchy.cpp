@@ -6,7 +6,9 @@
 // (daqp_update_ldp: rows and bounds) every tick, so DAQP warm-starts from
 // its last working set. DAQP normalises every row: where a level conflicts
 // with those above it, it minimises the normalised violations, so its x
-// agrees with the others only on problems without such conflicts.
+// agrees with the others only on problems without such conflicts. A first
+// level I x in [l, u] (the random cases' box) goes in as DAQP's simple
+// bounds.
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -33,12 +35,13 @@ class DaqpHierarchy final : public HierarchicalSolver {
     release();
     n_ = shape.n;
     m_ = 0;
+    ms_ = !shape.levels.empty() && isBox(shape.levels[0], n_) ? n_ : 0;
     breaks_.clear();
     for (const Level& lv : shape.levels) {
       m_ += static_cast<int>(lv.A.rows());
       breaks_.push_back(m_);
     }
-    A_.assign(static_cast<std::size_t>(m_) * n_, 0.0);
+    A_.assign(static_cast<std::size_t>(m_ - ms_) * n_, 0.0);
     upper_.assign(m_, 0.0);
     lower_.assign(m_, 0.0);
     sense_.assign(m_, 0);
@@ -55,7 +58,8 @@ class DaqpHierarchy final : public HierarchicalSolver {
     for (std::size_t k = 0; k < h.levels.size(); ++k) {
       const Level& lv = h.levels[k];
       for (int i = 0; i < lv.A.rows(); ++i, ++row) {
-        for (int j = 0; j < n_; ++j) A_[static_cast<std::size_t>(row) * n_ + j] = lv.A(i, j);
+        if (row >= ms_)
+          for (int j = 0; j < n_; ++j) A_[static_cast<std::size_t>(row - ms_) * n_ + j] = lv.A(i, j);
         upper_[row] = std::isfinite(lv.upper[i]) ? lv.upper[i] : DAQP_INF;
         lower_[row] = std::isfinite(lv.lower[i]) ? lv.lower[i] : -DAQP_INF;
       }
@@ -65,7 +69,7 @@ class DaqpHierarchy final : public HierarchicalSolver {
       qp_ = DAQPProblem{};
       qp_.n = n_;
       qp_.m = m_;
-      qp_.ms = 0;
+      qp_.ms = ms_;
       qp_.A = A_.data();
       qp_.bupper = upper_.data();
       qp_.blower = lower_.data();
@@ -106,8 +110,11 @@ class DaqpHierarchy final : public HierarchicalSolver {
   }
 
  private:
+  // A first level I x in [l, u]: DAQP's simple bounds.
+  static bool isBox(const Level& lv, int n) { return lv.A.rows() == n && lv.A.cols() == n && lv.A.isIdentity(0.0); }
   bool fits(const Hierarchy& h) const {
     if (h.n != n_ || h.levels.size() != rows_.size()) return false;
+    if ((ms_ > 0) != isBox(h.levels[0], n_)) return false;
     for (std::size_t k = 0; k < rows_.size(); ++k)
       if (h.levels[k].A.rows() != rows_[k]) return false;
     return true;
@@ -118,7 +125,7 @@ class DaqpHierarchy final : public HierarchicalSolver {
     free_daqp_ldp(&work_);
     ready_ = false;
   }
-  int n_ = -1, m_ = 0;
+  int n_ = -1, m_ = 0, ms_ = 0;
   std::vector<int> rows_, breaks_, sense_;
   std::vector<double> A_, upper_, lower_, x_, lam_;
   DAQPProblem qp_{};

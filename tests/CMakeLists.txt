@@ -102,6 +102,10 @@ add_test(NAME cli.bench.quick COMMAND ${HQP_BIN} bench --quick --filter panda-id
 set_tests_properties(cli.bench.quick PROPERTIES PASS_REGULAR_EXPRESSION "\"solver\": \"native\".*\"solver\": \"qpoases-cold\"")
 add_test(NAME cli.bench.alone COMMAND ${HQP_BIN} bench --quick --alone --filter panda-id/steady --json)
 set_tests_properties(cli.bench.alone PROPERTIES PASS_REGULAR_EXPRESSION "\"case\": \"panda-id/steady\".*\"ticks\": 100")
+add_test(NAME cli.bench.alternatives COMMAND ${HQP_BIN} bench --quick --filter "panda-id/steady/native$|panda-id/swap/eiquadprog" --json)
+set_tests_properties(cli.bench.alternatives PROPERTIES
+  PASS_REGULAR_EXPRESSION "\"case\": \"panda-id/steady\",[^}]*\"solver\": \"native\"[^{]*{[^}]*\"case\": \"panda-id/swap\",[^}]*\"solver\": \"eiquadprog\""
+  FAIL_REGULAR_EXPRESSION "native-damped|qpoases|proxqp|tsid|panda-id/steady +eiquadprog|panda-id/swap +native")
 add_test(NAME cli.demo.short COMMAND ${HQP_BIN} demo --ticks 400 --no-plots --out ${CMAKE_CURRENT_BINARY_DIR}/demo-out)
 set_tests_properties(cli.demo.short PROPERTIES PASS_REGULAR_EXPRESSION " 0 non-optimal ticks")
 
