@@ -74,15 +74,15 @@ struct Drift {
   std::vector<Eigen::VectorXd> c0, phase;
 };
 
-Drift makeDrift(int n, int levels, unsigned seed) {
+Drift makeDrift(int n, int levels, unsigned seed, double halfWidth) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
   Drift d;
   d.h = Hierarchy(n);
   Level& box = d.h.addLevel("box", n, true);
   box.A.setIdentity();
-  box.lower.setConstant(-1.0);
-  box.upper.setConstant(1.0);
+  box.lower.setConstant(-halfWidth);
+  box.upper.setConstant(halfWidth);
   for (int k = 0; k < levels; ++k) {
     const bool last = k == levels - 1;
     const int m = last ? n : k == 0 ? std::min(n, 4) : k == 1 ? 6 : 3;
@@ -122,8 +122,8 @@ void driftTo(Drift& d, int k) {
   }
 }
 
-Runner randomRunner(int n, int levels, const std::string& solver, int ticks) {
-  auto d = std::make_shared<Drift>(makeDrift(n, levels, 1000u + 37u * n + levels));
+Runner randomRunner(int n, int levels, const std::string& solver, int ticks, double halfWidth = 1.0) {
+  auto d = std::make_shared<Drift>(makeDrift(n, levels, 1000u + 37u * n + levels, halfWidth));
   std::shared_ptr<HierarchicalSolver> s = factoryFor(solver)();
   auto sol = std::make_shared<HierarchySolution>();
   auto k = std::make_shared<int>(0);
@@ -343,6 +343,13 @@ std::vector<Case> allCases(bool quick) {
                        [n, levels, t](const std::string& s) { return randomRunner(n, levels, s, t); }, t, false,
                        n >= 60 ? slow : std::vector<std::string>{}, true});
     }
+  // The same drift with the box at ±0.2: 40-55 % of x at its bounds.
+  for (int n : {20, 40, 100}) {
+    const int t = n >= 60 && !quick ? 500 : ticks;
+    cases.push_back({"saturated/n" + std::to_string(n) + "/L5",
+                     [n, t](const std::string& s) { return randomRunner(n, 5, s, t, 0.2); }, t, false,
+                     n >= 60 ? slow : std::vector<std::string>{}, true});
+  }
   cases.push_back({"panda-id/steady",
                    [ticks](const std::string& s) {
 #ifdef HQP_HAVE_TSID

@@ -7,6 +7,8 @@
 //     ticks (warm start matters): a hard box on x, one-sided inequalities at
 //     level 1, equality tasks of 6, 3, 3, ... rows below, a full-rank
 //     posture last (L counts the levels below the box);
+//   saturated/n{20,40,100}/L5: the same with the box at ±0.2, 40-55 % of
+//     x at its bounds (a velocity box far from its targets);
 //   panda-id/steady, panda-id/swap: the whole inverse-dynamics tick of the
 //     Panda (dynamics, 3 tasks, 7 joint-limit tasks, transitions, solve),
 //     steady and during the paper's non-adjacent swap T1≺T3≺T2 → T2≺T3≺T1

@@ -874,6 +874,107 @@ TEST(NativeSolver, BoundsHeldByRowsOnTheirVariableGiveTheCascadesHierarchy) {
   EXPECT_GT(tightBounds, solves);  // the bounds are pressed: more than one tight a solve
 }
 
+// Bounds, many of them tight (a hard level of rows on one variable each,
+// scaled, some fixing their variable, some twice on one variable, some of
+// a norm below the rank tolerance, beside general rows; at times after a
+// level with no working row), tasks below that are partly on one variable
+// too, a posture: the first level that takes freedom takes those rows by a
+// permutation of the variables. Warm along a drift, the same hierarchy as
+// the explicit basis (which has no permutation) and a cold solve, and as
+// good as eiquadprog's cascade.
+TEST(NativeSolver, BoundsTakenByPermutationGiveTheBasissHierarchy) {
+  std::mt19937 rng(20261229);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  auto eiq = makeSolver("eiquadprog");
+  NativeSettings basis;
+  basis.nullSpace = NullSpace::Basis;
+  auto scaleRow = [&] { return (rng() % 2 ? 1.0 : -1.0) * std::pow(10.0, U(rng)); };
+  int solves = 0, compared = 0, tightSingles = 0;
+  double worstX = 0.0;
+  for (int trial = 0; trial < count(60); ++trial) {
+    const int n = 2 + static_cast<int>(rng() % 40);
+    Hierarchy h(n);
+    if (rng() % 4 == 0) {  // a first level that no solve has a working row of
+      Level& free = h.addLevel("far", 1 + static_cast<int>(rng() % 3), true);
+      free.A = Eigen::MatrixXd::NullaryExpr(free.rows(), n, [&] { return U(rng); });
+      free.upper.setConstant(1e3);
+    }
+    const int singles = 1 + static_cast<int>(rng() % (2 * n)), general = static_cast<int>(rng() % 4);
+    Level& bounds = h.addLevel("bounds", singles + general, true);
+    const double width = 0.1 + 0.9 * (U(rng) + 1.0) / 2.0;
+    for (int i = 0; i < singles; ++i) {
+      const int v = static_cast<int>(rng() % n);
+      const unsigned kind = rng() % 10;
+      const double a = kind == 0 ? 1e-12 : scaleRow();
+      bounds.A(i, v) = a;
+      const double lo = kind == 1 ? 0.3 * U(rng) : -width * (1.0 + 0.2 * U(rng));
+      const double up = kind == 1 ? lo : width * (1.0 + 0.2 * U(rng));
+      bounds.lower[i] = a > 0 ? a * lo : a * up;
+      bounds.upper[i] = a > 0 ? a * up : a * lo;
+      if (kind == 0) {  // a row of no norm: it never blocks
+        bounds.lower[i] = -1.0;
+        bounds.upper[i] = 1.0;
+      }
+    }
+    for (int i = singles; i < singles + general; ++i) {
+      bounds.A.row(i) = Eigen::RowVectorXd::NullaryExpr(n, [&] { return U(rng); });
+      bounds.lower[i] = -kInf;
+      bounds.upper[i] = 0.5 * width * bounds.A.row(i).lpNorm<1>();
+    }
+    std::vector<Eigen::MatrixXd> A0;
+    const int tasks = 1 + static_cast<int>(rng() % 3);
+    for (int k = 0; k < tasks; ++k) {
+      Level& l = h.addLevel("task" + std::to_string(k), 1 + static_cast<int>(rng() % std::max(1, n / 2)));
+      l.A = Eigen::MatrixXd::NullaryExpr(l.rows(), n, [&] { return U(rng); });
+      for (int i = 0; i < l.rows(); ++i)
+        if (rng() % 3 == 0) {
+          l.A.row(i).setZero();
+          l.A(i, static_cast<int>(rng() % n)) = scaleRow();
+        }
+      A0.push_back(l.A);
+    }
+    h.addLevel("posture", n).A.setIdentity();
+    const int first = static_cast<int>(h.levels.size()) - tasks - 2;  // the bounds' level
+    const Eigen::VectorXd target = Eigen::VectorXd::NullaryExpr(n, [&] { return 2.0 * U(rng); });
+    NativeSolver warm, cold, explicitBasis(basis);
+    for (int tick = 0; tick < 30; ++tick) {
+      const double t = 0.05 * tick;
+      for (int k = 0; k < tasks; ++k) {
+        Level& l = h.levels[first + 1 + k];
+        l.A = A0[k] * (1.0 + 0.05 * std::sin(3.0 * t + k));
+        l.lower.setConstant(2.0 * std::sin(2.0 * t + k));
+        l.upper = k == 0 && tasks > 1 ? Eigen::VectorXd::Constant(l.rows(), kInf) : l.lower;
+      }
+      h.levels.back().lower = (target.array() + 0.5 * std::sin(1.3 * t)).matrix();
+      h.levels.back().upper = h.levels.back().lower;
+      HierarchySolution a, c, b, e;
+      const SolveStatus sa = warm.solve(h, a);
+      cold.reset();
+      ASSERT_EQ(sa, cold.solve(h, c)) << "trial " << trial << " tick " << tick;
+      ASSERT_EQ(sa, explicitBasis.solve(h, b)) << "trial " << trial << " tick " << tick;
+      ASSERT_TRUE(a.x.allFinite());
+      const double gx = (a.x - b.x).norm() / (1.0 + b.x.norm());
+      worstX = std::max(worstX, gx);
+      EXPECT_LT(gx, 1e-7) << "trial " << trial << " tick " << tick << " n=" << n;
+      EXPECT_LT(residualGap(h, a, b), 1e-8) << "trial " << trial << " tick " << tick;
+      EXPECT_LT((a.x - c.x).norm(), 1e-7 * (1.0 + c.x.norm())) << "trial " << trial << " tick " << tick;
+      if (sa == SolveStatus::Optimal && eiq->solve(h, e) == SolveStatus::Optimal) {
+        EXPECT_LE(lexCompare(h, a, e, 1e-7), 0) << "trial " << trial << " tick " << tick << " n=" << n;
+        ++compared;
+      }
+      const Level& box = h.levels[first];
+      const Eigen::VectorXd ax = box.A.topRows(singles) * a.x;
+      for (int i = 0; i < singles; ++i)
+        tightSingles += std::min(ax[i] - box.lower[i], box.upper[i] - ax[i]) < 1e-9 * (1.0 + box.A.row(i).lpNorm<1>());
+      ++solves;
+    }
+  }
+  std::printf("bounds by permutation: %d solves (%d against eiquadprog), %.1f tight bounds a solve, worst x gap %.2e\n",
+              solves, compared, static_cast<double>(tightSingles) / solves, worstX);
+  EXPECT_GT(tightSingles, 3 * solves);
+  EXPECT_GT(compared, solves / 2);
+}
+
 // Friction pyramids that a force regularisation drives to their apex (five
 // rows through one point, three of them independent): the rows that join
 // or leave there are dependent on the level's others, which the solver

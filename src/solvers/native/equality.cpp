@@ -3,8 +3,10 @@
 // least-squares least-norm step). The null space left above a level is
 // kept as the reflections of the levels above, through which a level's rows
 // reach it (projectDown) and x* comes back (liftUp), the steps in
-// coordinates (native-impl.hpp); or, with NativeSettings::nullSpace =
-// Basis, formed (nextBasis: Z explicit), the steps in x.
+// coordinates (native-impl.hpp); the first level's rows on one variable
+// each (bounds) are pivots by a permutation of the variables, not by
+// reflections (leadPivots). Or, with NativeSettings::nullSpace = Basis,
+// formed (nextBasis: Z explicit), the steps in x.
 #include "native-impl.hpp"
 
 #include "../householder.hpp"
@@ -74,7 +76,20 @@ struct Reflections {
   int ldT, n;
   const double* tau;
   const int *off, *rdim, *span, *rank, *nAct;
+  const int* xPerm;  // Π (native-impl.hpp), and its level's pivots taken by it
+  int lead, leadLevel;
+  double* work;  // n
 };
+
+// v[i] := v[from[i]] (Πᵀ v), and back (Π v).
+inline void permuteDown(const int* from, int n, double* v, double* work) {
+  for (int i = 0; i < n; ++i) work[i] = v[from[i]];
+  std::copy(work, work + n, v);
+}
+inline void permuteUp(const int* from, int n, double* v, double* work) {
+  for (int i = 0; i < n; ++i) work[from[i]] = v[i];
+  std::copy(work, work + n, v);
+}
 
 // Level j's reflections reach entries [n − r_j, n − r_j + span_j) of a
 // column; a column whose first nonzero entry (lo) is past them passes
@@ -82,6 +97,8 @@ struct Reflections {
 template <int W>
 [[gnu::always_inline]] inline void reflectDown(const Reflections& R, int k, double* A, int lda, int cols, int* lo,
                                                int* idx) {
+  if (R.lead > 0 && k > R.leadLevel)
+    for (int c = 0; c < cols; ++c) permuteDown(R.xPerm, R.n, A + static_cast<long>(c) * lda, R.work);
   for (int c = 0; c < cols; ++c) {
     const double* a = A + static_cast<long>(c) * lda;
     int l = 0;
@@ -101,7 +118,7 @@ template <int W>
     if (m == 0) continue;
     const double* Mt = R.T + static_cast<long>(R.off[j]) * R.ldT;
     double* seg = A + begin;
-    for (int i = 0; i < rho; ++i) {
+    for (int i = j == R.leadLevel ? R.lead : 0; i < rho; ++i) {
       const double* ess = Mt + static_cast<long>(i) * R.ldT + i + 1;
       if (m == cols)
         householder::applyLeftWide<W>(seg + i, lda, span - i, cols, ess, R.tau[R.off[j] + i]);
@@ -158,9 +175,19 @@ void NativeSolver::Impl::wideReflect(double* A, int lda, int rows, int cols, con
 }
 
 void NativeSolver::Impl::projectDown(int k, double* A, int lda, int cols) const {
-  const Reflections R{
-      T_.data(),   static_cast<int>(T_.rows()), n_, tau_.data(), off_.data(), rdim_.data(), span_.data(), rank_.data(),
-      nAct_.data()};
+  const Reflections R{T_.data(),
+                      static_cast<int>(T_.rows()),
+                      n_,
+                      tau_.data(),
+                      off_.data(),
+                      rdim_.data(),
+                      span_.data(),
+                      rank_.data(),
+                      nAct_.data(),
+                      xPerm_.data(),
+                      lead_,
+                      leadLevel_,
+                      permWork_.data()};
   int* lo = colLo_.data();
   int* idx = colIdx_.data();
 #if HQP_DISPATCH_V3
@@ -177,9 +204,46 @@ HQP_MULTIVERSION void NativeSolver::Impl::liftUp(int k, double* v) const {
     if (nAct_[j] == 0 || r == 0 || rho == 0) continue;
     const double* Mt = T_.data() + static_cast<long>(off_[j]) * ldT;
     double* seg = v + (n_ - r);
-    for (int i = rho - 1; i >= 0; --i)
+    for (int i = rho - 1; i >= (j == leadLevel_ ? lead_ : 0); --i)
       hh::applyLeft(seg + i, n_, span_[j] - i, 1, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
   }
+  if (lead_ > 0 && k > leadLevel_) permuteUp(xPerm_.data(), n_, v, permWork_.data());
+}
+
+int NativeSolver::Impl::leadPivots(int k, double tol, double tolKeep) {
+  const int a = nAct_[k];
+  int f = 0;
+  for (int j = 0; j < a; ++j) {
+    const int row = act_[off_[k] + j];
+    const int v = singleRow(row);
+    leadCol_[j] = 0;
+    if (v < 0 || leadOf_[v] >= 0 || !(std::abs(Ar_(row, v)) > (f < lastRank_[k] ? tolKeep : tol))) continue;
+    leadOf_[v] = f;
+    leadCol_[j] = 1;
+    xPerm_[f] = v;
+    leadOrder_[f++] = j;
+  }
+  if (f == 0) return 0;
+  for (int v = 0, i = f; v < n_; ++v)
+    if (leadOf_[v] < 0) xPerm_[i++] = v;
+  for (int p = 0; p < f; ++p) leadOf_[xPerm_[p]] = -1;
+  for (int j = 0, p = f; j < a; ++j)
+    if (!leadCol_[j]) leadOrder_[p++] = j;
+  const int ldT = static_cast<int>(T_.rows());
+  double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;
+  for (int p = 0; p < a; ++p) {
+    const double* arow = Ar_.data() + static_cast<long>(act_[off_[k] + leadOrder_[p]]) * n_;
+    double* col = Mt + static_cast<long>(p) * ldT;
+    if (p < f) {  // c e_p
+      std::fill(col, col + n_, 0.0);
+      col[p] = arow[xPerm_[p]];
+    } else {
+      for (int i = 0; i < n_; ++i) col[i] = arow[xPerm_[i]];
+    }
+  }
+  lead_ = f;
+  leadLevel_ = k;
+  return f;
 }
 
 HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
@@ -187,6 +251,10 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
   xStar_.setZero();  // without explicitZ_: its coordinates until the end
   const int ldT = static_cast<int>(T_.rows());
   int r = n_, lifted = L_;  // x* = Q s through the reflections of levels < lifted
+  if (leadLevel_ >= factoredLevels) {
+    lead_ = 0;
+    leadLevel_ = -1;
+  }
   for (int k = 0; k < L_; ++k) {
     const bool factored = k < factoredLevels;
     rdim_[k] = r;
@@ -219,16 +287,20 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
     double* Mt = T_.data() + static_cast<long>(off_[k]) * ldT;  // r x a: (A_act Z)ᵀ
     if (!factored) {
       double maxNorm = 0.0;
-      for (int j = 0; j < a; ++j) {
-        const int row = act_[off_[k] + j];
-        const double* arow = Ar_.data() + static_cast<long>(row) * n_;
-        double* col = Mt + static_cast<long>(j) * ldT;
-        if (identity || !explicitZ_)
-          std::copy(arow, arow + n_, col);
-        else
-          for (int i = 0; i < r; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, arow, n_);
-        maxNorm = std::max(maxNorm, scale_[row]);
-      }
+      for (int j = 0; j < a; ++j) maxNorm = std::max(maxNorm, scale_[act_[off_[k] + j]]);
+      // Rank with hysteresis: the rank of the last solve stays while its pivots
+      // are above rankTolerance / rankHysteresis; more needs rankTolerance.
+      const double tol = s_.rankTolerance * maxNorm, tolKeep = tol / std::max(1.0, s_.rankHysteresis);
+      const int first = identity && !explicitZ_ && leadLevel_ < 0 ? leadPivots(k, tol, tolKeep) : 0;
+      if (first == 0)
+        for (int j = 0; j < a; ++j) {
+          const double* arow = Ar_.data() + static_cast<long>(act_[off_[k] + j]) * n_;
+          double* col = Mt + static_cast<long>(j) * ldT;
+          if (identity || !explicitZ_)
+            std::copy(arow, arow + n_, col);
+          else
+            for (int i = 0; i < r; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, arow, n_);
+        }
       if (!identity && !explicitZ_) {  // (A_act Z)ᵀ: the rows through the reflections above, their last r entries
         projectDown(k, Mt, ldT, a);
         for (int j = 0; j < a; ++j) {
@@ -245,14 +317,30 @@ HQP_MULTIVERSION void NativeSolver::Impl::solveEquality(int factoredLevels) {
         span = e;
       }
       span_[k] = span;
-      // Rank with hysteresis: the rank of the last solve stays while its pivots
-      // are above rankTolerance / rankHysteresis; more needs rankTolerance.
-      const double tol = s_.rankTolerance * maxNorm;
       levelNorm_[k] = maxNorm;
       lsStale_[k] = 0;
       updated_[k] = 0;
-      rank_[k] = wideQr(Mt, ldT, span, a, tol, &perm_[off_[k]], &tau_[off_[k]], lastRank_[k],
-                        tol / std::max(1.0, s_.rankHysteresis), qrWork_.data());
+      int* perm = &perm_[off_[k]];
+      double* tau = &tau_[off_[k]];
+      if (first == 0) {
+        rank_[k] = wideQr(Mt, ldT, span, a, tol, perm, tau, lastRank_[k], tolKeep, qrWork_.data());
+      } else {
+        // The lead columns are R's already; the others' QR below their
+        // entries [0, first), which then follow its column order.
+        double* rest = Mt + static_cast<long>(first) * ldT;
+        rank_[k] = first + wideQr(rest + first, ldT, span - first, a - first, tol, perm + first, tau + first,
+                                  std::max(0, lastRank_[k] - first), tolKeep, qrWork_.data());
+        double* row = qrWork_.data();
+        for (int i = 0; i < first; ++i) {
+          for (int c = 0; c < a - first; ++c) row[c] = rest[i + static_cast<long>(perm[first + c]) * ldT];
+          for (int c = 0; c < a - first; ++c) rest[i + static_cast<long>(c) * ldT] = row[c];
+        }
+        for (int p = 0; p < first; ++p) {
+          perm[p] = leadOrder_[p];
+          tau[p] = 0.0;
+        }
+        for (int p = first; p < a; ++p) perm[p] = leadOrder_[first + perm[p]];
+      }
     }
     const int rho = rank_[k];
     if (rho == 0) continue;
@@ -329,11 +417,14 @@ bool NativeSolver::Impl::addDependentRow(int row) {
   // Its column: down through the levels above, then through level j's reflections.
   double* v = lift_.data();
   std::copy(Ar_.data() + static_cast<long>(row) * n_, Ar_.data() + static_cast<long>(row + 1) * n_, v);
-  if (zOf_[j] != 0) projectDown(j, v, n_, 1);
+  if (zOf_[j] != 0)
+    projectDown(j, v, n_, 1);
+  else if (j == leadLevel_)
+    permuteDown(xPerm_.data(), n_, v, permWork_.data());
   double* tail = v + up;
   const int ldT = static_cast<int>(T_.rows());
   double* Mt = T_.data() + static_cast<long>(off_[j]) * ldT;
-  for (int i = 0; i < rho; ++i)
+  for (int i = j == leadLevel_ ? lead_ : 0; i < rho; ++i)
     hh::applyLeft(tail + i, r, r - i, 1, Mt + static_cast<long>(i) * ldT + i + 1, tau_[off_[j] + i]);
   const double tol = s_.rankTolerance * levelNorm_[j];
   const double next = rho < lastRank_[j] ? tol / std::max(1.0, s_.rankHysteresis) : tol;  // the QR's next pivot test

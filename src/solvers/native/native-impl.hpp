@@ -44,7 +44,8 @@ class NativeSolver::Impl {
   // liftUp makes v (n; coordinates in [n − rdim_[k], n), zero before) Z v.
   //
   // Without explicitZ_, steps are kept in coordinates: s = Qᵀ x, Q the
-  // product of every level's reflections, where level j's part is its block
+  // product of every level's reflections (after the permutation Π of the
+  // lead pivots, below), where level j's part is its block
   // of entries [n − rdim_[j], n − rdim_[j] + rank_[j]) and a working row of
   // level k is (its column of Up_ on the blocks above, its column of R on
   // its own block, nothing below): the hierarchy is block triangular there,
@@ -180,6 +181,22 @@ class NativeSolver::Impl {
   // controller's joint tasks beside its contact forces), so the reflections
   // apply over span_[k] entries only.
   std::vector<int> span_;
+  // Without explicitZ_, the first level that takes freedom (leadLevel_; Z = I
+  // there) takes its working rows on a single variable each (a box's, a
+  // bound's; one per variable) as its first lead_ pivots by a permutation
+  // of the variables instead of reflections: Q = Π H, Π moving variable
+  // xPerm_[i] to entry i (the first lead_ entries are those rows'
+  // variables), their columns of R c e_p, their reflections the identity
+  // (tau 0). projectDown applies Πᵀ first, liftUp Π last; lead_ = 0: none.
+  int lead_ = 0, leadLevel_ = -1;
+  std::vector<int> xPerm_;
+  std::vector<int> leadOf_;     // per variable: the lead pivot on it, or -1 (leadPivots' workspace, -1 between calls)
+  std::vector<int> leadOrder_;  // leadPivots(): the level's working rows (act_ positions) in column order
+  std::vector<char> leadCol_;   // leadPivots(): per working row of the level, whether it is a lead
+  mutable Eigen::VectorXd permWork_;  // n
+  // Level k (Z = I) with its lead pivots, if any: its columns into T_ in
+  // that order (the leads first, every column permuted by Π); returns lead_.
+  int leadPivots(int k, double tol, double tolKeep);
   mutable std::vector<int> colLo_, colIdx_;  // projectDown's workspace (a level's rows at most)
   Eigen::MatrixXd T_;                        // n x M: per level, (A_act Z)ᵀ and its QR in place
   Eigen::VectorXd tau_;                      // M Householder coefficients
@@ -206,8 +223,13 @@ class NativeSolver::Impl {
   // those variables.
   static constexpr int kHeldSupport = 8;  // tight rows on more variables are not looked at
   std::vector<int> heldFrom_, keptOn_, heldVars_;
-  std::vector<int> heldSupport_;    // per row, kHeldSupport entries: a tight row's variables
-  int singleRow(int row) const;     // the variable of Ar_'s row's only nonzero, or -1
+  std::vector<int> heldSupport_;  // per row, kHeldSupport entries: a tight row's variables
+  // The variable of Ar_'s row's only nonzero, or -1; found once for the
+  // rows loadRows() copied (single_: per row, kUnknownSingle until then).
+  int singleRow(int row) const { return single_[row] != kUnknownSingle ? single_[row] : scanSingle(row); }
+  int scanSingle(int row) const;
+  static constexpr int kUnknownSingle = -2;
+  mutable std::vector<int> single_;
   void findHeldRows();              // heldFrom_ of the tight rows
   Eigen::VectorXd ax_;              // M: A x at the start (Off rows: the first ratio test) and at the end
   OrthogonalBasis basisB_;          // determines(): the rank of a level

@@ -60,6 +60,13 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   span_.assign(L_, 0);
   colLo_.assign(std::max(M_, 1), 0);
   colIdx_.assign(std::max(M_, 1), 0);
+  lead_ = 0;
+  leadLevel_ = -1;
+  xPerm_.assign(std::max(n_, 1), 0);
+  leadOf_.assign(std::max(n_, 1), -1);
+  leadOrder_.assign(std::max(M_, 1), 0);
+  leadCol_.assign(std::max(M_, 1), 0);
+  permWork_.setZero(std::max(n_, 1));
   zOf_.assign(L_ + 1, 0);
   T_.setZero(std::max(n_, 1), std::max(M_, 1));
   tau_.setZero(std::max(M_, 1));
@@ -102,6 +109,7 @@ void NativeSolver::Impl::setup(const Hierarchy& shape) {
   depQr_.setZero(std::max(M_, 1), kDependenceRows);
   depSteps_.setZero(std::max(n_, 1), kDependenceRows);
   Ar_.setZero(M_, n_);
+  single_.assign(std::max(M_, 1), kUnknownSingle);
   ax_.setZero(M_);
   fullRank_.assign(L_, -1);
   identity_.assign(L_, 0);
@@ -194,6 +202,7 @@ void NativeSolver::Impl::loadRows(const Hierarchy& h) {
       copyRowsWithNorms<7>(h.levels[k].A.data(), rows_[k], n_, dst, scale_.data() + off_[k]);
     else
       copyRowsWithNorms<0>(h.levels[k].A.data(), rows_[k], n_, dst, scale_.data() + off_[k]);
+    std::fill(single_.begin() + off_[k], single_.begin() + off_[k + 1], kUnknownSingle);
   }
 }
 
@@ -223,6 +232,7 @@ HQP_MULTIVERSION SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h,
     if (!fitsShape(h)) setup(h);
     Ar_ = rowsFrom->Ar_;
     scale_ = rowsFrom->scale_;
+    std::copy(rowsFrom->single_.begin(), rowsFrom->single_.end(), single_.begin());
     std::fill(loaded_.begin(), loaded_.end(), 0);  // Ar_ is the donor's now
   } else {
     loadRows(h);
@@ -286,6 +296,9 @@ HQP_MULTIVERSION SolveStatus NativeSolver::Impl::solveStrict(const Hierarchy& h,
     std::copy(rowsFrom->perm_.begin(), rowsFrom->perm_.end(), perm_.begin());
     std::copy(rowsFrom->rank_.begin(), rowsFrom->rank_.end(), rank_.begin());
     std::copy(rowsFrom->span_.begin(), rowsFrom->span_.end(), span_.begin());
+    lead_ = rowsFrom->lead_;
+    leadLevel_ = rowsFrom->leadLevel_;
+    std::copy(rowsFrom->xPerm_.begin(), rowsFrom->xPerm_.end(), xPerm_.begin());
     std::copy(rowsFrom->levelNorm_.begin(), rowsFrom->levelNorm_.end(), levelNorm_.begin());
     std::copy(rowsFrom->lsStale_.begin(), rowsFrom->lsStale_.end(), lsStale_.begin());
     std::copy(rowsFrom->updated_.begin(), rowsFrom->updated_.end(), updated_.begin());

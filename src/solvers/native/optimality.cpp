@@ -73,15 +73,15 @@ void NativeSolver::Impl::noteRelease(int row) {
   recent_[row] = 1;
 }
 
-int NativeSolver::Impl::singleRow(int row) const {
+int NativeSolver::Impl::scanSingle(int row) const {
   const double* a = Ar_.data() + static_cast<long>(row) * n_;
   int at = -1;
   for (int c = 0; c < n_; ++c)
     if (a[c] != 0.0) {
-      if (at >= 0) return -1;
+      if (at >= 0) return single_[row] = -1;
       at = c;
     }
-  return at;
+  return single_[row] = at;
 }
 
 void NativeSolver::Impl::findHeldRows() {
