@@ -103,11 +103,16 @@ void NativeSolver::Impl::findHeldRows() {
       const double* a = Ar_.data() + static_cast<long>(row) * n_;
       int* on = heldSupport_.data() + static_cast<long>(row) * kHeldSupport;
       int count = 0;
-      for (int c = 0; c < n_ && count <= kHeldSupport; ++c)
-        if (a[c] != 0.0) {
-          if (count < kHeldSupport) on[count] = c;
-          ++count;
-        }
+      if (singleRow(row) >= 0) {  // a bound: its variable known
+        on[0] = singleRow(row);
+        count = 1;
+      } else {
+        for (int c = 0; c < n_ && count <= kHeldSupport; ++c)
+          if (a[c] != 0.0) {
+            if (count < kHeldSupport) on[count] = c;
+            ++count;
+          }
+      }
       if (count == 0 || count > kHeldSupport) continue;
       heldFrom_[row] = -count;  // its support, to look at below
       for (int i = 0; i < count; ++i) {
