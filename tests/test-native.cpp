@@ -1280,8 +1280,9 @@ TEST(NativeDamping, ARowImpliedInTheFreedomLeftDoesNotBlock) {
 // below, where it holds its directions as every other level does.
 TEST(NativeDamping, TheLastLevelsRankIsTheDirectionsItWouldHold) {
   std::mt19937 rng(9191);
-  int compared = 0, soft = 0;
-  for (double lambda : {0.05, 0.3}) {
+  int compared = 0, soft = 0, identity = 0;
+  // (λ = 0.7: a direction of singular value 1 is held softly.)
+  for (double lambda : {0.05, 0.3, 0.7}) {
     NativeSettings damped;
     damped.damping = lambda;
     NativeSolver plain(damped), below(damped);
@@ -1292,6 +1293,12 @@ TEST(NativeDamping, TheLastLevelsRankIsTheDirectionsItWouldHold) {
       if (p % 3 == 0) {  // a last level with weak directions: some held softly above it, some exactly
         Level& l = h.levels.back();
         for (int i = 0; i < l.rows(); ++i) l.A.row(i) *= std::pow(10.0, -2.0 * (i % 3));
+      }
+      if (p % 3 == 1) {  // a posture I x = t last
+        Level& posture = h.addLevel("posture", h.n);
+        posture.A.setIdentity();
+        for (int i = 0; i < h.n; ++i) posture.lower[i] = posture.upper[i] = std::sin(1.0 + p + i);
+        ++identity;
       }
       Hierarchy h2 = h;
       Level& free = h2.addLevel("free", 2);
@@ -1309,7 +1316,9 @@ TEST(NativeDamping, TheLastLevelsRankIsTheDirectionsItWouldHold) {
       ++compared;
     }
   }
-  std::printf("damped last level: %d problems compared, %d with directions left unheld\n", compared, soft);
+  std::printf(
+      "damped last level: %d problems compared (%d with a posture I x = t last), %d with directions left unheld\n",
+      compared, identity, soft);
   EXPECT_GT(compared, count(600));
   EXPECT_GT(soft, compared / 20);
 }

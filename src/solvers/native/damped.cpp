@@ -379,6 +379,8 @@ HQP_MULTIVERSION int NativeSolver::Impl::dampedStrongDirections(int equalities) 
   // singular vectors): how many directions dampedHoldSoftly would hold exactly.
   const int nz = n_ - nF_;
   if (nz == 0) return 0;
+  // Rows I x = t, every one an equality: E Z = Z, its singular values all 1.
+  if (dampedIdentity_ && equalities == n_) return s_.rankTolerance < 1.0 && dampedWeight(1.0) == HUGE_VAL ? nz : 0;
   const bool rowsSide = equalities > nz;  // Jacobi on B = E Z's nz columns, else on (E Z)ᵀ's
   const int len = rowsSide ? equalities : nz, cols = rowsSide ? nz : equalities;
   double* B = G_.data();  // len x cols, leading dimension len (workspace)
