@@ -16,22 +16,26 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedStepIdentity(const Level& lv, do
   // μ² = 1 + λ², e₀ = Yᵀ(t − x − λ² x) / μ²; the s soft holds above (rows
   // S e ≈ b) add e = e₀ + Sᵀ z, (S Sᵀ + μ² I) z = b − S e₀, by the QR of
   // [Sᵀ; μ I] (q + s x s): O(n q + (q + s) s²) instead of the stacked O((n + q) q²).
+  // Y is not formed: vectors reach its coordinates through Z and W's reflections.
   p_.setZero();
-  const double* Y = Y_.data() + static_cast<long>(nW_) * n_;
   const double mu2 = 1.0 + lambda * lambda, mu = std::sqrt(mu2);
   for (int i = 0; i < n_; ++i) g_[i] = lv.lower[i] - x_[i] - lambda * lambda * x_[i];
-  double* e = e_.data();
-  for (int c = 0; c < q; ++c) e[c] = hh::dot(Y + static_cast<long>(c) * n_, g_.data(), n_) / mu2;
+  double* c = u_.data();  // g's coordinates (Qᵀ Zᵀ g), then the step's
+  toFreedom(g_.data(), c);
+  double* e = c + nW_;  // on the freedom
+  for (int j = 0; j < q; ++j) e[j] /= mu2;
   const int ns = nSoft_;
   if (ns > 0) {
-    const int ldG = static_cast<int>(G_.rows());
+    const int ldG = static_cast<int>(G_.rows()), ldS = static_cast<int>(Sm_.rows());
     double* K = G_.data();  // (q + s) x s: column j = (S's row j, μ e_j)
     double* z = rhs_.data();
     for (int j = 0; j < ns; ++j) {
       const double* d = softD_.data() + static_cast<long>(j) * n_;
       const double w = softW_[j];
+      double* sj = Sm_.data() + static_cast<long>(j) * ldS;  // w Qᵀ Zᵀ d; S's row j from entry nW_ on
+      toFreedom(d, sj);
       double* col = K + static_cast<long>(j) * ldG;
-      for (int c = 0; c < q; ++c) col[c] = w * hh::dot(d, Y + static_cast<long>(c) * n_, n_);
+      for (int i = 0; i < q; ++i) col[i] = sj[nW_ + i] *= w;
       for (int i = 0; i < ns; ++i) col[q + i] = i == j ? mu : 0.0;
       z[j] = w * (softC_[j] - hh::dot(d, x_.data(), n_)) - hh::dot(col, e, q);
     }
@@ -47,18 +51,14 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedStepIdentity(const Level& lv, do
       z[j] = v / K[j + static_cast<long>(j) * ldG];
     }
     hh::solveUpper(K, ldG, ns, z, z);
-    // e += Sᵀ z, S's rows formed again (K holds R now).
-    for (int j = 0; j < ns; ++j) {
-      const double* d = softD_.data() + static_cast<long>(j) * n_;
-      const double wz = softW_[j] * z[j];
-      for (int c = 0; c < q; ++c) e[c] += wz * hh::dot(d, Y + static_cast<long>(c) * n_, n_);
+    for (int j = 0; j < ns; ++j) {  // e += Sᵀ z
+      const double* sj = Sm_.data() + static_cast<long>(j) * ldS + nW_;
+      const double zj = z[j];
+      for (int i = 0; i < q; ++i) e[i] += zj * sj[i];
     }
   }
-  for (int c = 0; c < q; ++c) {
-    const double ec = e[c];
-    const double* y = Y + static_cast<long>(c) * n_;
-    for (int i = 0; i < n_; ++i) p_[i] += ec * y[i];
-  }
+  for (int i = 0; i < nW_; ++i) c[i] = 0.0;  // no motion along W's rows
+  fromFreedom(c, p_.data());
 }
 
 }  // namespace hqp

@@ -109,12 +109,13 @@ void NativeSolver::Impl::setupDamped() {
   ckReusable_ = false;
 }
 
-HQP_MULTIVERSION int NativeSolver::Impl::dampedNullSpace() {
+HQP_MULTIVERSION int NativeSolver::Impl::dampedNullSpace(bool formY) {
   // Bt = Zᵀ C_Wᵀ = Q R (Householder, in place); a W row whose column is
   // (numerically) in the span of the ones before it is implied by them and
   // leaves W. Y = Z Q: its columns from nW_ on span the null space of C_W in Z.
   // Rows [0, wDone_) of W are factored already and Y_ holds Z H_0 ⋯ H_{yDone_−1}
-  // (the same products, in the same order, as from scratch).
+  // (the same products, in the same order, as from scratch); without formY
+  // Y_ is left as it is (dampedFormY, or the steps through Z and Q).
   const int nz = n_ - nF_;
   const double* Z = U_.data() + static_cast<long>(nF_) * n_;
   const int ldB = static_cast<int>(Bt_.rows());
@@ -134,24 +135,59 @@ HQP_MULTIVERSION int NativeSolver::Impl::dampedNullSpace() {
     wList_[j++] = row;
   }
   nW_ = wDone_ = j;
-  if (yDone_ == 0 && nz > 0) Y_.leftCols(nz) = U_.middleCols(nF_, nz);
-  for (int c = yDone_; c < j; ++c)
-    hh::applyRight(Y_.data() + static_cast<long>(c) * n_, n_, n_, nz - c,
-                   Bt_.data() + static_cast<long>(c) * ldB + c + 1, tauW_[c], work_.data());
-  yDone_ = j;
+  if (formY) dampedFormY();
   return nz - j;
 }
 
-HQP_MULTIVERSION bool NativeSolver::Impl::impliedInFreedom(int row, int q) const {
+HQP_MULTIVERSION void NativeSolver::Impl::dampedFormY() {
+  const int nz = n_ - nF_, ldB = static_cast<int>(Bt_.rows());
+  if (!yFormed_) {
+    if (nz > 0) Y_.leftCols(nz) = U_.middleCols(nF_, nz);
+    yDone_ = 0;
+    yFormed_ = true;
+  }
+  for (int c = yDone_; c < nW_; ++c)
+    hh::applyRight(Y_.data() + static_cast<long>(c) * n_, n_, n_, nz - c,
+                   Bt_.data() + static_cast<long>(c) * ldB + c + 1, tauW_[c], work_.data());
+  yDone_ = nW_;
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::toFreedom(const double* v, double* c) const {
+  const int nz = n_ - nF_, ldB = static_cast<int>(Bt_.rows());
+  const double* Z = U_.data() + static_cast<long>(nF_) * n_;
+  for (int i = 0; i < nz; ++i) c[i] = hh::dot(Z + static_cast<long>(i) * n_, v, n_);
+  for (int w = 0; w < nW_; ++w)
+    hh::applyLeft(c + w, nz, nz - w, 1, Bt_.data() + static_cast<long>(w) * ldB + w + 1, tauW_[w]);
+}
+
+HQP_MULTIVERSION void NativeSolver::Impl::fromFreedom(double* c, double* v) const {
+  const int nz = n_ - nF_, ldB = static_cast<int>(Bt_.rows());
+  const double* Z = U_.data() + static_cast<long>(nF_) * n_;
+  for (int w = nW_ - 1; w >= 0; --w)
+    hh::applyLeft(c + w, nz, nz - w, 1, Bt_.data() + static_cast<long>(w) * ldB + w + 1, tauW_[w]);
+  for (int i = 0; i < n_; ++i) v[i] = 0.0;
+  for (int j = 0; j < nz; ++j) {
+    const double cj = c[j];
+    const double* z = Z + static_cast<long>(j) * n_;
+    for (int i = 0; i < n_; ++i) v[i] += cj * z[i];
+  }
+}
+
+HQP_MULTIVERSION bool NativeSolver::Impl::impliedInFreedom(int row, int q) {
   // A row whose component in the freedom left (the null space of C_W in Z:
   // Y's columns from nW_ on) is below the rank tolerance is one that
   // dampedNullSpace() would drop from W as implied: it must not block a
   // step either, or the step stops at it, W drops it, and so on forever.
   const double* a = Ar_.data() + static_cast<long>(row) * n_;
   double c2 = 0.0;
-  for (int j = nW_; j < nW_ + q; ++j) {
-    const double d = hh::dot(Y_.data() + static_cast<long>(j) * n_, a, n_);
-    c2 += d * d;
+  if (!yFormed_ || yDone_ < nW_) {  // Y not formed: through Z and Q
+    toFreedom(a, work_.data());
+    c2 = hh::dot(work_.data() + nW_, work_.data() + nW_, q);
+  } else {
+    for (int j = nW_; j < nW_ + q; ++j) {
+      const double d = hh::dot(Y_.data() + static_cast<long>(j) * n_, a, n_);
+      c2 += d * d;
+    }
   }
   return std::sqrt(c2) <= s_.rankTolerance * scale_[row];
 }
@@ -598,13 +634,16 @@ SolveStatus NativeSolver::Impl::solveDamped(const Hierarchy& h, HierarchySolutio
     }
     dampedUpdateOwn(h, k);
     wDone_ = yDone_ = 0;  // Z is new (the levels above froze directions), and Y_ was a workspace
+    yFormed_ = false;
     for (;;) {
       if (!any) break;
-      const int q = dampedNullSpace();
-      if (dampedIdentity_ && q > 0 && nSoft_ < q)
+      const int q = dampedNullSpace(!dampedIdentity_);
+      if (dampedIdentity_ && q > 0 && nSoft_ < q) {
         dampedStepIdentity(lv, lambda, q);
-      else
+      } else {
+        if (dampedIdentity_) dampedFormY();
         dampedStep(h, k, lambda, q);
+      }
       const double pn = p_.norm();
       double step = 1.0;
       int block = -1;
@@ -648,8 +687,8 @@ SolveStatus NativeSolver::Impl::solveDamped(const Hierarchy& h, HierarchySolutio
         status_[wList_[c]] = Off;
         for (int j = c + 1; j < nW_; ++j) wList_[j - 1] = wList_[j];
         --nW_;
-        wDone_ = std::min(wDone_, c);  // the rows before it keep their columns
-        if (yDone_ > c) yDone_ = 0;    // Y_ is formed again from Z
+        wDone_ = std::min(wDone_, c);      // the rows before it keep their columns
+        if (yDone_ > c) yFormed_ = false;  // Y_ is formed again from Z
       }
       if (++it >= maxIt) {
         status = SolveStatus::IterationLimit;

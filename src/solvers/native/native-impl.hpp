@@ -138,10 +138,15 @@ class NativeSolver::Impl {
   SolveStatus solveDamped(const Hierarchy& h, HierarchySolution& out, std::chrono::steady_clock::time_point start,
                           int first);
   bool fitsShape(const Hierarchy& h) const;
-  void loadRows(const Hierarchy& h);                                 // setup() if the shape is new; the rows into Ar_
-  int dampedNullSpace();                                             // QR of W in Z -> Y_; returns the freedom left
-  void dampedStep(const Hierarchy& h, int k, double lambda, int q);  // -> p_
-  void dampedStepIdentity(const Level& lv, double lambda, int q);    // the same, level rows I x = t
+  void loadRows(const Hierarchy& h);       // setup() if the shape is new; the rows into Ar_
+  int dampedNullSpace(bool formY = true);  // QR of W in Z (and Y_ = Z Q with formY); returns the freedom left
+  void dampedFormY();                      // Y_ = Z Q for the current W
+  // c (n − nF_) = Qᵀ Zᵀ v: v's coordinates in Y (its freedom: entries from
+  // nW_ on); and v = Z Q c (c is overwritten), without Y_.
+  void toFreedom(const double* v, double* c) const;
+  void fromFreedom(double* c, double* v) const;
+  void dampedStep(const Hierarchy& h, int k, double lambda, int q);      // -> p_
+  void dampedStepIdentity(const Level& lv, double lambda, int q);        // the same, level rows I x = t
   void dampedStepFewRows(const Level& lv, int k, double lambda, int q);  // the same, fewer rows than freedom
   bool dampedUpdateOwn(const Hierarchy& h, int k);              // level k's inequality rows in/out of its least squares
   int dampedRelease(const Hierarchy& h, int k, double lambda);  // W position of a wrong-sign multiplier, or -1
@@ -154,7 +159,7 @@ class NativeSolver::Impl {
   void freezeCoordinates(int k);       // the direction Z h_ joins the frozen span (level k)
   void fromZ(const double* coords, double scale, double* out) const;  // out = scale Z coords
   double dampedTarget(const Level& lv, int row) const;
-  bool impliedInFreedom(int row, int q) const;  // the row's part in the freedom W leaves is below the rank tolerance
+  bool impliedInFreedom(int row, int q);  // the row's part in the freedom W leaves is below the rank tolerance
 
   NativeSettings s_;
   int n_ = -1, L_ = 0, M_ = 0;
@@ -288,6 +293,7 @@ class NativeSolver::Impl {
   Eigen::MatrixXd U_;                // n x n orthogonal: columns [0, nF_) span the frozen rows, the rest Z
   int nF_ = 0, nW_ = 0;              // frozen directions; constraint rows in the working set
   int wDone_ = 0, yDone_ = 0;        // dampedNullSpace(): W's rows factored, and Y_'s reflections, so far
+  bool yFormed_ = false;             // Y_ holds Z H_0 ⋯ H_{yDone_−1} (else it is formed again from Z)
   std::vector<signed char> role_;    // per row: Role
   std::vector<char> wasFrozen_;      // per row: added a frozen direction in the last solve (rank hysteresis)
   std::vector<int> frozen_, wList_;  // per level: frozen directions added (its rank); W's rows
