@@ -687,8 +687,20 @@ SolveStatus NativeSolver::Impl::solveDamped(const Hierarchy& h, HierarchySolutio
         status_[wList_[c]] = Off;
         for (int j = c + 1; j < nW_; ++j) wList_[j - 1] = wList_[j];
         --nW_;
-        wDone_ = std::min(wDone_, c);      // the rows before it keep their columns
-        if (yDone_ > c) yFormed_ = false;  // Y_ is formed again from Z
+        wDone_ = std::min(wDone_, c);  // the rows before it keep their columns
+        if (yFormed_ && yDone_ > c) {
+          // Y_ back to Z H_0 ⋯ H_{c−1}: the reflections from c undone (each
+          // its own inverse) where fewer than those before c, else formed again.
+          if (yDone_ - c < c) {
+            const int nz = n_ - nF_, ldB = static_cast<int>(Bt_.rows());
+            for (int w = yDone_ - 1; w >= c; --w)
+              hh::applyRight(Y_.data() + static_cast<long>(w) * n_, n_, n_, nz - w,
+                             Bt_.data() + static_cast<long>(w) * ldB + w + 1, tauW_[w], work_.data());
+            yDone_ = c;
+          } else {
+            yFormed_ = false;
+          }
+        }
       }
       if (++it >= maxIt) {
         status = SolveStatus::IterationLimit;
