@@ -124,7 +124,11 @@ HQP_MULTIVERSION int NativeSolver::Impl::dampedNullSpace(bool formY) {
     const int row = wList_[w];
     const double* a = Ar_.data() + static_cast<long>(row) * n_;
     double* col = Bt_.data() + static_cast<long>(j) * ldB;
-    for (int i = 0; i < nz; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, a, n_);
+    const int v = singleRow(row);
+    if (v >= 0)  // a bound: Zᵀ a is a times Z's row v
+      for (int i = 0; i < nz; ++i) col[i] = a[v] * Z[v + static_cast<long>(i) * n_];
+    else
+      for (int i = 0; i < nz; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, a, n_);
     for (int c = 0; c < j; ++c)
       hh::applyLeft(col + c, ldB, nz - c, 1, Bt_.data() + static_cast<long>(c) * ldB + c + 1, tauW_[c]);
     if (j >= nz || std::sqrt(hh::dot(col + j, col + j, nz - j)) <= s_.rankTolerance * scale_[row]) {
