@@ -222,7 +222,11 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedStep(const Hierarchy& h, int k, 
     const int row = off_[k] + i;
     if (role_[row] != RoleOwn || status_[row] == Off) continue;
     const double* a = Ar_.data() + static_cast<long>(row) * n_;
-    for (int c = 0; c < q; ++c) G[m + static_cast<long>(c) * ldG] = hh::dot(a, Y + static_cast<long>(c) * n_, n_);
+    const int v = singleRow(row);
+    if (v >= 0)  // on one variable (a posture's joint, a force): Y's row v
+      for (int c = 0; c < q; ++c) G[m + static_cast<long>(c) * ldG] = a[v] * Y[v + static_cast<long>(c) * n_];
+    else
+      for (int c = 0; c < q; ++c) G[m + static_cast<long>(c) * ldG] = hh::dot(a, Y + static_cast<long>(c) * n_, n_);
     rhs_[m] = dampedTarget(lv, row) - hh::dot(a, x_.data(), n_);
     ++m;
   }
@@ -268,7 +272,11 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedStepFewRows(const Level& lv, int
     if (role_[row] != RoleOwn || status_[row] == Off) continue;
     const double* a = Ar_.data() + static_cast<long>(row) * n_;
     double* col = Gt + static_cast<long>(m) * ldG;
-    for (int j = 0; j < q; ++j) col[j] = hh::dot(a, Y + static_cast<long>(j) * n_, n_);
+    const int v = singleRow(row);
+    if (v >= 0)
+      for (int j = 0; j < q; ++j) col[j] = a[v] * Y[v + static_cast<long>(j) * n_];
+    else
+      for (int j = 0; j < q; ++j) col[j] = hh::dot(a, Y + static_cast<long>(j) * n_, n_);
     rhs_[m] = dampedTarget(lv, row) - hh::dot(a, x_.data(), n_) + hh::dot(col, c, q);
     ++m;
   }
