@@ -69,6 +69,17 @@ namespace {
 // A softly held direction this heavy is held exactly instead (its weight
 // differs from an exact hold by less than the rounding of the solve).
 constexpr double kHardWeight = 1e12;
+
+// out[c · stride] = a · M's column c (n x cols, column-major), c < cols; a
+// row on the one variable v (v >= 0: a bound, a posture's joint, a force)
+// reads M's row v instead of a dot product of length n (the same values).
+[[gnu::always_inline]] inline void rowOnColumns(const double* a, int v, int n, const double* M, int cols, double* out,
+                                                long stride) {
+  if (v >= 0)
+    for (int c = 0; c < cols; ++c) out[c * stride] = a[v] * M[v + static_cast<long>(c) * n];
+  else
+    for (int c = 0; c < cols; ++c) out[c * stride] = hh::dot(a, M + static_cast<long>(c) * n, n);
+}
 }  // namespace
 
 void NativeSolver::Impl::setupDamped() {
@@ -124,11 +135,7 @@ HQP_MULTIVERSION int NativeSolver::Impl::dampedNullSpace(bool formY) {
     const int row = wList_[w];
     const double* a = Ar_.data() + static_cast<long>(row) * n_;
     double* col = Bt_.data() + static_cast<long>(j) * ldB;
-    const int v = singleRow(row);
-    if (v >= 0)  // a bound: Zᵀ a is a times Z's row v
-      for (int i = 0; i < nz; ++i) col[i] = a[v] * Z[v + static_cast<long>(i) * n_];
-    else
-      for (int i = 0; i < nz; ++i) col[i] = hh::dot(Z + static_cast<long>(i) * n_, a, n_);
+    rowOnColumns(a, singleRow(row), n_, Z, nz, col, 1);  // Zᵀ a
     for (int c = 0; c < j; ++c)
       hh::applyLeft(col + c, ldB, nz - c, 1, Bt_.data() + static_cast<long>(c) * ldB + c + 1, tauW_[c]);
     if (j >= nz || std::sqrt(hh::dot(col + j, col + j, nz - j)) <= s_.rankTolerance * scale_[row]) {
@@ -222,11 +229,7 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedStep(const Hierarchy& h, int k, 
     const int row = off_[k] + i;
     if (role_[row] != RoleOwn || status_[row] == Off) continue;
     const double* a = Ar_.data() + static_cast<long>(row) * n_;
-    const int v = singleRow(row);
-    if (v >= 0)  // on one variable (a posture's joint, a force): Y's row v
-      for (int c = 0; c < q; ++c) G[m + static_cast<long>(c) * ldG] = a[v] * Y[v + static_cast<long>(c) * n_];
-    else
-      for (int c = 0; c < q; ++c) G[m + static_cast<long>(c) * ldG] = hh::dot(a, Y + static_cast<long>(c) * n_, n_);
+    rowOnColumns(a, singleRow(row), n_, Y, q, G + m, ldG);
     rhs_[m] = dampedTarget(lv, row) - hh::dot(a, x_.data(), n_);
     ++m;
   }
@@ -272,11 +275,7 @@ HQP_MULTIVERSION void NativeSolver::Impl::dampedStepFewRows(const Level& lv, int
     if (role_[row] != RoleOwn || status_[row] == Off) continue;
     const double* a = Ar_.data() + static_cast<long>(row) * n_;
     double* col = Gt + static_cast<long>(m) * ldG;
-    const int v = singleRow(row);
-    if (v >= 0)
-      for (int j = 0; j < q; ++j) col[j] = a[v] * Y[v + static_cast<long>(j) * n_];
-    else
-      for (int j = 0; j < q; ++j) col[j] = hh::dot(a, Y + static_cast<long>(j) * n_, n_);
+    rowOnColumns(a, singleRow(row), n_, Y, q, col, 1);
     rhs_[m] = dampedTarget(lv, row) - hh::dot(a, x_.data(), n_) + hh::dot(col, c, q);
     ++m;
   }
